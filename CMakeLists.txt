@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.22)
+project(nsfg VERSION 0.1.0 LANGUAGES CXX)
+
+option(NSFG_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(NSFG_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
+option(NSFG_WERROR "Treat compiler warnings as errors" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings are set per target through this helper.
+function(nsfg_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic
+                         -Wno-sign-compare)
+  if(NSFG_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+# Build facts recorded in every result's context block.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE NSFG_GIT_COMMIT
+                OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT NSFG_GIT_COMMIT)
+  set(NSFG_GIT_COMMIT "unknown")
+endif()
+configure_file(problems/build_info.h.in
+               ${CMAKE_BINARY_DIR}/generated/nsfg/build_info.h @ONLY)
+
+add_subdirectory(problems)
+add_subdirectory(solvers)
+add_subdirectory(metrics)
+add_subdirectory(results)
+add_subdirectory(bench)
+
+if(NSFG_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,94 @@
+// The factor interface (GTSAM's NonlinearFactor, reduced to what nsfg needs).
+//
+// A factor f_i(Theta_i) over the variables `keys()` contributes
+// l_i = log f_i to the log posterior of the graph (paper Eq. 1):
+//   log p(Theta | z) = sum_i l_i(Theta_i) - log Z.
+// Coordinates reach a factor as an array of pointers, one per key, each
+// pointing at that variable's coordinates (x, y[, theta]); this is the Ceres
+// CostFunction convention and lets samplers evaluate factors on a flat vector
+// without copies.
+//
+// Three capabilities:
+//  * LogLikelihood: finite or -inf outside the support, never NaN.
+//  * Residual: for factors that are Gaussian in some error e, a whitened
+//    residual r with l = -0.5 |r|^2 + LogNormalizer() + extra, where `extra`
+//    is 0 except for SE(2) Gaussians, whose density in (x, y, theta)
+//    coordinates carries log J(theta) of the log map (REFERENCE.md §1.3).
+//    Factors without a least-squares form (mixtures, the sensor-network
+//    "unobserved" term) have ResidualDimension() == 0.
+//  * The ancestral-sampling rule for spanning-tree factors (REFERENCE.md §3):
+//    Generate maps unit-hypercube coordinates u (one per coordinate of the
+//    child variable) and the already-sampled other variables to the child.
+//    LogTreeCorrection returns log f - log q, where q is the density the rule
+//    induces on the child given the parents; it is 0 for Gaussian rules and
+//    log(2 pi rho) for a range ring (REFERENCE.md §14.1). NSFG adds it to the
+//    likelihood to target the exact factor-graph posterior.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "problems/values.h"
+
+namespace nsfg {
+
+// Classification used by the spanning-tree split (REFERENCE.md §4.2).
+enum class FactorRole {
+  kUnary,        // priors: roots of the tree
+  kBinary,       // ordinary binary factors: tree edges or likelihood
+  kNullHypo,     // BinaryFactorWithNullHypo: tree edges only after kBinary
+  kMixture,      // ambiguous data association: always likelihood
+};
+
+class Factor {
+ public:
+  explicit Factor(std::vector<Key> keys) : keys_(std::move(keys)) {}
+  virtual ~Factor() = default;
+  Factor(const Factor&) = delete;
+  Factor& operator=(const Factor&) = delete;
+
+  const std::vector<Key>& keys() const { return keys_; }
+  int num_keys() const { return static_cast<int>(keys_.size()); }
+
+  // The .fg class name, e.g. "SE2R2RangeGaussianLikelihoodFactor".
+  virtual const char* TypeName() const = 0;
+  virtual FactorRole Role() const = 0;
+  // Spaces the factor expects for each key, in key order.
+  virtual std::vector<Space> KeySpaces() const = 0;
+
+  // l(x); x[i] points at the coordinates of keys()[i].
+  virtual double LogLikelihood(const double* const* x) const = 0;
+  double LogLikelihood(const Values& values) const;
+
+  // Whether exp(l) integrates to 1 over its measurement (false for the
+  // sensor-network factors, which drop constants: REFERENCE.md §14.8).
+  virtual bool IsNormalized() const { return true; }
+
+  // Least-squares form (see the file comment). Residual writes
+  // ResidualDimension() numbers.
+  virtual int ResidualDimension() const { return 0; }
+  virtual void Residual(const double* const* x, double* r) const;
+  virtual double LogNormalizer() const { return 0.0; }
+
+  // Ancestral sampling. `child` is a key index. For unary factors child 0.
+  virtual bool CanGenerate(int /*child*/) const { return false; }
+  // Writes the child's coordinates. u has the child's dimension, entries in
+  // (0, 1); x[j] for j != child are the parents (x[child] is not read).
+  virtual void Generate(int child, const double* u, const double* const* x,
+                        double* child_out) const;
+  virtual double LogTreeCorrection(int /*child*/, const double* const* /*x*/) const {
+    return 0.0;
+  }
+
+  // The fields after "Factor <TypeName>" on an .fg line, with numbers in
+  // shortest round-trip form so that write -> read is lossless.
+  virtual std::string FgFields() const = 0;
+
+ private:
+  std::vector<Key> keys_;
+};
+
+using FactorPtr = std::shared_ptr<const Factor>;
+
+}  // namespace nsfg

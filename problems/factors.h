@@ -1,0 +1,480 @@
+// Every factor type of REFERENCE.md §3, with the .fg class names as type
+// names. Log-likelihoods are templated on the scalar (`Evaluate<T>`) so that
+// solvers can differentiate them with Ceres Jets; the virtual interface
+// (problems/factor.h) evaluates them in double precision.
+//
+// Notation: N1(e; s) = -0.5 e^2/s^2 - 0.5 log(2 pi) - log s; Phi^-1 the
+// standard normal quantile; z = Phi^-1(u) element-wise; "ring(c, rho, phi)" is
+// the point c + rho (cos phi, sin phi) with rho = r + sigma z0 and
+// phi = 2 pi (u1 - 0.5).
+#pragma once
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "problems/factor.h"
+#include "problems/gaussian_noise.h"
+#include "problems/math.h"
+#include "problems/pose2.h"
+
+namespace nsfg {
+
+// CRTP helper: implements the double LogLikelihood through Derived::Evaluate.
+template <typename Derived>
+class FactorImpl : public Factor {
+ public:
+  using Factor::Factor;
+  using Factor::LogLikelihood;
+  double LogLikelihood(const double* const* x) const override {
+    return static_cast<const Derived*>(this)->template Evaluate<double>(x);
+  }
+};
+
+// log f - log q for a child drawn on a ring of radius rho = r + sigma z around
+// its parent, at distance d: q(d) = [N(d; r, s) + N(-d; r, s)] / (2 pi d)
+// (the second term folds negative radii), so
+//   log f - log q = log(2 pi d) - log1p(exp(-2 d r / s^2))   (f = N(d; r, s)).
+double RingTreeCorrection(double d, double r, double sigma);
+
+// ---------------------------------------------------------------------------
+// 3.1 UnarySE2ApproximateGaussianPriorFactor (pose X; mean P; Sigma)
+//   xi = Log(P^-1 X), l = log N(xi; 0, Sigma) + log J(xi_theta).
+//   Rule: X = P Exp(S z), S = Sigma^{1/2}.
+class SE2PriorFactor : public FactorImpl<SE2PriorFactor> {
+ public:
+  // `matrix_keyword` is "covariance" or "information" (how `matrix` is meant).
+  SE2PriorFactor(Key key, const Eigen::Vector3d& mean_xyt,
+                 const std::string& matrix_keyword, const Eigen::Matrix3d& matrix);
+  static SE2PriorFactor* Create(Key key, const Pose2& mean, const Eigen::Matrix3d& covariance);
+
+  const char* TypeName() const override { return "UnarySE2ApproximateGaussianPriorFactor"; }
+  FactorRole Role() const override { return FactorRole::kUnary; }
+  std::vector<Space> KeySpaces() const override { return {Space::kSE2}; }
+
+  template <typename T>
+  T Evaluate(const T* const* x) const {
+    const Eigen::Matrix<T, 3, 1> xi = Error(x);
+    return noise_.LogDensity(xi) + LogExpJacobianCorrection(xi[2]);
+  }
+  template <typename T>
+  Eigen::Matrix<T, 3, 1> Error(const T* const* x) const {
+    const Pose2T<T> pose = Pose2T<T>::FromArray(x[0]);
+    const Pose2T<T> mean(T(mean_.x()), T(mean_.y()), T(mean_.theta()));
+    return mean.Between(pose).Log();
+  }
+  template <typename T>
+  void ResidualT(const T* const* x, T* r) const {
+    Eigen::Map<Eigen::Matrix<T, 3, 1>> out(r);
+    out = noise_.Whiten(Error(x));
+  }
+
+  int ResidualDimension() const override { return 3; }
+  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  double LogNormalizer() const override { return noise_.log_normalizer(); }
+  bool CanGenerate(int child) const override { return child == 0; }
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
+  std::string FgFields() const override;
+
+  const Pose2& mean() const { return mean_; }
+  const GaussianNoise<3>& noise() const { return noise_; }
+
+ private:
+  Eigen::Vector3d mean_raw_;
+  Pose2 mean_;
+  std::string keyword_;
+  Eigen::Matrix3d matrix_raw_;
+  GaussianNoise<3> noise_;
+};
+
+// 3.2 SE2RelativeGaussianLikelihoodFactor (Xi, Xj; measurement M; Sigma)
+//   xi = Log(M^-1 Xi^-1 Xj), l = log N(xi; 0, Sigma) + log J(xi_theta).
+//   Rules: Xj = Xi M Exp(S z); Xi = Xj (M Exp(S z))^-1.
+class SE2BetweenFactor : public FactorImpl<SE2BetweenFactor> {
+ public:
+  SE2BetweenFactor(Key key_i, Key key_j, const Eigen::Vector3d& measured_xyt,
+                   const Eigen::Matrix3d& covariance);
+
+  const char* TypeName() const override { return "SE2RelativeGaussianLikelihoodFactor"; }
+  FactorRole Role() const override { return FactorRole::kBinary; }
+  std::vector<Space> KeySpaces() const override { return {Space::kSE2, Space::kSE2}; }
+
+  template <typename T>
+  Eigen::Matrix<T, 3, 1> Error(const T* const* x) const {
+    const Pose2T<T> xi = Pose2T<T>::FromArray(x[0]);
+    const Pose2T<T> xj = Pose2T<T>::FromArray(x[1]);
+    const Pose2T<T> m_inv(T(measured_inv_.x()), T(measured_inv_.y()),
+                          T(measured_inv_.theta()));
+    return m_inv.Compose(xi.Between(xj)).Log();
+  }
+  template <typename T>
+  T Evaluate(const T* const* x) const {
+    const Eigen::Matrix<T, 3, 1> e = Error(x);
+    return noise_.LogDensity(e) + LogExpJacobianCorrection(e[2]);
+  }
+  template <typename T>
+  void ResidualT(const T* const* x, T* r) const {
+    Eigen::Map<Eigen::Matrix<T, 3, 1>> out(r);
+    out = noise_.Whiten(Error(x));
+  }
+
+  int ResidualDimension() const override { return 3; }
+  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  double LogNormalizer() const override { return noise_.log_normalizer(); }
+  bool CanGenerate(int child) const override { return child == 0 || child == 1; }
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
+  std::string FgFields() const override;
+
+  const Pose2& measured() const { return measured_; }
+  const GaussianNoise<3>& noise() const { return noise_; }
+
+ private:
+  Eigen::Vector3d measured_raw_;
+  Pose2 measured_;
+  Pose2 measured_inv_;
+  Eigen::Matrix3d covariance_raw_;
+  GaussianNoise<3> noise_;
+};
+
+// Range factors between the translations of two variables:
+// 3.3 SE2R2RangeGaussianLikelihoodFactor (pose, landmark; r; sigma),
+// 3.4 SE2SE2RangeGaussianLikelihoodFactor (pose, pose),
+// 3.5 R2RangeGaussianLikelihoodFactor (point, point).
+//   d = |t_1 - t_2|, l = N1(d - r; sigma).
+//   Rules: child = ring(parent, rho, phi); an SE2 child of SE2SE2 also gets
+//   heading parent + 2 pi (u2 - 0.5), wrapped. SE2R2 generates only the
+//   landmark (no pose from a landmark: REFERENCE.md §14.18).
+//   Tree correction: RingTreeCorrection, plus log 2 pi for the SE2SE2 heading.
+class RangeFactor : public FactorImpl<RangeFactor> {
+ public:
+  enum class Kind { kSE2R2, kSE2SE2, kR2R2 };
+  RangeFactor(Kind kind, Key key1, Key key2, double range, double sigma);
+
+  const char* TypeName() const override;
+  FactorRole Role() const override { return FactorRole::kBinary; }
+  std::vector<Space> KeySpaces() const override;
+
+  template <typename T>
+  T Distance(const T* const* x) const {
+    using std::sqrt;
+    const T dx = x[0][0] - x[1][0], dy = x[0][1] - x[1][1];
+    return sqrt(dx * dx + dy * dy);
+  }
+  template <typename T>
+  T Evaluate(const T* const* x) const {
+    return LogNormal1(Distance(x) - range_, sigma_);
+  }
+  template <typename T>
+  void ResidualT(const T* const* x, T* r) const {
+    r[0] = (Distance(x) - range_) / sigma_;
+  }
+
+  int ResidualDimension() const override { return 1; }
+  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  double LogNormalizer() const override { return -0.5 * kLogTwoPi - std::log(sigma_); }
+  bool CanGenerate(int child) const override;
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
+  double LogTreeCorrection(int child, const double* const* x) const override;
+  std::string FgFields() const override;
+
+  Kind kind() const { return kind_; }
+  double range() const { return range_; }
+  double sigma() const { return sigma_; }
+
+ private:
+  Kind kind_;
+  double range_;
+  double sigma_;
+};
+
+// 3.6 R2RelativeGaussianLikelihoodFactor (P1, P2; m; Sigma)
+//   delta = P2 - P1 - m, l = log N(delta; 0, Sigma).
+//   Rules: P2 = P1 + m + S z; P1 = P2 - m - S z.
+class R2BetweenFactor : public FactorImpl<R2BetweenFactor> {
+ public:
+  // `matrix_keyword` is "covariance" or "precision".
+  R2BetweenFactor(Key key1, Key key2, const Eigen::Vector2d& measured,
+                  const std::string& matrix_keyword, const Eigen::Matrix2d& matrix);
+
+  const char* TypeName() const override { return "R2RelativeGaussianLikelihoodFactor"; }
+  FactorRole Role() const override { return FactorRole::kBinary; }
+  std::vector<Space> KeySpaces() const override { return {Space::kR2, Space::kR2}; }
+
+  template <typename T>
+  Eigen::Matrix<T, 2, 1> Error(const T* const* x) const {
+    return Eigen::Matrix<T, 2, 1>(x[1][0] - x[0][0] - measured_[0],
+                                  x[1][1] - x[0][1] - measured_[1]);
+  }
+  template <typename T>
+  T Evaluate(const T* const* x) const { return noise_.LogDensity(Error(x)); }
+  template <typename T>
+  void ResidualT(const T* const* x, T* r) const {
+    Eigen::Map<Eigen::Matrix<T, 2, 1>> out(r);
+    out = noise_.Whiten(Error(x));
+  }
+
+  int ResidualDimension() const override { return 2; }
+  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  double LogNormalizer() const override { return noise_.log_normalizer(); }
+  bool CanGenerate(int child) const override { return child == 0 || child == 1; }
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
+  std::string FgFields() const override;
+
+  const Eigen::Vector2d& measured() const { return measured_; }
+  const GaussianNoise<2>& noise() const { return noise_; }
+
+ private:
+  Eigen::Vector2d measured_;
+  std::string keyword_;
+  Eigen::Matrix2d matrix_raw_;
+  GaussianNoise<2> noise_;
+};
+
+// 3.7 UnaryR2GaussianPriorFactor (P; mu; Sigma): l = log N(P - mu; 0, Sigma).
+//   Rule: P = mu + S z.
+class R2PriorFactor : public FactorImpl<R2PriorFactor> {
+ public:
+  R2PriorFactor(Key key, const Eigen::Vector2d& mean, const std::string& matrix_keyword,
+                const Eigen::Matrix2d& matrix);
+
+  const char* TypeName() const override { return "UnaryR2GaussianPriorFactor"; }
+  FactorRole Role() const override { return FactorRole::kUnary; }
+  std::vector<Space> KeySpaces() const override { return {Space::kR2}; }
+
+  template <typename T>
+  Eigen::Matrix<T, 2, 1> Error(const T* const* x) const {
+    return Eigen::Matrix<T, 2, 1>(x[0][0] - mean_[0], x[0][1] - mean_[1]);
+  }
+  template <typename T>
+  T Evaluate(const T* const* x) const { return noise_.LogDensity(Error(x)); }
+  template <typename T>
+  void ResidualT(const T* const* x, T* r) const {
+    Eigen::Map<Eigen::Matrix<T, 2, 1>> out(r);
+    out = noise_.Whiten(Error(x));
+  }
+
+  int ResidualDimension() const override { return 2; }
+  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  double LogNormalizer() const override { return noise_.log_normalizer(); }
+  bool CanGenerate(int child) const override { return child == 0; }
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
+  std::string FgFields() const override;
+
+  const Eigen::Vector2d& mean() const { return mean_; }
+  const GaussianNoise<2>& noise() const { return noise_; }
+
+ private:
+  Eigen::Vector2d mean_;
+  std::string keyword_;
+  Eigen::Matrix2d matrix_raw_;
+  GaussianNoise<2> noise_;
+};
+
+// UnaryR2RangeGaussianPriorFactor (P; centre c; mu; sigma): a range from a
+// known point, l = N1(|P - c| - mu; sigma). (The reference's version is
+// broken, REFERENCE.md §14.17; this is the evident intent.) Rule: ring(c).
+class R2RangePriorFactor : public FactorImpl<R2RangePriorFactor> {
+ public:
+  R2RangePriorFactor(Key key, const Eigen::Vector2d& center, double range, double sigma);
+
+  const char* TypeName() const override { return "UnaryR2RangeGaussianPriorFactor"; }
+  FactorRole Role() const override { return FactorRole::kUnary; }
+  std::vector<Space> KeySpaces() const override { return {Space::kR2}; }
+
+  template <typename T>
+  T Distance(const T* const* x) const {
+    using std::sqrt;
+    const T dx = x[0][0] - center_[0], dy = x[0][1] - center_[1];
+    return sqrt(dx * dx + dy * dy);
+  }
+  template <typename T>
+  T Evaluate(const T* const* x) const { return LogNormal1(Distance(x) - range_, sigma_); }
+  template <typename T>
+  void ResidualT(const T* const* x, T* r) const { r[0] = (Distance(x) - range_) / sigma_; }
+
+  int ResidualDimension() const override { return 1; }
+  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  double LogNormalizer() const override { return -0.5 * kLogTwoPi - std::log(sigma_); }
+  bool CanGenerate(int child) const override { return child == 0; }
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
+  double LogTreeCorrection(int child, const double* const* x) const override;
+  std::string FgFields() const override;
+
+ private:
+  Eigen::Vector2d center_;
+  double range_;
+  double sigma_;
+};
+
+// 3.8 Sensor-network factors (Tak et al. 2018). Measured range y, std sigma,
+// detection flag w, detection scale R; s^2 = sigma^2 R^2/(sigma^2 + R^2),
+// m = R^2 y/(sigma^2 + R^2). At distance d:
+//   w = 1: l = -(d - m)^2 / (2 s^2)       (constants dropped, as the authors)
+//   w = 0: l = log(1 - exp(-d^2/(2 R^2)))  (-inf at d = 0)
+// Rules (w = 1 only): ring with rho = m + s z. Not normalised (§14.8).
+class SensorRangeFactor : public FactorImpl<SensorRangeFactor> {
+ public:
+  // Unary form: the other end is a known anchor.
+  SensorRangeFactor(Key key, const Eigen::Vector2d& anchor, double y, double sigma,
+                    int observed, double detection_scale);
+  // Binary form between two sensors.
+  SensorRangeFactor(Key key1, Key key2, double y, double sigma, int observed,
+                    double detection_scale);
+
+  const char* TypeName() const override;
+  FactorRole Role() const override { return unary_ ? FactorRole::kUnary : FactorRole::kBinary; }
+  std::vector<Space> KeySpaces() const override;
+  bool IsNormalized() const override { return false; }
+
+  template <typename T>
+  T Distance(const T* const* x) const {
+    using std::sqrt;
+    const T ox = unary_ ? T(anchor_[0]) : x[1][0];
+    const T oy = unary_ ? T(anchor_[1]) : x[1][1];
+    const T dx = x[0][0] - ox, dy = x[0][1] - oy;
+    return sqrt(dx * dx + dy * dy);
+  }
+  template <typename T>
+  T Evaluate(const T* const* x) const {
+    using std::expm1;
+    using std::log;
+    const T d = Distance(x);
+    if (observed_) {
+      const T e = (d - m_) / s_;
+      return T(-0.5) * e * e;
+    }
+    const T q = d * d / (2.0 * detection_scale_ * detection_scale_);
+    return log(-expm1(-q));
+  }
+  template <typename T>
+  void ResidualT(const T* const* x, T* r) const { r[0] = (Distance(x) - m_) / s_; }
+
+  int ResidualDimension() const override { return observed_ ? 1 : 0; }
+  void Residual(const double* const* x, double* r) const override;
+  bool CanGenerate(int child) const override;
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
+  double LogTreeCorrection(int child, const double* const* x) const override;
+  std::string FgFields() const override;
+
+  bool observed() const { return observed_; }
+  bool unary() const { return unary_; }
+
+ private:
+  bool unary_;
+  Eigen::Vector2d anchor_ = Eigen::Vector2d::Zero();
+  double y_, sigma_, detection_scale_;
+  int observed_;
+  double s_, m_;
+};
+
+// Builds the binary factor of class `type_name` between key1 and key2 with
+// measurement z and noise `sigma` (one std-dev, or n*n row-major covariance
+// numbers for an n-dimensional measurement), as the mixture factors' "Binary"
+// field does. Throws InputError naming the field for an unknown class or
+// wrong field sizes.
+std::unique_ptr<Factor> MakeBinaryFactor(const std::string& type_name, const Key& key1,
+                                         const Key& key2, const std::vector<double>& z,
+                                         const std::vector<double>& sigma);
+
+// 3.9 AmbiguousDataAssociationFactor (observer O; observed V_1..V_K; weights)
+//   a_k = l_{C_k}(O, V_k) + log w_k,  l = logsumexp_k a_k  (exact, shifted).
+// Keys are O followed by the distinct V_k in first-seen order; one component
+// per listed V_k. Always in the likelihood (never a tree edge).
+class DataAssociationFactor : public Factor {
+ public:
+  DataAssociationFactor(Key observer, std::vector<Key> observed, std::vector<double> weights,
+                        std::string binary_type, std::vector<double> z,
+                        std::vector<double> sigma);
+
+  const char* TypeName() const override { return "AmbiguousDataAssociationFactor"; }
+  FactorRole Role() const override { return FactorRole::kMixture; }
+  std::vector<Space> KeySpaces() const override;
+
+  double LogLikelihood(const double* const* x) const override;
+  using Factor::LogLikelihood;
+  // a_k for each component (length num_components()).
+  void ComponentLogLikelihoods(const double* const* x, double* a) const;
+  int num_components() const { return static_cast<int>(components_.size()); }
+  const Factor& component(int k) const { return *components_[k]; }
+  // Key index (into keys()) of component k's observed variable.
+  int component_slot(int k) const { return slots_[k]; }
+  double weight(int k) const { return weights_[k]; }
+  const std::vector<Key>& observed() const { return observed_; }
+  std::string FgFields() const override;
+
+ private:
+  std::vector<Key> observed_;
+  std::vector<double> weights_raw_, weights_, log_weights_;
+  std::string binary_type_;
+  std::vector<double> z_, sigma_;
+  std::vector<std::unique_ptr<Factor>> components_;
+  std::vector<int> slots_;
+};
+
+// 3.10 BinaryFactorWithNullHypo (V1, V2; weights w1, w2; z; sigma; scale k):
+// the mixture of the binary factor with noise sigma (weight w1) and with
+// noise k sigma (weight w2). May be a tree edge: u0 picks the component
+// (u0 < w1), is rescaled, and that component's rule runs.
+class NullHypothesisFactor : public Factor {
+ public:
+  NullHypothesisFactor(Key key1, Key key2, double w1, double w2, std::string binary_type,
+                       std::vector<double> z, std::vector<double> sigma, double null_scale);
+
+  const char* TypeName() const override { return "BinaryFactorWithNullHypo"; }
+  FactorRole Role() const override { return FactorRole::kNullHypo; }
+  std::vector<Space> KeySpaces() const override { return components_[0]->KeySpaces(); }
+
+  double LogLikelihood(const double* const* x) const override;
+  using Factor::LogLikelihood;
+  bool CanGenerate(int child) const override { return components_[0]->CanGenerate(child); }
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
+  double LogTreeCorrection(int child, const double* const* x) const override;
+  std::string FgFields() const override;
+  const Factor& component(int k) const { return *components_[k]; }
+  double weight(int k) const { return weights_[k]; }
+
+ private:
+  double weights_raw_[2];
+  double weights_[2];
+  std::string binary_type_;
+  std::vector<double> z_, sigma_;
+  double null_scale_;
+  std::unique_ptr<Factor> components_[2];
+};
+
+// 3.11 SE2BearingLikelihoodFactor (X1, X2; b; sigma; min/max range):
+// l = N1(theta2 - theta1 - b; sigma), unwrapped as in the reference (it
+// constrains the relative heading). Its reference sampling rule places the
+// child on a line segment, which has no density in the plane, so it is never
+// used as a tree edge here (CanGenerate is false).
+class SE2BearingFactor : public FactorImpl<SE2BearingFactor> {
+ public:
+  SE2BearingFactor(Key key1, Key key2, double bearing, double sigma, double min_range,
+                   double max_range, int num_range_fields);
+
+  const char* TypeName() const override { return "SE2BearingLikelihoodFactor"; }
+  FactorRole Role() const override { return FactorRole::kBinary; }
+  std::vector<Space> KeySpaces() const override { return {Space::kSE2, Space::kSE2}; }
+
+  template <typename T>
+  T Evaluate(const T* const* x) const {
+    return LogNormal1(x[1][2] - x[0][2] - bearing_, sigma_);
+  }
+  template <typename T>
+  void ResidualT(const T* const* x, T* r) const {
+    r[0] = (x[1][2] - x[0][2] - bearing_) / sigma_;
+  }
+  int ResidualDimension() const override { return 1; }
+  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  double LogNormalizer() const override { return -0.5 * kLogTwoPi - std::log(sigma_); }
+  std::string FgFields() const override;
+
+ private:
+  double bearing_, sigma_, min_range_, max_range_;
+  int num_range_fields_;
+};
+
+}  // namespace nsfg

@@ -1,0 +1,91 @@
+// A validated N-dimensional Gaussian noise model: covariance Sigma, its
+// whitening square root U (upper triangular, U^T U = Sigma^-1, so
+// |U e|^2 = e^T Sigma^-1 e), its symmetric square root S = Sigma^{1/2} (what
+// the authors' hypercube transforms use, REFERENCE.md §1.4) and the
+// normaliser -0.5 log det(2 pi Sigma).
+#pragma once
+
+#include <string>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+
+#include "problems/core.h"
+#include "problems/math.h"
+
+namespace nsfg {
+
+template <int N>
+class GaussianNoise {
+ public:
+  using Matrix = Eigen::Matrix<double, N, N>;
+  using Vector = Eigen::Matrix<double, N, 1>;
+
+  GaussianNoise() = default;
+
+  // Throws InputError("<field> ...") if the matrix is not finite, not
+  // symmetric, or not positive definite.
+  static GaussianNoise FromCovariance(const Matrix& covariance,
+                                      const std::string& field = "covariance") {
+    Check(covariance, field);
+    GaussianNoise noise;
+    noise.covariance_ = covariance;
+    const Matrix information = covariance.inverse();
+    Eigen::LLT<Matrix> llt(0.5 * (information + information.transpose()));
+    noise.sqrt_information_ = llt.matrixU();
+    Eigen::SelfAdjointEigenSolver<Matrix> eig(covariance);
+    noise.sqrt_covariance_ = eig.eigenvectors() *
+                             eig.eigenvalues().cwiseSqrt().asDiagonal() *
+                             eig.eigenvectors().transpose();
+    noise.log_normalizer_ =
+        -0.5 * (N * kLogTwoPi + eig.eigenvalues().array().log().sum());
+    return noise;
+  }
+
+  static GaussianNoise FromInformation(const Matrix& information,
+                                       const std::string& field = "information") {
+    Check(information, field);
+    return FromCovariance(information.inverse(), field);
+  }
+
+  static GaussianNoise Isotropic(double sigma) {
+    return FromCovariance(Matrix::Identity() * sigma * sigma, "sigma");
+  }
+
+  const Matrix& covariance() const { return covariance_; }
+  const Matrix& sqrt_information() const { return sqrt_information_; }
+  const Matrix& sqrt_covariance() const { return sqrt_covariance_; }
+  double log_normalizer() const { return log_normalizer_; }
+
+  // Whitened error U e.
+  template <typename T>
+  Eigen::Matrix<T, N, 1> Whiten(const Eigen::Matrix<T, N, 1>& e) const {
+    return sqrt_information_.template cast<T>() * e;
+  }
+  // log N(e; 0, Sigma).
+  template <typename T>
+  T LogDensity(const Eigen::Matrix<T, N, 1>& e) const {
+    return T(-0.5) * Whiten(e).squaredNorm() + log_normalizer_;
+  }
+  // Sigma^{1/2} z for standard normal z.
+  Vector Color(const Vector& z) const { return sqrt_covariance_ * z; }
+
+ private:
+  static void Check(const Matrix& m, const std::string& field) {
+    if (!m.allFinite()) throw InputError(field + " has a non-finite entry");
+    const double scale = m.cwiseAbs().maxCoeff();
+    if (!((m - m.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * scale))
+      throw InputError(field + " is not symmetric");
+    Eigen::SelfAdjointEigenSolver<Matrix> eig(m);
+    if (!(eig.eigenvalues().minCoeff() > 0.0))
+      throw InputError(field + " is not positive definite");
+  }
+
+  Matrix covariance_ = Matrix::Identity();
+  Matrix sqrt_information_ = Matrix::Identity();
+  Matrix sqrt_covariance_ = Matrix::Identity();
+  double log_normalizer_ = -0.5 * N * kLogTwoPi;
+};
+
+}  // namespace nsfg

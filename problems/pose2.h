@@ -1,0 +1,123 @@
+// SE(2) poses and R^2 points, modelled on manif's SE2 and Sophus' se2.hpp,
+// with the conventions of REFERENCE.md §1.3:
+//   compose  T1 * T2 = (t1 + R(th1) t2, wrap(th1 + th2))
+//   inverse  T^-1    = (-R(th)^T t, wrap(-th))
+//   Exp(v_x, v_y, w) = (V(w) v, wrap(w)),  V(w) = [[sin w, -(1-cos w)],
+//                                                  [1-cos w, sin w]] / w
+//   Log is its inverse for headings in [-pi, pi).
+// Headings are wrapped to [-pi, pi) by every constructor from a heading.
+//
+// The class is templated on the scalar so that Ceres Jets (or any type with
+// sin, cos, floor) can flow through the same code as doubles.
+#pragma once
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "problems/math.h"
+
+namespace nsfg {
+
+template <typename T>
+class Pose2T {
+ public:
+  using Vector2 = Eigen::Matrix<T, 2, 1>;
+  using Vector3 = Eigen::Matrix<T, 3, 1>;
+  using Matrix2 = Eigen::Matrix<T, 2, 2>;
+
+  Pose2T() : t_(T(0), T(0)), theta_(T(0)) {}
+  Pose2T(const T& x, const T& y, const T& theta)
+      : t_(x, y), theta_(WrapAngle(theta)) {}
+  Pose2T(const Vector2& t, const T& theta) : t_(t), theta_(WrapAngle(theta)) {}
+
+  // From a flat (x, y, theta) array (theta is wrapped).
+  static Pose2T FromArray(const T* xyt) { return Pose2T(xyt[0], xyt[1], xyt[2]); }
+
+  const T& x() const { return t_[0]; }
+  const T& y() const { return t_[1]; }
+  const T& theta() const { return theta_; }
+  const Vector2& translation() const { return t_; }
+
+  Matrix2 Rotation() const {
+    using std::cos;
+    using std::sin;
+    const T c = cos(theta_), s = sin(theta_);
+    Matrix2 r;
+    r << c, -s, s, c;
+    return r;
+  }
+
+  Pose2T Compose(const Pose2T& other) const {
+    return Pose2T(t_ + Rotation() * other.t_, theta_ + other.theta_);
+  }
+  Pose2T operator*(const Pose2T& other) const { return Compose(other); }
+
+  Pose2T Inverse() const {
+    return Pose2T(-(Rotation().transpose() * t_), -theta_);
+  }
+
+  // this^-1 * other: `other` expressed in this pose's frame.
+  Pose2T Between(const Pose2T& other) const { return Inverse().Compose(other); }
+
+  // Applies the pose to a point: t + R p.
+  Vector2 Transform(const Vector2& p) const { return t_ + Rotation() * p; }
+
+  // Exponential map se(2) -> SE(2), REFERENCE.md §1.3.
+  static Pose2T Exp(const Vector3& xi) {
+    using std::abs;
+    using std::cos;
+    using std::sin;
+    const T w = xi[2];
+    if (abs(w) < T(1e-10)) return Pose2T(xi[0], xi[1], w);
+    const T s = sin(w), c = cos(w);
+    const T a = s / w, b = (T(1) - c) / w;
+    return Pose2T(a * xi[0] - b * xi[1], b * xi[0] + a * xi[1], w);
+  }
+
+  // Logarithm SE(2) -> se(2) (inverse of Exp for theta in [-pi, pi)).
+  Vector3 Log() const {
+    using std::abs;
+    using std::cos;
+    using std::sin;
+    const T th = theta_;
+    if (abs(th) < T(1e-10)) return Vector3(t_[0], t_[1], th);
+    const T s = sin(th), c = cos(th);
+    const T half = th / T(2);
+    const T k = s / (T(1) - c);  // cot(th/2)
+    return Vector3(half * (k * t_[0] + t_[1]), half * (-t_[0] + k * t_[1]), th);
+  }
+
+  // Right-plus (manif): this * Exp(xi).
+  Pose2T Plus(const Vector3& xi) const { return Compose(Exp(xi)); }
+  // Right-minus: Log(other^-1 * this).
+  Vector3 Minus(const Pose2T& other) const { return other.Between(*this).Log(); }
+
+  void ToArray(T* xyt) const {
+    xyt[0] = t_[0];
+    xyt[1] = t_[1];
+    xyt[2] = theta_;
+  }
+
+ private:
+  Vector2 t_;
+  T theta_;
+};
+
+using Pose2 = Pose2T<double>;
+using Point2 = Eigen::Vector2d;
+
+// log J(theta) of the log map, J(theta) = theta^2 / (4 sin^2(theta/2)) for
+// |theta| >= 1e-5, else 1 (REFERENCE.md §1.3): |det d Log / d(x, y, theta)|.
+// It makes an SE(2) Gaussian in the Lie algebra a density in (x, y, theta).
+template <typename T>
+T LogExpJacobianCorrection(const T& theta) {
+  using std::abs;
+  using std::log;
+  using std::sin;
+  if (abs(theta) < T(1e-5)) return T(0);
+  const T s = sin(theta / T(2));
+  return log(theta * theta / (T(4) * s * s));
+}
+
+}  // namespace nsfg

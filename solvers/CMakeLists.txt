@@ -1,0 +1,15 @@
+# nsfg::solvers — the Solver interface and every solver (nested sampling,
+# NSFG, NS with uniform priors; baselines later). The only Ceres user.
+add_library(nsfg_solvers
+  # --- nested-sampling engine (unit hypercube) ---
+  nested_sampler.cc
+  internal/ellipsoid.cc
+  # --- end nested-sampling engine ---
+)
+add_library(nsfg::solvers ALIAS nsfg_solvers)
+target_include_directories(nsfg_solvers PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(nsfg_solvers
+  PUBLIC nsfg::problems Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE Ceres::ceres)
+target_compile_features(nsfg_solvers PUBLIC cxx_std_20)
+nsfg_warnings(nsfg_solvers)

@@ -1,0 +1,36 @@
+# One test executable per library folder (cf. Ceres' ceres_test()).
+# Tests that need ../shared/data find it through NSFG_SHARED_DATA.
+set(NSFG_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder with the authors' data sets (tests that need it skip without it)")
+
+function(nsfg_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    NSFG_SHARED_DATA="${NSFG_SHARED_DATA}"
+    NSFG_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
+    NSFG_BINARY="$<TARGET_FILE:nsfg>")
+  nsfg_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+nsfg_test(problems_test
+  SOURCES
+    problems/pose2_test.cc
+    problems/factors_test.cc
+    problems/sampling_rule_test.cc
+    problems/fg_io_test.cc
+    problems/malformed_test.cc
+    problems/g2o_io_test.cc
+    problems/steps_test.cc
+    problems/shared_data_test.cc
+    problems/generators_test.cc
+    problems/cli_test.cc
+  LIBS nsfg::problems)
+
+nsfg_test(solvers_test
+  SOURCES
+    solvers/nested_sampler_test.cc
+  LIBS nsfg::solvers)
