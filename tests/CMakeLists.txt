@@ -34,3 +34,6 @@ nsfg_test(solvers_test
   SOURCES
     solvers/nested_sampler_test.cc
   LIBS nsfg::solvers)
+
+# The CLI tests run the nsfg program.
+add_dependencies(problems_test nsfg)

@@ -1,0 +1,131 @@
+// Micro-benchmarks of the model's hot kernels: one factor's log-likelihood
+// per factor type, and the whole-graph log posterior on flat vectors for the
+// graphs of the paper (range-only 14-D, pose graph 30-D, Plaza1 95-D).
+//
+// Whole-graph cases read ../shared/data when present (NSFG_SHARED_DATA env
+// var or the default relative path); absent files skip those cases.
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <benchmark/benchmark.h>
+
+#include "problems/factor_graph.h"
+#include "problems/factors.h"
+#include "problems/fg_io.h"
+#include "problems/random.h"
+
+namespace nsfg {
+namespace {
+
+std::string SharedData() {
+  const char* env = std::getenv("NSFG_SHARED_DATA");
+  return env ? env : "../shared/data";
+}
+
+// Evaluates `factor` at jittered copies of `point` (so branch prediction and
+// caches see realistic inputs).
+void RunFactor(benchmark::State& state, const Factor& factor,
+               const std::vector<std::vector<double>>& point) {
+  Rng rng(1);
+  constexpr int kPoints = 256;
+  std::vector<std::vector<std::vector<double>>> inputs(kPoints, point);
+  for (auto& in : inputs)
+    for (auto& var : in)
+      for (double& c : var) c += 0.1 * rng.Normal();
+  std::vector<std::vector<const double*>> pointers(kPoints);
+  for (int i = 0; i < kPoints; ++i)
+    for (auto& var : inputs[i]) pointers[i].push_back(var.data());
+  int i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(factor.LogLikelihood(pointers[i].data()));
+    i = (i + 1) & (kPoints - 1);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+void BM_SE2Prior(benchmark::State& state) {
+  SE2PriorFactor f("X0", Eigen::Vector3d(80, 40, 1.57), "covariance",
+                   Eigen::Vector3d(0.01, 0.01, 0.0004).asDiagonal().toDenseMatrix());
+  RunFactor(state, f, {{80, 40, 1.57}});
+}
+BENCHMARK(BM_SE2Prior);
+
+void BM_SE2Between(benchmark::State& state) {
+  SE2BetweenFactor f("X0", "X1", Eigen::Vector3d(20, 0, 0),
+                     Eigen::Vector3d(0.04, 0.0016, 0.0004).asDiagonal().toDenseMatrix());
+  RunFactor(state, f, {{80, 40, 1.57}, {80, 60, 1.57}});
+}
+BENCHMARK(BM_SE2Between);
+
+void BM_SE2R2Range(benchmark::State& state) {
+  RangeFactor f(RangeFactor::Kind::kSE2R2, "X0", "L0", 89.4, 2.0);
+  RunFactor(state, f, {{80, 40, 1.57}, {0, 0}});
+}
+BENCHMARK(BM_SE2R2Range);
+
+void BM_DataAssociation4(benchmark::State& state) {
+  DataAssociationFactor f("X1", {"L0", "L1", "L2", "L3"}, {0.25, 0.25, 0.25, 0.25},
+                          "SE2R2RangeGaussianLikelihoodFactor", {32.9}, {0.54});
+  RunFactor(state, f, {{0, 0, 0.3}, {-46.6, 11.0}, {11.0, -7.0}, {22.0, 23.8}, {10.0, 30.0}});
+}
+BENCHMARK(BM_DataAssociation4);
+
+void BM_SensorUnobserved(benchmark::State& state) {
+  SensorRangeFactor f("0", "1", 0.0, 0.02, 0, 0.3);
+  RunFactor(state, f, {{0.57, 0.91}, {0.1, 0.37}});
+}
+BENCHMARK(BM_SensorUnobserved);
+
+// Whole-graph log posterior on a flat vector at jittered ground truth.
+void RunGraph(benchmark::State& state, const std::string& relative) {
+  const std::string path = SharedData() + "/" + relative;
+  if (!std::filesystem::exists(path)) {
+    state.SkipWithError(("missing " + path).c_str());
+    return;
+  }
+  const Problem p = ReadFgFile(path);
+  const Layout layout = p.graph.MakeLayout();
+  const FlatEvaluator eval(p.graph, layout);
+  const Eigen::VectorXd truth = layout.Flatten(p.ground_truth);
+  Rng rng(2);
+  constexpr int kPoints = 64;
+  std::vector<Eigen::VectorXd> xs(kPoints, truth);
+  for (auto& x : xs)
+    for (int i = 0; i < x.size(); ++i) x[i] += 0.05 * rng.Normal();
+  int i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(eval.LogPosterior(xs[i].data()));
+    i = (i + 1) & (kPoints - 1);
+  }
+  state.counters["dim"] = layout.dimension();
+  state.counters["factors"] = eval.num_factors();
+  state.SetItemsProcessed(state.iterations());
+}
+
+void BM_Graph_RangeOnly14(benchmark::State& state) {
+  RunGraph(state, "SingleRobotRangeOnly/seed1/factor_graph.fg");
+}
+BENCHMARK(BM_Graph_RangeOnly14);
+
+void BM_Graph_PoseGraph30(benchmark::State& state) {
+  RunGraph(state,
+           "PoseGraphs/test_0/simEnvironment_grid2x2_rowCorner1_colCorner1_cellScale200_"
+           "rangeProb05_rangeRadius40_falseRangeProb00_outlierProb00_loopClosureProb10_"
+           "loopClosureRadius9999_falseLoopClosureProb00_timestep9.fg");
+}
+BENCHMARK(BM_Graph_PoseGraph30);
+
+void BM_Graph_Plaza1_95(benchmark::State& state) {
+  RunGraph(state, "Plaza1/Plaza1EFG/factor_graph_trim.fg");
+}
+BENCHMARK(BM_Graph_Plaza1_95);
+
+void BM_Graph_Plaza1ADA06_95(benchmark::State& state) {
+  RunGraph(state, "Plaza1/Plaza1ADA0.6EFG/factor_graph_trim.fg");
+}
+BENCHMARK(BM_Graph_Plaza1ADA06_95);
+
+}  // namespace
+}  // namespace nsfg

@@ -1,0 +1,45 @@
+// The `nsfg` command: one program, one verb per task.
+//
+// Exit status: 0 success; 2 bad input (a malformed file, an impossible
+// option), with one line on stderr naming the file, line and field; 1 an
+// internal error (a bug: please report it).
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "bench/cli_generate.h"
+#include "bench/cli_info.h"
+#include "problems/core.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "nsfg: reference posteriors for SLAM factor graphs by nested sampling (NSFG), "
+      "and a harness to benchmark other estimators against them."};
+  app.require_subcommand(0, 1);
+  app.set_version_flag("--version", std::string("nsfg ") + "0.1.0");
+  nsfg::cli::AddInfoCommand(app);
+  nsfg::cli::AddGenerateCommand(app);
+  try {
+    app.parse(argc, argv);
+    if (app.get_subcommands().empty()) {
+      std::cout << app.help();
+      return 0;
+    }
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  } catch (const nsfg::InputError& e) {
+    std::cerr << "nsfg: " << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "nsfg: " << e.what() << "\n";
+    return 2;
+  } catch (const std::out_of_range& e) {
+    std::cerr << "nsfg: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "nsfg: internal error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,194 @@
+#include "solvers/tree_split.h"
+
+#include <deque>
+#include <unordered_set>
+
+#include "problems/math.h"
+
+namespace nsfg {
+
+const char* NsfgTargetName(NsfgTarget target) {
+  return target == NsfgTarget::kExact ? "exact" : "authors";
+}
+
+TreeSplit SplitSpanningTree(const FactorGraph& graph) {
+  const std::string prefix = "cannot build the NSFG spanning tree: ";
+  std::vector<int> unary, null_hypo, mixture, binary;
+  for (int i = 0; i < graph.num_factors(); ++i) {
+    switch (graph.factors()[i]->Role()) {
+      case FactorRole::kUnary: unary.push_back(i); break;
+      case FactorRole::kNullHypo: null_hypo.push_back(i); break;
+      case FactorRole::kMixture: mixture.push_back(i); break;
+      case FactorRole::kBinary: binary.push_back(i); break;
+    }
+  }
+  TreeSplit split;
+  std::unordered_set<Key> sampled;
+  for (int i : unary) {
+    const Factor& f = *graph.factors()[i];
+    if (!sampled.count(f.keys()[0]) && f.CanGenerate(0)) {
+      split.roots.push_back(i);
+      sampled.insert(f.keys()[0]);
+    } else {
+      split.likelihood.push_back(i);
+    }
+  }
+  if (split.roots.empty())
+    throw InputError(prefix + "the graph has no prior factor that can root it" +
+                     (unary.empty() ? "" : " (its unary factors cannot generate a variable)"));
+
+  std::deque<int> queue(binary.begin(), binary.end());
+  bool null_appended = null_hypo.empty();
+  std::size_t stalled = 0;  // consecutive pops without progress
+  while (!queue.empty() || !null_appended) {
+    if (queue.empty()) {
+      queue.assign(null_hypo.begin(), null_hypo.end());
+      null_appended = true;
+      stalled = 0;
+      continue;
+    }
+    if (stalled >= queue.size()) {
+      if (!null_appended) {
+        queue.insert(queue.end(), null_hypo.begin(), null_hypo.end());
+        null_appended = true;
+        stalled = 0;
+        continue;
+      }
+      break;  // a full pass without progress
+    }
+    const int i = queue.front();
+    queue.pop_front();
+    const Factor& f = *graph.factors()[i];
+    const bool s0 = sampled.count(f.keys()[0]) > 0, s1 = sampled.count(f.keys()[1]) > 0;
+    if (s0 && s1) {
+      split.likelihood.push_back(i);
+      stalled = 0;
+    } else if (s0 != s1) {
+      const int child = s0 ? 1 : 0;
+      const int parent = 1 - child;
+      const int child_dim = graph.variable(f.keys()[child]).dimension();
+      const int parent_dim = graph.variable(f.keys()[parent]).dimension();
+      if (parent_dim < child_dim || !f.CanGenerate(child)) {
+        queue.push_back(i);  // deferred: maybe the child is reached otherwise
+        ++stalled;
+      } else {
+        split.edges.push_back({i, child});
+        sampled.insert(f.keys()[child]);
+        stalled = 0;
+      }
+    } else {
+      queue.push_back(i);
+      ++stalled;
+    }
+  }
+  // Factors left in the queue after a stalled pass: their variables cannot
+  // all be generated.
+  std::vector<Key> unreached;
+  for (const Variable& v : graph.variables())
+    if (!sampled.count(v.key)) unreached.push_back(v.key);
+  if (!unreached.empty()) {
+    std::string names;
+    for (std::size_t k = 0; k < unreached.size() && k < 10; ++k)
+      names += (k ? ", " : "") + unreached[k];
+    if (unreached.size() > 10) names += ", ...";
+    const Connectivity c = graph.AnalyzeConnectivity();
+    throw InputError(prefix + std::to_string(unreached.size()) +
+                     " variable(s) cannot be reached from a prior through factors that can "
+                     "generate them (" + names + ")" +
+                     (c.connected ? "" : "; the graph is disconnected (" +
+                                             std::to_string(c.num_components) + " components)"));
+  }
+  split.likelihood.insert(split.likelihood.end(), queue.begin(), queue.end());
+  split.likelihood.insert(split.likelihood.end(), mixture.begin(), mixture.end());
+  return split;
+}
+
+NsfgModel::NsfgModel(const FactorGraph& graph, NsfgTarget target)
+    : graph_(&graph), target_(target), layout_(graph.MakeLayout()), split_(SplitSpanningTree(graph)) {
+  auto make = [&](int factor, int child) {
+    Step s;
+    s.factor = graph.factors()[factor];
+    s.child = child;
+    for (const Key& k : s.factor->keys()) s.offsets.push_back(layout_.OffsetOf(k));
+    return s;
+  };
+  for (int i : split_.roots) tree_.push_back(make(i, 0));
+  for (const TreeEdge& e : split_.edges) tree_.push_back(make(e.factor, e.child));
+  for (int i : split_.likelihood) likelihood_.push_back(make(i, -1));
+}
+
+void NsfgModel::PriorTransform(const double* u, double* x) const {
+  constexpr int kStack = 32;
+  const double* pointers[kStack];
+  for (const Step& s : tree_) {
+    for (std::size_t j = 0; j < s.offsets.size(); ++j) pointers[j] = x + s.offsets[j];
+    const int off = s.offsets[s.child];
+    s.factor->Generate(s.child, u + off, pointers, x + off);
+  }
+}
+
+double NsfgModel::Evaluate(const Step& s, const double* x) const {
+  constexpr int kStack = 32;
+  const double* pointers[kStack];
+  for (std::size_t j = 0; j < s.offsets.size(); ++j) pointers[j] = x + s.offsets[j];
+  return s.factor->LogLikelihood(pointers);
+}
+
+double NsfgModel::LogLikelihood(const double* x) const {
+  double sum = 0.0;
+  for (const Step& s : likelihood_) sum += Evaluate(s, x);
+  if (target_ == NsfgTarget::kExact) {
+    constexpr int kStack = 32;
+    const double* pointers[kStack];
+    for (const Step& s : tree_) {
+      for (std::size_t j = 0; j < s.offsets.size(); ++j) pointers[j] = x + s.offsets[j];
+      sum += s.factor->LogTreeCorrection(s.child, pointers);
+    }
+  }
+  return sum;
+}
+
+double UniformBox::LogVolume(const Layout& layout) const {
+  double log_volume = 0.0;
+  for (const Variable& v : layout.variables()) {
+    if (v.space == Space::kR1) {
+      log_volume += std::log(x_max - x_min);
+      continue;
+    }
+    if (v.space == Space::kBearing2D) {
+      log_volume += std::log(kTwoPi);
+      continue;
+    }
+    log_volume += std::log(x_max - x_min) + std::log(y_max - y_min);
+    if (v.space == Space::kSE2) log_volume += std::log(kTwoPi);
+  }
+  return log_volume;
+}
+
+UniformPriorModel::UniformPriorModel(const FactorGraph& graph, const UniformBox& box)
+    : layout_(graph.MakeLayout()), evaluator_(graph, layout_) {
+  if (!(box.x_max > box.x_min) || !(box.y_max > box.y_min) || !std::isfinite(box.x_min) ||
+      !std::isfinite(box.x_max) || !std::isfinite(box.y_min) || !std::isfinite(box.y_max))
+    throw std::invalid_argument("box: need finite bounds with x_min < x_max and y_min < y_max");
+  for (const Variable& v : layout_.variables()) {
+    const std::vector<std::string> coords = CoordinateNames(v.space);
+    for (const std::string& c : coords) {
+      if (c == "theta") {
+        lo_.push_back(-kPi);
+        width_.push_back(kTwoPi);
+      } else if (c == "y") {
+        lo_.push_back(box.y_min);
+        width_.push_back(box.y_max - box.y_min);
+      } else {
+        lo_.push_back(box.x_min);
+        width_.push_back(box.x_max - box.x_min);
+      }
+    }
+  }
+}
+
+void UniformPriorModel::PriorTransform(const double* u, double* x) const {
+  for (std::size_t i = 0; i < lo_.size(); ++i) x[i] = lo_[i] + width_[i] * u[i];
+}
+
+}  // namespace nsfg

@@ -1,0 +1,114 @@
+// Algorithm 1 of the paper as the authors implemented it (REFERENCE.md §4):
+// split a factor graph into a spanning tree rooted at prior factors (the
+// nested-sampling prior, sampled ancestrally through the factors' sampling
+// rules) and the remaining factors (the likelihood).
+//
+// Order is the authors': priors in graph order become roots (every variable
+// with a prior is a root; further priors on it are likelihood factors);
+// binary factors enter a FIFO queue in graph order and become tree edges as
+// soon as exactly one end is sampled and the rule can generate the other end
+// (never a higher-dimensional variable from a lower-dimensional one:
+// §14.18); null-hypothesis mixtures join the queue once it first empties;
+// data-association mixtures always go to the likelihood.
+//
+// The authors' deferral bug (§14.3) is fixed: a deferred edge is only pushed
+// back, and a full pass without progress ends the loop with a clear error
+// instead of looping forever (a component with no prior, §4.5).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "problems/factor_graph.h"
+
+namespace nsfg {
+
+struct TreeEdge {
+  int factor = -1;  // index into graph.factors()
+  int child = -1;   // key slot of the generated variable
+};
+
+struct TreeSplit {
+  std::vector<int> roots;       // unary factors generating their variable
+  std::vector<TreeEdge> edges;  // in acceptance (topological) order
+  std::vector<int> likelihood;  // factor indices, in summation order (§4.8)
+  int num_tree_factors() const { return static_cast<int>(roots.size() + edges.size()); }
+};
+
+// Throws InputError("cannot build the NSFG spanning tree: <reason>") when the
+// graph has no prior factor, or some variables cannot be reached from one
+// (disconnected, or only through factors that cannot generate them).
+TreeSplit SplitSpanningTree(const FactorGraph& graph);
+
+// What NSFG targets (REFERENCE.md §14.1).
+enum class NsfgTarget {
+  // The exact factor-graph posterior prod_f f: the likelihood carries
+  // log f - log q for every tree factor whose sampling density q differs
+  // from the factor (range rings: log(2 pi rho) ...). The default.
+  kExact,
+  // The authors' target: tree prior density times the likelihood factors,
+  // uncorrected. Reproduces their published evidences.
+  kAuthors,
+};
+const char* NsfgTargetName(NsfgTarget target);  // "exact", "authors"
+
+// The hypercube transform and log-likelihood of NSFG over a fixed layout
+// (the graph's variable order). Both are const and thread-safe.
+class NsfgModel {
+ public:
+  NsfgModel(const FactorGraph& graph, NsfgTarget target);
+
+  int dimension() const { return layout_.dimension(); }
+  const Layout& layout() const { return layout_; }
+  const TreeSplit& split() const { return split_; }
+  NsfgTarget target() const { return target_; }
+
+  // x = T(u): roots, then edges in order (ptform, REFERENCE.md §4.7).
+  void PriorTransform(const double* u, double* x) const;
+  // Sum of the likelihood factors (+ tree corrections for kExact).
+  double LogLikelihood(const double* x) const;
+  // log of the tree prior density pi_tree(x) is not needed by NS; the
+  // complete log target is LogLikelihood + log pi_tree.
+
+ private:
+  struct Step {
+    FactorPtr factor;
+    int child = 0;
+    std::vector<int> offsets;  // per key
+  };
+  double Evaluate(const Step& s, const double* x) const;
+
+  const FactorGraph* graph_;
+  NsfgTarget target_;
+  Layout layout_;
+  TreeSplit split_;
+  std::vector<Step> tree_;        // roots then edges
+  std::vector<Step> likelihood_;
+};
+
+// The uniform-box prior of NS(UnifPr) (REFERENCE.md §5): every x and y
+// coordinate uniform on [lo, hi], every heading on [-pi, pi).
+struct UniformBox {
+  double x_min = -100.0, x_max = 250.0;
+  double y_min = -100.0, y_max = 250.0;
+  // log of the box volume for a layout.
+  double LogVolume(const Layout& layout) const;
+};
+
+class UniformPriorModel {
+ public:
+  UniformPriorModel(const FactorGraph& graph, const UniformBox& box);
+  int dimension() const { return layout_.dimension(); }
+  const Layout& layout() const { return layout_; }
+  void PriorTransform(const double* u, double* x) const;
+  double LogLikelihood(const double* x) const { return evaluator_.LogPosterior(x); }
+
+ private:
+  Layout layout_;
+  FlatEvaluator evaluator_;
+  std::vector<double> lo_, width_;
+};
+
+}  // namespace nsfg

@@ -1,0 +1,114 @@
+// End-to-end checks of the `nsfg` program: exit codes, messages, JSON.
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/common/test_data.h"
+
+namespace nsfg {
+namespace {
+
+struct Run {
+  int status;
+  std::string out;  // stdout and stderr, merged
+};
+
+Run Nsfg(const std::string& args) {
+  const std::string command = std::string(NSFG_BINARY) + " " + args + " 2>&1";
+  Run run{-1, ""};
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return run;
+  std::array<char, 4096> buffer;
+  std::size_t n;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.out.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  run.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return run;
+}
+
+TEST(Cli, NoVerbPrintsTheVerbs) {
+  const Run r = Nsfg("");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.out.find("info"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("generate"), std::string::npos) << r.out;
+}
+
+TEST(Cli, EveryVerbHasHelp) {
+  for (const char* verb : {"info", "generate"}) {
+    const Run r = Nsfg(std::string(verb) + " --help");
+    EXPECT_EQ(r.status, 0) << verb;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << r.out;
+  }
+}
+
+TEST(Cli, MalformedFileExitsTwoWithPathAndLine) {
+  const std::string path = testing::TestData("malformed/nonnumeric_sigma.fg");
+  const Run r = Nsfg("info " + path);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.out, "nsfg: " + path + ":3: expected a number for sigma, got \"abc\"\n");
+}
+
+TEST(Cli, MissingFileAndBadStepExitTwo) {
+  EXPECT_EQ(Nsfg("info /nonexistent.fg").status, 2);
+  EXPECT_EQ(Nsfg("info").status, 2);
+  EXPECT_EQ(Nsfg("frobnicate").status, 2);
+}
+
+TEST(Cli, InfoJsonOnPlaza1Ambiguous) {
+  NSFG_REQUIRE_SHARED_DATA();
+  const Run r =
+      Nsfg("info --json " + testing::SharedData("Plaza1/Plaza1ADA0.6EFG/factor_graph_trim.fg"));
+  ASSERT_EQ(r.status, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["dimension"], 95);
+  EXPECT_EQ(j["num_variables"], 33);
+  EXPECT_EQ(j["num_factors"], 62);
+  EXPECT_EQ(j["num_steps"], 29);
+  EXPECT_EQ(j["factor_counts"]["AmbiguousDataAssociationFactor"], 13);
+  EXPECT_EQ(j["connected"], true);
+  EXPECT_EQ(j["has_prior"], true);
+}
+
+TEST(Cli, InfoOfAStep) {
+  NSFG_REQUIRE_SHARED_DATA();
+  const std::string file = testing::SharedData("SingleRobotRangeOnly/seed1/factor_graph.fg");
+  const Run r = Nsfg("info --json --step 2 " + file);
+  ASSERT_EQ(r.status, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["dimension"], 11);
+  EXPECT_EQ(j["num_factors"], 6);
+  const Run bad = Nsfg("info --step 4 " + file);
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.out.find("--step 4 is out of range: the file has 4 step(s), 0..3"),
+            std::string::npos)
+      << bad.out;
+}
+
+TEST(Cli, InfoReportsDisconnectedGraphsAndMissingPriors) {
+  const std::string dir = ::testing::TempDir() + "/nsfg_cli";
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/disconnected.fg";
+  FILE* f = fopen(path.c_str(), "w");
+  fputs(
+      "Variable Pose SE2 X0 0 0 0\nVariable Pose SE2 X1 20 0 0\nVariable Landmark R2 L0 5 5\n"
+      "Factor SE2RelativeGaussianLikelihoodFactor X0 X1 20 0 0 covariance 1 0 0 0 1 0 0 0 1\n",
+      f);
+  fclose(f);
+  const Run r = Nsfg("info --json " + path);
+  ASSERT_EQ(r.status, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["connected"], false);
+  EXPECT_EQ(j["num_components"], 2);
+  EXPECT_EQ(j["has_prior"], false);
+  EXPECT_EQ(j["unanchored_variables"].size(), 3u);
+  const Run text = Nsfg("info " + path);
+  EXPECT_NE(text.out.find("connected   no (2 components)"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("root prior  no"), std::string::npos) << text.out;
+}
+
+}  // namespace
+}  // namespace nsfg
