@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "problems/core.h"
 #include "problems/factor.h"
 #include "problems/values.h"
 

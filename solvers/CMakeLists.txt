@@ -5,6 +5,7 @@ add_library(nsfg_solvers
   nested_sampler.cc
   internal/ellipsoid.cc
   # --- end nested-sampling engine ---
+  tree_split.cc
 )
 add_library(nsfg::solvers ALIAS nsfg_solvers)
 target_include_directories(nsfg_solvers PUBLIC ${PROJECT_SOURCE_DIR})
