@@ -70,21 +70,22 @@ class Pose2T {
     using std::sin;
     const T w = xi[2];
     if (abs(w) < T(1e-10)) return Pose2T(xi[0], xi[1], w);
-    const T s = sin(w), c = cos(w);
-    const T a = s / w, b = (T(1) - c) / w;
+    // (1 - cos w) / w written as 2 sin^2(w/2) / w: no cancellation.
+    const T sh = sin(w / T(2));
+    const T a = sin(w) / w, b = T(2) * sh * sh / w;
     return Pose2T(a * xi[0] - b * xi[1], b * xi[0] + a * xi[1], w);
   }
 
   // Logarithm SE(2) -> se(2) (inverse of Exp for theta in [-pi, pi)).
   Vector3 Log() const {
     using std::abs;
-    using std::cos;
-    using std::sin;
+    using std::tan;
     const T th = theta_;
     if (abs(th) < T(1e-10)) return Vector3(t_[0], t_[1], th);
-    const T s = sin(th), c = cos(th);
+    // sin/(1 - cos) = cot(th/2), evaluated without cancellation (1 - cos th
+    // is 0 in double precision for |th| < 1e-8).
     const T half = th / T(2);
-    const T k = s / (T(1) - c);  // cot(th/2)
+    const T k = T(1) / tan(half);
     return Vector3(half * (k * t_[0] + t_[1]), half * (-t_[0] + k * t_[1]), th);
   }
 

@@ -33,6 +33,7 @@ nsfg_test(problems_test
 nsfg_test(solvers_test
   SOURCES
     solvers/nested_sampler_test.cc
+    solvers/tree_split_test.cc
   LIBS nsfg::solvers)
 
 # The CLI tests run the nsfg program.

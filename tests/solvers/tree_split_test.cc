@@ -1,0 +1,195 @@
+// The spanning-tree split (REFERENCE.md §4, §6.3) and the NSFG model's
+// evidence against independent Monte Carlo (REFERENCE.md §12.3).
+#include "solvers/tree_split.h"
+
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "problems/fg_io.h"
+#include "problems/random.h"
+#include "problems/steps.h"
+#include "tests/common/test_data.h"
+
+namespace nsfg {
+namespace {
+
+Problem Read(const std::string& text) {
+  std::istringstream in(text);
+  return ReadFg(in, "<memory>");
+}
+
+FactorGraph FinalStep(const std::string& relative) {
+  const Problem p = ReadFgFile(testing::SharedData(relative));
+  const StepPlan plan = PlanSteps(p.graph);
+  return StepGraph(p.graph, plan, plan.num_steps() - 1);
+}
+
+int FirstStepWithLikelihood(const std::string& relative) {
+  const Problem p = ReadFgFile(testing::SharedData(relative));
+  const StepPlan plan = PlanSteps(p.graph);
+  for (int k = 0; k < plan.num_steps(); ++k)
+    if (!SplitSpanningTree(StepGraph(p.graph, plan, k)).likelihood.empty()) return k;
+  return -1;
+}
+
+const char* kPoseGraph0 =
+    "PoseGraphs/test_0/simEnvironment_grid2x2_rowCorner1_colCorner1_cellScale200_rangeProb05_"
+    "rangeRadius40_falseRangeProb00_outlierProb00_loopClosureProb10_loopClosureRadius9999_"
+    "falseLoopClosureProb00_timestep9.fg";
+
+TEST(TreeSplit, SetSizesOfTheSharedDataMatchTheReference) {
+  NSFG_REQUIRE_SHARED_DATA();
+  struct Case {
+    std::string file;
+    std::size_t roots, edges, likelihood;
+    int first_ns_step;
+  };
+  const std::vector<Case> cases = {
+      {"SingleRobotRangeOnly/seed1/factor_graph.fg", 1, 4, 3, 1},
+      {"Plaza1/Plaza1EFG/factor_graph_trim.fg", 1, 32, 29, 1},
+      {"Plaza1/Plaza1ADA0.6EFG/factor_graph_trim.fg", 1, 32, 29, 1},
+      {kPoseGraph0, 1, 9, 8, 2},
+      {"RangeOnlyMultimodalDataAssociation/factor_graph.fg", 1, 9, 7, 1},
+  };
+  for (const Case& c : cases) {
+    const TreeSplit s = SplitSpanningTree(FinalStep(c.file));
+    EXPECT_EQ(s.roots.size(), c.roots) << c.file;
+    EXPECT_EQ(s.edges.size(), c.edges) << c.file;
+    EXPECT_EQ(s.likelihood.size(), c.likelihood) << c.file;
+    EXPECT_EQ(FirstStepWithLikelihood(c.file), c.first_ns_step) << c.file;
+  }
+}
+
+TEST(TreeSplit, MultiRobotEdgesFollowTheQueueOrder) {
+  // REFERENCE.md §6.4: tree edges A0->B0, A0->C0, A0->A1, A1->B1, A1->C1.
+  const Problem p = Read(R"(Variable Pose SE2 A0 0 0 0
+Variable Pose SE2 A1 20 0 0
+Variable Pose SE2 B0 40 0 0
+Variable Pose SE2 B1 40 20 1.5707963267948966
+Variable Pose SE2 C0 0 40 0
+Variable Pose SE2 C1 20 40 0
+Factor UnarySE2ApproximateGaussianPriorFactor A0 0 0 0 covariance 1 0 0 0 1 0 0 0 0.0025
+Factor SE2RelativeGaussianLikelihoodFactor A0 A1 20 0 0 covariance 1 0 0 0 1 0 0 0 0.04
+Factor SE2RelativeGaussianLikelihoodFactor B0 B1 0 20 1.5707963267948966 covariance 1 0 0 0 1 0 0 0 0.04
+Factor SE2RelativeGaussianLikelihoodFactor C0 C1 20 0 0 covariance 1 0 0 0 1 0 0 0 0.04
+Factor SE2SE2RangeGaussianLikelihoodFactor A0 B0 40 2
+Factor SE2SE2RangeGaussianLikelihoodFactor A0 C0 40 2
+Factor SE2SE2RangeGaussianLikelihoodFactor B0 C0 56.568542494923804 2
+Factor SE2SE2RangeGaussianLikelihoodFactor A1 B1 28.284271247461902 2
+Factor SE2SE2RangeGaussianLikelihoodFactor A1 C1 40 2
+Factor SE2SE2RangeGaussianLikelihoodFactor B1 C1 31.622776601683793 2
+)");
+  const StepPlan plan = PlanSteps(p.graph);
+  const FactorGraph g = StepGraph(p.graph, plan, 1);
+  const TreeSplit s = SplitSpanningTree(g);
+  std::vector<std::string> edges, likelihood;
+  for (const TreeEdge& e : s.edges) {
+    const Factor& f = *g.factors()[e.factor];
+    edges.push_back(f.keys()[1 - e.child] + "->" + f.keys()[e.child]);
+  }
+  for (int i : s.likelihood) likelihood.push_back(g.factors()[i]->keys()[0] + g.factors()[i]->keys()[1]);
+  EXPECT_EQ(edges, (std::vector<std::string>{"A0->B0", "A0->C0", "A0->A1", "A1->B1", "A1->C1"}));
+  EXPECT_EQ(likelihood, (std::vector<std::string>{"B0C0", "B0B1", "B1C1", "C0C1"}));
+}
+
+TEST(TreeSplit, RefusesGraphsWithoutARootOrWithUnreachableParts) {
+  const Problem no_prior = Read(
+      "Variable Pose SE2 X0 0 0 0\nVariable Pose SE2 X1 20 0 0\n"
+      "Factor SE2RelativeGaussianLikelihoodFactor X0 X1 20 0 0 covariance 1 0 0 0 1 0 0 0 1\n");
+  try {
+    SplitSpanningTree(no_prior.graph);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "cannot build the NSFG spanning tree: the graph has no prior factor that can root it");
+  }
+  const Problem disconnected = Read(
+      "Variable Pose SE2 X0 0 0 0\nVariable Pose SE2 X1 20 0 0\nVariable Landmark R2 L0 1 1\n"
+      "Factor UnarySE2ApproximateGaussianPriorFactor X0 0 0 0 covariance 1 0 0 0 1 0 0 0 1\n"
+      "Factor SE2RelativeGaussianLikelihoodFactor X0 X1 20 0 0 covariance 1 0 0 0 1 0 0 0 1\n");
+  try {
+    SplitSpanningTree(disconnected.graph);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "cannot build the NSFG spanning tree: 1 variable(s) cannot be reached from a prior "
+              "through factors that can generate them (L0); the graph is disconnected (2 "
+              "components)");
+  }
+  // A pose reachable only from a landmark (no pose from a landmark, §14.18).
+  const Problem landmark_first = Read(
+      "Variable Landmark R2 L0 0 0\nVariable Pose SE2 X0 5 0 0\n"
+      "Factor UnaryR2GaussianPriorFactor L0 0 0 covariance 1 0 0 1\n"
+      "Factor SE2R2RangeGaussianLikelihoodFactor X0 L0 5 1\n");
+  EXPECT_THROW(SplitSpanningTree(landmark_first.graph), InputError);
+}
+
+TEST(TreeSplit, ExtraPriorsAndDeferredEdgesGoToTheLikelihood) {
+  // X1 is reachable from X0 only; the range X1-L0 arrives before L0 is
+  // sampled from X0, so it is deferred and later becomes an edge.
+  const Problem p = Read(
+      "Variable Pose SE2 X0 0 0 0\nVariable Pose SE2 X1 20 0 0\nVariable Landmark R2 L0 10 10\n"
+      "Factor UnarySE2ApproximateGaussianPriorFactor X0 0 0 0 covariance 1 0 0 0 1 0 0 0 1\n"
+      "Factor UnarySE2ApproximateGaussianPriorFactor X0 0 0 0 covariance 2 0 0 0 2 0 0 0 2\n"
+      "Factor SE2R2RangeGaussianLikelihoodFactor X1 L0 14.1 1\n"
+      "Factor SE2RelativeGaussianLikelihoodFactor X0 X1 20 0 0 covariance 1 0 0 0 1 0 0 0 1\n");
+  const TreeSplit s = SplitSpanningTree(p.graph);
+  EXPECT_EQ(s.roots, (std::vector<int>{0}));
+  ASSERT_EQ(s.edges.size(), 2u);
+  EXPECT_EQ(s.edges[0].factor, 3);  // X0 -> X1 first
+  EXPECT_EQ(s.edges[1].factor, 2);  // then the deferred X1 -> L0
+  EXPECT_EQ(s.likelihood, (std::vector<int>{1}));
+}
+
+// Independent Monte Carlo through the NSFG prior transform reproduces the
+// evidences of REFERENCE.md §12.3 for both targets.
+TEST(NsfgModel, MonteCarloEvidenceOfSeed1Step1) {
+  NSFG_REQUIRE_SHARED_DATA();
+  const Problem p = ReadFgFile(testing::SharedData("SingleRobotRangeOnly/seed1/factor_graph.fg"));
+  const FactorGraph g = StepGraph(p.graph, PlanSteps(p.graph), 1);
+  for (const auto& [target, expected] :
+       {std::pair{NsfgTarget::kAuthors, -3.876}, std::pair{NsfgTarget::kExact, 2.45}}) {
+    const NsfgModel model(g, target);
+    Rng rng(11);
+    const int n = 400000;
+    std::vector<double> u(model.dimension()), x(model.dimension()), logl(n);
+    for (int i = 0; i < n; ++i) {
+      for (double& v : u) v = rng.UniformOpen();
+      model.PriorTransform(u.data(), x.data());
+      logl[i] = model.LogLikelihood(x.data());
+    }
+    const double log_z = LogSumExp(logl) - std::log(n);
+    // Relative MC error of the mean of exp(logl): std/mean/sqrt(n).
+    double m = 0, m2 = 0;
+    for (double l : logl) {
+      const double w = std::exp(l - log_z);
+      m += w / n;
+      m2 += w * w / n;
+    }
+    const double se = std::sqrt((m2 - m * m) / n) / m;
+    EXPECT_NEAR(log_z, expected, 4 * se + 0.006) << NsfgTargetName(target);
+  }
+}
+
+TEST(UniformPriorModel, BoxVolumeAndTransform) {
+  const Problem p = Read(
+      "Variable Pose SE2 X0 0 0 0\nVariable Landmark R2 L0 1 1\n"
+      "Factor UnarySE2ApproximateGaussianPriorFactor X0 0 0 0 covariance 1 0 0 0 1 0 0 0 1\n"
+      "Factor SE2R2RangeGaussianLikelihoodFactor X0 L0 1.4 1\n");
+  const UniformBox box;
+  const UniformPriorModel m(p.graph, box);
+  EXPECT_NEAR(box.LogVolume(m.layout()), 4 * std::log(350.0) + std::log(kTwoPi), 1e-12);
+  const double u[5] = {0, 1, 0.5, 0.25, 0.75};
+  double x[5];
+  m.PriorTransform(u, x);
+  EXPECT_DOUBLE_EQ(x[0], -100);
+  EXPECT_DOUBLE_EQ(x[1], 250);
+  EXPECT_DOUBLE_EQ(x[2], 0);
+  EXPECT_DOUBLE_EQ(x[3], -12.5);
+  EXPECT_DOUBLE_EQ(x[4], 162.5);
+  EXPECT_THROW(UniformPriorModel(p.graph, UniformBox{1, 0, 0, 1}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace nsfg
