@@ -9,6 +9,7 @@
 
 #include "bench/cli_generate.h"
 #include "bench/cli_info.h"
+#include "bench/cli_solve.h"
 #include "problems/core.h"
 
 int main(int argc, char** argv) {
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("nsfg ") + "0.1.0");
   nsfg::cli::AddInfoCommand(app);
   nsfg::cli::AddGenerateCommand(app);
+  nsfg::cli::AddSolveCommand(app);
   try {
     app.parse(argc, argv);
     if (app.get_subcommands().empty()) {

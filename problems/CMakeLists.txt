@@ -3,6 +3,7 @@ add_library(nsfg_problems
   math.cc
   pose2.cc
   values.cc
+  sample_set.cc
   factors.cc
   factor_graph.cc
   steps.cc

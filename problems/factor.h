@@ -80,6 +80,8 @@ class Factor {
   virtual double LogTreeCorrection(int /*child*/, const double* const* /*x*/) const {
     return 0.0;
   }
+  // Whether LogTreeCorrection can be non-zero (false for Gaussian rules).
+  virtual bool HasTreeCorrection() const { return false; }
 
   // The fields after "Factor <TypeName>" on an .fg line, with numbers in
   // shortest round-trip form so that write -> read is lossless.

@@ -178,6 +178,7 @@ class RangeFactor : public FactorImpl<RangeFactor> {
   bool CanGenerate(int child) const override;
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
+  bool HasTreeCorrection() const override { return true; }
   std::string FgFields() const override;
 
   Kind kind() const { return kind_; }
@@ -301,6 +302,7 @@ class R2RangePriorFactor : public FactorImpl<R2RangePriorFactor> {
   bool CanGenerate(int child) const override { return child == 0; }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
+  bool HasTreeCorrection() const override { return true; }
   std::string FgFields() const override;
 
  private:
@@ -357,6 +359,7 @@ class SensorRangeFactor : public FactorImpl<SensorRangeFactor> {
   bool CanGenerate(int child) const override;
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
+  bool HasTreeCorrection() const override { return true; }
   std::string FgFields() const override;
 
   bool observed() const { return observed_; }
@@ -432,6 +435,7 @@ class NullHypothesisFactor : public Factor {
   bool CanGenerate(int child) const override { return components_[0]->CanGenerate(child); }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
+  bool HasTreeCorrection() const override { return components_[0]->HasTreeCorrection(); }
   std::string FgFields() const override;
   const Factor& component(int k) const { return *components_[k]; }
   double weight(int k) const { return weights_[k]; }

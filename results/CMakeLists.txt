@@ -1,4 +1,11 @@
-# nsfg::results — record schema, JSON I/O, tables. Needs only nlohmann-json.
-add_library(nsfg_results INTERFACE)
+# nsfg::results — record schema, context block, .npy/.csv output, tables.
+add_library(nsfg_results
+  context.cc
+  npy.cc
+)
 add_library(nsfg::results ALIAS nsfg_results)
-target_link_libraries(nsfg_results INTERFACE nlohmann_json::nlohmann_json)
+target_include_directories(nsfg_results PUBLIC ${PROJECT_SOURCE_DIR}
+                                               ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(nsfg_results PUBLIC nsfg::problems nlohmann_json::nlohmann_json)
+target_compile_features(nsfg_results PUBLIC cxx_std_20)
+nsfg_warnings(nsfg_results)

@@ -4,8 +4,12 @@ add_library(nsfg_solvers
   # --- nested-sampling engine (unit hypercube) ---
   nested_sampler.cc
   internal/ellipsoid.cc
+  internal/lrps.cc
+  internal/worker_pool.cc
+  internal/ziggurat.cc
   # --- end nested-sampling engine ---
   tree_split.cc
+  solver.cc
 )
 add_library(nsfg::solvers ALIAS nsfg_solvers)
 target_include_directories(nsfg_solvers PUBLIC ${PROJECT_SOURCE_DIR})

@@ -148,6 +148,14 @@ double NsfgModel::LogLikelihood(const double* x) const {
   return sum;
 }
 
+bool NsfgModel::HasLikelihood() const {
+  if (!likelihood_.empty()) return true;
+  if (target_ == NsfgTarget::kAuthors) return false;
+  for (const Step& s : tree_)
+    if (s.factor->HasTreeCorrection()) return true;
+  return false;
+}
+
 double UniformBox::LogVolume(const Layout& layout) const {
   double log_volume = 0.0;
   for (const Variable& v : layout.variables()) {

@@ -69,8 +69,11 @@ class NsfgModel {
   void PriorTransform(const double* u, double* x) const;
   // Sum of the likelihood factors (+ tree corrections for kExact).
   double LogLikelihood(const double* x) const;
-  // log of the tree prior density pi_tree(x) is not needed by NS; the
-  // complete log target is LogLikelihood + log pi_tree.
+  // False when the likelihood is identically zero (no likelihood factors and,
+  // for the exact target, no tree factor with a density correction): then
+  // the tree prior is the posterior and is sampled directly (REFERENCE.md
+  // §4.9), with log Z = 0.
+  bool HasLikelihood() const;
 
  private:
   struct Step {

@@ -34,6 +34,7 @@ nsfg_test(solvers_test
   SOURCES
     solvers/nested_sampler_test.cc
     solvers/tree_split_test.cc
+    solvers/nsfg_test.cc
   LIBS nsfg::solvers)
 
 # The CLI tests run the nsfg program.

@@ -1,0 +1,140 @@
+// `nsfg solve`: one solver on one problem (optionally one time step).
+#include "bench/cli_solve.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "bench/cli_common.h"
+#include "bench/solve_output.h"
+#include "problems/steps.h"
+#include "solvers/solver.h"
+
+namespace nsfg::cli {
+namespace {
+
+struct SolveCli {
+  std::string path;
+  std::string out;
+  int step = -1;
+  std::string sampler = "rwalk";
+  std::string target = "exact";
+  std::string association = "mixture";
+  std::vector<double> box;
+  bool quiet = false;
+  SolverOptions options;
+};
+
+int RunSolve(SolveCli& cli) {
+  SolverOptions& o = cli.options;
+  if (cli.sampler == "rwalk") o.nested.method = LrpsMethod::kRwalk;
+  else if (cli.sampler == "slice") o.nested.method = LrpsMethod::kSlice;
+  else throw std::invalid_argument("--sampler: expected rwalk or slice, got \"" + cli.sampler + "\"");
+  if (cli.target == "exact") o.target = NsfgTarget::kExact;
+  else if (cli.target == "authors") o.target = NsfgTarget::kAuthors;
+  else throw std::invalid_argument("--target: expected exact or authors, got \"" + cli.target + "\"");
+  if (cli.association == "mixture") o.association = AssociationMode::kMixture;
+  else if (cli.association == "evidence") o.association = AssociationMode::kEvidence;
+  else
+    throw std::invalid_argument("--association: expected mixture or evidence, got \"" +
+                                cli.association + "\"");
+  if (!cli.box.empty()) {
+    if (cli.box.size() != 4) throw std::invalid_argument("--box: expected xmin,xmax,ymin,ymax");
+    o.box = UniformBox{cli.box[0], cli.box[1], cli.box[2], cli.box[3]};
+  }
+  o.Validate();  // before any work
+
+  const Problem problem = LoadProblem(cli.path);
+  const StepPlan plan = PlanSteps(problem.graph);
+  FactorGraph graph = problem.graph;
+  if (cli.step >= 0) {
+    if (cli.step >= plan.num_steps())
+      throw InputError(cli.path + ": --step " + std::to_string(cli.step) +
+                       " is out of range: the file has " + std::to_string(plan.num_steps()) +
+                       " step(s), 0.." + std::to_string(plan.num_steps() - 1));
+    graph = StepGraph(problem.graph, plan, cli.step);
+  }
+
+  const bool tty = isatty(fileno(stderr));
+  if (!cli.quiet) {
+    o.nested.progress = [tty](const NestedSamplerProgress& p) {
+      std::fprintf(stderr, "%siter %lld  calls %lld  log Z %.4f  dlogz %.4g  eff %.1f%%  ell %d%s",
+                   tty ? "\r" : "", static_cast<long long>(p.iteration),
+                   static_cast<long long>(p.num_calls), p.log_evidence, p.delta_log_evidence,
+                   100.0 * p.efficiency, p.num_ellipsoids, tty ? "   " : "\n");
+      std::fflush(stderr);
+    };
+  }
+  const SolverResult result = Solve(graph, o);
+  if (!cli.quiet && tty) std::fprintf(stderr, "\n");
+
+  nlohmann::json problem_json = {
+      {"file", cli.path},
+      {"step", cli.step >= 0 ? nlohmann::json(cli.step) : nlohmann::json(nullptr)},
+      {"num_steps", plan.num_steps()},
+      {"dimension", graph.dimension()},
+      {"num_variables", graph.num_variables()},
+      {"num_factors", graph.num_factors()},
+  };
+  if (problem.metadata.contains("generator")) problem_json["generator"] = problem.metadata;
+  WriteSolveOutput(cli.out, result, problem_json, o.ToJson());
+  if (!cli.quiet) std::cerr << result.BriefReport() << "\n";
+  std::cout << "wrote " << cli.out << "/result.json (" << ToString(result.status) << ")\n";
+  return result.status == SolverStatus::kFailed ? 3 : 0;
+}
+
+}  // namespace
+
+void AddSolveCommand(CLI::App& app) {
+  auto cli = std::make_shared<SolveCli>();
+  CLI::App* solve = app.add_subcommand(
+      "solve", "Solve a factor graph (or one time step) and write result.json and samples");
+  solve->add_option("file", cli->path, "Factor-graph file (.fg, .g2o or TORO .graph)")->required();
+  solve->add_option("--out", cli->out, "Output directory")->required();
+  solve->add_option("--solver", cli->options.solver, "nsfg or ns-uniform")
+      ->capture_default_str();
+  solve->add_option("--step", cli->step, "Solve time step K (0-based) instead of the whole graph")
+      ->check(CLI::NonNegativeNumber);
+  solve->add_option("--seed", cli->options.seed, "Master seed")->capture_default_str();
+  solve->add_option("--threads", cli->options.threads, "Worker threads (results do not depend on it)")
+      ->capture_default_str();
+  solve->add_option("--nlive", cli->options.nested.nlive, "Live points")->capture_default_str();
+  solve->add_option("--dlogz", cli->options.nested.dlogz, "Stopping criterion on remaining log Z")
+      ->capture_default_str();
+  solve->add_option("--sampler", cli->sampler, "LRPS: rwalk or slice")->capture_default_str();
+  solve->add_option("--walks", cli->options.nested.walks, "rwalk: evaluations per new point")
+      ->capture_default_str();
+  solve->add_option("--slices", cli->options.nested.slices,
+                    "slice: slice moves per new point (0 = max(5, dim + 3))")
+      ->capture_default_str();
+  solve->add_option("--queue-size", cli->options.nested.queue_size,
+                    "Proposals per batch (results depend on it, not on --threads)")
+      ->capture_default_str();
+  solve->add_option("--max-iterations", cli->options.nested.max_iterations,
+                    "Iteration budget (0 = 100 nlive)")
+      ->capture_default_str();
+  solve->add_option("--max-calls", cli->options.nested.max_calls,
+                    "Likelihood-call budget (0 = 10000 nlive)")
+      ->capture_default_str();
+  solve->add_option("--target", cli->target,
+                    "NSFG target: exact (the factor-graph posterior) or authors (uncorrected)")
+      ->capture_default_str();
+  solve->add_option("--association", cli->association,
+                    "Data association: mixture (sum-mixture in the likelihood) or evidence "
+                    "(one run per hypothesis combination, weighted by evidence)")
+      ->capture_default_str();
+  solve->add_option("--max-combinations", cli->options.max_association_combinations,
+                    "Evidence route: refuse above this many combinations")
+      ->capture_default_str();
+  solve->add_option("--box", cli->box, "ns-uniform box xmin,xmax,ymin,ymax (default -100,250,-100,250)")
+      ->delimiter(',');
+  solve->add_flag("--quiet", cli->quiet, "No progress output on stderr");
+  solve->callback([cli]() {
+    const int code = RunSolve(*cli);
+    if (code != 0) throw CLI::RuntimeError(code);
+  });
+}
+
+}  // namespace nsfg::cli

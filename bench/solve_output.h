@@ -1,0 +1,28 @@
+// Writes a solve's output directory:
+//   result.json   context block, problem, options, statistics, diagnostics
+//   samples.csv   equal-weight samples, header "X0.x X0.y X0.theta L0.x ..."
+//   samples.npy   the same matrix (float64, rows = samples)
+//   weighted.npy  weighted points (nested sampling only): the coordinates
+//                 followed by log_weight, log_likelihood, log_volume columns
+// Every file is written to a temporary name and renamed into place, and
+// result.json last, so an interrupted write never replaces a good result.
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "solvers/solver.h"
+
+namespace nsfg::cli {
+
+// The statistics block of a result (the keys every consumer reads).
+nlohmann::json ResultStatistics(const SolverResult& result);
+
+void WriteSolveOutput(const std::string& dir, const SolverResult& result,
+                      const nlohmann::json& problem, const nlohmann::json& options);
+
+// Equal-weight samples as CSV with a header line of column names.
+std::string SamplesCsv(const SampleSet& samples);
+
+}  // namespace nsfg::cli

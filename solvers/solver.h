@@ -1,0 +1,122 @@
+// One interface for every solver (Ceres' Solver::Options / Summary style):
+//
+//   SolverResult Solve(const FactorGraph& graph, const SolverOptions& options);
+//
+// `SolverOptions` has in-class defaults and `Validate()`, which throws
+// std::invalid_argument naming the field before any work is done. Solvers
+// never see ground truth. A graph a solver cannot work on (no root prior,
+// disconnected) throws InputError with the reason; algorithmic failure (a
+// budget spent, a stuck sampler) is reported in `status` and `message`.
+//
+// Solvers:
+//  * "nsfg" — nested sampling for factor graphs (paper Algorithm 1): the
+//    spanning tree of solvers/tree_split.h as the prior, the remaining
+//    factors as the likelihood. Target `exact` (default, prod_f f) or
+//    `authors` (REFERENCE.md §14.1).
+//  * "ns-uniform" — NS(UnifPr): every factor in the likelihood, a uniform box
+//    prior over every coordinate (REFERENCE.md §5).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "problems/factor_graph.h"
+#include "problems/sample_set.h"
+#include "solvers/nested_sampler.h"
+#include "solvers/tree_split.h"
+
+namespace nsfg {
+
+// How NSFG treats data-association (sum-mixture) factors.
+enum class AssociationMode {
+  // The mixture factor stays in the likelihood (exact log-sum-exp); the
+  // hypothesis weights are estimated from the posterior samples.
+  kMixture,
+  // The paper's evidence route (its Eq. 7): one NSFG run per combination of
+  // hypotheses (each mixture replaced by one component), each weighted by
+  // its evidence times the prior weight of the combination; the pooled
+  // samples are resampled with these weights.
+  kEvidence,
+};
+
+struct SolverOptions {
+  // "nsfg" or "ns-uniform".
+  std::string solver = "nsfg";
+  // Master seed: every random choice of the solve flows from it.
+  std::uint64_t seed = 0;
+  // Worker threads. Results are identical for the same seed whatever the
+  // thread count (nested sampling's queue, see nested_sampler.h).
+  int threads = 1;
+
+  // Nested-sampling settings (the authors': nlive 1000, dlogz 0.01, rwalk).
+  // Its seed and threads are overridden by the fields above.
+  NestedSamplerOptions nested;
+
+  // NSFG target (REFERENCE.md §14.1).
+  NsfgTarget target = NsfgTarget::kExact;
+  // Number of i.i.d. samples drawn when the tree prior is the posterior
+  // (no likelihood factors; REFERENCE.md §4.9). 0 means nested.nlive.
+  int direct_samples = 0;
+
+  // NS(UnifPr) box (REFERENCE.md §5; the range-only default [-100, 250]^2).
+  UniformBox box;
+
+  // Data association (NSFG only).
+  AssociationMode association = AssociationMode::kMixture;
+  // kEvidence refuses graphs with more hypothesis combinations than this.
+  int max_association_combinations = 256;
+
+  // Throws std::invalid_argument naming the first invalid field.
+  void Validate() const;
+  // All options, for the result's record.
+  nlohmann::json ToJson() const;
+};
+
+enum class SolverStatus { kConverged, kMaxIterations, kMaxCalls, kFailed };
+const char* ToString(SolverStatus status);
+
+struct SolverResult {
+  std::string solver;
+  SolverStatus status = SolverStatus::kFailed;
+  std::string message;
+  std::uint64_t seed = 0;
+
+  // Equal-weight posterior samples (rows in random order).
+  SampleSet samples;
+  // Weighted points (nested sampling's dead + final live points) with
+  // normalised log-weights; empty for direct sampling.
+  SampleSet weighted;
+  std::vector<double> weighted_log_likelihood;
+  std::vector<double> weighted_log_volume;
+
+  bool has_evidence = false;
+  double log_evidence = kNegInf;
+  double log_evidence_error = 0.0;            // sqrt(H / nlive)
+  double log_evidence_error_simulated = 0.0;  // shrinkage simulation
+  double information = 0.0;
+
+  std::int64_t num_iterations = 0;
+  std::int64_t num_calls = 0;
+  double efficiency = 0.0;
+  double wall_seconds = 0.0;        // the solve itself (no file I/O)
+  double likelihood_seconds = 0.0;  // inside factor evaluation, summed over threads
+
+  // Solver-specific facts: the target, the tree split, hypothesis weights...
+  nlohmann::json diagnostics = nlohmann::json::object();
+
+  std::string BriefReport() const;
+};
+
+SolverResult Solve(const FactorGraph& graph, const SolverOptions& options);
+
+// For every data-association factor of `graph`, the posterior weight of
+// each hypothesis: the mean over `points` (weighted) of the responsibilities
+// w_k f_k / sum_j w_j f_j. Returns a JSON array of
+// {"factor": index, "observer": key, "observed": [keys], "prior": [w],
+//  "posterior": [W]}.
+nlohmann::json AssociationWeights(const FactorGraph& graph, const SampleSet& points);
+
+}  // namespace nsfg
