@@ -14,7 +14,10 @@
 #include "problems/factor_graph.h"
 #include "problems/factors.h"
 #include "problems/fg_io.h"
+#include "problems/generators.h"
+#include "problems/steps.h"
 #include "problems/random.h"
+#include "solvers/tree_split.h"
 
 namespace nsfg {
 namespace {
@@ -78,14 +81,32 @@ void BM_SensorUnobserved(benchmark::State& state) {
 }
 BENCHMARK(BM_SensorUnobserved);
 
-// Whole-graph log posterior on a flat vector at jittered ground truth.
-void RunGraph(benchmark::State& state, const std::string& relative) {
+// The paper's graphs: the shared data files when present, else generated
+// problems of the same shape (range-only 14-D, pose graph 30-D).
+Problem LoadGraph(const std::string& relative, int fallback) {
   const std::string path = SharedData() + "/" + relative;
-  if (!std::filesystem::exists(path)) {
-    state.SkipWithError(("missing " + path).c_str());
+  if (std::filesystem::exists(path)) return ReadFgFile(path);
+  if (fallback == 0) return GenerateRangeOnly(RangeOnlyOptions(), 1);
+  if (fallback == 1) return GeneratePoseGraph(PoseGraphOptions(), 1);
+  return Problem();
+}
+
+const char* kRangeOnly = "SingleRobotRangeOnly/seed1/factor_graph.fg";
+const char* kPoseGraph =
+    "PoseGraphs/test_0/simEnvironment_grid2x2_rowCorner1_colCorner1_cellScale200_"
+    "rangeProb05_rangeRadius40_falseRangeProb00_outlierProb00_loopClosureProb10_"
+    "loopClosureRadius9999_falseLoopClosureProb00_timestep9.fg";
+const char* kPlaza1 = "Plaza1/Plaza1EFG/factor_graph_trim.fg";
+const char* kPlaza1Ada = "Plaza1/Plaza1ADA0.6EFG/factor_graph_trim.fg";
+
+// Whole-graph log posterior (all factors) on a flat vector at jittered
+// ground truth.
+void RunGraph(benchmark::State& state, const std::string& relative, int fallback) {
+  const Problem p = LoadGraph(relative, fallback);
+  if (p.graph.num_variables() == 0) {
+    state.SkipWithError(("missing " + SharedData() + "/" + relative).c_str());
     return;
   }
-  const Problem p = ReadFgFile(path);
   const Layout layout = p.graph.MakeLayout();
   const FlatEvaluator eval(p.graph, layout);
   const Eigen::VectorXd truth = layout.Flatten(p.ground_truth);
@@ -104,28 +125,64 @@ void RunGraph(benchmark::State& state, const std::string& relative) {
   state.SetItemsProcessed(state.iterations());
 }
 
-void BM_Graph_RangeOnly14(benchmark::State& state) {
-  RunGraph(state, "SingleRobotRangeOnly/seed1/factor_graph.fg");
+// NSFG's hypercube transform (the spanning tree) and likelihood (the rest,
+// with the exact-target corrections) on the whole graph.
+void RunNsfg(benchmark::State& state, const std::string& relative, int fallback,
+             bool transform) {
+  const Problem p = LoadGraph(relative, fallback);
+  if (p.graph.num_variables() == 0) {
+    state.SkipWithError(("missing " + SharedData() + "/" + relative).c_str());
+    return;
+  }
+  const NsfgModel model(p.graph, NsfgTarget::kExact);
+  const int d = model.dimension();
+  Rng rng(3);
+  constexpr int kPoints = 64;
+  std::vector<std::vector<double>> us(kPoints, std::vector<double>(d)), xs = us;
+  for (int k = 0; k < kPoints; ++k) {
+    for (double& v : us[k]) v = rng.UniformOpen();
+    model.PriorTransform(us[k].data(), xs[k].data());
+  }
+  std::vector<double> out(d);
+  int i = 0;
+  for (auto _ : state) {
+    if (transform) {
+      model.PriorTransform(us[i].data(), out.data());
+      benchmark::DoNotOptimize(out.data());
+    } else {
+      benchmark::DoNotOptimize(model.LogLikelihood(xs[i].data()));
+    }
+    i = (i + 1) & (kPoints - 1);
+  }
+  state.counters["dim"] = d;
+  state.counters["tree"] = model.split().num_tree_factors();
+  state.counters["likelihood"] = static_cast<double>(model.split().likelihood.size());
+  state.SetItemsProcessed(state.iterations());
 }
+
+void BM_Graph_RangeOnly14(benchmark::State& s) { RunGraph(s, kRangeOnly, 0); }
+void BM_Graph_PoseGraph30(benchmark::State& s) { RunGraph(s, kPoseGraph, 1); }
+void BM_Graph_Plaza1_95(benchmark::State& s) { RunGraph(s, kPlaza1, -1); }
+void BM_Graph_Plaza1ADA06_95(benchmark::State& s) { RunGraph(s, kPlaza1Ada, -1); }
 BENCHMARK(BM_Graph_RangeOnly14);
-
-void BM_Graph_PoseGraph30(benchmark::State& state) {
-  RunGraph(state,
-           "PoseGraphs/test_0/simEnvironment_grid2x2_rowCorner1_colCorner1_cellScale200_"
-           "rangeProb05_rangeRadius40_falseRangeProb00_outlierProb00_loopClosureProb10_"
-           "loopClosureRadius9999_falseLoopClosureProb00_timestep9.fg");
-}
 BENCHMARK(BM_Graph_PoseGraph30);
-
-void BM_Graph_Plaza1_95(benchmark::State& state) {
-  RunGraph(state, "Plaza1/Plaza1EFG/factor_graph_trim.fg");
-}
 BENCHMARK(BM_Graph_Plaza1_95);
-
-void BM_Graph_Plaza1ADA06_95(benchmark::State& state) {
-  RunGraph(state, "Plaza1/Plaza1ADA0.6EFG/factor_graph_trim.fg");
-}
 BENCHMARK(BM_Graph_Plaza1ADA06_95);
+
+void BM_NsfgTransform_RangeOnly14(benchmark::State& s) { RunNsfg(s, kRangeOnly, 0, true); }
+void BM_NsfgTransform_PoseGraph30(benchmark::State& s) { RunNsfg(s, kPoseGraph, 1, true); }
+void BM_NsfgTransform_Plaza1_95(benchmark::State& s) { RunNsfg(s, kPlaza1, -1, true); }
+void BM_NsfgLikelihood_RangeOnly14(benchmark::State& s) { RunNsfg(s, kRangeOnly, 0, false); }
+void BM_NsfgLikelihood_PoseGraph30(benchmark::State& s) { RunNsfg(s, kPoseGraph, 1, false); }
+void BM_NsfgLikelihood_Plaza1_95(benchmark::State& s) { RunNsfg(s, kPlaza1, -1, false); }
+void BM_NsfgLikelihood_Plaza1ADA06_95(benchmark::State& s) { RunNsfg(s, kPlaza1Ada, -1, false); }
+BENCHMARK(BM_NsfgTransform_RangeOnly14);
+BENCHMARK(BM_NsfgTransform_PoseGraph30);
+BENCHMARK(BM_NsfgTransform_Plaza1_95);
+BENCHMARK(BM_NsfgLikelihood_RangeOnly14);
+BENCHMARK(BM_NsfgLikelihood_PoseGraph30);
+BENCHMARK(BM_NsfgLikelihood_Plaza1_95);
+BENCHMARK(BM_NsfgLikelihood_Plaza1ADA06_95);
 
 }  // namespace
 }  // namespace nsfg

@@ -12,14 +12,14 @@
 namespace nsfg {
 namespace {
 
-struct Run {
+struct CliRun {
   int status;
   std::string out;  // stdout and stderr, merged
 };
 
-Run Nsfg(const std::string& args) {
+CliRun Nsfg(const std::string& args) {
   const std::string command = std::string(NSFG_BINARY) + " " + args + " 2>&1";
-  Run run{-1, ""};
+  CliRun run{-1, ""};
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return run;
   std::array<char, 4096> buffer;
@@ -31,7 +31,7 @@ Run Nsfg(const std::string& args) {
 }
 
 TEST(Cli, NoVerbPrintsTheVerbs) {
-  const Run r = Nsfg("");
+  const CliRun r = Nsfg("");
   EXPECT_EQ(r.status, 0);
   EXPECT_NE(r.out.find("info"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("generate"), std::string::npos) << r.out;
@@ -39,7 +39,7 @@ TEST(Cli, NoVerbPrintsTheVerbs) {
 
 TEST(Cli, EveryVerbHasHelp) {
   for (const char* verb : {"info", "generate"}) {
-    const Run r = Nsfg(std::string(verb) + " --help");
+    const CliRun r = Nsfg(std::string(verb) + " --help");
     EXPECT_EQ(r.status, 0) << verb;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << r.out;
   }
@@ -47,7 +47,7 @@ TEST(Cli, EveryVerbHasHelp) {
 
 TEST(Cli, MalformedFileExitsTwoWithPathAndLine) {
   const std::string path = testing::TestData("malformed/nonnumeric_sigma.fg");
-  const Run r = Nsfg("info " + path);
+  const CliRun r = Nsfg("info " + path);
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.out, "nsfg: " + path + ":3: expected a number for sigma, got \"abc\"\n");
 }
@@ -60,7 +60,7 @@ TEST(Cli, MissingFileAndBadStepExitTwo) {
 
 TEST(Cli, InfoJsonOnPlaza1Ambiguous) {
   NSFG_REQUIRE_SHARED_DATA();
-  const Run r =
+  const CliRun r =
       Nsfg("info --json " + testing::SharedData("Plaza1/Plaza1ADA0.6EFG/factor_graph_trim.fg"));
   ASSERT_EQ(r.status, 0) << r.out;
   const nlohmann::json j = nlohmann::json::parse(r.out);
@@ -76,12 +76,12 @@ TEST(Cli, InfoJsonOnPlaza1Ambiguous) {
 TEST(Cli, InfoOfAStep) {
   NSFG_REQUIRE_SHARED_DATA();
   const std::string file = testing::SharedData("SingleRobotRangeOnly/seed1/factor_graph.fg");
-  const Run r = Nsfg("info --json --step 2 " + file);
+  const CliRun r = Nsfg("info --json --step 2 " + file);
   ASSERT_EQ(r.status, 0) << r.out;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["dimension"], 11);
   EXPECT_EQ(j["num_factors"], 6);
-  const Run bad = Nsfg("info --step 4 " + file);
+  const CliRun bad = Nsfg("info --step 4 " + file);
   EXPECT_EQ(bad.status, 2);
   EXPECT_NE(bad.out.find("--step 4 is out of range: the file has 4 step(s), 0..3"),
             std::string::npos)
@@ -98,14 +98,14 @@ TEST(Cli, InfoReportsDisconnectedGraphsAndMissingPriors) {
       "Factor SE2RelativeGaussianLikelihoodFactor X0 X1 20 0 0 covariance 1 0 0 0 1 0 0 0 1\n",
       f);
   fclose(f);
-  const Run r = Nsfg("info --json " + path);
+  const CliRun r = Nsfg("info --json " + path);
   ASSERT_EQ(r.status, 0) << r.out;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["connected"], false);
   EXPECT_EQ(j["num_components"], 2);
   EXPECT_EQ(j["has_prior"], false);
   EXPECT_EQ(j["unanchored_variables"].size(), 3u);
-  const Run text = Nsfg("info " + path);
+  const CliRun text = Nsfg("info " + path);
   EXPECT_NE(text.out.find("connected   no (2 components)"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("root prior  no"), std::string::npos) << text.out;
 }
