@@ -581,8 +581,14 @@ SE2BearingFactor::SE2BearingFactor(Key key1, Key key2, double bearing, double si
 std::string SE2BearingFactor::FgFields() const {
   std::string out = keys()[0] + " " + keys()[1] + " " + FormatDouble(bearing_) + " " +
                     FormatDouble(sigma_);
-  if (num_range_fields_ >= 1) out += " " + FormatDouble(min_range_);
-  if (num_range_fields_ >= 2) out += " " + FormatDouble(max_range_);
+  if (num_range_fields_ >= 1) {
+    out += ' ';
+    out += FormatDouble(min_range_);
+  }
+  if (num_range_fields_ >= 2) {
+    out += ' ';
+    out += FormatDouble(max_range_);
+  }
   return out;
 }
 

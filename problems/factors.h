@@ -30,7 +30,20 @@ class FactorImpl : public Factor {
   using Factor::Factor;
   using Factor::LogLikelihood;
   double LogLikelihood(const double* const* x) const override {
-    return static_cast<const Derived*>(this)->template Evaluate<double>(x);
+    const double l = static_cast<const Derived*>(this)->template Evaluate<double>(x);
+    // Finite inputs whose error overflows (|x| ~ 1e308) give 0 * inf or
+    // inf - inf: that is "outside the support", -inf, not NaN.
+    if (std::isnan(l) && !HasNaNInput(x)) return kNegInf;
+    return l;
+  }
+
+ private:
+  bool HasNaNInput(const double* const* x) const {
+    const std::vector<Space> spaces = this->KeySpaces();
+    for (std::size_t i = 0; i < spaces.size(); ++i)
+      for (int j = 0; j < SpaceDimension(spaces[i]); ++j)
+        if (std::isnan(x[i][j])) return true;
+    return false;
   }
 };
 

@@ -11,6 +11,7 @@
 
 #include "problems/factors.h"
 #include "problems/internal/format.h"
+#include "problems/point_observation_factor.h"
 
 namespace nsfg {
 namespace {
@@ -238,6 +239,13 @@ FactorPtr ParseFactor(const Line& line) {
     return std::make_shared<R2RangePriorFactor>(
         line[2], Eigen::Vector2d(line.Number(3, "cx"), line.Number(4, "cy")),
         line.Number(5, "mu"), line.Number(6, "sigma"));
+  }
+  if (type == SE2PointObservationFactor::kTypeName) {
+    line.ExpectFields(9, "pose landmark dx dy covariance <4 numbers>");
+    line.Keyword(6, "covariance");
+    return std::make_shared<SE2PointObservationFactor>(
+        line[2], line[3], Eigen::Vector2d(line.Number(4, "dx"), line.Number(5, "dy")),
+        line.Matrix<2>(7, "covariance"));
   }
   if (type == "AmbiguousDataAssociationFactor") {
     MixtureFields m = ParseMixture(line, false);

@@ -6,7 +6,10 @@
 // whose first token is neither Variable nor Factor):
 //  * blank lines and lines starting with '#' are skipped;
 //  * a first line `# nsfg-metadata {json}` carries the problem's metadata
-//    (generator, parameters, seed, schema version).
+//    (generator, parameters, seed, schema version);
+//  * `SE2R2RelativeGaussianLikelihoodFactor pose landmark dx dy covariance
+//    <4 numbers>`: a landmark position measured in the pose frame (g2o's
+//    EDGE_SE2_XY), see problems/point_observation_factor.h.
 // Stricter than the authors' reader: an unknown record type, unknown class,
 // wrong field count, non-numeric or non-finite number, bad covariance,
 // non-positive sigma, bad mixture weights, duplicate or undeclared variable

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <type_traits>
 #include <vector>
 
 namespace nsfg {
@@ -20,12 +21,20 @@ inline constexpr double kNegInf = -std::numeric_limits<double>::infinity();
 // provide floor (the derivative of the wrap is 1 almost everywhere).
 template <typename T>
 T WrapAngle(const T& angle) {
-  using std::floor;
-  const T shifted = angle + kPi;
-  T wrapped = shifted - kTwoPi * floor(shifted / kTwoPi) - kPi;
-  // Guard against rounding producing exactly +pi.
-  if (wrapped >= T(kPi)) wrapped -= kTwoPi;
-  return wrapped;
+  if constexpr (std::is_floating_point_v<T>) {
+    if (angle >= -kPi && angle < kPi) return angle;  // identity on the range
+    // std::remainder is exact: r in [-pi, pi].
+    const T r = std::remainder(angle, T(kTwoPi));
+    return r >= T(kPi) ? r - T(kTwoPi) : r;
+  } else {
+    using std::floor;
+    const T shifted = angle + kPi;
+    T wrapped = shifted - kTwoPi * floor(shifted / kTwoPi) - kPi;
+    // Guard against rounding producing exactly +pi or just below -pi.
+    if (wrapped >= T(kPi)) wrapped -= kTwoPi;
+    if (wrapped < T(-kPi)) wrapped += kTwoPi;
+    return wrapped;
+  }
 }
 
 // Standard normal quantile Phi^-1(p) for p in (0, 1), by Wichura's algorithm
