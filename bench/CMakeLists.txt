@@ -9,6 +9,7 @@ if(NSFG_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_executable(nsfg_micro_benchmarks
     micro/factor_benchmark.cc
+    micro/nested_sampler_benchmark.cc
   )
   target_link_libraries(nsfg_micro_benchmarks PRIVATE nsfg::problems nsfg::solvers
                                                     benchmark::benchmark_main)

@@ -45,6 +45,7 @@ SolverResult RunNested(const Model& model, const SolverOptions& options) {
   problem.dim = model.dimension();
   problem.prior_transform = [&model](const double* u, double* x) { model.PriorTransform(u, x); };
   problem.log_likelihood = [&model](const double* x) { return model.LogLikelihood(x); };
+  problem.periodic = model.PeriodicCoordinates();
   const NestedSamplerResult ns = RunNestedSampler(problem, NestedOptions(options));
 
   SolverResult r;

@@ -195,6 +195,13 @@ UniformPriorModel::UniformPriorModel(const FactorGraph& graph, const UniformBox&
   }
 }
 
+std::vector<int> UniformPriorModel::PeriodicCoordinates() const {
+  std::vector<int> periodic;
+  for (int i = 0; i < layout_.dimension(); ++i)
+    if (layout_.IsCircularCoordinate(i)) periodic.push_back(i);
+  return periodic;
+}
+
 void UniformPriorModel::PriorTransform(const double* u, double* x) const {
   for (std::size_t i = 0; i < lo_.size(); ++i) x[i] = lo_[i] + width_[i] * u[i];
 }

@@ -74,6 +74,9 @@ class NsfgModel {
   // the tree prior is the posterior and is sampled directly (REFERENCE.md
   // §4.9), with log Z = 0.
   bool HasLikelihood() const;
+  // Hypercube coordinates that wrap around: none (the tree transform maps
+  // the cube to R^n and wraps headings itself).
+  std::vector<int> PeriodicCoordinates() const { return {}; }
 
  private:
   struct Step {
@@ -107,6 +110,9 @@ class UniformPriorModel {
   const Layout& layout() const { return layout_; }
   void PriorTransform(const double* u, double* x) const;
   double LogLikelihood(const double* x) const { return evaluator_.LogPosterior(x); }
+  // Headings are uniform on [-pi, pi): their cube coordinates wrap around,
+  // so a posterior straddling +-pi is one region, not two.
+  std::vector<int> PeriodicCoordinates() const;
 
  private:
   Layout layout_;

@@ -372,22 +372,50 @@ TEST(NsUniformSeed1, EvidenceIsUnbiased) {
   }
 }
 
+// NSFG (exact target) and NS(UnifPr) sample the same posterior, and their
+// evidences differ by the log of the box volume. The Kish size of nested
+// sampling's weights ignores the correlation of the random walks (for
+// NS(UnifPr) its error is about 4x too small), so the Monte-Carlo error is
+// taken from the spread over independent seeds instead.
 TEST(NsUniformSeed1, SamplesAndEvidenceAgreeWithNsfg) {
   NSFG_REQUIRE_SHARED_DATA();
-  const int step = 3;
-  const SolverResult a = SolveSeed1(step, NsfgTarget::kExact);
-  const SolverResult b = SolveSeed1(step, NsfgTarget::kExact, "ns-uniform");
-  const double log_volume = b.diagnostics["box_log_volume"].get<double>();
-  const double sigma = std::hypot(a.log_evidence_error, b.log_evidence_error);
-  EXPECT_NEAR(a.log_evidence - log_volume, b.log_evidence, 3 * sigma);
-  const double ess_a = EffectiveSize(a), ess_b = EffectiveSize(b);
-  for (int j = 0; j < a.samples.layout.dimension(); ++j) {
-    if (a.samples.layout.IsCircularCoordinate(j)) continue;
-    const Eigen::VectorXd x = a.samples.samples.col(j), y = b.samples.samples.col(j);
-    const double vx = (x.array() - x.mean()).square().mean();
-    const double vy = (y.array() - y.mean()).square().mean();
-    EXPECT_NEAR(x.mean(), y.mean(), 4 * std::sqrt(vx / ess_a + vy / ess_b) + 1e-3)
-        << a.samples.layout.ColumnNames()[j];
+  const int step = 3, runs = 5;
+  std::vector<Eigen::VectorXd> means[2];
+  std::vector<double> log_z[2];
+  double log_volume = 0.0;
+  for (int k = 0; k < 2; ++k) {
+    for (int seed = 1; seed <= runs; ++seed) {
+      const SolverResult r =
+          SolveSeed1(step, NsfgTarget::kExact, k == 0 ? "nsfg" : "ns-uniform", seed);
+      ASSERT_EQ(r.status, SolverStatus::kConverged) << r.message;
+      Eigen::VectorXd mean;
+      Eigen::MatrixXd cov;
+      WeightedMoments(r.weighted, &mean, &cov);
+      means[k].push_back(mean);
+      log_z[k].push_back(r.log_evidence);
+      if (k == 1) log_volume = r.diagnostics["box_log_volume"].get<double>();
+    }
+  }
+  auto mean_and_se = [&](const std::vector<double>& v) {
+    double m = 0, s2 = 0;
+    for (double x : v) m += x / v.size();
+    for (double x : v) s2 += (x - m) * (x - m) / (v.size() - 1);
+    return std::pair<double, double>(m, std::sqrt(s2 / v.size()));
+  };
+  const auto [za, sa] = mean_and_se(log_z[0]);
+  const auto [zb, sb] = mean_and_se(log_z[1]);
+  EXPECT_NEAR(za - log_volume, zb, 4 * std::hypot(sa, sb) + 0.05);
+  const Layout layout = StepGraph(LoadSeed1().problem.graph, LoadSeed1().plan, step).MakeLayout();
+  for (int j = 0; j < layout.dimension(); ++j) {
+    if (layout.IsCircularCoordinate(j)) continue;
+    std::vector<double> a, b;
+    for (int r = 0; r < runs; ++r) {
+      a.push_back(means[0][r][j]);
+      b.push_back(means[1][r][j]);
+    }
+    const auto [ma, ea] = mean_and_se(a);
+    const auto [mb, eb] = mean_and_se(b);
+    EXPECT_NEAR(ma, mb, 4 * std::hypot(ea, eb) + 0.02) << layout.ColumnNames()[j];
   }
 }
 

@@ -1,0 +1,362 @@
+#include "solvers/internal/lrps.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "problems/core.h"
+#include "solvers/internal/ziggurat.h"
+
+namespace nsfg::internal {
+namespace {
+
+// rwalk: a walk with no acceptance after kMaxWalkFactor * walks steps gives
+// up (dynesty instead shrinks the scale and restarts, unboundedly).
+constexpr int kMaxWalkFactor = 50;
+// slice: caps on stepping-out steps per side and on contractions per move.
+// With the scale adaptation the typical numbers are 1-3 each.
+constexpr int kMaxStepOut = 1000;
+constexpr int kMaxContract = 200;
+
+inline bool InCube(const double* u, int d) {
+  for (int k = 0; k < d; ++k) {
+    if (!(u[k] > 0.0 && u[k] < 1.0)) return false;
+  }
+  return true;
+}
+
+// Wraps the periodic coordinates of u into [0, 1) and checks that the
+// others are inside (0, 1).
+inline bool WrapAndCheck(double* u, int d, const std::vector<int>& periodic) {
+  for (int k : periodic) {
+    if (!std::isfinite(u[k])) return false;
+    u[k] -= std::floor(u[k]);
+    if (u[k] >= 1.0) u[k] = 0.0;  // rounding of negative tiny values
+  }
+  if (periodic.empty()) return InCube(u, d);
+  for (int k = 0; k < d; ++k) {
+    if (!(u[k] >= 0.0 && u[k] < 1.0)) return false;
+    if (u[k] == 0.0 &&
+        !std::binary_search(periodic.begin(), periodic.end(), k)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// out = base + t * v (element-wise, fixed operation order).
+inline void Axpy(int d, double t, const double* v, const double* base,
+                 double* out) {
+  for (int k = 0; k < d; ++k) out[k] = base[k] + t * v[k];
+}
+
+// out = s * A * z for a column-major d x d matrix A. Eigen's vectorised
+// product; its rounding depends on the alignment of `out` and `z`, which is
+// the same (64 bytes) for every worker's scratch.
+inline void ScaledMatVec(int d, double s, const double* a, double* z,
+                         double* out) {
+  Eigen::Map<Eigen::VectorXd> zv(z, d);
+  zv *= s;
+  Eigen::Map<Eigen::VectorXd>(out, d).noalias() =
+      Eigen::Map<const Eigen::MatrixXd>(a, d, d) * zv;
+}
+
+}  // namespace
+
+AlignedArray::AlignedArray(std::size_t n)
+    : data_(static_cast<double*>(::operator new[](
+          (n == 0 ? 1 : n) * sizeof(double), std::align_val_t{64}))) {
+  for (std::size_t i = 0; i < n; ++i) data_[i] = 0.0;
+}
+
+void RandomOnSphere(int dim, Rng* rng, double* out) {
+  double norm2 = 0.0;
+  do {
+    norm2 = 0.0;
+    for (int k = 0; k < dim; ++k) {
+      out[k] = ZigguratNormal(rng);
+      norm2 += out[k] * out[k];
+    }
+  } while (!(norm2 > 0.0));
+  const double inv = 1.0 / std::sqrt(norm2);
+  for (int k = 0; k < dim; ++k) out[k] *= inv;
+}
+
+void RandomInBall(int dim, Rng* rng, double* out) {
+  RandomOnSphere(dim, rng, out);
+  // Radius U^(1/dim) = exp(-E / dim), E ~ Exp(1).
+  const double r = std::exp(-ZigguratExponential(rng) / dim);
+  for (int k = 0; k < dim; ++k) out[k] *= r;
+}
+
+ProposalWorker::ProposalWorker(const LrpsConfig& config)
+    : config_(config),
+      u_cur_(config.dim),
+      x_cur_(config.dim),
+      u_eval_(config.dim),
+      x_eval_(config.dim),
+      dir_(config.dim),
+      step_(config.dim) {
+  NSFG_CHECK(config.dim >= 1 && config.problem != nullptr) << "bad config";
+}
+
+bool ProposalWorker::Evaluate(double* logl, ProposalResult* result) {
+  const NestedSamplerProblem& p = *config_.problem;
+  p.prior_transform(u_eval_.data(), x_eval_.data());
+  double value;
+  if (config_.measure_time) {
+    const auto t0 = std::chrono::steady_clock::now();
+    value = p.log_likelihood(x_eval_.data());
+    const auto t1 = std::chrono::steady_clock::now();
+    result->likelihood_seconds +=
+        std::chrono::duration<double>(t1 - t0).count();
+  } else {
+    value = p.log_likelihood(x_eval_.data());
+  }
+  ++result->ncall;
+  if (std::isnan(value) || value == std::numeric_limits<double>::infinity()) {
+    result->outcome = ProposalOutcome::kNonFinite;
+    result->bad_logl = value;
+    return false;
+  }
+  *logl = value;
+  return true;
+}
+
+void ProposalWorker::CopyOut(double* u_out, double* x_out) const {
+  for (int k = 0; k < config_.dim; ++k) {
+    u_out[k] = u_cur_[k];
+    x_out[k] = x_cur_[k];
+  }
+}
+
+void ProposalWorker::EvaluatePoint(const double* u, double* x_out,
+                                   ProposalResult* result) {
+  *result = ProposalResult{};
+  try {
+    for (int k = 0; k < config_.dim; ++k) u_eval_[k] = u[k];
+    double logl = kNegInf;
+    const bool ok = Evaluate(&logl, result);
+    for (int k = 0; k < config_.dim; ++k) x_out[k] = x_eval_[k];
+    if (ok) result->logl = logl;
+  } catch (...) {
+    result->outcome = ProposalOutcome::kException;
+    result->error = std::current_exception();
+  }
+}
+
+void ProposalWorker::Propose(const BatchContext& context, Rng* rng,
+                             double* u_out, double* x_out,
+                             ProposalResult* result) {
+  *result = ProposalResult{};
+  try {
+    if (context.uniform) {
+      Uniform(context, rng, u_out, x_out, result);
+    } else if (config_.method == LrpsMethod::kRwalk) {
+      Rwalk(context, rng, u_out, x_out, result);
+    } else {
+      Slice(context, rng, u_out, x_out, result);
+    }
+  } catch (...) {
+    result->outcome = ProposalOutcome::kException;
+    result->error = std::current_exception();
+  }
+}
+
+void ProposalWorker::Uniform(const BatchContext& /*context*/, Rng* rng,
+                             double* u_out, double* x_out,
+                             ProposalResult* result) {
+  const int d = config_.dim;
+  for (int k = 0; k < d; ++k) u_eval_[k] = rng->UniformOpen();
+  double logl = kNegInf;
+  const bool ok = Evaluate(&logl, result);
+  for (int k = 0; k < d; ++k) {
+    u_out[k] = u_eval_[k];
+    x_out[k] = x_eval_[k];
+  }
+  if (ok) result->logl = logl;
+}
+
+const Ellipsoid& ProposalWorker::Start(const BatchContext& context, Rng* rng,
+                                       double* logl) {
+  const int d = config_.dim;
+  NSFG_CHECK(context.num_eligible > 0 && context.ellipsoids != nullptr &&
+             !context.ellipsoids->empty())
+      << "no start point or bound";
+  const int i = context.eligible[rng->UniformInt(
+      static_cast<std::uint64_t>(context.num_eligible))];
+  const double* u = context.live_u + static_cast<std::ptrdiff_t>(i) * d;
+  const double* x = context.live_x + static_cast<std::ptrdiff_t>(i) * d;
+  for (int k = 0; k < d; ++k) {
+    u_cur_[k] = u[k];
+    x_cur_[k] = x[k];
+  }
+  *logl = context.live_logl[i];
+
+  // The proposal shape is drawn independently of the start point. dynesty
+  // picks one of the ellipsoids containing the start point; that makes the
+  // walk's kernel depend on where it starts, so a finite walk no longer
+  // preserves the constrained prior and log Z is biased upwards (measured:
+  // +0.6 nats, 3 sigma, on a two-pose SE(2) odometry chain under a uniform
+  // prior; the authors' NS(UnifPr) runs show the same bias). With a shape
+  // drawn independently of the start point, every walk is a mixture of
+  // kernels that each preserve the constrained prior, and a start point drawn
+  // from the live points stays exactly distributed as the constrained prior
+  // after any number of steps.
+  const std::vector<Ellipsoid>& ells = *context.ellipsoids;
+  if (ells.size() == 1) return ells[0];
+  return ells[rng->UniformInt(static_cast<std::uint64_t>(ells.size()))];
+}
+
+// dynesty 1.1 `sample_rwalk`, except for proposals outside the cube: dynesty
+// redraws them, which makes the walk's stationary density proportional to
+// pi(u) P(proposal from u stays in the cube) -- too few points near the
+// faces of the cube, and a log Z biased upwards whenever the constrained
+// prior touches a face. Here they are Metropolis rejections (the prior
+// density is 0 there): the chain stays, no likelihood call is made, and the
+// step counts towards `walks`.
+void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out,
+                           double* x_out, ProposalResult* result) {
+  const int d = config_.dim;
+  double logl = kNegInf;
+  const Ellipsoid& ell = Start(context, rng, &logl);
+  const double* axes = ell.axes().data();
+  const double logl_star = context.logl_star;
+  const double scale = context.scale;
+  const std::int64_t walks = config_.walks;
+  const std::int64_t max_steps = kMaxWalkFactor * walks;
+  std::int64_t steps = 0, accept = 0, reject = 0;
+  bool stuck = false;
+  while (steps < walks || accept == 0) {
+    if (steps >= max_steps) {
+      stuck = true;
+      break;
+    }
+    ++steps;
+    RandomInBall(d, rng, dir_.data());
+    ScaledMatVec(d, scale, axes, dir_.data(), step_.data());
+    Axpy(d, 1.0, step_.data(), u_cur_.data(), u_eval_.data());
+    if (!WrapAndCheck(u_eval_.data(), d, config_.periodic)) {
+      ++reject;
+      continue;
+    }
+    double logl_prop = kNegInf;
+    if (!Evaluate(&logl_prop, result)) {
+      for (int k = 0; k < d; ++k) {
+        u_out[k] = u_eval_[k];
+        x_out[k] = x_eval_[k];
+      }
+      result->accept = accept;
+      result->reject = reject;
+      return;
+    }
+    if (logl_prop > logl_star) {
+      std::swap(u_cur_, u_eval_);
+      std::swap(x_cur_, x_eval_);
+      logl = logl_prop;
+      ++accept;
+    } else {
+      ++reject;
+    }
+  }
+  result->accept = accept;
+  result->reject = reject;
+  if (stuck) {
+    result->outcome = ProposalOutcome::kStuck;
+    return;
+  }
+  CopyOut(u_out, x_out);
+  result->logl = logl;
+}
+
+// dynesty `sample_rslice` with Neal's (2003) stepping-out and shrinkage.
+void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
+                           double* x_out, ProposalResult* result) {
+  const int d = config_.dim;
+  double logl = kNegInf;
+  const Ellipsoid& ell = Start(context, rng, &logl);
+  const double* axes = ell.axes().data();
+  const double logl_star = context.logl_star;
+  const double scale = context.scale;
+
+  // Log-likelihood at u_cur + t * step (into u_eval_/x_eval_); -inf outside
+  // the cube without a call. Returns false on a non-finite value.
+  auto eval_at = [&](double t, double* value) -> bool {
+    Axpy(d, t, step_.data(), u_cur_.data(), u_eval_.data());
+    if (!WrapAndCheck(u_eval_.data(), d, config_.periodic)) {
+      *value = kNegInf;
+      return true;
+    }
+    return Evaluate(value, result);
+  };
+  auto fail_non_finite = [&]() {
+    for (int k = 0; k < d; ++k) {
+      u_out[k] = u_eval_[k];
+      x_out[k] = x_eval_[k];
+    }
+  };
+
+  for (int s = 0; s < config_.slices; ++s) {
+    RandomOnSphere(d, rng, dir_.data());
+    ScaledMatVec(d, scale, axes, dir_.data(), step_.data());
+    const double r = rng->Uniform();
+    double t_left = -r;
+    double t_right = 1.0 - r;
+    double l_left, l_right;
+    if (!eval_at(t_left, &l_left)) return fail_non_finite();
+    if (!eval_at(t_right, &l_right)) return fail_non_finite();
+    result->nexpand += 2;
+    int steps = 0;
+    while (l_left > logl_star) {
+      if (++steps > kMaxStepOut) {
+        result->outcome = ProposalOutcome::kStuck;
+        return;
+      }
+      t_left -= 1.0;
+      if (!eval_at(t_left, &l_left)) return fail_non_finite();
+      ++result->nexpand;
+    }
+    steps = 0;
+    while (l_right > logl_star) {
+      if (++steps > kMaxStepOut) {
+        result->outcome = ProposalOutcome::kStuck;
+        return;
+      }
+      t_right += 1.0;
+      if (!eval_at(t_right, &l_right)) return fail_non_finite();
+      ++result->nexpand;
+    }
+    // Shrinkage towards t = 0 (the current point, inside the slice).
+    for (int c = 0;; ++c) {
+      if (c >= kMaxContract) {
+        result->outcome = ProposalOutcome::kStuck;
+        return;
+      }
+      const double t = t_left + rng->Uniform() * (t_right - t_left);
+      double l_prop;
+      if (!eval_at(t, &l_prop)) return fail_non_finite();
+      ++result->ncontract;
+      if (l_prop > logl_star) {
+        std::swap(u_cur_, u_eval_);
+        std::swap(x_cur_, x_eval_);
+        logl = l_prop;
+        break;
+      }
+      if (t < 0.0) {
+        t_left = t;
+      } else if (t > 0.0) {
+        t_right = t;
+      } else {
+        result->outcome = ProposalOutcome::kStuck;
+        return;
+      }
+    }
+  }
+  CopyOut(u_out, x_out);
+  result->logl = logl;
+}
+
+}  // namespace nsfg::internal

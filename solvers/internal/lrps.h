@@ -1,0 +1,134 @@
+// Likelihood-restricted prior samplers (LRPS) of the nested sampler:
+// uniform draws from the unit cube, dynesty-style random walks (rwalk) and
+// random-direction slice sampling (rslice). See solvers/nested_sampler.h for
+// the algorithms; this file is the per-thread machinery.
+//
+// Determinism: a proposal's output depends only on its BatchContext and its
+// Rng. All buffers handed to the user's functions are 64-byte aligned
+// per-worker scratch, so code whose rounding depends on alignment (SIMD
+// peeling) behaves identically on every worker.
+#pragma once
+
+#include <cstdint>
+#include <exception>
+#include <functional>
+#include <memory>
+#include <new>
+#include <vector>
+
+#include "problems/random.h"
+#include "solvers/internal/ellipsoid.h"
+#include "solvers/nested_sampler.h"
+
+namespace nsfg::internal {
+
+// A fixed-size array of doubles aligned to 64 bytes.
+class AlignedArray {
+ public:
+  AlignedArray() = default;
+  explicit AlignedArray(std::size_t n);
+  double* data() { return data_.get(); }
+  const double* data() const { return data_.get(); }
+  double& operator[](std::size_t i) { return data_[i]; }
+  double operator[](std::size_t i) const { return data_[i]; }
+
+ private:
+  struct Deleter {
+    void operator()(double* p) const {
+      ::operator delete[](p, std::align_val_t{64});
+    }
+  };
+  std::unique_ptr<double[], Deleter> data_;
+};
+
+// Fixed configuration of a run's proposals.
+struct LrpsConfig {
+  int dim = 0;
+  LrpsMethod method = LrpsMethod::kRwalk;
+  int walks = 25;
+  int slices = 5;
+  bool measure_time = false;
+  const NestedSamplerProblem* problem = nullptr;
+  // Sorted, unique periodic coordinates (wrapped into [0, 1)).
+  std::vector<int> periodic;
+};
+
+// The read-only snapshot a batch of proposals is generated from.
+struct BatchContext {
+  bool uniform = true;             // propose uniformly from the cube
+  const double* live_u = nullptr;  // nlive x dim, row-major
+  const double* live_x = nullptr;  // nlive x dim, row-major
+  const double* live_logl = nullptr;
+  const int* eligible = nullptr;  // live points with logl > logl_star
+  int num_eligible = 0;
+  const std::vector<Ellipsoid>* ellipsoids = nullptr;
+  double logl_star = kNegInf;
+  double scale = 1.0;
+};
+
+enum class ProposalOutcome {
+  kOk,         // u, x, logl hold a point with logl > logl_star (or, for a
+               // uniform draw, simply the evaluated point)
+  kStuck,      // the walk/slice gave up (see the caps in lrps.cc)
+  kNonFinite,  // log_likelihood returned NaN or +inf (bad_logl)
+  kException,  // a user function threw (error)
+};
+
+struct ProposalResult {
+  ProposalOutcome outcome = ProposalOutcome::kOk;
+  double logl = kNegInf;
+  std::int64_t ncall = 0;
+  // rwalk: accepted / rejected steps (a step outside the cube is a
+  // rejection without a call). slice: window expansions (including the two
+  // initial ends) and contractions, inside the cube or not.
+  std::int64_t accept = 0;
+  std::int64_t reject = 0;
+  std::int64_t nexpand = 0;
+  std::int64_t ncontract = 0;
+  double likelihood_seconds = 0.0;
+  double bad_logl = 0.0;
+  std::exception_ptr error;
+};
+
+// Per-thread proposal generator with preallocated scratch.
+class ProposalWorker {
+ public:
+  explicit ProposalWorker(const LrpsConfig& config);
+
+  // Generates one proposal from `context` with `rng`; writes the point to
+  // u_out/x_out (dim doubles each) when the outcome is kOk (or kNonFinite:
+  // the offending point). Catches exceptions of the user's functions.
+  void Propose(const BatchContext& context, Rng* rng, double* u_out,
+               double* x_out, ProposalResult* result);
+
+  // Evaluates x = T(u), logl = L(x) for the given u (initial live points).
+  void EvaluatePoint(const double* u, double* x_out, ProposalResult* result);
+
+ private:
+  // Evaluates at u_eval_ into x_eval_; false if the value is NaN or +inf.
+  bool Evaluate(double* logl, ProposalResult* result);
+  void Uniform(const BatchContext& context, Rng* rng, double* u_out,
+               double* x_out, ProposalResult* result);
+  void Rwalk(const BatchContext& context, Rng* rng, double* u_out,
+             double* x_out, ProposalResult* result);
+  void Slice(const BatchContext& context, Rng* rng, double* u_out,
+             double* x_out, ProposalResult* result);
+  // Starts a chain: copies a random eligible live point into u_cur_/x_cur_
+  // and returns the ellipsoid to use.
+  const Ellipsoid& Start(const BatchContext& context, Rng* rng, double* logl);
+  void CopyOut(double* u_out, double* x_out) const;
+
+  LrpsConfig config_;
+  AlignedArray u_cur_, x_cur_;    // current chain state
+  AlignedArray u_eval_, x_eval_;  // point being evaluated
+  AlignedArray dir_;              // random direction / ball point
+  AlignedArray step_;             // u-space step vector
+};
+
+// Fills out[0..dim) with a point uniform in the unit ball: dir / |dir| with
+// dir ~ N(0, I) (ziggurat normals) times the radius U^(1/dim).
+void RandomInBall(int dim, Rng* rng, double* out);
+// Fills out[0..dim) with a point uniform on the unit sphere.
+void RandomOnSphere(int dim, Rng* rng, double* out);
+
+}  // namespace nsfg::internal
