@@ -19,7 +19,6 @@ struct SolveCli {
   std::string path;
   std::string out;
   int step = -1;
-  std::string sampler = "rwalk";
   std::string target = "exact";
   std::string association = "mixture";
   std::vector<double> box;
@@ -29,9 +28,6 @@ struct SolveCli {
 
 int RunSolve(SolveCli& cli) {
   SolverOptions& o = cli.options;
-  if (cli.sampler == "rwalk") o.nested.method = LrpsMethod::kRwalk;
-  else if (cli.sampler == "slice") o.nested.method = LrpsMethod::kSlice;
-  else throw std::invalid_argument("--sampler: expected rwalk or slice, got \"" + cli.sampler + "\"");
   if (cli.target == "exact") o.target = NsfgTarget::kExact;
   else if (cli.target == "authors") o.target = NsfgTarget::kAuthors;
   else throw std::invalid_argument("--target: expected exact or authors, got \"" + cli.target + "\"");
@@ -103,7 +99,9 @@ void AddSolveCommand(CLI::App& app) {
   solve->add_option("--nlive", cli->options.nested.nlive, "Live points")->capture_default_str();
   solve->add_option("--dlogz", cli->options.nested.dlogz, "Stopping criterion on remaining log Z")
       ->capture_default_str();
-  solve->add_option("--sampler", cli->sampler, "LRPS: rwalk or slice")->capture_default_str();
+  solve->add_option("--sampler", cli->options.sampler,
+                    "LRPS: auto (rwalk up to 20 dimensions, slice above), rwalk or slice")
+      ->capture_default_str();
   solve->add_option("--walks", cli->options.nested.walks, "rwalk: evaluations per new point")
       ->capture_default_str();
   solve->add_option("--slices", cli->options.nested.slices,
@@ -131,6 +129,8 @@ void AddSolveCommand(CLI::App& app) {
   solve->add_option("--box", cli->box, "ns-uniform box xmin,xmax,ymin,ymax (default -100,250,-100,250)")
       ->delimiter(',');
   solve->add_flag("--quiet", cli->quiet, "No progress output on stderr");
+  solve->add_flag("--profile", cli->options.nested.measure_likelihood_time,
+                  "Measure the time spent inside factor evaluation (likelihood_seconds)");
   solve->callback([cli]() {
     const int code = RunSolve(*cli);
     if (code != 0) throw CLI::RuntimeError(code);

@@ -31,10 +31,17 @@ SolverStatus FromNested(NestedSamplerStatus s) {
   return SolverStatus::kFailed;
 }
 
-NestedSamplerOptions NestedOptions(const SolverOptions& options) {
+// The dimension above which "auto" switches from rwalk to slice.
+constexpr int kAutoSliceDimension = 20;
+
+NestedSamplerOptions NestedOptions(const SolverOptions& options, int dim = 0) {
   NestedSamplerOptions nested = options.nested;
   nested.seed = options.seed;
   nested.threads = options.threads;
+  if (options.sampler == "rwalk") nested.method = LrpsMethod::kRwalk;
+  if (options.sampler == "slice") nested.method = LrpsMethod::kSlice;
+  if (options.sampler == "auto")
+    nested.method = dim > kAutoSliceDimension ? LrpsMethod::kSlice : LrpsMethod::kRwalk;
   return nested;
 }
 
@@ -46,7 +53,8 @@ SolverResult RunNested(const Model& model, const SolverOptions& options) {
   problem.prior_transform = [&model](const double* u, double* x) { model.PriorTransform(u, x); };
   problem.log_likelihood = [&model](const double* x) { return model.LogLikelihood(x); };
   problem.periodic = model.PeriodicCoordinates();
-  const NestedSamplerResult ns = RunNestedSampler(problem, NestedOptions(options));
+  const NestedSamplerOptions nested = NestedOptions(options, problem.dim);
+  const NestedSamplerResult ns = RunNestedSampler(problem, nested);
 
   SolverResult r;
   r.status = FromNested(ns.status);
@@ -72,6 +80,7 @@ SolverResult RunNested(const Model& model, const SolverOptions& options) {
   r.likelihood_seconds = ns.likelihood_seconds;
   r.diagnostics["nested_sampling"] = {
       {"nlive", ns.nlive},
+      {"sampler", nested.method == LrpsMethod::kRwalk ? "rwalk" : "slice"},
       {"num_bound_updates", ns.num_bound_updates},
       {"num_ellipsoids", ns.num_ellipsoids},
       {"final_scale", ns.final_scale},
@@ -297,6 +306,8 @@ void SolverOptions::Validate() const {
   if (solver != "nsfg" && solver != "ns-uniform")
     throw std::invalid_argument("solver: unknown solver \"" + solver +
                                 "\" (expected nsfg or ns-uniform)");
+  if (sampler != "auto" && sampler != "rwalk" && sampler != "slice")
+    throw std::invalid_argument("sampler: expected auto, rwalk or slice, got \"" + sampler + "\"");
   if (threads < 1) throw std::invalid_argument("threads: must be >= 1, got " + std::to_string(threads));
   if (direct_samples < 0)
     throw std::invalid_argument("direct_samples: must be >= 0, got " + std::to_string(direct_samples));
@@ -326,7 +337,7 @@ nlohmann::json SolverOptions::ToJson() const {
       {"dlogz", nested.dlogz},
       {"max_iterations", nested.max_iterations},
       {"max_calls", nested.max_calls},
-      {"sampler", nested.method == LrpsMethod::kRwalk ? "rwalk" : "slice"},
+      {"sampler", sampler},
       {"walks", nested.walks},
       {"slices", nested.slices},
       {"enlarge", nested.enlarge},

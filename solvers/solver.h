@@ -51,9 +51,13 @@ struct SolverOptions {
   // thread count (nested sampling's queue, see nested_sampler.h).
   int threads = 1;
 
-  // Nested-sampling settings (the authors': nlive 1000, dlogz 0.01, rwalk).
-  // Its seed and threads are overridden by the fields above.
+  // Nested-sampling settings (the authors': nlive 1000, dlogz 0.01). Its
+  // seed, threads and method are overridden by `seed`, `threads` and
+  // `sampler`.
   NestedSamplerOptions nested;
+  // LRPS: "auto" (dynesty 1.1's rule as the authors' Plaza1 runs used it:
+  // rwalk up to 20 dimensions, slice above), "rwalk" or "slice".
+  std::string sampler = "auto";
 
   // NSFG target (REFERENCE.md §14.1).
   NsfgTarget target = NsfgTarget::kExact;

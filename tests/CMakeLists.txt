@@ -35,7 +35,9 @@ nsfg_test(solvers_test
     solvers/nested_sampler_test.cc
     solvers/tree_split_test.cc
     solvers/nsfg_test.cc
-  LIBS nsfg::solvers)
+    solvers/solve_cli_test.cc
+  LIBS nsfg::solvers nsfg::results)
 
 # The CLI tests run the nsfg program.
 add_dependencies(problems_test nsfg)
+add_dependencies(solvers_test nsfg)

@@ -7,28 +7,14 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/common/run_nsfg.h"
 #include "tests/common/test_data.h"
 
 namespace nsfg {
 namespace {
 
-struct CliRun {
-  int status;
-  std::string out;  // stdout and stderr, merged
-};
-
-CliRun Nsfg(const std::string& args) {
-  const std::string command = std::string(NSFG_BINARY) + " " + args + " 2>&1";
-  CliRun run{-1, ""};
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return run;
-  std::array<char, 4096> buffer;
-  std::size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) run.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  run.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
-}
+using testing::CliRun;
+using testing::Nsfg;
 
 TEST(Cli, NoVerbPrintsTheVerbs) {
   const CliRun r = Nsfg("");
@@ -86,6 +72,31 @@ TEST(Cli, InfoOfAStep) {
   EXPECT_NE(bad.out.find("--step 4 is out of range: the file has 4 step(s), 0..3"),
             std::string::npos)
       << bad.out;
+}
+
+TEST(Cli, EveryGeneratorWritesAFileThatInfoReadsBack) {
+  const std::string dir = ::testing::TempDir() + "/nsfg_cli_gen";
+  std::filesystem::create_directories(dir);
+  struct Kind {
+    std::string name;
+    int dimension;
+  };
+  std::vector<Kind> kinds = {{"pose-graph", 30},        {"range-only", 14},
+                             {"multi-robot-range", 54}, {"sensor-network", 8},
+                             {"ambiguous-range", 28}};
+  if (testing::HaveSharedData()) kinds.push_back({"plaza1", 95});
+  for (const Kind& k : kinds) {
+    const std::string file = dir + "/" + k.name + ".fg";
+    std::string extra = k.name == "plaza1" ? " --raw " + testing::SharedData("Plaza1/raw") : "";
+    const CliRun gen = Nsfg("generate " + k.name + " --seed 3 --out " + file + extra);
+    ASSERT_EQ(gen.status, 0) << k.name << ": " << gen.out;
+    const CliRun info = Nsfg("info --json " + file);
+    ASSERT_EQ(info.status, 0) << k.name << ": " << info.out;
+    const nlohmann::json j = nlohmann::json::parse(info.out);
+    EXPECT_EQ(j["dimension"], k.dimension) << k.name;
+    EXPECT_EQ(j["connected"], true) << k.name;
+    EXPECT_EQ(j["seed"], 3) << k.name;
+  }
 }
 
 TEST(Cli, InfoReportsDisconnectedGraphsAndMissingPriors) {
