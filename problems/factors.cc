@@ -294,10 +294,7 @@ SensorRangeFactor::SensorRangeFactor(Key key, const Eigen::Vector2d& anchor, dou
       observed_(observed) {
   RequireFinite(anchor[0], "center x");
   RequireFinite(anchor[1], "center y");
-  CheckSensorFields(y, sigma, observed, detection_scale);
-  const double s2 = sigma * sigma, r2 = detection_scale * detection_scale;
-  s_ = std::sqrt(s2 * r2 / (s2 + r2));
-  m_ = r2 * y / (s2 + r2);
+  InitConstants();
 }
 
 SensorRangeFactor::SensorRangeFactor(Key key1, Key key2, double y, double sigma, int observed,
@@ -308,10 +305,14 @@ SensorRangeFactor::SensorRangeFactor(Key key1, Key key2, double y, double sigma,
       sigma_(sigma),
       detection_scale_(detection_scale),
       observed_(observed) {
-  CheckSensorFields(y, sigma, observed, detection_scale);
-  const double s2 = sigma * sigma, r2 = detection_scale * detection_scale;
+  InitConstants();
+}
+
+void SensorRangeFactor::InitConstants() {
+  CheckSensorFields(y_, sigma_, observed_, detection_scale_);
+  const double s2 = sigma_ * sigma_, r2 = detection_scale_ * detection_scale_;
   s_ = std::sqrt(s2 * r2 / (s2 + r2));
-  m_ = r2 * y / (s2 + r2);
+  m_ = r2 * y_ / (s2 + r2);
 }
 
 const char* SensorRangeFactor::TypeName() const {

@@ -379,6 +379,9 @@ class SensorRangeFactor : public FactorImpl<SensorRangeFactor> {
   bool unary() const { return unary_; }
 
  private:
+  // Validates the fields and derives s and m.
+  void InitConstants();
+
   bool unary_;
   Eigen::Vector2d anchor_ = Eigen::Vector2d::Zero();
   double y_, sigma_, detection_scale_;

@@ -11,6 +11,7 @@
 
 #include "problems/factors.h"
 #include "problems/internal/format.h"
+#include "problems/internal/text_parse.h"
 #include "problems/point_observation_factor.h"
 
 namespace nsfg {
@@ -40,16 +41,9 @@ class Line {
 
   double Number(int i, const std::string& field) const {
     if (i >= size()) Fail("missing " + field);
-    const std::string& t = tokens_[i];
     double value = 0.0;
-    const char* begin = t.data();
-    const char* end = t.data() + t.size();
-    if (!t.empty() && *begin == '+') ++begin;
-    auto [ptr, ec] = std::from_chars(begin, end, value);
-    if (ec == std::errc::result_out_of_range) Fail(field + " is out of range: \"" + t + "\"");
-    if (ec != std::errc() || ptr != end)
-      Fail("expected a number for " + field + ", got \"" + t + "\"");
-    if (!std::isfinite(value)) Fail(field + " must be finite, got \"" + t + "\"");
+    const std::string error = internal::ParseFiniteDouble(tokens_[i], field, &value);
+    if (!error.empty()) Fail(error);
     return value;
   }
 
@@ -82,13 +76,7 @@ class Line {
   std::vector<std::string> tokens_;
 };
 
-std::vector<std::string> Tokenize(const std::string& text) {
-  std::vector<std::string> tokens;
-  std::istringstream in(text);
-  std::string t;
-  while (in >> t) tokens.push_back(t);
-  return tokens;
-}
+using internal::Tokenize;
 
 // The fields of the two mixture classes (REFERENCE.md §2.3), located by
 // keyword: Observer o Observed v.. Weights w.. Binary C Observation z..

@@ -18,6 +18,7 @@
 #include "problems/factors.h"
 #include "problems/fg_io.h"
 #include "problems/internal/format.h"
+#include "problems/internal/text_parse.h"
 #include "problems/point_observation_factor.h"
 
 namespace nsfg {
@@ -50,16 +51,9 @@ class Record {
   // Same parsing and wording as the .fg reader (problems/fg_io.cc).
   double Number(int i, const std::string& field) const {
     if (i >= size()) Fail("missing " + field);
-    const std::string& t = tokens_[i];
     double value = 0.0;
-    const char* begin = t.data();
-    const char* end = t.data() + t.size();
-    if (!t.empty() && *begin == '+') ++begin;
-    auto [ptr, ec] = std::from_chars(begin, end, value);
-    if (ec == std::errc::result_out_of_range) Fail(field + " is out of range: \"" + t + "\"");
-    if (ec != std::errc() || ptr != end)
-      Fail("expected a number for " + field + ", got \"" + t + "\"");
-    if (!std::isfinite(value)) Fail(field + " must be finite, got \"" + t + "\"");
+    const std::string error = internal::ParseFiniteDouble(tokens_[i], field, &value);
+    if (!error.empty()) Fail(error);
     return value;
   }
 
@@ -156,13 +150,7 @@ Key VertexKey(VertexType type, long id) {
   return key;
 }
 
-std::vector<std::string> Tokenize(const std::string& text) {
-  std::vector<std::string> tokens;
-  std::istringstream in(text);
-  std::string t;
-  while (in >> t) tokens.push_back(t);
-  return tokens;
-}
+using internal::Tokenize;
 
 bool Is3dTag(const std::string& tag) {
   return tag.find("SE3") != std::string::npos || tag.find("XYZ") != std::string::npos ||

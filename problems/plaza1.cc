@@ -1,5 +1,7 @@
 #include "problems/plaza1.h"
 
+#include "problems/internal/text_parse.h"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -60,11 +62,8 @@ std::vector<Row> ReadTable(const std::string& path, const std::vector<const char
     for (std::size_t i = 0; i < fields.size(); ++i) {
       const std::string& f = fields[i];
       double v = 0.0;
-      const char* begin = f.data();
-      if (*begin == '+') ++begin;
-      const auto [ptr, ec] = std::from_chars(begin, f.data() + f.size(), v);
-      if (ec != std::errc() || ptr != f.data() + f.size() || !std::isfinite(v))
-        fail(std::string("expected a number for ") + columns[i] + ", got \"" + f + "\"");
+      const std::string error = internal::ParseFiniteDouble(f, columns[i], &v);
+      if (!error.empty()) fail(error);
       row.values.push_back(v);
     }
     rows.push_back(std::move(row));
