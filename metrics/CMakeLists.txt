@@ -1,4 +1,11 @@
-# nsfg::metrics — pure metric functions (RMSE, distribution distances).
-add_library(nsfg_metrics INTERFACE)
+# nsfg::metrics — pure metric functions (RMSE, distribution distances,
+# Gaussian consistency). Depends on nsfg::problems only, never on solvers.
+add_library(nsfg_metrics
+  rmse.cc
+  distances.cc
+  gaussian.cc
+)
 add_library(nsfg::metrics ALIAS nsfg_metrics)
-target_link_libraries(nsfg_metrics INTERFACE nsfg::problems)
+target_link_libraries(nsfg_metrics PUBLIC nsfg::problems Eigen3::Eigen)
+target_compile_features(nsfg_metrics PUBLIC cxx_std_20)
+nsfg_warnings(nsfg_metrics)

@@ -346,7 +346,9 @@ TEST(NsfgSeed1, SamplesAgreeWithTheAuthorsNestedSampling) {
     const double theirs = TrueModeFraction(ref, l0);
     const double se = std::sqrt(ours * (1 - ours) / ess + theirs * (1 - theirs) / ess_ref);
     EXPECT_NEAR(ours, theirs, 4 * se + 0.01) << "L0 mode weight, step " << step;
-    if (step <= 2) EXPECT_NEAR(ours, 0.5, 4 * std::sqrt(0.25 / ess) + 0.02) << step;
+    if (step <= 2) {
+      EXPECT_NEAR(ours, 0.5, 4 * std::sqrt(0.25 / ess) + 0.02) << step;
+    }
     for (int j = 0; j < layout.dimension(); ++j) {
       if (layout.IsCircularCoordinate(j)) continue;
       const Eigen::VectorXd a = r.samples.samples.col(j), b = ref.col(j);
