@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bench/cli_eval.h"
 #include "bench/cli_generate.h"
 #include "bench/cli_info.h"
 #include "bench/cli_solve.h"
@@ -21,6 +22,7 @@ int main(int argc, char** argv) {
   nsfg::cli::AddInfoCommand(app);
   nsfg::cli::AddGenerateCommand(app);
   nsfg::cli::AddSolveCommand(app);
+  nsfg::cli::AddEvalCommand(app);
   try {
     app.parse(argc, argv);
     if (app.get_subcommands().empty()) {

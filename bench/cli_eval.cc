@@ -1,0 +1,210 @@
+// `nsfg eval`: score an estimate (samples or a Gaussian) against reference
+// samples and the problem's ground truth.
+#include "bench/cli_eval.h"
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include <Eigen/Cholesky>
+#include <nlohmann/json.hpp>
+
+#include "bench/cli_common.h"
+#include "bench/estimate_io.h"
+#include "metrics/distances.h"
+#include "metrics/gaussian.h"
+#include "metrics/rmse.h"
+#include "problems/fg_io.h"
+#include "problems/random.h"
+#include "problems/steps.h"
+#include "results/context.h"
+
+namespace nsfg::cli {
+namespace {
+
+struct EvalCli {
+  std::string problem;
+  int step = -1;
+  std::string reference;
+  std::string candidate;
+  bool json = false;
+  std::string out;
+  std::uint64_t seed = 0;
+  int max_points = 2000;
+  int gaussian_samples = 5000;
+};
+
+// Samples from a Gaussian over (x, y, theta) coordinates: mean + L z with
+// headings wrapped (the estimate is taken to be Gaussian in these
+// coordinates, as a JSON mean + covariance states it).
+Eigen::MatrixXd DrawGaussian(const GaussianEstimate& g, const Layout& layout, int n, Rng* rng) {
+  const int d = layout.dimension();
+  Eigen::LLT<Eigen::MatrixXd> llt(g.covariance);
+  if (llt.info() != Eigen::Success)
+    throw InputError("the candidate covariance is not positive definite");
+  const Eigen::MatrixXd l = llt.matrixL();
+  Eigen::MatrixXd out(n, d);
+  Eigen::VectorXd z(d);
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < d; ++k) z[k] = rng->Normal();
+    Eigen::VectorXd x = g.mean + l * z;
+    for (int k = 0; k < d; ++k)
+      if (layout.IsCircularCoordinate(k)) x[k] = WrapAngle(x[k]);
+    out.row(i) = x;
+  }
+  return out;
+}
+
+nlohmann::json RmseJson(const RmseReport& r) {
+  nlohmann::json vars = nlohmann::json::object();
+  for (const VariableError& v : r.variables) {
+    vars[v.key] = {{"translation_error", v.translation_error}};
+    if (std::isfinite(v.heading_error_radians))
+      vars[v.key]["heading_error_radians"] = v.heading_error_radians;
+  }
+  nlohmann::json j = {{"rmse", r.rmse}, {"variables", vars}};
+  if (std::isfinite(r.heading_rmse_radians)) j["heading_rmse_radians"] = r.heading_rmse_radians;
+  return j;
+}
+
+int RunEval(const EvalCli& cli) {
+  const Problem problem = LoadProblem(cli.problem);
+  const StepPlan plan = PlanSteps(problem.graph);
+  FactorGraph graph = problem.graph;
+  if (cli.step >= 0) {
+    if (cli.step >= plan.num_steps())
+      throw InputError(cli.problem + ": --step " + std::to_string(cli.step) +
+                       " is out of range: the file has " + std::to_string(plan.num_steps()) +
+                       " step(s), 0.." + std::to_string(plan.num_steps() - 1));
+    graph = StepGraph(problem.graph, plan, cli.step);
+  }
+  const Layout layout = graph.MakeLayout();
+  const Estimate ref = ReadEstimate(cli.reference, layout);
+  if (!ref.samples) throw InputError(cli.reference + ": the reference must hold samples");
+  const Estimate cand = ReadEstimate(cli.candidate, layout);
+
+  DistanceOptions dopt;
+  dopt.seed = cli.seed;
+  dopt.max_points = cli.max_points;
+  const Eigen::MatrixXd ref_rows =
+      ref.samples->equal_weights()
+          ? ref.samples->samples
+          : ResampleEqualWeights(*ref.samples, ref.samples->size(), cli.seed);
+
+  nlohmann::json j;
+  j["context"] = ContextBlock();
+  j["problem"] = {{"file", cli.problem},
+                  {"step", cli.step >= 0 ? nlohmann::json(cli.step) : nlohmann::json(nullptr)},
+                  {"dimension", layout.dimension()}};
+  j["reference"] = {{"path", cli.reference}, {"num_samples", ref.samples->size()},
+                    {"rmse", RmseJson(Rmse(*ref.samples, problem.ground_truth))}};
+  j["candidate"] = {{"path", cli.candidate}, {"kind", cand.kind}};
+  j["seed"] = cli.seed;
+
+  Eigen::MatrixXd cand_rows;
+  if (cand.samples) {
+    j["candidate"]["num_samples"] = cand.samples->size();
+    j["candidate"]["rmse"] = RmseJson(Rmse(*cand.samples, problem.ground_truth));
+    cand_rows = cand.samples->equal_weights()
+                    ? cand.samples->samples
+                    : ResampleEqualWeights(*cand.samples, cand.samples->size(), cli.seed);
+  }
+  if (cand.gaussian) {
+    const GaussianEstimate& g = *cand.gaussian;
+    j["candidate"]["rmse"] = RmseJson(RmseOfPoint(g.mean, layout, problem.ground_truth));
+    const NeesReport nees = Nees(g.mean, g.covariance, layout, problem.ground_truth);
+    j["gaussian"] = {{"nees", nees.nees},
+                     {"nees_dof", nees.dof},
+                     {"nees_lower_95", nees.lower},
+                     {"nees_upper_95", nees.upper},
+                     {"nees_consistent", nees.consistent},
+                     {"reference_mean_log_density", MeanLogDensity(*ref.samples, g.mean, g.covariance)},
+                     {"moment_matched_kl", MomentMatchedKl(*ref.samples, g.mean, g.covariance)}};
+    if (!cand.samples) {
+      Rng rng(cli.seed, 11);
+      cand_rows = DrawGaussian(g, layout, cli.gaussian_samples, &rng);
+      j["candidate"]["num_samples"] = cli.gaussian_samples;
+      j["candidate"]["samples_drawn_from_gaussian"] = true;
+    }
+  }
+  // Distribution distances, each beside its noise floor (the reference
+  // split in two halves).
+  const std::vector<std::pair<std::string, SampleMetric>> metrics = {
+      {"mmd2", [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+         return Mmd(a, b, layout, dopt).mmd2;
+       }},
+      {"energy_distance", [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+         return EnergyDistance(a, b, layout, dopt);
+       }},
+      {"sliced_w2_squared", [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+         return SlicedWasserstein2Squared(a, b, layout, dopt);
+       }},
+      {"max_marginal_ks", [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+         double m = 0.0;
+         for (const KsResult& k : MarginalKs(a, b, layout)) m = std::max(m, k.statistic);
+         return m;
+       }},
+  };
+  nlohmann::json distances = nlohmann::json::object();
+  for (const auto& [name, metric] : metrics) {
+    distances[name] = {{"value", metric(cand_rows, ref_rows)},
+                       {"noise_floor", NoiseFloor(ref_rows, metric, cli.seed)}};
+  }
+  j["distances"] = distances;
+  nlohmann::json ks = nlohmann::json::array();
+  for (const KsResult& k : MarginalKs(cand_rows, ref_rows, layout))
+    ks.push_back({{"column", k.column}, {"statistic", k.statistic}, {"p_value", k.p_value}});
+  j["marginal_ks"] = ks;
+
+  if (!cli.out.empty()) WriteFileAtomically(cli.out, j.dump(2) + "\n");
+  if (cli.json) {
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::printf("| metric | candidate | reference / noise floor |\n| --- | --- | --- |\n");
+  std::printf("| RMSE (translation) | %.4g | %.4g |\n", j["candidate"]["rmse"]["rmse"].get<double>(),
+              j["reference"]["rmse"]["rmse"].get<double>());
+  for (const auto& [name, v] : distances.items())
+    std::printf("| %s | %.4g | %.4g |\n", name.c_str(), v["value"].get<double>(),
+                v["noise_floor"].get<double>());
+  if (j.contains("gaussian")) {
+    const auto& g = j["gaussian"];
+    std::printf("| NEES (dof %d) | %.4g | 95%% bounds [%.4g, %.4g] |\n", g["nees_dof"].get<int>(),
+                g["nees"].get<double>(), g["nees_lower_95"].get<double>(),
+                g["nees_upper_95"].get<double>());
+    std::printf("| mean log-density of reference samples | %.4g | |\n",
+                g["reference_mean_log_density"].get<double>());
+    std::printf("| KL(moment-matched reference || candidate) | %.4g | |\n",
+                g["moment_matched_kl"].get<double>());
+  }
+  return 0;
+}
+
+}  // namespace
+
+void AddEvalCommand(CLI::App& app) {
+  auto cli = std::make_shared<EvalCli>();
+  CLI::App* eval = app.add_subcommand(
+      "eval", "Score an estimate (samples or a Gaussian) against reference samples");
+  eval->add_option("--problem", cli->problem, "The problem's factor-graph file (ground truth)")
+      ->required();
+  eval->add_option("--step", cli->step, "Time step K of the problem")->check(CLI::NonNegativeNumber);
+  eval->add_option("--reference", cli->reference,
+                   "Reference samples: a result directory, .csv, or the authors' FILE + FILE_ordering")
+      ->required();
+  eval->add_option("--candidate", cli->candidate,
+                   "The estimate: a result directory, samples (.csv, authors' pair) or a Gaussian "
+                   ".json {variables, mean, covariance}")
+      ->required();
+  eval->add_flag("--json", cli->json, "Print JSON instead of the table");
+  eval->add_option("--out", cli->out, "Also write the JSON to this file");
+  eval->add_option("--seed", cli->seed, "Seed for subsampling and projections")->capture_default_str();
+  eval->add_option("--max-points", cli->max_points, "Rows used by the O(n^2) distances")
+      ->capture_default_str();
+  eval->callback([cli]() {
+    const int code = RunEval(*cli);
+    if (code != 0) throw CLI::RuntimeError(code);
+  });
+}
+
+}  // namespace nsfg::cli

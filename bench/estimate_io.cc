@@ -1,0 +1,252 @@
+#include "bench/estimate_io.h"
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "problems/core.h"
+#include "problems/internal/text_parse.h"
+#include "results/npy.h"
+
+namespace nsfg::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// For each layout column, the index of the same-named column in `names`.
+// Throws if the sets differ.
+std::vector<int> AlignColumns(const std::vector<std::string>& names, const Layout& layout,
+                              const std::string& path) {
+  const std::vector<std::string> want = layout.ColumnNames();
+  std::map<std::string, int> index;
+  for (int i = 0; i < static_cast<int>(names.size()); ++i) {
+    if (!index.emplace(names[i], i).second)
+      throw InputError(path + ": column " + names[i] + " appears twice");
+  }
+  std::string missing, extra;
+  std::vector<int> map;
+  for (const std::string& w : want) {
+    auto it = index.find(w);
+    if (it == index.end()) {
+      missing += (missing.empty() ? "" : " ") + w;
+    } else {
+      map.push_back(it->second);
+      index.erase(it);
+    }
+  }
+  for (const auto& [name, i] : index) extra += (extra.empty() ? "" : " ") + name;
+  if (!missing.empty() || !extra.empty())
+    throw InputError(path + ": its variables do not match the problem's" +
+                     (missing.empty() ? "" : "; missing: " + missing) +
+                     (extra.empty() ? "" : "; not in the problem: " + extra));
+  return map;
+}
+
+SampleSet Reorder(const Eigen::MatrixXd& raw, const std::vector<int>& map, const Layout& layout) {
+  SampleSet s;
+  s.layout = layout;
+  s.samples.resize(raw.rows(), layout.dimension());
+  for (int j = 0; j < layout.dimension(); ++j) s.samples.col(j) = raw.col(map[j]);
+  return s;
+}
+
+std::vector<std::string> ColumnsOfVariables(const std::vector<std::string>& variables,
+                                            const Layout& layout, const std::string& path) {
+  std::vector<std::string> columns;
+  for (const std::string& v : variables) {
+    const int i = layout.IndexOf(v);
+    if (i < 0) throw InputError(path + ": variable " + v + " is not in the problem");
+    for (const std::string& c : CoordinateNames(layout.variables()[i].space))
+      columns.push_back(v + "." + c);
+  }
+  return columns;
+}
+
+Eigen::MatrixXd ReadWhitespaceMatrix(const std::string& path, char separator = ' ') {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the file");
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (separator != ' ')
+      for (char& c : line)
+        if (c == separator) c = ' ';
+    const std::vector<std::string> tokens = internal::Tokenize(line);
+    if (tokens.empty()) continue;
+    std::vector<double> row;
+    for (std::size_t k = 0; k < tokens.size(); ++k) {
+      double v;
+      const std::string err =
+          internal::ParseFiniteDouble(tokens[k], "column " + std::to_string(k + 1), &v);
+      if (!err.empty()) throw InputError(path + ":" + std::to_string(number) + ": " + err);
+      row.push_back(v);
+    }
+    if (!rows.empty() && row.size() != rows[0].size())
+      throw InputError(path + ":" + std::to_string(number) + ": expected " +
+                       std::to_string(rows[0].size()) + " numbers, got " +
+                       std::to_string(row.size()));
+    rows.push_back(std::move(row));
+  }
+  if (rows.empty()) throw InputError(path + ": no samples");
+  Eigen::MatrixXd m(rows.size(), rows[0].size());
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    for (std::size_t c = 0; c < rows[r].size(); ++c) m(r, c) = rows[r][c];
+  return m;
+}
+
+Estimate ReadCsv(const std::string& path, const Layout& layout) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the file");
+  std::string header;
+  std::getline(in, header);
+  for (char& c : header)
+    if (c == ',') c = ' ';
+  const std::vector<std::string> names = internal::Tokenize(header);
+  const std::vector<int> map = AlignColumns(names, layout, path);
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  int number = 1;
+  while (std::getline(in, line)) {
+    ++number;
+    for (char& c : line)
+      if (c == ',') c = ' ';
+    const std::vector<std::string> tokens = internal::Tokenize(line);
+    if (tokens.empty()) continue;
+    if (tokens.size() != names.size())
+      throw InputError(path + ":" + std::to_string(number) + ": expected " +
+                       std::to_string(names.size()) + " numbers, got " +
+                       std::to_string(tokens.size()));
+    std::vector<double> row(tokens.size());
+    for (std::size_t k = 0; k < tokens.size(); ++k) {
+      const std::string err = internal::ParseFiniteDouble(tokens[k], names[k], &row[k]);
+      if (!err.empty()) throw InputError(path + ":" + std::to_string(number) + ": " + err);
+    }
+    rows.push_back(std::move(row));
+  }
+  if (rows.empty()) throw InputError(path + ": no samples");
+  Eigen::MatrixXd raw(rows.size(), names.size());
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    for (std::size_t c = 0; c < names.size(); ++c) raw(r, c) = rows[r][c];
+  Estimate e{path, "samples", Reorder(raw, map, layout), std::nullopt};
+  return e;
+}
+
+Estimate ReadAuthors(const std::string& path, const std::string& ordering_path,
+                     const Layout& layout) {
+  std::ifstream order(ordering_path);
+  if (!order) throw InputError(ordering_path + ": cannot open the ordering file");
+  std::vector<std::string> variables;
+  std::string name;
+  while (order >> name) variables.push_back(name);
+  if (variables.empty()) throw InputError(ordering_path + ": names no variables");
+  const std::vector<std::string> columns = ColumnsOfVariables(variables, layout, ordering_path);
+  const Eigen::MatrixXd raw = ReadWhitespaceMatrix(path);
+  if (raw.cols() != static_cast<long>(columns.size()))
+    throw InputError(path + ": has " + std::to_string(raw.cols()) + " columns, but " +
+                     ordering_path + " implies " + std::to_string(columns.size()));
+  return Estimate{path, "samples", Reorder(raw, AlignColumns(columns, layout, path), layout),
+                  std::nullopt};
+}
+
+GaussianEstimate GaussianFromJson(const nlohmann::json& j, const Layout& layout,
+                                  const std::string& path) {
+  if (!j.contains("variables") || !j.contains("mean") || !j.contains("covariance"))
+    throw InputError(path + ": a Gaussian needs \"variables\", \"mean\" and \"covariance\"");
+  const std::vector<std::string> columns =
+      ColumnsOfVariables(j["variables"].get<std::vector<std::string>>(), layout, path);
+  const std::vector<int> map = AlignColumns(columns, layout, path);
+  const std::vector<double> mean = j["mean"].get<std::vector<double>>();
+  const int d = static_cast<int>(columns.size());
+  if (static_cast<int>(mean.size()) != d)
+    throw InputError(path + ": mean has " + std::to_string(mean.size()) + " entries, expected " +
+                     std::to_string(d));
+  std::vector<double> cov;
+  if (!j["covariance"].empty() && j["covariance"][0].is_array()) {
+    for (const auto& row : j["covariance"])
+      for (double v : row.get<std::vector<double>>()) cov.push_back(v);
+  } else {
+    cov = j["covariance"].get<std::vector<double>>();
+  }
+  if (static_cast<int>(cov.size()) != d * d)
+    throw InputError(path + ": covariance has " + std::to_string(cov.size()) +
+                     " entries, expected " + std::to_string(d * d));
+  GaussianEstimate g;
+  g.mean.resize(d);
+  g.covariance.resize(d, d);
+  for (int a = 0; a < d; ++a) {
+    g.mean[a] = mean[map[a]];
+    for (int b = 0; b < d; ++b) g.covariance(a, b) = cov[map[a] * d + map[b]];
+  }
+  if (!g.mean.allFinite() || !g.covariance.allFinite())
+    throw InputError(path + ": mean or covariance has a non-finite entry");
+  return g;
+}
+
+Estimate ReadResultDir(const std::string& dir, const Layout& layout) {
+  const std::string json_path = dir + "/result.json";
+  std::ifstream in(json_path);
+  if (!in) throw InputError(dir + ": not a result directory (no result.json)");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(json_path + ": not valid JSON: " + e.what());
+  }
+  Estimate e{dir, "samples", std::nullopt, std::nullopt};
+  const std::vector<std::string> columns = j.at("columns").get<std::vector<std::string>>();
+  const std::string npy = dir + "/samples.npy";
+  if (fs::exists(npy)) {
+    const Eigen::MatrixXd raw = ReadNpy(npy);
+    if (raw.cols() != static_cast<long>(columns.size()))
+      throw InputError(npy + ": has " + std::to_string(raw.cols()) + " columns, result.json names " +
+                       std::to_string(columns.size()));
+    if (raw.rows() > 0) e.samples = Reorder(raw, AlignColumns(columns, layout, npy), layout);
+  }
+  const nlohmann::json& diag = j.value("diagnostics", nlohmann::json::object());
+  if (diag.contains("gaussian")) {
+    e.gaussian = GaussianFromJson(diag["gaussian"], layout, json_path);
+    e.kind = "gaussian";
+  }
+  if (!e.samples && !e.gaussian) throw InputError(dir + ": the result holds no samples");
+  return e;
+}
+
+}  // namespace
+
+Estimate ReadEstimate(const std::string& path, const Layout& layout) {
+  if (fs::is_directory(path)) return ReadResultDir(path, layout);
+  const std::string ext = fs::path(path).extension().string();
+  if (ext == ".csv") return ReadCsv(path, layout);
+  if (ext == ".json") {
+    std::ifstream in(path);
+    if (!in) throw InputError(path + ": cannot open the file");
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(path + ": not valid JSON: " + e.what());
+    }
+    return Estimate{path, "gaussian", std::nullopt, GaussianFromJson(j, layout, path)};
+  }
+  if (ext == ".npy") {
+    const std::string dir = fs::path(path).parent_path().string();
+    if (!fs::exists((dir.empty() ? "." : dir) + "/result.json"))
+      throw InputError(path + ": a .npy file has no column names; pass its result directory "
+                              "(with result.json) or a CSV with a header");
+    return ReadResultDir(dir.empty() ? "." : dir, layout);
+  }
+  // The authors' pair: FILE[.sample] + FILE_ordering.
+  std::string stem = path;
+  if (ext == ".sample") stem = path.substr(0, path.size() - ext.size());
+  if (fs::exists(stem + "_ordering")) return ReadAuthors(path, stem + "_ordering", layout);
+  if (!fs::exists(path)) throw InputError(path + ": no such file or directory");
+  throw InputError(path + ": unknown estimate format (expected a result directory, .csv, "
+                          ".npy, .json, or the authors' FILE + FILE_ordering pair)");
+}
+
+}  // namespace nsfg::cli
