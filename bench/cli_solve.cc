@@ -89,7 +89,7 @@ void AddSolveCommand(CLI::App& app) {
       "solve", "Solve a factor graph (or one time step) and write result.json and samples");
   solve->add_option("file", cli->path, "Factor-graph file (.fg, .g2o or TORO .graph)")->required();
   solve->add_option("--out", cli->out, "Output directory")->required();
-  solve->add_option("--solver", cli->options.solver, "nsfg or ns-uniform")
+  solve->add_option("--solver", cli->options.solver, "nsfg, ns-uniform or map-laplace")
       ->capture_default_str();
   solve->add_option("--step", cli->step, "Solve time step K (0-based) instead of the whole graph")
       ->check(CLI::NonNegativeNumber);
@@ -128,6 +128,16 @@ void AddSolveCommand(CLI::App& app) {
       ->capture_default_str();
   solve->add_option("--box", cli->box, "ns-uniform box xmin,xmax,ymin,ymax (default -100,250,-100,250)")
       ->delimiter(',');
+  // map-laplace (solvers/map_laplace.h).
+  solve->add_option("--init", cli->options.map_laplace.init,
+                    "map-laplace: initialisation, dead-reckoning or tree-prior")
+      ->capture_default_str();
+  solve->add_option("--num-starts", cli->options.map_laplace.num_starts,
+                    "map-laplace: LM starts (extra starts are seeded tree-prior draws)")
+      ->capture_default_str();
+  solve->add_option("--num-samples", cli->options.map_laplace.num_samples,
+                    "map-laplace: Laplace samples drawn")
+      ->capture_default_str();
   solve->add_flag("--quiet", cli->quiet, "No progress output on stderr");
   solve->add_flag("--profile", cli->options.nested.measure_likelihood_time,
                   "Measure the time spent inside factor evaluation (likelihood_seconds)");

@@ -187,6 +187,25 @@ GaussianEstimate GaussianFromJson(const nlohmann::json& j, const Layout& layout,
   return g;
 }
 
+// A Gaussian whose mean and flat row-major covariance follow `columns`.
+GaussianEstimate GaussianFromColumns(const std::vector<std::string>& columns,
+                                     const std::vector<double>& mean,
+                                     const std::vector<double>& cov, const Layout& layout,
+                                     const std::string& path) {
+  const std::vector<int> map = AlignColumns(columns, layout, path);
+  const int d = static_cast<int>(columns.size());
+  if (static_cast<int>(mean.size()) != d || static_cast<int>(cov.size()) != d * d)
+    throw InputError(path + ": the Gaussian's mean/covariance sizes do not match its columns");
+  GaussianEstimate g;
+  g.mean.resize(d);
+  g.covariance.resize(d, d);
+  for (int a = 0; a < d; ++a) {
+    g.mean[a] = mean[map[a]];
+    for (int b = 0; b < d; ++b) g.covariance(a, b) = cov[map[a] * d + map[b]];
+  }
+  return g;
+}
+
 Estimate ReadResultDir(const std::string& dir, const Layout& layout) {
   const std::string json_path = dir + "/result.json";
   std::ifstream in(json_path);
@@ -210,6 +229,13 @@ Estimate ReadResultDir(const std::string& dir, const Layout& layout) {
   const nlohmann::json& diag = j.value("diagnostics", nlohmann::json::object());
   if (diag.contains("gaussian")) {
     e.gaussian = GaussianFromJson(diag["gaussian"], layout, json_path);
+    e.kind = "gaussian";
+  } else if (diag.contains("map") && diag.contains("covariance_xyt")) {
+    // A map-laplace result: the MAP and its Laplace covariance in (x, y,
+    // theta) coordinates over the result's columns.
+    e.gaussian = GaussianFromColumns(columns, diag["map"].get<std::vector<double>>(),
+                                     diag["covariance_xyt"].get<std::vector<double>>(), layout,
+                                     json_path);
     e.kind = "gaussian";
   }
   if (!e.samples && !e.gaussian) throw InputError(dir + ": the result holds no samples");

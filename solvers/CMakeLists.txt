@@ -10,6 +10,7 @@ add_library(nsfg_solvers
   # --- end nested-sampling engine ---
   tree_split.cc
   solver.cc
+  map_laplace.cc
 )
 add_library(nsfg::solvers ALIAS nsfg_solvers)
 target_include_directories(nsfg_solvers PUBLIC ${PROJECT_SOURCE_DIR})

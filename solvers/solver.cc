@@ -303,9 +303,10 @@ const char* ToString(SolverStatus status) {
 }
 
 void SolverOptions::Validate() const {
-  if (solver != "nsfg" && solver != "ns-uniform")
+  if (solver != "nsfg" && solver != "ns-uniform" && solver != "map-laplace")
     throw std::invalid_argument("solver: unknown solver \"" + solver +
-                                "\" (expected nsfg or ns-uniform)");
+                                "\" (expected nsfg, ns-uniform or map-laplace)");
+  if (solver == "map-laplace") map_laplace.Validate();  // map-laplace
   if (sampler != "auto" && sampler != "rwalk" && sampler != "slice")
     throw std::invalid_argument("sampler: expected auto, rwalk or slice, got \"" + sampler + "\"");
   if (threads < 1) throw std::invalid_argument("threads: must be >= 1, got " + std::to_string(threads));
@@ -344,7 +345,9 @@ nlohmann::json SolverOptions::ToJson() const {
       {"queue_size", nested.queue_size},
       {"add_live", nested.add_live},
   };
-  if (solver == "nsfg") {
+  if (solver == "map-laplace") {  // map-laplace
+    j["map_laplace"] = map_laplace.ToJson();
+  } else if (solver == "nsfg") {
     j["target"] = NsfgTargetName(target);
     j["association"] = association == AssociationMode::kMixture ? "mixture" : "evidence";
     j["direct_samples"] = direct_samples;
@@ -406,7 +409,9 @@ SolverResult Solve(const FactorGraph& graph, const SolverOptions& options) {
   options.Validate();
   if (graph.num_variables() == 0) throw InputError("the graph has no variables");
   SolverResult r;
-  if (options.solver == "nsfg") {
+  if (options.solver == "map-laplace") {  // map-laplace
+    r = SolveMapLaplace(graph, options);
+  } else if (options.solver == "nsfg") {
     r = options.association == AssociationMode::kEvidence ? SolveNsfgEvidence(graph, options)
                                                           : SolveNsfgMixture(graph, options);
   } else {

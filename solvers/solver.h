@@ -15,6 +15,8 @@
 //    `authors` (REFERENCE.md §14.1).
 //  * "ns-uniform" — NS(UnifPr): every factor in the likelihood, a uniform box
 //    prior over every coordinate (REFERENCE.md §5).
+//  * "map-laplace" — MAP by Levenberg-Marquardt plus a Laplace approximation
+//    (solvers/map_laplace.h; the authors' GTSAM baseline, REFERENCE.md §13.1).
 #pragma once
 
 #include <cstdint>
@@ -25,6 +27,7 @@
 
 #include "problems/factor_graph.h"
 #include "problems/sample_set.h"
+#include "solvers/map_laplace.h"  // map-laplace
 #include "solvers/nested_sampler.h"
 #include "solvers/tree_split.h"
 
@@ -43,7 +46,7 @@ enum class AssociationMode {
 };
 
 struct SolverOptions {
-  // "nsfg" or "ns-uniform".
+  // "nsfg", "ns-uniform" or "map-laplace".
   std::string solver = "nsfg";
   // Master seed: every random choice of the solve flows from it.
   std::uint64_t seed = 0;
@@ -72,6 +75,9 @@ struct SolverOptions {
   AssociationMode association = AssociationMode::kMixture;
   // kEvidence refuses graphs with more hypothesis combinations than this.
   int max_association_combinations = 256;
+
+  // map-laplace settings (solvers/map_laplace.h).
+  MapLaplaceOptions map_laplace;
 
   // Throws std::invalid_argument naming the first invalid field.
   void Validate() const;

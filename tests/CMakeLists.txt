@@ -36,8 +36,17 @@ nsfg_test(solvers_test
     solvers/tree_split_test.cc
     solvers/nsfg_test.cc
     solvers/solve_cli_test.cc
-  LIBS nsfg::solvers nsfg::results)
+    solvers/eval_cli_test.cc
+    solvers/map_laplace_test.cc
+  LIBS nsfg::solvers nsfg::results nsfg::metrics)
 
 # The CLI tests run the nsfg program.
 add_dependencies(problems_test nsfg)
 add_dependencies(solvers_test nsfg)
+
+nsfg_test(metrics_test
+  SOURCES
+    metrics/rmse_test.cc
+    metrics/distances_test.cc
+    metrics/gaussian_test.cc
+  LIBS nsfg::metrics)

@@ -1,0 +1,427 @@
+// map-laplace: exact on linear-Gaussian graphs (MAP, covariance, evidence),
+// dead reckoning as good as a ground-truth start on a pose graph, the
+// bimodal range-only posterior (MAP lands in either mirror mode), the
+// rank-deficient fallback and option validation.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <iostream>
+#include <string>
+
+#include "problems/factors.h"
+#include "problems/fg_io.h"
+#include "problems/random.h"
+#include "problems/steps.h"
+#include "solvers/solver.h"
+#include "tests/common/test_data.h"
+
+namespace nsfg {
+namespace {
+
+// Linear-Gaussian R^2 graph: every factor is A_f x - b_f ~ N(0, C_f), so the
+// posterior is N(J^-1 h, J^-1) with J = sum A^T W A, h = sum A^T W b, and
+// log Z = sum_f [-0.5 log det(2 pi C_f) - 0.5 b^T W b] + 0.5 h^T J^-1 h
+//         + D/2 log 2 pi - 0.5 log det J.
+struct LinearGaussian {
+  FactorGraph graph;
+  Eigen::VectorXd mean;
+  Eigen::MatrixXd covariance;
+  double log_evidence = 0.0;
+};
+
+LinearGaussian MakeChainWithLoops() {
+  LinearGaussian lg;
+  const int n = 5, d = 2 * n;
+  for (int i = 0; i < n; ++i)
+    lg.graph.AddVariable(
+        {"P" + std::to_string(i), VariableKind::kPose, Space::kR2});
+  Eigen::MatrixXd jm = Eigen::MatrixXd::Zero(d, d);
+  Eigen::VectorXd h = Eigen::VectorXd::Zero(d);
+  double constant = 0.0;
+  auto accumulate = [&](int i, int j, const Eigen::Vector2d& b,
+                        const Eigen::Matrix2d& c) {
+    // i < 0: prior on j.
+    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(2, d);
+    if (i >= 0) a.block(0, 2 * i, 2, 2) = -Eigen::Matrix2d::Identity();
+    a.block(0, 2 * j, 2, 2) += Eigen::Matrix2d::Identity();
+    const Eigen::Matrix2d w = c.inverse();
+    jm += a.transpose() * w * a;
+    h += a.transpose() * w * b;
+    constant +=
+        -0.5 * std::log((2 * kPi * c).determinant()) - 0.5 * b.dot(w * b);
+  };
+  Eigen::Matrix2d c0;
+  c0 << 0.3, -0.05, -0.05, 0.6;
+  const Eigen::Vector2d m0(-1.0, 2.5);
+  lg.graph.AddFactor(
+      std::make_shared<R2PriorFactor>("P0", m0, "covariance", c0));
+  accumulate(-1, 0, m0, c0);
+  Eigen::Matrix2d odo, loop;
+  odo << 0.25, 0.02, 0.02, 0.35;
+  loop << 0.9, 0.2, 0.2, 1.1;
+  struct Rel {
+    int i, j;
+    Eigen::Vector2d m;
+    Eigen::Matrix2d c;
+  };
+  const std::vector<Rel> rels = {
+      {0, 1, {2.0, 0.4}, odo},  {1, 2, {1.5, 2.0}, odo},
+      {2, 3, {-1.0, 2.2}, odo}, {3, 4, {-2.5, -0.5}, odo},
+      {0, 3, {2.9, 4.1}, loop}, {1, 4, {-2.3, 4.0}, loop},
+      {0, 4, {0.2, 3.5}, loop}};
+  for (const Rel& r : rels) {
+    lg.graph.AddFactor(std::make_shared<R2BetweenFactor>(
+        "P" + std::to_string(r.i), "P" + std::to_string(r.j), r.m, "covariance",
+        r.c));
+    accumulate(r.i, r.j, r.m, r.c);
+  }
+  const Eigen::LLT<Eigen::MatrixXd> llt(jm);
+  lg.mean = llt.solve(h);
+  lg.covariance = llt.solve(Eigen::MatrixXd::Identity(d, d));
+  lg.log_evidence = constant + 0.5 * h.dot(lg.mean) + 0.5 * d * kLogTwoPi -
+                    0.5 * std::log(jm.determinant());
+  return lg;
+}
+
+SolverOptions MapOptions(std::uint64_t seed = 0) {
+  SolverOptions o;
+  o.solver = "map-laplace";
+  o.seed = seed;
+  return o;
+}
+
+Eigen::VectorXd Map(const SolverResult& r) {
+  const std::vector<double> v =
+      r.diagnostics.at("map").get<std::vector<double>>();
+  return Eigen::Map<const Eigen::VectorXd>(v.data(),
+                                           static_cast<long>(v.size()));
+}
+
+TEST(MapLaplace, LinearGaussianIsExact) {
+  const LinearGaussian lg = MakeChainWithLoops();
+  SolverOptions o = MapOptions(1);
+  o.map_laplace.num_samples = 20000;
+  const SolverResult r = Solve(lg.graph, o);
+  ASSERT_EQ(r.status, SolverStatus::kConverged) << r.message;
+  EXPECT_EQ(r.solver, "map-laplace");
+  EXPECT_EQ(r.diagnostics.at("covariance_method"), "ceres");
+  const Eigen::VectorXd map = Map(r);
+  const int d = static_cast<int>(lg.mean.size());
+  ASSERT_EQ(map.size(), d);
+  for (int i = 0; i < d; ++i) EXPECT_NEAR(map[i], lg.mean[i], 1e-8) << i;
+  const std::vector<double> cov =
+      r.diagnostics.at("covariance").get<std::vector<double>>();
+  ASSERT_EQ(static_cast<int>(cov.size()), d * d);
+  for (int i = 0; i < d; ++i)
+    for (int j = 0; j < d; ++j)
+      EXPECT_NEAR(cov[i * d + j], lg.covariance(i, j), 1e-8) << i << "," << j;
+  ASSERT_TRUE(r.has_evidence);
+  EXPECT_NEAR(r.log_evidence, lg.log_evidence, 1e-6);
+  // The samples carry the Gaussian (Monte-Carlo tolerance, 5 standard errors).
+  ASSERT_EQ(r.samples.size(), 20000);
+  const Eigen::VectorXd mean = r.samples.samples.colwise().mean();
+  for (int i = 0; i < d; ++i)
+    EXPECT_NEAR(mean[i], lg.mean[i], 5 * std::sqrt(lg.covariance(i, i) / 20000))
+        << i;
+}
+
+TEST(MapLaplace, Se2PriorCovarianceIsInTheRightPlusTangentSpace) {
+  // X = P Exp(d), d ~ N(0, Sigma): the MAP is P, the tangent covariance is
+  // Sigma exactly, and log Z = 0 (a normalised prior; log J(0) = 0). The
+  // heading near pi exercises wrapping.
+  FactorGraph g;
+  g.AddVariable({"X0", VariableKind::kPose, Space::kSE2});
+  Eigen::Matrix3d c;
+  c << 0.5, 0.1, 0.02, 0.1, 0.3, -0.01, 0.02, -0.01, 0.04;
+  const Pose2 mean(3.0, -1.0, 3.1);
+  g.AddFactor(
+      std::shared_ptr<const Factor>(SE2PriorFactor::Create("X0", mean, c)));
+  SolverOptions o = MapOptions(6);
+  o.map_laplace.num_samples = 20000;
+  const SolverResult r = Solve(g, o);
+  ASSERT_EQ(r.status, SolverStatus::kConverged) << r.message;
+  const Eigen::VectorXd map = Map(r);
+  EXPECT_NEAR(map[0], 3.0, 1e-8);
+  EXPECT_NEAR(map[1], -1.0, 1e-8);
+  EXPECT_NEAR(WrapAngle(map[2] - 3.1), 0.0, 1e-8);
+  const std::vector<double> cov =
+      r.diagnostics.at("covariance").get<std::vector<double>>();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(cov[3 * i + j], c(i, j), 1e-8) << i << "," << j;
+  ASSERT_TRUE(r.has_evidence);
+  EXPECT_NEAR(r.log_evidence, 0.0, 1e-8);
+  // Samples: Log(P^-1 X) has mean ~0 and covariance ~Sigma.
+  Eigen::MatrixXd d(r.samples.size(), 3);
+  for (int n = 0; n < r.samples.size(); ++n)
+    d.row(n) = Pose2(r.samples.samples(n, 0), r.samples.samples(n, 1),
+                     r.samples.samples(n, 2))
+                   .Minus(mean)
+                   .transpose();
+  const Eigen::RowVector3d m = d.colwise().mean();
+  const Eigen::MatrixXd centered = d.rowwise() - m;
+  const Eigen::Matrix3d sample_cov =
+      centered.transpose() * centered / (d.rows() - 1);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(m[i], 0.0, 5 * std::sqrt(c(i, i) / d.rows())) << i;
+    EXPECT_NEAR(sample_cov(i, i), c(i, i),
+                5 * c(i, i) * std::sqrt(2.0 / d.rows()))
+        << i;
+  }
+}
+
+TEST(MapLaplace, PoseGraphDeadReckoningMatchesGroundTruthStart) {
+  NSFG_REQUIRE_SHARED_DATA();
+  const std::string path = testing::SharedData(
+      "PoseGraphs/test_0/"
+      "simEnvironment_grid2x2_rowCorner1_colCorner1_cellScale200_rangeProb05_"
+      "rangeRadius40_"
+      "falseRangeProb00_outlierProb00_loopClosureProb10_loopClosureRadius9999_"
+      "falseLoopClosureProb00_timestep9.fg");
+  const Problem p = ReadFgFile(path);
+  SolverOptions dr = MapOptions(2);
+  dr.map_laplace.num_samples = 100;
+  const SolverResult a = Solve(p.graph, dr);
+  ASSERT_EQ(a.status, SolverStatus::kConverged) << a.message;
+  SolverOptions gt = dr;
+  gt.map_laplace.init = "values";
+  gt.map_laplace.initial_values = p.ground_truth;
+  const SolverResult b = Solve(p.graph, gt);
+  ASSERT_EQ(b.status, SolverStatus::kConverged) << b.message;
+  EXPECT_TRUE(b.diagnostics.at("init_from_values").get<bool>());
+  const double cost_dr = a.diagnostics.at("final_cost").get<double>();
+  const double cost_gt = b.diagnostics.at("final_cost").get<double>();
+  std::cout << "[ costs ] dead reckoning " << cost_dr << ", ground-truth start "
+            << cost_gt << "\n";
+  EXPECT_LE(cost_dr, cost_gt * (1 + 1e-6) + 1e-12)
+      << a.diagnostics.at("ceres_report") << " vs "
+      << b.diagnostics.at("ceres_report");
+  EXPECT_TRUE(a.has_evidence);
+  EXPECT_TRUE(std::isfinite(a.log_evidence));
+  EXPECT_TRUE(a.samples.samples.allFinite());
+
+  // The file's measurements are noise-free (both costs ~0), so repeat with
+  // seeded noise on every relative measurement: a non-trivial optimum.
+  FactorGraph noisy;
+  for (const Variable& v : p.graph.variables()) noisy.AddVariable(v);
+  Rng rng(11);
+  for (const FactorPtr& f : p.graph.factors()) {
+    if (const auto* b = dynamic_cast<const SE2BetweenFactor*>(f.get())) {
+      const Pose2& m = b->measured();
+      const Eigen::Vector3d z(m.x() + rng.Normal(0, 1.0),
+                              m.y() + rng.Normal(0, 1.0),
+                              m.theta() + rng.Normal(0, 0.05));
+      noisy.AddFactor(std::make_shared<SE2BetweenFactor>(
+          f->keys()[0], f->keys()[1], z, b->noise().covariance()));
+    } else {
+      noisy.AddFactor(f);
+    }
+  }
+  const SolverResult c = Solve(noisy, dr);
+  const SolverResult d = Solve(noisy, gt);
+  ASSERT_EQ(c.status, SolverStatus::kConverged) << c.message;
+  ASSERT_EQ(d.status, SolverStatus::kConverged) << d.message;
+  const double noisy_dr = c.diagnostics.at("final_cost").get<double>();
+  const double noisy_gt = d.diagnostics.at("final_cost").get<double>();
+  std::cout << "[ costs ] noisy: dead reckoning " << noisy_dr
+            << ", ground-truth start " << noisy_gt << "\n";
+  EXPECT_GT(noisy_gt, 1.0);
+  EXPECT_LE(noisy_dr, noisy_gt * (1 + 1e-6));
+  EXPECT_TRUE(c.has_evidence);
+  EXPECT_EQ(c.diagnostics.at("covariance_method"), "ceres");
+}
+
+TEST(MapLaplace, RangeOnlyStepTwoIsBimodal) {
+  NSFG_REQUIRE_SHARED_DATA();
+  const Problem p = ReadFgFile(
+      testing::SharedData("SingleRobotRangeOnly/seed1/factor_graph.fg"));
+  const StepPlan plan = PlanSteps(p.graph);
+  const FactorGraph g = StepGraph(p.graph, plan, 2);
+  const Layout layout = g.MakeLayout();
+  const int l0 = layout.OffsetOf("L0");
+  int truth = 0, mirror = 0, other = 0;
+  for (int seed = 0; seed < 20; ++seed) {
+    SolverOptions o = MapOptions(1000 + seed);
+    o.map_laplace.init = "tree-prior";
+    o.map_laplace.num_samples = 10;
+    const SolverResult r = Solve(g, o);
+    if (r.status != SolverStatus::kConverged) {
+      ++other;
+      continue;
+    }
+    const Eigen::VectorXd map = Map(r);
+    const Eigen::Vector2d l(map[l0], map[l0 + 1]);
+    if ((l - Eigen::Vector2d(0, 0)).norm() < 20) {
+      ++truth;
+    } else if ((l - Eigen::Vector2d(160, 0)).norm() < 20) {
+      ++mirror;
+    } else {
+      ++other;
+    }
+  }
+  std::cout << "[ MAP modes ] L0 near (0,0): " << truth
+            << ", near (160,0): " << mirror << ", elsewhere/failed: " << other
+            << " of 20 tree-prior starts\n";
+  EXPECT_GE(truth, 1);
+  EXPECT_GE(mirror, 1);
+}
+
+TEST(MapLaplace, MultiStartRecordsEveryStart) {
+  NSFG_REQUIRE_SHARED_DATA();
+  const Problem p = ReadFgFile(
+      testing::SharedData("SingleRobotRangeOnly/seed1/factor_graph.fg"));
+  const StepPlan plan = PlanSteps(p.graph);
+  const FactorGraph g = StepGraph(p.graph, plan, 2);
+  SolverOptions o = MapOptions(7);
+  o.map_laplace.num_starts = 6;
+  o.map_laplace.num_samples = 10;
+  const SolverResult r = Solve(g, o);
+  ASSERT_EQ(r.status, SolverStatus::kConverged) << r.message;
+  const auto& starts = r.diagnostics.at("starts");
+  ASSERT_EQ(starts.size(), 6u);
+  EXPECT_EQ(starts[0].at("init"), "dead-reckoning");
+  EXPECT_EQ(starts[1].at("init"), "tree-prior");
+  double lowest = 1e300;
+  for (const auto& s : starts)
+    lowest = std::min(lowest, s.at("final_cost").get<double>());
+  EXPECT_DOUBLE_EQ(r.diagnostics.at("final_cost").get<double>(), lowest);
+}
+
+TEST(MapLaplace, RankDeficientFallsBackToPseudoInverse) {
+  // A pose with a prior and one range to a landmark: the landmark's position
+  // along the circle is unconstrained.
+  FactorGraph g;
+  g.AddVariable({"X0", VariableKind::kPose, Space::kSE2});
+  g.AddVariable({"L0", VariableKind::kLandmark, Space::kR2});
+  g.AddFactor(std::shared_ptr<const Factor>(SE2PriorFactor::Create(
+      "X0", Pose2(1.0, 2.0, 0.3), 0.01 * Eigen::Matrix3d::Identity())));
+  g.AddFactor(std::make_shared<RangeFactor>(RangeFactor::Kind::kSE2R2, "X0",
+                                            "L0", 10.0, 0.5));
+  SolverOptions o = MapOptions(3);
+  o.map_laplace.num_samples = 200;
+  const SolverResult r = Solve(g, o);
+  ASSERT_EQ(r.status, SolverStatus::kConverged) << r.message;
+  EXPECT_EQ(r.diagnostics.at("covariance_method"), "svd-pseudo-inverse");
+  EXPECT_EQ(r.diagnostics.at("hessian_rank").get<int>(), 4);
+  EXPECT_FALSE(r.has_evidence);
+  EXPECT_TRUE(r.samples.samples.allFinite());
+  const std::vector<double> cov =
+      r.diagnostics.at("covariance").get<std::vector<double>>();
+  for (double c : cov) EXPECT_TRUE(std::isfinite(c));
+  // The MAP puts L0 on the range circle.
+  const Eigen::VectorXd map = Map(r);
+  EXPECT_NEAR(std::hypot(map[3] - map[0], map[4] - map[1]), 10.0, 1e-6);
+}
+
+TEST(MapLaplace, MaxMixtureDataAssociationPicksTheBetterHypothesis) {
+  // X0 fixed by a prior; L0, L1 with priors; an ambiguous range from X0 that
+  // fits L1: the max-mixture residual must pull nothing towards L0.
+  FactorGraph g;
+  g.AddVariable({"X0", VariableKind::kPose, Space::kSE2});
+  g.AddVariable({"L0", VariableKind::kLandmark, Space::kR2});
+  g.AddVariable({"L1", VariableKind::kLandmark, Space::kR2});
+  g.AddFactor(std::shared_ptr<const Factor>(SE2PriorFactor::Create(
+      "X0", Pose2(0.0, 0.0, 0.0), 0.01 * Eigen::Matrix3d::Identity())));
+  g.AddFactor(std::make_shared<R2PriorFactor>(
+      "L0", Eigen::Vector2d(5, 0), "covariance", Eigen::Matrix2d::Identity()));
+  g.AddFactor(std::make_shared<R2PriorFactor>(
+      "L1", Eigen::Vector2d(0, 20), "covariance", Eigen::Matrix2d::Identity()));
+  g.AddFactor(std::make_shared<DataAssociationFactor>(
+      "X0", std::vector<Key>{"L0", "L1"}, std::vector<double>{0.5, 0.5},
+      "SE2R2RangeGaussianLikelihoodFactor", std::vector<double>{19.0},
+      std::vector<double>{0.1}));
+  SolverOptions o = MapOptions(4);
+  o.map_laplace.num_samples = 50;
+  const SolverResult r = Solve(g, o);
+  ASSERT_EQ(r.status, SolverStatus::kConverged) << r.message;
+  const Eigen::VectorXd map = Map(r);
+  EXPECT_NEAR(map[3], 5.0, 1e-3);  // L0 stays at its prior
+  EXPECT_NEAR(map[4], 0.0, 1e-3);
+  EXPECT_NEAR(std::hypot(map[5], map[6]), 19.0, 0.05);  // L1 moved to the range
+  EXPECT_TRUE(r.samples.samples.allFinite());
+}
+
+TEST(MapLaplace, NullHypothesisOutlierIsDownWeighted) {
+  // Two well-known points and an outlying relative measurement between them:
+  // the null component (covariance x 1e4) wins, so the points barely move.
+  FactorGraph g;
+  g.AddVariable({"P0", VariableKind::kPose, Space::kR2});
+  g.AddVariable({"P1", VariableKind::kPose, Space::kR2});
+  g.AddFactor(
+      std::make_shared<R2PriorFactor>("P0", Eigen::Vector2d(0, 0), "covariance",
+                                      0.01 * Eigen::Matrix2d::Identity()));
+  g.AddFactor(std::make_shared<R2PriorFactor>(
+      "P1", Eigen::Vector2d(10, 0), "covariance",
+      0.01 * Eigen::Matrix2d::Identity()));
+  g.AddFactor(std::make_shared<NullHypothesisFactor>(
+      "P0", "P1", 0.9, 0.1, "R2RelativeGaussianLikelihoodFactor",
+      std::vector<double>{0.0, 0.0}, std::vector<double>{1.0, 0.0, 0.0, 1.0},
+      1e4));
+  SolverOptions o = MapOptions(8);
+  o.map_laplace.num_samples = 10;
+  const SolverResult r = Solve(g, o);
+  ASSERT_EQ(r.status, SolverStatus::kConverged) << r.message;
+  const Eigen::VectorXd map = Map(r);
+  EXPECT_NEAR(map[2] - map[0], 10.0, 1e-3);
+  EXPECT_TRUE(r.has_evidence);
+  EXPECT_TRUE(std::isfinite(r.log_evidence));
+}
+
+TEST(MapLaplace, UnobservedSensorTermIsExactInValue) {
+  // One sensor with an anchor prior-free setup: an observed unary range and
+  // an unobserved one; the MAP cost equals -sum l up to the Gaussian's
+  // constant-free form (sensor factors drop constants).
+  FactorGraph g;
+  g.AddVariable({"S0", VariableKind::kLandmark, Space::kR2});
+  g.AddFactor(std::make_shared<R2PriorFactor>("S0", Eigen::Vector2d(0.3, 0.2),
+                                              "covariance",
+                                              Eigen::Matrix2d::Identity()));
+  g.AddFactor(std::make_shared<SensorRangeFactor>("S0", Eigen::Vector2d(0, 0),
+                                                  0.5, 0.1, 0, 0.3));
+  SolverOptions o = MapOptions(5);
+  o.map_laplace.num_samples = 10;
+  const SolverResult r = Solve(g, o);
+  ASSERT_EQ(r.status, SolverStatus::kConverged) << r.message;
+  // cost = 0.5 |P - mu|^2 - l_unobserved = -(log p~) + prior normaliser.
+  const double log_p = r.diagnostics.at("log_posterior_at_map").get<double>();
+  const double prior_normalizer = -std::log(2 * kPi);
+  EXPECT_NEAR(r.diagnostics.at("final_cost").get<double>(),
+              -(log_p - prior_normalizer), 1e-9);
+}
+
+TEST(MapLaplace, ValidateRejectsBadOptions) {
+  SolverOptions o = MapOptions();
+  EXPECT_NO_THROW(o.Validate());
+  auto expect_field = [](SolverOptions bad, const std::string& field) {
+    try {
+      bad.Validate();
+      ADD_FAILURE() << "no throw for " << field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos)
+          << e.what();
+    }
+  };
+  SolverOptions bad = o;
+  bad.map_laplace.init = "ground-truth";
+  expect_field(bad, "map_laplace.init");
+  bad = o;
+  bad.map_laplace.num_starts = 0;
+  expect_field(bad, "map_laplace.num_starts");
+  bad = o;
+  bad.map_laplace.num_samples = -1;
+  expect_field(bad, "map_laplace.num_samples");
+  bad = o;
+  bad.map_laplace.max_iterations = 0;
+  expect_field(bad, "map_laplace.max_iterations");
+  bad = o;
+  bad.map_laplace.init = "values";  // without values
+  expect_field(bad, "map_laplace.initial_values");
+  bad = o;
+  bad.solver = "map";
+  expect_field(bad, "solver");
+  EXPECT_EQ(o.ToJson().at("map_laplace").at("init"), "dead-reckoning");
+}
+
+}  // namespace
+}  // namespace nsfg
