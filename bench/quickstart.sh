@@ -36,8 +36,16 @@ case "$mode" in
   main)
     out="$root/out"
     mkdir -p "$out"
-    "$build/bench/nsfg" generate range-only --seed 1 --out "$out/range_only_seed1.fg"
-    "$build/bench/nsfg" info "$out/range_only_seed1.fg"
+    nsfg="$build/bench/nsfg"
+    fg="$out/range_only_seed1.fg"
+    "$nsfg" generate range-only --seed 1 --out "$fg"
+    "$nsfg" info "$fg"
+    # The NSFG reference posterior of the last step, a MAP + Laplace baseline,
+    # and the baseline scored against the reference.
+    "$nsfg" solve "$fg" --step 3 --threads "$jobs" --seed 1 --out "$out/nsfg"
+    "$nsfg" solve "$fg" --step 3 --solver map-laplace --seed 1 --quiet --out "$out/map_laplace"
+    "$nsfg" eval --problem "$fg" --step 3 --reference "$out/nsfg" \
+      --candidate "$out/map_laplace" --out "$out/eval_map_laplace.json"
     ;;
   *)
     echo "usage: bench/quickstart.sh [main|test]" >&2
