@@ -89,7 +89,7 @@ void AddSolveCommand(CLI::App& app) {
       "solve", "Solve a factor graph (or one time step) and write result.json and samples");
   solve->add_option("file", cli->path, "Factor-graph file (.fg, .g2o or TORO .graph)")->required();
   solve->add_option("--out", cli->out, "Output directory")->required();
-  solve->add_option("--solver", cli->options.solver, "nsfg, ns-uniform or map-laplace")
+  solve->add_option("--solver", cli->options.solver, "nsfg, ns-uniform, map-laplace or smc")
       ->capture_default_str();
   solve->add_option("--step", cli->step, "Solve time step K (0-based) instead of the whole graph")
       ->check(CLI::NonNegativeNumber);
@@ -126,7 +126,7 @@ void AddSolveCommand(CLI::App& app) {
   solve->add_option("--max-combinations", cli->options.max_association_combinations,
                     "Evidence route: refuse above this many combinations")
       ->capture_default_str();
-  solve->add_option("--box", cli->box, "ns-uniform box xmin,xmax,ymin,ymax (default -100,250,-100,250)")
+  solve->add_option("--box", cli->box, "ns-uniform / smc box xmin,xmax,ymin,ymax (default -100,250,-100,250)")
       ->delimiter(',');
   // map-laplace (solvers/map_laplace.h).
   solve->add_option("--init", cli->options.map_laplace.init,
@@ -137,6 +137,12 @@ void AddSolveCommand(CLI::App& app) {
       ->capture_default_str();
   solve->add_option("--num-samples", cli->options.map_laplace.num_samples,
                     "map-laplace: Laplace samples drawn")
+      ->capture_default_str();
+  // smc (solvers/smc.h).
+  solve->add_option("--num-particles", cli->options.smc.num_particles, "smc: particles")
+      ->capture_default_str();
+  solve->add_option("--ess-fraction", cli->options.smc.ess_fraction,
+                    "smc: target ESS of each stage's incremental weights, as a fraction of N")
       ->capture_default_str();
   solve->add_flag("--quiet", cli->quiet, "No progress output on stderr");
   solve->add_flag("--profile", cli->options.nested.measure_likelihood_time,

@@ -1,12 +1,10 @@
 #include "problems/fg_io.h"
 
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
 #include <sstream>
-#include <system_error>
 #include <vector>
 
 #include "problems/factors.h"

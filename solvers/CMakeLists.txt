@@ -11,6 +11,7 @@ add_library(nsfg_solvers
   tree_split.cc
   solver.cc
   map_laplace.cc
+  smc.cc
 )
 add_library(nsfg::solvers ALIAS nsfg_solvers)
 target_include_directories(nsfg_solvers PUBLIC ${PROJECT_SOURCE_DIR})

@@ -303,10 +303,11 @@ const char* ToString(SolverStatus status) {
 }
 
 void SolverOptions::Validate() const {
-  if (solver != "nsfg" && solver != "ns-uniform" && solver != "map-laplace")
+  if (solver != "nsfg" && solver != "ns-uniform" && solver != "map-laplace" && solver != "smc")
     throw std::invalid_argument("solver: unknown solver \"" + solver +
-                                "\" (expected nsfg, ns-uniform or map-laplace)");
+                                "\" (expected nsfg, ns-uniform, map-laplace or smc)");
   if (solver == "map-laplace") map_laplace.Validate();  // map-laplace
+  if (solver == "smc") smc.Validate();                  // smc
   if (sampler != "auto" && sampler != "rwalk" && sampler != "slice")
     throw std::invalid_argument("sampler: expected auto, rwalk or slice, got \"" + sampler + "\"");
   if (threads < 1) throw std::invalid_argument("threads: must be >= 1, got " + std::to_string(threads));
@@ -320,7 +321,7 @@ void SolverOptions::Validate() const {
     throw std::invalid_argument(
         "association: the evidence route needs target exact (evidences of the authors' target "
         "depend on the spanning tree, which changes between hypotheses)");
-  if (solver == "ns-uniform") {
+  if (solver == "ns-uniform" || solver == "smc") {
     if (!(std::isfinite(box.x_min) && std::isfinite(box.x_max) && box.x_min < box.x_max))
       throw std::invalid_argument("box: need finite x bounds with x_min < x_max");
     if (!(std::isfinite(box.y_min) && std::isfinite(box.y_max) && box.y_min < box.y_max))
@@ -347,6 +348,10 @@ nlohmann::json SolverOptions::ToJson() const {
   };
   if (solver == "map-laplace") {  // map-laplace
     j["map_laplace"] = map_laplace.ToJson();
+  } else if (solver == "smc") {  // smc
+    j["smc"] = smc.ToJson();
+    j["box"] = {{"x_min", box.x_min}, {"x_max", box.x_max}, {"y_min", box.y_min},
+                {"y_max", box.y_max}};
   } else if (solver == "nsfg") {
     j["target"] = NsfgTargetName(target);
     j["association"] = association == AssociationMode::kMixture ? "mixture" : "evidence";
@@ -411,6 +416,8 @@ SolverResult Solve(const FactorGraph& graph, const SolverOptions& options) {
   SolverResult r;
   if (options.solver == "map-laplace") {  // map-laplace
     r = SolveMapLaplace(graph, options);
+  } else if (options.solver == "smc") {  // smc
+    r = SolveSmc(graph, options);
   } else if (options.solver == "nsfg") {
     r = options.association == AssociationMode::kEvidence ? SolveNsfgEvidence(graph, options)
                                                           : SolveNsfgMixture(graph, options);

@@ -17,6 +17,8 @@
 //    prior over every coordinate (REFERENCE.md §5).
 //  * "map-laplace" — MAP by Levenberg-Marquardt plus a Laplace approximation
 //    (solvers/map_laplace.h; the authors' GTSAM baseline, REFERENCE.md §13.1).
+//  * "smc" — likelihood-tempered sequential Monte Carlo under the uniform box
+//    prior of NS(UnifPr) (solvers/smc.h; the PyMC SMC baseline, §13.2).
 #pragma once
 
 #include <cstdint>
@@ -29,6 +31,7 @@
 #include "problems/sample_set.h"
 #include "solvers/map_laplace.h"  // map-laplace
 #include "solvers/nested_sampler.h"
+#include "solvers/smc.h"  // smc
 #include "solvers/tree_split.h"
 
 namespace nsfg {
@@ -46,7 +49,7 @@ enum class AssociationMode {
 };
 
 struct SolverOptions {
-  // "nsfg", "ns-uniform" or "map-laplace".
+  // "nsfg", "ns-uniform", "map-laplace" or "smc".
   std::string solver = "nsfg";
   // Master seed: every random choice of the solve flows from it.
   std::uint64_t seed = 0;
@@ -68,7 +71,7 @@ struct SolverOptions {
   // (no likelihood factors; REFERENCE.md §4.9). 0 means nested.nlive.
   int direct_samples = 0;
 
-  // NS(UnifPr) box (REFERENCE.md §5; the range-only default [-100, 250]^2).
+  // NS(UnifPr) and smc box (REFERENCE.md §5; the range-only default [-100, 250]^2).
   UniformBox box;
 
   // Data association (NSFG only).
@@ -78,6 +81,9 @@ struct SolverOptions {
 
   // map-laplace settings (solvers/map_laplace.h).
   MapLaplaceOptions map_laplace;
+
+  // smc settings (solvers/smc.h); box, seed and threads come from above.
+  SmcOptions smc;
 
   // Throws std::invalid_argument naming the first invalid field.
   void Validate() const;

@@ -38,6 +38,7 @@ nsfg_test(solvers_test
     solvers/solve_cli_test.cc
     solvers/eval_cli_test.cc
     solvers/map_laplace_test.cc
+    solvers/smc_test.cc
   LIBS nsfg::solvers nsfg::results nsfg::metrics)
 
 # The CLI tests run the nsfg program.
