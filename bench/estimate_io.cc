@@ -153,28 +153,17 @@ Estimate ReadAuthors(const std::string& path, const std::string& ordering_path,
                   std::nullopt};
 }
 
-GaussianEstimate GaussianFromJson(const nlohmann::json& j, const Layout& layout,
-                                  const std::string& path) {
-  if (!j.contains("variables") || !j.contains("mean") || !j.contains("covariance"))
-    throw InputError(path + ": a Gaussian needs \"variables\", \"mean\" and \"covariance\"");
-  const std::vector<std::string> columns =
-      ColumnsOfVariables(j["variables"].get<std::vector<std::string>>(), layout, path);
+// A Gaussian whose mean and flat row-major covariance follow `columns`.
+GaussianEstimate GaussianFromColumns(const std::vector<std::string>& columns,
+                                     const std::vector<double>& mean,
+                                     const std::vector<double>& cov, const Layout& layout,
+                                     const std::string& path) {
   const std::vector<int> map = AlignColumns(columns, layout, path);
-  const std::vector<double> mean = j["mean"].get<std::vector<double>>();
   const int d = static_cast<int>(columns.size());
-  if (static_cast<int>(mean.size()) != d)
-    throw InputError(path + ": mean has " + std::to_string(mean.size()) + " entries, expected " +
-                     std::to_string(d));
-  std::vector<double> cov;
-  if (!j["covariance"].empty() && j["covariance"][0].is_array()) {
-    for (const auto& row : j["covariance"])
-      for (double v : row.get<std::vector<double>>()) cov.push_back(v);
-  } else {
-    cov = j["covariance"].get<std::vector<double>>();
-  }
-  if (static_cast<int>(cov.size()) != d * d)
-    throw InputError(path + ": covariance has " + std::to_string(cov.size()) +
-                     " entries, expected " + std::to_string(d * d));
+  if (static_cast<int>(mean.size()) != d || static_cast<int>(cov.size()) != d * d)
+    throw InputError(path + ": mean has " + std::to_string(mean.size()) + " and covariance " +
+                     std::to_string(cov.size()) + " entries, expected " + std::to_string(d) +
+                     " and " + std::to_string(d * d));
   GaussianEstimate g;
   g.mean.resize(d);
   g.covariance.resize(d, d);
@@ -187,23 +176,20 @@ GaussianEstimate GaussianFromJson(const nlohmann::json& j, const Layout& layout,
   return g;
 }
 
-// A Gaussian whose mean and flat row-major covariance follow `columns`.
-GaussianEstimate GaussianFromColumns(const std::vector<std::string>& columns,
-                                     const std::vector<double>& mean,
-                                     const std::vector<double>& cov, const Layout& layout,
-                                     const std::string& path) {
-  const std::vector<int> map = AlignColumns(columns, layout, path);
-  const int d = static_cast<int>(columns.size());
-  if (static_cast<int>(mean.size()) != d || static_cast<int>(cov.size()) != d * d)
-    throw InputError(path + ": the Gaussian's mean/covariance sizes do not match its columns");
-  GaussianEstimate g;
-  g.mean.resize(d);
-  g.covariance.resize(d, d);
-  for (int a = 0; a < d; ++a) {
-    g.mean[a] = mean[map[a]];
-    for (int b = 0; b < d; ++b) g.covariance(a, b) = cov[map[a] * d + map[b]];
+GaussianEstimate GaussianFromJson(const nlohmann::json& j, const Layout& layout,
+                                  const std::string& path) {
+  if (!j.contains("variables") || !j.contains("mean") || !j.contains("covariance"))
+    throw InputError(path + ": a Gaussian needs \"variables\", \"mean\" and \"covariance\"");
+  const std::vector<std::string> columns =
+      ColumnsOfVariables(j["variables"].get<std::vector<std::string>>(), layout, path);
+  std::vector<double> cov;
+  if (!j["covariance"].empty() && j["covariance"][0].is_array()) {
+    for (const auto& row : j["covariance"])
+      for (double v : row.get<std::vector<double>>()) cov.push_back(v);
+  } else {
+    cov = j["covariance"].get<std::vector<double>>();
   }
-  return g;
+  return GaussianFromColumns(columns, j["mean"].get<std::vector<double>>(), cov, layout, path);
 }
 
 Estimate ReadResultDir(const std::string& dir, const Layout& layout) {
