@@ -119,6 +119,22 @@ TEST_F(SolveCli, GraphsWithoutARootAreRefusedWithTheReason) {
             "root it\n");
 }
 
+TEST_F(SolveCli, EverySolverWritesTheSameFiles) {
+  for (const std::string& solver : {"ns-uniform", "map-laplace", "smc"}) {
+    const std::string out = *dir_ + "/" + solver;
+    const std::string extra = solver == "smc" ? " --num-particles 300" : " --nlive 150";
+    const CliRun r = Nsfg("solve " + *dir_ + "/ro.fg --step 1 --quiet --seed 3 --solver " + solver +
+                          extra + " --out " + out);
+    ASSERT_EQ(r.status, 0) << solver << ": " << r.out;
+    const nlohmann::json j = nlohmann::json::parse(ReadText(out + "/result.json"));
+    EXPECT_EQ(j["solver"], solver);
+    EXPECT_EQ(j["statistics"]["status"], "converged") << solver;
+    EXPECT_EQ(j["statistics"]["dimension"], 8) << solver;
+    EXPECT_GT(j["statistics"]["num_samples"].get<int>(), 100) << solver;
+    EXPECT_EQ(ReadNpy(out + "/samples.npy").cols(), 8) << solver;
+  }
+}
+
 TEST_F(SolveCli, AFailedRunDoesNotReplaceAGoodResult) {
   const std::string out = *dir_ + "/keep";
   ASSERT_EQ(Nsfg("solve " + *dir_ + "/ro.fg --step 1 --nlive 100 --quiet --out " + out).status, 0);
