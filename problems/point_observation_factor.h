@@ -66,14 +66,8 @@ class SE2PointObservationFactor : public FactorImpl<SE2PointObservationFactor> {
   }
   template <typename T>
   T Evaluate(const T* const* x) const {
-    const T l = noise_.LogDensity(Error(x));
-    if constexpr (std::is_same_v<T, double>) {
-      // Inputs so large (or infinite) that the error or its whitening
-      // overflows give inf - inf or 0 * inf = NaN in the quadratic form: such
-      // a point is far outside the support (-inf). NaN inputs still give NaN.
-      if (std::isnan(l) && !AnyNaN(x)) return kNegInf;
-    }
-    return l;
+    // Overflow to NaN at finite inputs is mapped to -inf by FactorImpl.
+    return noise_.LogDensity(Error(x));
   }
   template <typename T>
   void ResidualT(const T* const* x, T* r) const {
@@ -113,11 +107,6 @@ class SE2PointObservationFactor : public FactorImpl<SE2PointObservationFactor> {
   const GaussianNoise<2>& noise() const { return noise_; }
 
  private:
-  static bool AnyNaN(const double* const* x) {
-    return std::isnan(x[0][0]) || std::isnan(x[0][1]) || std::isnan(x[0][2]) ||
-           std::isnan(x[1][0]) || std::isnan(x[1][1]);
-  }
-
   Eigen::Vector2d measured_;
   Eigen::Matrix2d covariance_raw_;
   GaussianNoise<2> noise_;
