@@ -17,37 +17,21 @@ namespace {
 
 using internal::FormatDouble;
 
-// One tokenised line and the helpers that report errors against it.
-class Line {
+// One tokenised .fg line and the helpers that report errors against it.
+class Line : public internal::TokenLine {
  public:
-  Line(const std::string& path, int number, std::vector<std::string> tokens)
-      : path_(path), number_(number), tokens_(std::move(tokens)) {}
-
-  [[noreturn]] void Fail(const std::string& message) const {
-    throw InputError(path_ + ":" + std::to_string(number_) + ": " + message);
-  }
-
-  int size() const { return static_cast<int>(tokens_.size()); }
-  const std::string& operator[](int i) const { return tokens_[i]; }
+  using TokenLine::TokenLine;
 
   // Requires exactly n fields after the first two tokens ("Factor Class").
   void ExpectFields(int n, const std::string& usage) const {
     if (size() - 2 != n)
-      Fail(tokens_[1] + " needs " + std::to_string(n) + " fields (" + usage + "), got " +
+      Fail((*this)[1] + " needs " + std::to_string(n) + " fields (" + usage + "), got " +
            std::to_string(size() - 2));
   }
 
-  double Number(int i, const std::string& field) const {
-    if (i >= size()) Fail("missing " + field);
-    double value = 0.0;
-    const std::string error = internal::ParseFiniteDouble(tokens_[i], field, &value);
-    if (!error.empty()) Fail(error);
-    return value;
-  }
-
   void Keyword(int i, const std::string& expected) const {
-    if (i >= size() || tokens_[i] != expected)
-      Fail("expected keyword \"" + expected + "\", got \"" + (i < size() ? tokens_[i] : "") +
+    if (i >= size() || (*this)[i] != expected)
+      Fail("expected keyword \"" + expected + "\", got \"" + (i < size() ? (*this)[i] : "") +
            "\"");
   }
 
@@ -64,14 +48,9 @@ class Line {
   // Index of `keyword` at or after `from`, or -1.
   int Find(const std::string& keyword, int from) const {
     for (int i = from; i < size(); ++i)
-      if (tokens_[i] == keyword) return i;
+      if ((*this)[i] == keyword) return i;
     return -1;
   }
-
- private:
-  const std::string& path_;
-  int number_;
-  std::vector<std::string> tokens_;
 };
 
 using internal::Tokenize;

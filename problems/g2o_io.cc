@@ -27,19 +27,11 @@ namespace {
 using internal::FormatDouble;
 
 // One tokenised record and the helpers that report errors against it.
-class Record {
+class Record : public internal::TokenLine {
  public:
-  Record(const std::string& path, int line, std::vector<std::string> tokens)
-      : path_(path), line_(line), tokens_(std::move(tokens)) {}
+  using TokenLine::TokenLine;
 
-  [[noreturn]] void Fail(const std::string& message) const {
-    throw InputError(path_ + ":" + std::to_string(line_) + ": " + message);
-  }
-
-  int line() const { return line_; }
-  int size() const { return static_cast<int>(tokens_.size()); }
-  const std::string& tag() const { return tokens_[0]; }
-  const std::string& operator[](int i) const { return tokens_[i]; }
+  const std::string& tag() const { return (*this)[0]; }
 
   // Requires exactly n fields after the tag.
   void ExpectFields(int n, const std::string& usage) const {
@@ -48,19 +40,10 @@ class Record {
            std::to_string(size() - 1));
   }
 
-  // Same parsing and wording as the .fg reader (problems/fg_io.cc).
-  double Number(int i, const std::string& field) const {
-    if (i >= size()) Fail("missing " + field);
-    double value = 0.0;
-    const std::string error = internal::ParseFiniteDouble(tokens_[i], field, &value);
-    if (!error.empty()) Fail(error);
-    return value;
-  }
-
   // A vertex id: a non-negative decimal integer.
   long Id(int i, const std::string& field) const {
     if (i >= size()) Fail("missing " + field);
-    const std::string& t = tokens_[i];
+    const std::string& t = (*this)[i];
     long value = -1;
     auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), value);
     if (ec != std::errc() || ptr != t.data() + t.size() || value < 0)
@@ -81,11 +64,6 @@ class Record {
     }
     return m;
   }
-
- private:
-  const std::string& path_;
-  int line_;
-  std::vector<std::string> tokens_;
 };
 
 // Upper-triangle orders: g2o lists row by row, TORO's EDGE2 lists

@@ -9,6 +9,8 @@
 #include <system_error>
 #include <vector>
 
+#include "problems/core.h"
+
 namespace nsfg::internal {
 
 // Whitespace-separated tokens of a line.
@@ -36,5 +38,35 @@ inline std::string ParseFiniteDouble(const std::string& token, const std::string
   if (!std::isfinite(*value)) return field + " must be finite, got \"" + token + "\"";
   return "";
 }
+
+// One tokenised line of a text file, with the helpers every reader uses to
+// report errors against it as "path:line: message" (InputError).
+class TokenLine {
+ public:
+  TokenLine(const std::string& path, int line, std::vector<std::string> tokens)
+      : path_(path), line_(line), tokens_(std::move(tokens)) {}
+
+  [[noreturn]] void Fail(const std::string& message) const {
+    throw InputError(path_ + ":" + std::to_string(line_) + ": " + message);
+  }
+
+  int line() const { return line_; }
+  int size() const { return static_cast<int>(tokens_.size()); }
+  const std::string& operator[](int i) const { return tokens_[i]; }
+
+  // Token i as a finite double; `field` names it in the error.
+  double Number(int i, const std::string& field) const {
+    if (i >= size()) Fail("missing " + field);
+    double value = 0.0;
+    const std::string error = ParseFiniteDouble(tokens_[i], field, &value);
+    if (!error.empty()) Fail(error);
+    return value;
+  }
+
+ private:
+  std::string path_;
+  int line_;
+  std::vector<std::string> tokens_;
+};
 
 }  // namespace nsfg::internal
