@@ -10,7 +10,9 @@
 #include "bench/cli_eval.h"
 #include "bench/cli_generate.h"
 #include "bench/cli_info.h"
+#include "bench/cli_plot.h"
 #include "bench/cli_solve.h"
+#include "bench/cli_table.h"
 #include "problems/core.h"
 
 int main(int argc, char** argv) {
@@ -23,6 +25,8 @@ int main(int argc, char** argv) {
   nsfg::cli::AddGenerateCommand(app);
   nsfg::cli::AddSolveCommand(app);
   nsfg::cli::AddEvalCommand(app);
+  nsfg::cli::AddTableCommand(app);
+  nsfg::cli::AddPlotCommand(app);
   try {
     app.parse(argc, argv);
     if (app.get_subcommands().empty()) {

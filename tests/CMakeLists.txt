@@ -51,3 +51,17 @@ nsfg_test(metrics_test
     metrics/distances_test.cc
     metrics/gaussian_test.cc
   LIBS nsfg::metrics)
+
+# Tables and plots of suite directories (`nsfg table`, `nsfg plot`).
+nsfg_test(results_test
+  SOURCES
+    results/table_test.cc
+  LIBS nsfg::results)
+
+find_package(ZLIB REQUIRED)  # tests/common/png.h decodes the rendered plots
+nsfg_test(bench_test
+  SOURCES
+    bench/table_cli_test.cc
+    bench/plot_cli_test.cc
+  LIBS nsfg::results ZLIB::ZLIB)
+add_dependencies(bench_test nsfg)
