@@ -221,9 +221,9 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
     const Eigen::VectorXd& t = truth.At(v->key);
     if (v->space == Space::kSE2)
       poses << N(t[0]) << " " << N(t[1]) << " " << N(0.06 * extent * std::cos(t[2])) << " "
-            << N(0.06 * extent * std::sin(t[2])) << " " << Q(v->key) << "\n";
+            << N(0.06 * extent * std::sin(t[2])) << " \"" << v->key << "\"\n";
     else
-      landmarks << N(t[0]) << " " << N(t[1]) << " " << Q(v->key) << "\n";
+      landmarks << N(t[0]) << " " << N(t[1]) << " \"" << v->key << "\"\n";
   }
   std::vector<Segment> edges[kNumEdgeKinds];
   auto position = [&](const Key& k, Eigen::Vector2d* p) {
@@ -274,10 +274,8 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
   std::ostringstream gp;
   gp << Header(o, name) << "set multiplot layout " << rows << "," << cols << " title "
      << Q("posterior samples: " + *caption_detail) << "\n"
-     << "set size ratio -1\nset grid lc rgb '#DDDDDD'\n"
-     << "set key outside right top samplen 1 spacing 0.9 font ',8'\n";
-  const bool key = vars.size() <= 8;
-  if (!key) gp << "unset key\n";
+     << "set size ratio -1\nset grid lc rgb '#DDDDDD'\n";
+  const bool key = vars.size() <= 12;  // else the legend would crowd the panels
   std::string shown;
   for (int p = 0; p < panels; ++p) {
     const BenchRecord& r = *jobs[p];
@@ -349,7 +347,12 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
       plo = have_truth ? plo.cwiseMin(slo) : slo;
       phi = have_truth ? phi.cwiseMax(shi) : shi;
     }
-    const Eigen::Vector2d pad = ((phi - plo) * 0.05).cwiseMax(Eigen::Vector2d::Constant(0.05 * extent));
+    const Eigen::Vector2d pad = ((phi - plo) * 0.05).cwiseMax(Eigen::Vector2d::Constant(0.08 * extent));
+    // The same legend under every panel keeps the panels the same size.
+    if (key)
+      gp << "set key outside bottom center horizontal maxrows 3 samplen 1 font ',7'\n";
+    else
+      gp << "unset key\n";
     gp << "set title " << Q(r.solver + " (" + std::to_string(k) + " of " + std::to_string(n) +
                             " samples)")
        << "\nset xrange [" << N(plo[0] - pad[0]) << ":" << N(phi[0] + pad[0]) << "]\n"
@@ -577,13 +580,13 @@ void BarPlot(const PlotOptions& o, const std::vector<BenchRecord>& records, Runn
   gp << Header(o, "bars") << "set multiplot layout 1,2 title " << Q("suite " + table.suite + ": mean and 95 % CI over the ok jobs") << "\n"
      << "set style data histograms\nset style histogram errorbars gap 1 lw 1\n"
      << "set style fill solid 0.85 border -1\nset boxwidth 0.9\n"
-     << "set xtics rotate by -30 nomirror\nset grid ytics lc rgb '#DDDDDD'\nset key top right\n";
+     << "set xtics rotate by 25 right nomirror\nset grid ytics lc rgb '#DDDDDD'\nset key top right\n";
   int drawn = 0;
   for (std::size_t p = 0; p < panels.size(); ++p) {
     const Panel& panel = panels[p];
     std::ostringstream data;
-    data << "category";
-    for (const std::string& s : solvers) data << " " << Q(s) << "_mean " << Q(s) << "_ci95";
+    data << "# category";  // a comment: a header row would count as a histogram row
+    for (const std::string& s : solvers) data << " " << s << ":mean " << s << ":ci95";
     data << "\n";
     bool any = false;
     double min_positive = std::numeric_limits<double>::infinity();

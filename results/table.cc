@@ -335,11 +335,29 @@ std::string FormatMeanCi(double mean, std::optional<double> ci95, const std::str
 }
 
 std::vector<std::string> ParamsLabels(const std::vector<BenchRecord>& records) {
-  std::map<std::string, std::set<std::string>> class_params;
-  for (const BenchRecord& r : records) class_params[r.problem_class].insert(r.params.dump());
+  // Per class, the parameter names whose values (or presence) differ
+  // between its problems; only those name a group.
+  std::map<std::string, std::map<std::string, std::set<std::string>>> values;  // class, key
+  std::map<std::string, int> count;
+  std::map<std::pair<std::string, std::string>, int> with_key;
+  for (const BenchRecord& r : records) {
+    ++count[r.problem_class];
+    for (const auto& [key, value] : r.params.items()) {
+      values[r.problem_class][key].insert(value.dump());
+      ++with_key[{r.problem_class, key}];
+    }
+  }
+  std::map<std::string, std::set<std::string>> varying;
+  for (const auto& [cls, keys] : values)
+    for (const auto& [key, distinct] : keys)
+      if (distinct.size() > 1 || with_key[{cls, key}] != count[cls]) varying[cls].insert(key);
   std::vector<std::string> labels;
-  for (const BenchRecord& r : records)
-    labels.push_back(class_params[r.problem_class].size() > 1 ? ParamsLabel(r.params) : "");
+  for (const BenchRecord& r : records) {
+    nlohmann::json shown = nlohmann::json::object();
+    for (const std::string& key : varying[r.problem_class])
+      if (r.params.contains(key)) shown[key] = r.params[key];
+    labels.push_back(ParamsLabel(shown));
+  }
   return labels;
 }
 
@@ -398,7 +416,7 @@ SummaryTable Summarize(const std::vector<BenchRecord>& records) {
       for (const auto& [key, v] : r.values) g.values[key].push_back(v);
     } else {
       (r.status == "failed" ? g.row.num_failed : g.row.num_timeout) += 1;
-      table.not_ok.push_back(&r);
+      table.not_ok.push_back({r.job_id, r.status, r.error});
     }
   }
 
@@ -406,7 +424,12 @@ SummaryTable Summarize(const std::vector<BenchRecord>& records) {
   for (auto& [key, g] : groups) {
     if (!g.dimensions.empty()) {
       g.row.dimension = std::to_string(*g.dimensions.begin());
-      if (g.dimensions.size() > 1) g.row.dimension += "-" + std::to_string(*g.dimensions.rbegin());
+      if (g.dimensions.size() > 1) {
+        // Appended piecewise: `"-" + std::to_string(...)` trips GCC 12's
+        // false -Wrestrict positive.
+        g.row.dimension += '-';
+        g.row.dimension += std::to_string(*g.dimensions.rbegin());
+      }
     }
     for (const auto& [metric, xs] : g.values) {
       g.row.metrics[metric] = SummarizeValues(xs);
@@ -473,9 +496,9 @@ std::string FormatMarkdown(const SummaryTable& t) {
   if (!t.not_ok.empty()) {
     out << "\n## Failed and timed-out jobs (" << t.not_ok.size() << ")\n\n"
         << "| job | status | error |\n|---|---|---|\n";
-    for (const BenchRecord* r : t.not_ok)
-      out << "| `" << r->job_id << "` | " << r->status << " | "
-          << MarkdownCell(OneLine(r->error.empty() ? "-" : r->error, 160)) << " |\n";
+    for (const SummaryTable::NotOk& r : t.not_ok)
+      out << "| `" << r.job_id << "` | " << r.status << " | "
+          << MarkdownCell(OneLine(r.error.empty() ? "-" : r.error, 160)) << " |\n";
   }
   return out.str();
 }
@@ -522,8 +545,8 @@ std::string FormatLatex(const SummaryTable& t) {
     out << " \\\\\n";
   }
   out << "\\bottomrule\n\\end{tabular}\n";
-  for (const BenchRecord* r : t.not_ok)
-    out << "% " << r->status << ": " << r->job_id << ": " << OneLine(r->error, 160) << "\n";
+  for (const SummaryTable::NotOk& r : t.not_ok)
+    out << "% " << r.status << ": " << r.job_id << ": " << OneLine(r.error, 160) << "\n";
   return out.str();
 }
 

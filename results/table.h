@@ -7,11 +7,11 @@
 // confidence interval.
 //
 // Groups. A row is one (problem group, step, solver label):
-//  * the problem group is `problem.class`, refined by the generator's
+//  * the problem group is `problem.class`, refined by those generator
 //    parameters (`problem.generator.params`, e.g. Plaza1's
-//    ambiguous_fraction) when the problems of a class do not all share the
-//    same parameters; problems that differ only in their seed are
-//    repetitions of the same class;
+//    ambiguous_fraction) whose values differ between the problems of the
+//    class, shown as "ambiguous_fraction=0.2"; problems that differ only in
+//    their seed are repetitions of the same class;
 //  * the step is `problem.step` ("-" for a whole-graph solve, `step` null);
 //    a class solved at several steps (Plaza1 at every time step) gets one
 //    row per step, a class solved at one step one row;
@@ -111,18 +111,22 @@ struct SummaryTable {
   int num_records = 0;
   std::vector<TableRow> rows;
   std::vector<std::string> metric_keys;  // columns present, in TableMetrics order
-  std::vector<const BenchRecord*> not_ok;  // failed/timeout jobs, in record order
+  // Failed and timed-out jobs, in record order.
+  struct NotOk {
+    std::string job_id, status, error;
+  };
+  std::vector<NotOk> not_ok;
 };
 
 // Per record (same order): its problem group's parameter label, as the
-// table shows it ("" unless the class has problems of different parameters).
+// table shows it: "key=value, ..." of the parameters that differ within its
+// class ("" when none does).
 std::vector<std::string> ParamsLabels(const std::vector<BenchRecord>& records);
 
 // Mean and Student-t 95 % half-width of values (n >= 1).
 MetricSummary SummarizeValues(const std::vector<double>& values);
 
-// Groups and summarises; `records` must outlive the table (not_ok points
-// into it).
+// Groups and summarises.
 SummaryTable Summarize(const std::vector<BenchRecord>& records);
 
 std::string FormatMarkdown(const SummaryTable& table);

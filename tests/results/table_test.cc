@@ -89,7 +89,7 @@ TEST(Summarize, MeanAndStudentIntervalOverOkJobsOnly) {
   const double rmse[] = {1.0, 2.0, 3.0};
   for (int i = 0; i < 3; ++i)
     records.push_back(ParseBenchRecord(
-        Record("j" + std::to_string(i), "range-only", "nsfg", "ok", rmse[i], i), "r.json", "."));
+        Record(std::string("j").append(std::to_string(i)), "range-only", "nsfg", "ok", rmse[i], i), "r.json", "."));
   // A failed job's number must not enter the mean.
   records.push_back(ParseBenchRecord(Record("j3", "range-only", "nsfg", "failed", 100.0, 3), "f.json", "."));
   records.push_back(ParseBenchRecord(Record("j4", "range-only", "smc", "ok", 5.0, 4), "s.json", "."));
@@ -106,7 +106,7 @@ TEST(Summarize, MeanAndStudentIntervalOverOkJobsOnly) {
   EXPECT_NEAR(*m.ci95, 4.30265272975 / std::sqrt(3.0), 1e-9);  // s = 1
   EXPECT_FALSE(t.rows[1].metrics.at("rmse").ci95.has_value());  // n = 1: no interval
   ASSERT_EQ(t.not_ok.size(), 1u);
-  EXPECT_EQ(t.not_ok[0]->job_id, "j3");
+  EXPECT_EQ(t.not_ok[0].job_id, "j3");
   // Only metrics with a value get a column.
   EXPECT_EQ(t.metric_keys, (std::vector<std::string>{"rmse", "wall_seconds"}));
 }
@@ -114,7 +114,7 @@ TEST(Summarize, MeanAndStudentIntervalOverOkJobsOnly) {
 TEST(Summarize, SplitsAClassByParametersOnlyWhenTheyDiffer) {
   std::vector<BenchRecord> records;
   for (int i = 0; i < 4; ++i) {
-    nlohmann::json j = Record("p" + std::to_string(i), "plaza1", "nsfg", "ok", 1.0 + i, i);
+    nlohmann::json j = Record(std::string("p").append(std::to_string(i)), "plaza1", "nsfg", "ok", 1.0 + i, i);
     j["problem"]["generator"] = {{"params", {{"ambiguous_fraction", i < 2 ? 0.0 : 0.2}}}};
     records.push_back(ParseBenchRecord(j, "p.json", "."));
   }
