@@ -482,6 +482,7 @@ void RuntimePlot(const PlotOptions& o, const std::string& name, const std::strin
   gp << Header(o, name) << "set title " << Q(title) << "\n"
      << "set logscale y\nset xlabel 'dimension'\nset ylabel 'solve time (s)'\n"
      << "set grid lc rgb '#DDDDDD'\nset key left top\nset offsets graph 0.03, graph 0.03, 0, 0\n"
+     << "set style fill transparent solid 0.2 noborder\n"
      << "plot ";
   int block = 0;
   for (const Series& s : series) {
@@ -494,8 +495,11 @@ void RuntimePlot(const PlotOptions& o, const std::string& name, const std::strin
       data << dim << " " << N(m.mean) << " " << N(std::max(m.mean - h, 0.1 * m.mean)) << " "
            << N(m.mean + h) << "\n";
     }
+    // The paper's Fig. 11b: a line through the means over a shaded 95 % CI.
     gp << (block ? ", \\\n     " : "") << Q(name + ".dat") << " index " << block
-       << " using 1:2:3:4 with yerrorlines pt 7 ps 1 lw 1.5 lc rgb " << Q(Colour(block))
+       << " using 1:3:4 with filledcurves fc rgb " << Q(Colour(block)) << " notitle, \\\n     "
+       << Q(name + ".dat") << " index " << block
+       << " using 1:2 with linespoints pt 7 ps 1 lw 1.5 lc rgb " << Q(Colour(block))
        << " title " << Q(s.title);
     ++block;
   }

@@ -16,8 +16,9 @@
 //    every class and for every problem solved at several steps (at most
 //    max_steps evenly spaced steps of a problem, always its last), at most
 //    max_sample_plots in all.
-//  * runtime_vs_dimension.png: mean solve time (log scale) with 95 % CI
-//    against the dimension, one series per solver, over all classes; and
+//  * runtime_vs_dimension.png: mean solve time (log scale) against the
+//    dimension over a shaded 95 % CI, one series per solver, over all
+//    classes; and
 //    runtime_vs_dimension_<class>.png for a class solved at several
 //    dimensions (Plaza1 steps; the paper's Fig. 11b), one series per solver
 //    and parameter set.

@@ -168,9 +168,23 @@ TEST(PlotCli, DrawsEveryPlotOfASolvedSuite) {
   const CliRun again = Nsfg("plot " + dir + " --size 640,480 --max-points 300 --out " + dir + "/again");
   ASSERT_EQ(again.status, 0) << again.out;
   EXPECT_EQ(ReadText(dir + "/again/samples_range-only-s01_s3_nsfg.dat"), data);
+  // The caps: one sample plot, one step per problem (its last).
+  const CliRun capped = Nsfg("plot " + dir + " --size 640,480 --max-sample-plots 1 --max-steps 1 "
+                             "--out " + dir + "/capped");
+  ASSERT_EQ(capped.status, 0) << capped.out;
+  EXPECT_TRUE(fs::exists(dir + "/capped/samples_range-only-s01_s3.png"));
+  EXPECT_FALSE(fs::exists(dir + "/capped/samples_range-only-s01_s2.png"));
+  EXPECT_FALSE(fs::exists(dir + "/capped/samples_pose-graph-s01_sall.png"));
   // The range-only measurement lines are drawn (ranges: 4 poses to L0 at step 3).
+  // 3 odometry edges and 4 ranges (one per pose) at step 3, two end points each.
   const std::string edges = ReadText(dir + "/plots/samples_range-only-s01_s3_edges.dat");
-  EXPECT_FALSE(edges.empty());
+  int points = 0;
+  for (std::istringstream in(edges); !in.eof();) {
+    std::string line;
+    std::getline(in, line);
+    if (!line.empty()) ++points;
+  }
+  EXPECT_EQ(points, 2 * (3 + 4));
   EXPECT_THAT(ReadText(dir + "/plots/samples_range-only-s01_s3.gp"), HasSubstr("title 'range'"));
 }
 
