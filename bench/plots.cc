@@ -407,7 +407,15 @@ void SamplePlots(const PlotOptions& o, const std::vector<BenchRecord>& records, 
   }
   const std::vector<std::string> solvers = SolverOrder(records);
   std::set<std::string> classes_done;
-  int made = 0;
+  int made = 0, missing = 0;
+  // Reports the jobs left out beyond the first five named ones.
+  struct MissingReport {
+    const int* missing;
+    ~MissingReport() {
+      if (*missing > 5)
+        std::cerr << "nsfg plot: " << *missing - 5 << " more jobs without samples.npy left out\n";
+    }
+  } report{&missing};
   for (const std::string& pid : problems) {
     const bool first_of_class = classes_done.insert(problem_class[pid]).second;
     const std::vector<int> all(steps[pid].begin(), steps[pid].end());
@@ -436,8 +444,9 @@ void SamplePlots(const PlotOptions& o, const std::vector<BenchRecord>& records, 
             best = &r;
         if (!best) continue;
         if (!fs::is_regular_file(JobDir(*best) + "/samples.npy")) {
-          std::cerr << "nsfg plot: " << JobDir(*best) << "/samples.npy: missing, " << best->job_id
-                    << " left out of the sample plot\n";
+          if (++missing <= 5)
+            std::cerr << "nsfg plot: " << JobDir(*best) << "/samples.npy: missing, "
+                      << best->job_id << " left out of the sample plot\n";
           continue;
         }
         jobs.push_back(best);
