@@ -464,12 +464,12 @@ void SamplePlots(const PlotOptions& o, const std::vector<BenchRecord>& records, 
         graph = StepGraph(problem.graph, plan, step);
       }
       const std::string name = "samples_" + SafeName(pid) + "_s" + StepName(step);
-      std::string detail = pid + ", step " + StepName(step) + " (" +
-                           std::to_string(graph.dimension()) + "-D)";
+      const std::string where = step < 0 ? "the whole graph" : "step " + StepName(step);
+      std::string detail = pid + ", " + where + " (" + std::to_string(graph.dimension()) + "-D)";
       const std::string shown =
           SamplePlot(o, name, graph, problem.ground_truth, jobs, made, runner, &detail);
-      runner.files.back().caption = "Posterior samples of " + pid + " at step " + StepName(step) +
-                                    " (" + std::to_string(graph.dimension()) +
+      runner.files.back().caption = "Posterior samples of " + pid + ", " + where + " (" +
+                                    std::to_string(graph.dimension()) +
                                     "-D) over the ground truth and the measurements; panels: " +
                                     shown + ".";
       ++made;

@@ -168,6 +168,21 @@ TEST(PlotCli, DrawsEveryPlotOfASolvedSuite) {
   const CliRun again = Nsfg("plot " + dir + " --size 640,480 --max-points 300 --out " + dir + "/again");
   ASSERT_EQ(again.status, 0) << again.out;
   EXPECT_EQ(ReadText(dir + "/again/samples_range-only-s01_s3_nsfg.dat"), data);
+  // The run plot's posterior mass: weights scaled to a maximum of 1, and a
+  // cumulative mass rising to 1.
+  double max_weight = 0.0, last_mass = 0.0;
+  for (std::istringstream in(ReadText(dir + "/plots/nsrun_range-only-s01.3.nsfg.r0.dat")); !in.eof();) {
+    std::string line;
+    std::getline(in, line);
+    if (line.empty() || line[0] == '#') continue;
+    double log_x, log_l, weight, mass;
+    std::istringstream(line) >> log_x >> log_l >> weight >> mass;
+    max_weight = std::max(max_weight, weight);
+    EXPECT_GE(mass, last_mass - 1e-12);
+    last_mass = mass;
+  }
+  EXPECT_DOUBLE_EQ(max_weight, 1.0);
+  EXPECT_NEAR(last_mass, 1.0, 1e-9);
   // The caps: one sample plot, one step per problem (its last).
   const CliRun capped = Nsfg("plot " + dir + " --size 640,480 --max-sample-plots 1 --max-steps 1 "
                              "--out " + dir + "/capped");
@@ -198,6 +213,54 @@ TEST(PlotCli, DrawsSummaryPlotsFromRecordsAlone) {
   EXPECT_THAT(r.out, HasSubstr("samples.npy: missing"));
   for (const char* png : {"runtime_vs_dimension.png", "runtime_vs_dimension_plaza1.png", "bars.png"})
     ExpectRealPng(dir + "/" + png, 800, 600);
+}
+
+// The PNG check itself: a blank image (written here with zlib) has one
+// colour and no foreground, so ExpectRealPng would reject it; a file that
+// is not a PNG is refused.
+TEST(PngCheck, TellsABlankImageFromADrawing) {
+  const std::string dir = TempDir();
+  const int w = 64, h = 32;
+  auto chunk = [](const std::string& type, const std::string& data) {
+    std::string out;
+    for (int shift : {24, 16, 8, 0}) out += static_cast<char>((data.size() >> shift) & 0xFF);
+    const std::string body = type + data;
+    out += body;
+    const uLong crc = crc32(0, reinterpret_cast<const Bytef*>(body.data()), body.size());
+    for (int shift : {24, 16, 8, 0}) out += static_cast<char>((crc >> shift) & 0xFF);
+    return out;
+  };
+  auto write_png = [&](const std::string& path, bool dot) {
+    std::string raw;
+    for (int y = 0; y < h; ++y) {
+      raw += '\0';  // filter: none
+      for (int x = 0; x < w; ++x)
+        raw += (dot && x == 5 && y == 7) ? std::string("\x10\x20\x30", 3) : std::string(3, '\xFF');
+    }
+    std::string packed(compressBound(raw.size()), '\0');
+    uLongf size = packed.size();
+    ASSERT_EQ(compress(reinterpret_cast<Bytef*>(packed.data()), &size,
+                       reinterpret_cast<const Bytef*>(raw.data()), raw.size()), Z_OK);
+    packed.resize(size);
+    const std::string ihdr = std::string("\0\0\0\x40\0\0\0\x20\x08\x02\0\0\0", 13);
+    std::ofstream(path, std::ios::binary) << std::string("\x89PNG\r\n\x1a\n", 8)
+                                          << chunk("IHDR", ihdr) << chunk("IDAT", packed)
+                                          << chunk("IEND", "");
+  };
+  write_png(dir + "/blank.png", false);
+  write_png(dir + "/dot.png", true);
+  const testing::PngImage blank = testing::ReadPng(dir + "/blank.png");
+  ASSERT_EQ(blank.error, "");
+  EXPECT_EQ(blank.width, w);
+  EXPECT_EQ(blank.height, h);
+  EXPECT_EQ(blank.DistinctColours(), 1);
+  EXPECT_EQ(blank.NonBackgroundFraction(), 0.0);
+  const testing::PngImage dot = testing::ReadPng(dir + "/dot.png");
+  ASSERT_EQ(dot.error, "");
+  EXPECT_EQ(dot.DistinctColours(), 2);
+  EXPECT_EQ(dot.pixels[7 * w + 5], 0x102030FFu);
+  std::ofstream(dir + "/text.png") << "not a png";
+  EXPECT_THAT(testing::ReadPng(dir + "/text.png").error, HasSubstr("no PNG signature"));
 }
 
 TEST(PlotCli, RefusesBadInputWithStatus2) {
