@@ -343,6 +343,7 @@ std::vector<std::string> ParamsLabels(const std::vector<BenchRecord>& records) {
   for (const BenchRecord& r : records) {
     ++count[r.problem_class];
     for (const auto& [key, value] : r.params.items()) {
+      if (key == "seed") continue;  // a seed makes repetitions, never a group
       values[r.problem_class][key].insert(value.dump());
       ++with_key[{r.problem_class, key}];
     }

@@ -11,7 +11,8 @@
 //    parameters (`problem.generator.params`, e.g. Plaza1's
 //    ambiguous_fraction) whose values differ between the problems of the
 //    class, shown as "ambiguous_fraction=0.2"; problems that differ only in
-//    their seed are repetitions of the same class;
+//    their seed (`generator.seed`, or a "seed" parameter) are repetitions
+//    of the same class;
 //  * the step is `problem.step` ("-" for a whole-graph solve, `step` null);
 //    a class solved at several steps (Plaza1 at every time step) gets one
 //    row per step, a class solved at one step one row;

@@ -118,11 +118,15 @@ TEST(Summarize, SplitsAClassByParametersOnlyWhenTheyDiffer) {
     j["problem"]["generator"] = {{"params", {{"ambiguous_fraction", i < 2 ? 0.0 : 0.2}}}};
     records.push_back(ParseBenchRecord(j, "p.json", "."));
   }
-  nlohmann::json same = Record("r0", "range-only", "nsfg", "ok", 1.0, 9);
-  same["problem"]["generator"] = {{"params", {{"noise", 1}}}};
-  records.push_back(ParseBenchRecord(same, "r.json", "."));
+  for (int seed = 0; seed < 2; ++seed) {  // seeds are repetitions
+    nlohmann::json same = Record(std::string("r").append(std::to_string(seed)), "range-only",
+                                 "nsfg", "ok", 1.0, 9 + seed);
+    same["problem"]["generator"] = {{"params", {{"noise", 1}, {"seed", seed}}}};
+    records.push_back(ParseBenchRecord(same, "r.json", "."));
+  }
   const SummaryTable t = Summarize(records);
   ASSERT_EQ(t.rows.size(), 3u);
+  EXPECT_EQ(t.rows[2].num_ok, 2);
   EXPECT_EQ(t.rows[0].params, "ambiguous_fraction=0.0");
   EXPECT_EQ(t.rows[1].params, "ambiguous_fraction=0.2");
   EXPECT_EQ(t.rows[2].params, "");  // one parameter set in the class: not shown
