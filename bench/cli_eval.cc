@@ -1,8 +1,10 @@
-// `nsfg eval`: score an estimate (samples or a Gaussian) against reference
-// samples and the problem's ground truth.
+// `nsfg eval`: score an estimate (samples, a Gaussian or a MAP point)
+// against reference samples and the problem's ground truth.
 #include "bench/cli_eval.h"
 
 #include <cstdio>
+#include <filesystem>
+#include <limits>
 #include <iostream>
 #include <memory>
 
@@ -11,6 +13,8 @@
 
 #include "bench/cli_common.h"
 #include "bench/estimate_io.h"
+#include "metrics/association.h"
+#include "metrics/c2st.h"
 #include "metrics/distances.h"
 #include "metrics/gaussian.h"
 #include "metrics/rmse.h"
@@ -18,9 +22,12 @@
 #include "problems/random.h"
 #include "problems/steps.h"
 #include "results/context.h"
+#include "solvers/solver.h"
 
 namespace nsfg::cli {
 namespace {
+
+namespace fs = std::filesystem;
 
 struct EvalCli {
   std::string problem;
@@ -32,7 +39,43 @@ struct EvalCli {
   std::uint64_t seed = 0;
   int max_points = 2000;
   int gaussian_samples = 5000;
+  bool no_c2st = false;
+  int c2st_max_samples = C2stOptions().max_samples_per_class;
+  std::string landmarks;   // TUM candidate: CSV name,x,y of the R2 variables
+  std::string tum_prefix;  // TUM candidate: pose-name prefix ("" = inferred)
+  bool tum = false;        // read the candidate as TUM whatever its suffix
 };
+
+std::vector<HypothesisWeights> ParseWeights(const nlohmann::json& j) {
+  std::vector<HypothesisWeights> out;
+  for (const auto& f : j)
+    out.push_back({f["factor"].get<int>(), f["observer"].get<std::string>(),
+                   f["observed"].get<std::vector<std::string>>(),
+                   f["posterior"].get<std::vector<double>>()});
+  return out;
+}
+
+// Posterior hypothesis weights of `rows` (equal weights) on `graph`.
+std::vector<HypothesisWeights> WeightsOfRows(const FactorGraph& graph, const Layout& layout,
+                                             const Eigen::MatrixXd& rows) {
+  SampleSet s;
+  s.layout = layout;
+  s.samples = rows;
+  return ParseWeights(AssociationWeights(graph, s));
+}
+
+nlohmann::json WeightErrorJson(const AssociationWeightError& e) {
+  nlohmann::json factors = nlohmann::json::array();
+  for (const FactorWeightError& f : e.factors)
+    factors.push_back({{"factor", f.factor},
+                       {"observer", f.observer},
+                       {"max_abs_difference", f.max_abs_difference},
+                       {"total_variation", f.total_variation}});
+  return {{"max_abs_difference", e.max_abs_difference},
+          {"max_total_variation", e.max_total_variation},
+          {"mean_total_variation", e.mean_total_variation},
+          {"factors", factors}};
+}
 
 // Samples from a Gaussian over (x, y, theta) coordinates: mean + L z with
 // headings wrapped (the estimate is taken to be Gaussian in these
@@ -67,6 +110,8 @@ nlohmann::json RmseJson(const RmseReport& r) {
   return j;
 }
 
+int Report(const EvalCli& cli, const nlohmann::json& j);
+
 int RunEval(const EvalCli& cli) {
   const Problem problem = LoadProblem(cli.problem);
   const StepPlan plan = PlanSteps(problem.graph);
@@ -81,7 +126,12 @@ int RunEval(const EvalCli& cli) {
   const Layout layout = graph.MakeLayout();
   const Estimate ref = ReadEstimate(cli.reference, layout);
   if (!ref.samples) throw InputError(cli.reference + ": the reference must hold samples");
-  const Estimate cand = ReadEstimate(cli.candidate, layout);
+  const bool tum = cli.tum || fs::path(cli.candidate).extension() == ".tum";
+  if (!tum && (!cli.landmarks.empty() || !cli.tum_prefix.empty()))
+    throw InputError("--landmarks and --tum-prefix apply to a TUM candidate only (suffix .tum or "
+                     "--tum)");
+  const Estimate cand = tum ? ReadTumEstimate(cli.candidate, cli.landmarks, layout, cli.tum_prefix)
+                            : ReadEstimate(cli.candidate, layout);
 
   DistanceOptions dopt;
   dopt.seed = cli.seed;
@@ -127,6 +177,63 @@ int RunEval(const EvalCli& cli) {
       j["candidate"]["samples_drawn_from_gaussian"] = true;
     }
   }
+  if (cand.point) {
+    // A point estimate (MAP trajectory): RMSE, its log posterior density
+    // and where that density ranks among the reference samples'.
+    const Eigen::VectorXd& x = *cand.point;
+    j["candidate"]["rmse"] = RmseJson(RmseOfPoint(x, layout, problem.ground_truth));
+    const FlatEvaluator eval(graph, layout);
+    const double lp = eval.LogPosterior(x.data());
+    const Eigen::VectorXd w = ref.samples->NormalizedWeights();
+    double mass_below = 0.0, ref_max = -std::numeric_limits<double>::infinity();
+    int rows_below = 0;
+    for (int i = 0; i < ref.samples->size(); ++i) {
+      const Eigen::VectorXd row = ref.samples->samples.row(i);
+      const double lpi = eval.LogPosterior(row.data());
+      ref_max = std::max(ref_max, lpi);
+      if (lpi < lp) {
+        mass_below += w[i];
+        ++rows_below;
+      }
+    }
+    j["point"] = {{"log_posterior", lp},
+                  {"reference_max_log_posterior", ref_max},
+                  {"reference_rows_below", rows_below},
+                  {"reference_mass_below", mass_below}};
+    cand_rows = x.transpose();
+  }
+  nlohmann::json association = nullptr;
+  const nlohmann::json ref_weights_json = AssociationWeights(graph, *ref.samples);
+  if (!ref_weights_json.empty()) {
+    const std::vector<HypothesisWeights> ref_weights = ParseWeights(ref_weights_json);
+    const std::vector<HypothesisWeights> cand_weights =
+        cand.samples ? ParseWeights(AssociationWeights(graph, *cand.samples))
+                     : WeightsOfRows(graph, layout, cand_rows);
+    const AssociationWeightError error = CompareAssociationWeights(cand_weights, ref_weights);
+    const double floor = NoiseFloor(
+        ref_rows,
+        [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+          return CompareAssociationWeights(WeightsOfRows(graph, layout, a),
+                                           WeightsOfRows(graph, layout, b))
+              .max_total_variation;
+        },
+        cli.seed);
+    association = WeightErrorJson(error);
+    association["noise_floor_max_total_variation"] = floor;
+    association["reference"] = ref_weights_json;
+    nlohmann::json cw = nlohmann::json::array();
+    for (const HypothesisWeights& h : cand_weights)
+      cw.push_back({{"factor", h.factor}, {"posterior", h.weights}});
+    association["candidate"] = cw;
+    j["association_weights"] = association;
+  }
+  if (cand.point) {
+    const char* kNote = "not defined for a point estimate";
+    j["distances"] = nullptr;
+    j["distances_note"] = kNote;
+    j["c2st"] = nullptr;
+    return Report(cli, j);
+  }
   // Distribution distances, each beside its noise floor (the reference
   // split in two halves).
   const std::vector<std::pair<std::string, SampleMetric>> metrics = {
@@ -156,6 +263,37 @@ int RunEval(const EvalCli& cli) {
     ks.push_back({{"column", k.column}, {"statistic", k.statistic}, {"p_value", k.p_value}});
   j["marginal_ks"] = ks;
 
+  if (cli.no_c2st) {
+    j["c2st"] = nullptr;
+  } else {
+    C2stOptions copt;
+    copt.seed = cli.seed;
+    copt.max_samples_per_class = cli.c2st_max_samples;
+    const C2stResult c = C2st(cand_rows, ref_rows, layout, copt);
+    const C2stResult floor = [&] {
+      C2stResult f;
+      NoiseFloor(
+          ref_rows,
+          [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+            f = C2st(a, b, layout, copt);
+            return f.accuracy;
+          },
+          cli.seed);
+      return f;
+    }();
+    j["c2st"] = {{"accuracy", c.accuracy},
+                 {"fold_accuracies", c.fold_accuracies},
+                 {"samples_per_class", c.samples_per_class},
+                 {"binomial_sd", c.binomial_sd},
+                 {"mean_epochs", c.mean_epochs},
+                 {"noise_floor", floor.accuracy},
+                 {"noise_floor_binomial_sd", floor.binomial_sd}};
+  }
+  return Report(cli, j);
+}
+
+// Writes --out, then prints the JSON or the table.
+int Report(const EvalCli& cli, const nlohmann::json& j) {
   if (!cli.out.empty()) WriteFileAtomically(cli.out, j.dump(2) + "\n");
   if (cli.json) {
     std::cout << j.dump(2) << "\n";
@@ -164,9 +302,34 @@ int RunEval(const EvalCli& cli) {
   std::printf("| metric | candidate | reference / noise floor |\n| --- | --- | --- |\n");
   std::printf("| RMSE (translation) | %.4g | %.4g |\n", j["candidate"]["rmse"]["rmse"].get<double>(),
               j["reference"]["rmse"]["rmse"].get<double>());
-  for (const auto& [name, v] : distances.items())
-    std::printf("| %s | %.4g | %.4g |\n", name.c_str(), v["value"].get<double>(),
-                v["noise_floor"].get<double>());
+  if (j["distances"].is_null()) {
+    std::printf("| distribution distances, C2ST | %s | |\n",
+                j["distances_note"].get<std::string>().c_str());
+  } else {
+    for (const auto& [name, v] : j["distances"].items())
+      std::printf("| %s | %.4g | %.4g |\n", name.c_str(), v["value"].get<double>(),
+                  v["noise_floor"].get<double>());
+  }
+  if (j["c2st"].is_object()) {
+    const auto& c = j["c2st"];
+    std::printf("| C2ST accuracy (0.5 = indistinguishable, binomial sd %.2g) | %.4g | %.4g |\n",
+                c["binomial_sd"].get<double>(), c["accuracy"].get<double>(),
+                c["noise_floor"].get<double>());
+  }
+  if (j.contains("association_weights")) {
+    const auto& a = j["association_weights"];
+    std::printf("| association weights: max total variation (%zu factors) | %.4g | %.4g |\n",
+                a["factors"].size(), a["max_total_variation"].get<double>(),
+                a["noise_floor_max_total_variation"].get<double>());
+  }
+  if (j.contains("point")) {
+    const auto& p = j["point"];
+    std::printf("| NEES | not available for a point estimate | |\n");
+    std::printf("| log posterior density at the estimate | %.6g | max over reference %.6g |\n",
+                p["log_posterior"].get<double>(), p["reference_max_log_posterior"].get<double>());
+    std::printf("| reference mass with a lower density | %.4g | |\n",
+                p["reference_mass_below"].get<double>());
+  }
   if (j.contains("gaussian")) {
     const auto& g = j["gaussian"];
     std::printf("| NEES (dof %d) | %.4g | 95%% bounds [%.4g, %.4g] |\n", g["nees_dof"].get<int>(),
@@ -193,14 +356,24 @@ void AddEvalCommand(CLI::App& app) {
                    "Reference samples: a result directory, .csv, or the authors' FILE + FILE_ordering")
       ->required();
   eval->add_option("--candidate", cli->candidate,
-                   "The estimate: a result directory, samples (.csv, authors' pair) or a Gaussian "
-                   ".json {variables, mean, covariance}")
+                   "The estimate: a result directory, samples (.csv, authors' pair), a Gaussian "
+                   ".json {variables, mean, covariance} or a TUM trajectory (.tum)")
       ->required();
   eval->add_flag("--json", cli->json, "Print JSON instead of the table");
   eval->add_option("--out", cli->out, "Also write the JSON to this file");
   eval->add_option("--seed", cli->seed, "Seed for subsampling and projections")->capture_default_str();
   eval->add_option("--max-points", cli->max_points, "Rows used by the O(n^2) distances")
       ->capture_default_str();
+  eval->add_flag("--no-c2st", cli->no_c2st, "Skip the classifier two-sample test (its MLP costs ~1 s)");
+  eval->add_option("--c2st-max-samples", cli->c2st_max_samples,
+                   "Rows per class used by the C2ST")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  eval->add_flag("--tum", cli->tum, "Read CAND as a TUM trajectory (automatic for .tum)");
+  eval->add_option("--landmarks", cli->landmarks,
+                   "TUM candidate: CSV with header name,x,y for the R2 variables");
+  eval->add_option("--tum-prefix", cli->tum_prefix,
+                   "TUM candidate: timestamp k is pose PREFIXk (default: the poses' common prefix)");
   eval->callback([cli]() {
     const int code = RunEval(*cli);
     if (code != 0) throw CLI::RuntimeError(code);

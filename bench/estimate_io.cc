@@ -2,13 +2,18 @@
 
 #include <filesystem>
 #include <fstream>
+#include <cctype>
+#include <cmath>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "problems/core.h"
+#include "problems/internal/format.h"
 #include "problems/internal/text_parse.h"
+#include "problems/math.h"
 #include "results/npy.h"
 
 namespace nsfg::cli {
@@ -132,7 +137,7 @@ Estimate ReadCsv(const std::string& path, const Layout& layout) {
   Eigen::MatrixXd raw(rows.size(), names.size());
   for (std::size_t r = 0; r < rows.size(); ++r)
     for (std::size_t c = 0; c < names.size(); ++c) raw(r, c) = rows[r][c];
-  Estimate e{path, "samples", Reorder(raw, map, layout), std::nullopt};
+  Estimate e{path, "samples", Reorder(raw, map, layout), std::nullopt, std::nullopt};
   return e;
 }
 
@@ -150,7 +155,7 @@ Estimate ReadAuthors(const std::string& path, const std::string& ordering_path,
     throw InputError(path + ": has " + std::to_string(raw.cols()) + " columns, but " +
                      ordering_path + " implies " + std::to_string(columns.size()));
   return Estimate{path, "samples", Reorder(raw, AlignColumns(columns, layout, path), layout),
-                  std::nullopt};
+                  std::nullopt, std::nullopt};
 }
 
 // A Gaussian whose mean and flat row-major covariance follow `columns`.
@@ -202,7 +207,7 @@ Estimate ReadResultDir(const std::string& dir, const Layout& layout) {
   } catch (const nlohmann::json::exception& e) {
     throw InputError(json_path + ": not valid JSON: " + e.what());
   }
-  Estimate e{dir, "samples", std::nullopt, std::nullopt};
+  Estimate e{dir, "samples", std::nullopt, std::nullopt, std::nullopt};
   const std::vector<std::string> columns = j.at("columns").get<std::vector<std::string>>();
   const std::string npy = dir + "/samples.npy";
   if (fs::exists(npy)) {
@@ -228,7 +233,163 @@ Estimate ReadResultDir(const std::string& dir, const Layout& layout) {
   return e;
 }
 
+
+std::string Join(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : " ") + n;
+  return s;
+}
+
+// Splits "X12" into ("X", "12"); false if the name has no digit suffix or
+// no prefix.
+bool SplitIndexedName(const std::string& name, std::string* prefix, std::string* digits) {
+  std::size_t i = name.size();
+  while (i > 0 && std::isdigit(static_cast<unsigned char>(name[i - 1]))) --i;
+  if (i == name.size() || i == 0) return false;
+  *prefix = name.substr(0, i);
+  *digits = name.substr(i);
+  return true;
+}
+
+std::string Location(const std::string& path, int line) {
+  return path + ":" + std::to_string(line) + ": ";
+}
+
 }  // namespace
+
+Estimate ReadTumEstimate(const std::string& path, const std::string& landmarks_path,
+                         const Layout& layout, const std::string& prefix_option) {
+  std::vector<std::string> poses, landmarks, others;
+  for (const Variable& v : layout.variables()) {
+    if (v.space == Space::kSE2) {
+      poses.push_back(v.key);
+    } else if (v.space == Space::kR2) {
+      landmarks.push_back(v.key);
+    } else {
+      others.push_back(v.key);
+    }
+  }
+  if (!others.empty())
+    throw InputError(path + ": a TUM trajectory covers SE2 and R2 variables only; the step also "
+                            "has " + Join(others));
+  std::string prefix = prefix_option;
+  if (prefix.empty()) {
+    std::set<std::string> prefixes;
+    for (const std::string& p : poses) {
+      std::string pre, digits;
+      if (SplitIndexedName(p, &pre, &digits)) prefixes.insert(pre);
+    }
+    if (prefixes.size() > 1) {
+      std::vector<std::string> list(prefixes.begin(), prefixes.end());
+      throw InputError(path + ": the step's poses have several name prefixes (" + Join(list) +
+                       "); pass --tum-prefix (one trajectory per file)");
+    }
+    if (!prefixes.empty()) prefix = *prefixes.begin();
+  }
+
+  Eigen::VectorXd point = Eigen::VectorXd::Constant(layout.dimension(), std::nan(""));
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the file");
+  static const char* const kFields[] = {"timestamp", "tx", "ty", "tz", "qx", "qy", "qz", "qw"};
+  std::map<long long, int> seen;  // timestamp -> line
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    const std::vector<std::string> tokens = internal::Tokenize(line);
+    if (tokens.empty() || tokens[0][0] == '#') continue;
+    const std::string at = Location(path, number);
+    if (tokens.size() != 8)
+      throw InputError(at + "expected 8 fields (timestamp tx ty tz qx qy qz qw), got " +
+                       std::to_string(tokens.size()));
+    double f[8];
+    for (int k = 0; k < 8; ++k) {
+      const std::string err = internal::ParseFiniteDouble(tokens[k], kFields[k], &f[k]);
+      if (!err.empty()) throw InputError(at + err);
+    }
+    const double rounded = std::round(f[0]);
+    if (f[0] < 0.0 || std::abs(f[0] - rounded) > 1e-6 || rounded > 1e15)
+      throw InputError(at + "timestamp " + tokens[0] +
+                       " is not a pose index (expected an integer k for pose " + prefix + "k)");
+    const long long stamp = static_cast<long long>(rounded);
+    if (auto [it, fresh] = seen.emplace(stamp, number); !fresh)
+      throw InputError(at + "duplicate timestamp " + std::to_string(stamp) + " (first on line " +
+                       std::to_string(it->second) + ")");
+    if (std::abs(f[3]) > kTumTolerance || std::abs(f[4]) > kTumTolerance ||
+        std::abs(f[5]) > kTumTolerance)
+      throw InputError(at + "not planar: tz, qx and qy must be 0 (tolerance 1e-4), got " + tokens[3] + " " +
+                       tokens[4] + " " + tokens[5]);
+    const double norm = std::sqrt(f[4] * f[4] + f[5] * f[5] + f[6] * f[6] + f[7] * f[7]);
+    if (std::abs(norm - 1.0) > kTumTolerance)
+      throw InputError(at + "the quaternion's norm is " + internal::FormatDouble(norm) +
+                       ", not 1 (tolerance 1e-4)");
+    const std::string key = prefix + std::to_string(stamp);
+    const int index = layout.IndexOf(key);
+    if (index < 0 || layout.variables()[index].space != Space::kSE2)
+      throw InputError(at + "timestamp " + std::to_string(stamp) + ": the step has no pose " +
+                       key);
+    const int o = layout.Offset(index);
+    point[o] = f[1];
+    point[o + 1] = f[2];
+    // Yaw of a unit quaternion (ZYX Euler angles).
+    point[o + 2] = WrapAngle(
+        std::atan2(2.0 * (f[7] * f[6] + f[4] * f[5]), 1.0 - 2.0 * (f[5] * f[5] + f[6] * f[6])));
+  }
+  std::vector<std::string> missing;
+  for (const std::string& p : poses)
+    if (std::isnan(point[layout.OffsetOf(p)])) missing.push_back(p);
+  if (!missing.empty())
+    throw InputError(path + ": no line for the step's poses " + Join(missing) +
+                     " (timestamp k is pose " + prefix + "k)");
+
+  if (!landmarks.empty() && landmarks_path.empty())
+    throw InputError(path + ": the step has R2 variables (" + Join(landmarks) +
+                     "); pass their estimates with --landmarks FILE (CSV name,x,y)");
+  if (!landmarks_path.empty()) {
+    std::ifstream lm(landmarks_path);
+    if (!lm) throw InputError(landmarks_path + ": cannot open the file");
+    std::map<std::string, int> rows;
+    number = 0;
+    bool header = false;
+    while (std::getline(lm, line)) {
+      ++number;
+      for (char& c : line)
+        if (c == ',') c = ' ';
+      const std::vector<std::string> tokens = internal::Tokenize(line);
+      if (tokens.empty() || tokens[0][0] == '#') continue;
+      const std::string at = Location(landmarks_path, number);
+      if (!header) {
+        if (tokens != std::vector<std::string>{"name", "x", "y"})
+          throw InputError(at + "expected the header name,x,y, got " + Join(tokens));
+        header = true;
+        continue;
+      }
+      if (tokens.size() != 3)
+        throw InputError(at + "expected 3 fields (name,x,y), got " +
+                         std::to_string(tokens.size()));
+      const std::string& name = tokens[0];
+      if (auto [it, fresh] = rows.emplace(name, number); !fresh)
+        throw InputError(at + "duplicate landmark " + name + " (first on line " +
+                         std::to_string(it->second) + ")");
+      const int index = layout.IndexOf(name);
+      if (index < 0 || layout.variables()[index].space != Space::kR2)
+        throw InputError(at + name + " is not an R2 variable of the step");
+      const int o = layout.Offset(index);
+      for (int k = 0; k < 2; ++k) {
+        const std::string err =
+            internal::ParseFiniteDouble(tokens[k + 1], k == 0 ? "x" : "y", &point[o + k]);
+        if (!err.empty()) throw InputError(at + err);
+      }
+    }
+    if (!header) throw InputError(landmarks_path + ": empty file (expected the header name,x,y)");
+    missing.clear();
+    for (const std::string& l : landmarks)
+      if (!rows.count(l)) missing.push_back(l);
+    if (!missing.empty())
+      throw InputError(landmarks_path + ": no row for the step's landmarks " + Join(missing));
+  }
+  return Estimate{path, "point", std::nullopt, std::nullopt, point};
+}
 
 Estimate ReadEstimate(const std::string& path, const Layout& layout) {
   if (fs::is_directory(path)) return ReadResultDir(path, layout);
@@ -243,7 +404,7 @@ Estimate ReadEstimate(const std::string& path, const Layout& layout) {
     } catch (const nlohmann::json::exception& e) {
       throw InputError(path + ": not valid JSON: " + e.what());
     }
-    return Estimate{path, "gaussian", std::nullopt, GaussianFromJson(j, layout, path)};
+    return Estimate{path, "gaussian", std::nullopt, GaussianFromJson(j, layout, path), std::nullopt};
   }
   if (ext == ".npy") {
     const std::string dir = fs::path(path).parent_path().string();

@@ -10,6 +10,14 @@
 //    "covariance": [[...], ...]} (or a flat row-major list).
 // A variable set or dimension that does not match the layout is an
 // InputError naming the file and what is missing or extra.
+//
+// A MAP trajectory (`ReadTumEstimate`) is a point estimate: a TUM file
+// (`timestamp tx ty tz qx qy qz qw` per line, '#' comments; Sturm et al.,
+// "A Benchmark for the Evaluation of RGB-D SLAM Systems", IROS 2012) for the
+// SE2 variables plus an optional CSV `name,x,y` (with that header) for the
+// R2 variables. Timestamp k names the pose <prefix>k ("3" or "3.0" -> X3),
+// where prefix is the one letter prefix shared by the step's SE2 variable
+// names (or `prefix` if given); the heading is the quaternion's yaw.
 #pragma once
 
 #include <optional>
@@ -28,11 +36,30 @@ struct GaussianEstimate {
 
 struct Estimate {
   std::string path;
-  std::string kind;                  // "samples", "gaussian"
+  std::string kind;                  // "samples", "gaussian", "point"
   std::optional<SampleSet> samples;  // over the layout
   std::optional<GaussianEstimate> gaussian;
+  std::optional<Eigen::VectorXd> point;  // over the layout (a MAP estimate)
 };
 
 Estimate ReadEstimate(const std::string& path, const Layout& layout);
+
+// Tolerance of the TUM reader's planarity (|tz| in metres, |qx|, |qy|) and
+// unit-norm (| |q| - 1 |) checks: loose enough for 4-decimal quaternions
+// (the error messages spell it "1e-4").
+inline constexpr double kTumTolerance = 1e-4;
+
+// The point estimate of a TUM trajectory + landmark CSV (`landmarks_path`
+// may be empty if the layout has no R2 variables). Every SE2 variable needs
+// exactly one line and every line one SE2 variable; every R2 variable one
+// CSV row. Throws InputError with `path:line:` for: a wrong field count, a
+// non-finite or unparsable number, a timestamp that is not a non-negative
+// integer, a duplicate timestamp or landmark, |tz|, |qx| or |qy| above
+// kTumTolerance (not planar), a quaternion norm off 1 by more than it, a
+// timestamp or landmark with no variable in the step; and (naming the file)
+// missing poses or landmarks, ambiguous pose-name prefixes, or variables
+// of other spaces (R1, Bearing2D).
+Estimate ReadTumEstimate(const std::string& path, const std::string& landmarks_path,
+                         const Layout& layout, const std::string& prefix = "");
 
 }  // namespace nsfg::cli

@@ -4,6 +4,9 @@ add_library(nsfg_metrics
   rmse.cc
   distances.cc
   gaussian.cc
+  c2st.cc
+  stein.cc
+  association.cc
 )
 add_library(nsfg::metrics ALIAS nsfg_metrics)
 target_link_libraries(nsfg_metrics PUBLIC nsfg::problems Eigen3::Eigen)

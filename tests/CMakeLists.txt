@@ -37,6 +37,7 @@ nsfg_test(solvers_test
     solvers/nsfg_test.cc
     solvers/solve_cli_test.cc
     solvers/eval_cli_test.cc
+    solvers/eval_tum_test.cc
     solvers/map_laplace_test.cc
     solvers/smc_test.cc
   LIBS nsfg::solvers nsfg::results nsfg::metrics)
@@ -50,4 +51,7 @@ nsfg_test(metrics_test
     metrics/rmse_test.cc
     metrics/distances_test.cc
     metrics/gaussian_test.cc
+    metrics/c2st_test.cc
+    metrics/stein_test.cc
+    metrics/association_test.cc
   LIBS nsfg::metrics)

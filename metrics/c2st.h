@@ -1,0 +1,107 @@
+// Classifier two-sample test (C2ST) between a candidate sample A and a
+// reference sample B over the same Layout, as in sbibm (Lueckmann et al.,
+// "Benchmarking Simulation-Based Inference", AISTATS 2021, sbibm/metrics/
+// c2st.py; Lopez-Paz & Oquab, "Revisiting Classifier Two-Sample Tests",
+// ICLR 2017): a classifier is trained to tell A's rows from B's, and its
+// held-out accuracy is reported. 0.5 = indistinguishable, 1.0 = perfectly
+// separable. It is a lower bound on the Bayes accuracy of telling the two
+// distributions apart (up to noise), so an under-trained classifier errs
+// towards 0.5.
+//
+// Procedure (sbibm's, with the differences noted):
+//  1. Circular coordinates are embedded as (cos theta, sin theta)
+//     (`EmbedCircular`, scale 1), so D columns with C angles give D + C
+//     features and the cut at +-pi plays no role.
+//  2. Balanced classes: each set is subsampled without replacement (seeded)
+//     to n = min(|A|, |B|, max_samples_per_class) rows. (sbibm assumes equal
+//     sizes.)
+//  3. Both sets are z-scored by the reference's per-feature mean and
+//     standard deviation (sbibm z-scores by its first argument, the
+//     reference); a constant reference feature keeps scale 1.
+//  4. Stratified K-fold cross-validation (default 5): every class is
+//     shuffled and dealt round-robin into K folds, so each row is tested
+//     exactly once. (sbibm: unstratified shuffled KFold.)
+//  5. Classifier: sklearn's MLPClassifier defaults re-implemented with
+//     Eigen: two ReLU hidden layers of width 10 * d_features, one logistic
+//     output, log-loss + L2 penalty alpha/2 |W|^2 / batch, Glorot-uniform
+//     initialisation, Adam (lr 1e-3, betas 0.9/0.999, eps 1e-8), minibatches
+//     of min(200, n_train), reshuffled each epoch; training stops when the
+//     epoch's training loss has not improved by `tolerance` for
+//     `patience` epochs (sklearn's n_iter_no_change = 10, tol = 1e-4) or
+//     after `max_epochs` (sklearn: 1000; default here 200 to bound cost).
+//  Everything is deterministic from `seed`: nsfg::Rng streams, no threads.
+//
+// Cost: O(K * epochs * n * (d w + w^2)) with w = 10 d features, i.e.
+// O(epochs N d^2 width-scaled). Measured (Release, one core of the
+// development machine, `C2stTest.RuntimeOf14DimensionalProblem`): two
+// 2000-row sets of the 14-D range-only layout (18 features, w = 180) take
+// about 3 s with the defaults below (max_samples_per_class = 1000: ~0.8 s).
+//
+// Noise floor: with n rows per class every row is tested once, so under the
+// null the mean accuracy has binomial standard deviation
+// sqrt(0.25 / (2 n)) (`C2stResult::binomial_sd`; 0.011 for n = 1000). The
+// metric's floor for a given reference is C2ST between two halves of the
+// reference (`NoiseFloor` in distances.h), which has half the rows.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "problems/values.h"
+
+namespace nsfg {
+
+struct C2stOptions {
+  // Seed of subsampling, fold assignment, initialisation and minibatches.
+  std::uint64_t seed = 0;
+  // Number of cross-validation folds (sbibm: 5).
+  int folds = 5;
+  // Each set is subsampled to at most this many rows (the classes are
+  // balanced to the smaller set anyway). Cost grows linearly in it.
+  int max_samples_per_class = 1000;
+  // Hidden layer width = hidden_width_factor * (number of features)
+  // (sbibm: 10).
+  int hidden_width_factor = 10;
+  // Epoch cap (sklearn max_iter; sbibm: 1000). Training normally stops
+  // earlier through `patience`.
+  int max_epochs = 200;
+  // Stop after this many epochs without a training-loss improvement of at
+  // least `tolerance` (sklearn n_iter_no_change = 10, tol = 1e-4).
+  int patience = 10;
+  double tolerance = 1e-4;
+  // Adam step size (sklearn learning_rate_init).
+  double learning_rate = 1e-3;
+  // L2 penalty (sklearn alpha).
+  double l2_penalty = 1e-4;
+  // Minibatch size cap (sklearn: min(200, n_train)).
+  int batch_size = 200;
+
+  // Throws std::invalid_argument naming the field.
+  void Validate() const;
+};
+
+struct C2stResult {
+  // Mean held-out accuracy over the folds, in [0, 1]; 0.5 = indistinguishable.
+  double accuracy = 0.5;
+  // Held-out accuracy of every fold.
+  std::vector<double> fold_accuracies;
+  // Rows per class actually used (after balancing and subsampling).
+  int samples_per_class = 0;
+  // Feature count after the circular embedding, and the hidden width.
+  int num_features = 0;
+  int hidden_width = 0;
+  // Mean number of training epochs per fold.
+  double mean_epochs = 0.0;
+  // sqrt(0.25 / (2 samples_per_class)): sd of `accuracy` under the null.
+  double binomial_sd = 0.0;
+};
+
+// C2ST of candidate `a` against reference `b` (N x layout.dimension(),
+// equal-weight rows; resample weighted sets first). Needs at least `folds`
+// rows in each set; throws InputError otherwise or on a column count that
+// does not match the layout, NSFG_CHECK on non-finite entries.
+C2stResult C2st(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                const Layout& layout, const C2stOptions& options = {});
+
+}  // namespace nsfg
