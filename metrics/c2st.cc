@@ -36,8 +36,11 @@ Eigen::MatrixXd SubsampleAsColumns(const Eigen::MatrixXd& m, int n,
 
 // The MLP d -> w -> w -> 1 (ReLU, ReLU, logistic). Parameters in the order
 // W1, b1, W2, b2, W3, b3; biases are column vectors.
+using MatrixF = Eigen::MatrixXf;
+using RowVectorF = Eigen::RowVectorXf;
+
 struct Mlp {
-  std::array<Eigen::MatrixXd, 6> p;
+  std::array<MatrixF, 6> p;
 
   Mlp(int d, int w, Rng* rng) {
     const std::array<std::pair<int, int>, 3> shapes = {
@@ -49,23 +52,22 @@ struct Mlp {
       const double bound = std::sqrt((l == 2 ? 2.0 : 6.0) / (in + out));
       p[2 * l].resize(out, in);
       p[2 * l + 1].resize(out, 1);
-      for (Eigen::MatrixXd* m : {&p[2 * l], &p[2 * l + 1]})
+      for (MatrixF* m : {&p[2 * l], &p[2 * l + 1]})
         for (Eigen::Index k = 0; k < m->size(); ++k)
-          m->data()[k] = rng->Uniform(-bound, bound);
+          m->data()[k] = static_cast<float>(rng->Uniform(-bound, bound));
     }
   }
 
   // Logits z (1 x B) of the columns of x, keeping the pre-activations.
-  Eigen::RowVectorXd Forward(const Eigen::MatrixXd& x, Eigen::MatrixXd* z1,
-                             Eigen::MatrixXd* h1, Eigen::MatrixXd* z2,
-                             Eigen::MatrixXd* h2) const {
+  RowVectorF Forward(const MatrixF& x, MatrixF* z1, MatrixF* h1, MatrixF* z2,
+                     MatrixF* h2) const {
     z1->noalias() = p[0] * x;
     z1->colwise() += p[1].col(0);
-    *h1 = z1->cwiseMax(0.0);
+    *h1 = z1->cwiseMax(0.0f);
     z2->noalias() = p[2] * *h1;
     z2->colwise() += p[3].col(0);
-    *h2 = z2->cwiseMax(0.0);
-    Eigen::RowVectorXd z = p[4] * *h2;
+    *h2 = z2->cwiseMax(0.0f);
+    RowVectorF z = p[4] * *h2;
     z.array() += p[5](0, 0);
     return z;
   }
@@ -77,18 +79,19 @@ class Adam {
  public:
   Adam(const Mlp& net, double learning_rate) : learning_rate_(learning_rate) {
     for (int k = 0; k < 6; ++k) {
-      m_[k] = Eigen::MatrixXd::Zero(net.p[k].rows(), net.p[k].cols());
+      m_[k] = MatrixF::Zero(net.p[k].rows(), net.p[k].cols());
       v_[k] = m_[k];
     }
   }
-  void Step(const std::array<Eigen::MatrixXd, 6>& grad, Mlp* net) {
-    constexpr double kBeta1 = 0.9, kBeta2 = 0.999, kEpsilon = 1e-8;
+  void Step(const std::array<MatrixF, 6>& grad, Mlp* net) {
+    constexpr float kBeta1 = 0.9f, kBeta2 = 0.999f, kEpsilon = 1e-8f;
     ++t_;
-    const double lr = learning_rate_ * std::sqrt(1.0 - std::pow(kBeta2, t_)) /
-                      (1.0 - std::pow(kBeta1, t_));
+    const float lr = static_cast<float>(
+        learning_rate_ * std::sqrt(1.0 - std::pow(0.999, t_)) /
+        (1.0 - std::pow(0.9, t_)));
     for (int k = 0; k < 6; ++k) {
-      m_[k] = kBeta1 * m_[k] + (1.0 - kBeta1) * grad[k];
-      v_[k] = kBeta2 * v_[k] + (1.0 - kBeta2) * grad[k].cwiseAbs2();
+      m_[k] = kBeta1 * m_[k] + (1.0f - kBeta1) * grad[k];
+      v_[k] = kBeta2 * v_[k] + (1.0f - kBeta2) * grad[k].cwiseAbs2();
       net->p[k].array() -=
           lr * m_[k].array() / (v_[k].array().sqrt() + kEpsilon);
     }
@@ -96,7 +99,7 @@ class Adam {
 
  private:
   double learning_rate_;
-  std::array<Eigen::MatrixXd, 6> m_, v_;
+  std::array<MatrixF, 6> m_, v_;
   int t_ = 0;
 };
 
@@ -105,17 +108,57 @@ double Softplus(double z) {
   return z > 0.0 ? z + std::log1p(std::exp(-z)) : std::log1p(std::exp(z));
 }
 
+// Number of columns of x classified correctly (logit > 0 <=> label 1).
+int CountCorrect(const Mlp& net, const MatrixF& x, const Eigen::VectorXf& y) {
+  MatrixF z1, h1, z2, h2;
+  const RowVectorF z = net.Forward(x, &z1, &h1, &z2, &h2);
+  int correct = 0;
+  for (Eigen::Index i = 0; i < x.cols(); ++i) correct += (z[i] > 0.0f) == (y[i] > 0.5f);
+  return correct;
+}
+
 // Trains a fresh MLP on (x, y) and returns it; *epochs = epochs run.
-Mlp Train(const Eigen::MatrixXd& x, const Eigen::VectorXd& y, int width,
+Mlp Train(const MatrixF& x_all, const Eigen::VectorXf& y_all, int width,
           const C2stOptions& o, Rng* rng, int* epochs) {
+  const int d = static_cast<int>(x_all.rows());
+  // sklearn early_stopping: a stratified validation split of the training
+  // rows, never trained on.
+  MatrixF x = x_all, x_val;
+  Eigen::VectorXf y = y_all, y_val;
+  if (o.validation_fraction > 0.0) {
+    const int total = static_cast<int>(x_all.cols());
+    const std::vector<int> p = Permutation(total, rng);
+    int want[2] = {0, 0};
+    for (int c = 0; c < 2; ++c) {
+      const int count = static_cast<int>((y_all.array() == static_cast<float>(c)).count());
+      want[c] = std::max(1, static_cast<int>(std::lround(o.validation_fraction * count)));
+    }
+    std::vector<int> train, val;
+    for (int i : p) {
+      const int c = y_all[i] > 0.5f;
+      (want[c] > 0 ? (--want[c], val) : train).push_back(i);
+    }
+    x.resize(d, train.size());
+    y.resize(train.size());
+    x_val.resize(d, val.size());
+    y_val.resize(val.size());
+    for (std::size_t i = 0; i < train.size(); ++i) {
+      x.col(i) = x_all.col(train[i]);
+      y[i] = y_all[train[i]];
+    }
+    for (std::size_t i = 0; i < val.size(); ++i) {
+      x_val.col(i) = x_all.col(val[i]);
+      y_val[i] = y_all[val[i]];
+    }
+  }
   const int n = static_cast<int>(x.cols());
-  const int d = static_cast<int>(x.rows());
   Mlp net(d, width, rng);
+  Mlp best_net = net;
   Adam adam(net, o.learning_rate);
   const int batch = std::min(o.batch_size, n);
-  Eigen::MatrixXd xb, z1, h1, z2, h2, dz2, dz1;
-  std::array<Eigen::MatrixXd, 6> grad;
-  double best_loss = std::numeric_limits<double>::infinity();
+  MatrixF xb, z1, h1, z2, h2, dz2, dz1;
+  std::array<MatrixF, 6> grad;
+  double best = std::numeric_limits<double>::infinity();  // loss, or -accuracy
   int no_improvement = 0;
   *epochs = 0;
   for (int epoch = 0; epoch < o.max_epochs; ++epoch) {
@@ -125,33 +168,33 @@ Mlp Train(const Eigen::MatrixXd& x, const Eigen::VectorXd& y, int width,
     for (int start = 0; start < n; start += batch) {
       const int b = std::min(batch, n - start);
       xb.resize(d, b);
-      Eigen::RowVectorXd yb(b);
+      RowVectorF yb(b);
       for (int i = 0; i < b; ++i) {
         xb.col(i) = x.col(order[start + i]);
         yb[i] = y[order[start + i]];
       }
-      const Eigen::RowVectorXd z = net.Forward(xb, &z1, &h1, &z2, &h2);
+      const RowVectorF z = net.Forward(xb, &z1, &h1, &z2, &h2);
       // Log-loss softplus(z) - y z, its gradient (sigmoid(z) - y) / b.
-      Eigen::RowVectorXd dz(b);
+      RowVectorF dz(b);
       double loss = 0.0;
       for (int i = 0; i < b; ++i) {
         loss += Softplus(z[i]) - yb[i] * z[i];
-        dz[i] = (1.0 / (1.0 + std::exp(-z[i])) - yb[i]) / b;
+        dz[i] = (1.0f / (1.0f + std::exp(-z[i])) - yb[i]) / b;
       }
       double penalty = 0.0;
       for (int k = 0; k < 6; k += 2) penalty += net.p[k].squaredNorm();
       epoch_loss += loss + 0.5 * o.l2_penalty * penalty;  // sklearn: per batch
-      const double decay = o.l2_penalty / b;
+      const float decay = static_cast<float>(o.l2_penalty / b);
       grad[4].noalias() = dz * h2.transpose();
       grad[4] += decay * net.p[4];
       grad[5].setConstant(1, 1, dz.sum());
       dz2.noalias() = net.p[4].transpose() * dz;
-      dz2.array() *= (z2.array() > 0.0).cast<double>();
+      dz2.array() *= (z2.array() > 0.0f).cast<float>();
       grad[2].noalias() = dz2 * h1.transpose();
       grad[2] += decay * net.p[2];
       grad[3] = dz2.rowwise().sum();
       dz1.noalias() = net.p[2].transpose() * dz2;
-      dz1.array() *= (z1.array() > 0.0).cast<double>();
+      dz1.array() *= (z1.array() > 0.0f).cast<float>();
       grad[0].noalias() = dz1 * xb.transpose();
       grad[0] += decay * net.p[0];
       grad[1] = dz1.rowwise().sum();
@@ -159,16 +202,24 @@ Mlp Train(const Eigen::MatrixXd& x, const Eigen::VectorXd& y, int width,
     }
     epoch_loss /= n;
     NSFG_CHECK(std::isfinite(epoch_loss)) << "C2ST: training loss is not finite";
-    // sklearn's _update_no_improvement_count (training loss).
-    if (epoch_loss > best_loss - o.tolerance) {
+    // sklearn's _update_no_improvement_count: validation accuracy with
+    // early stopping (keeping the best network), else training loss.
+    const double score =
+        o.validation_fraction > 0.0
+            ? -static_cast<double>(CountCorrect(net, x_val, y_val)) / x_val.cols()
+            : epoch_loss;
+    if (score > best - o.tolerance) {
       ++no_improvement;
     } else {
       no_improvement = 0;
     }
-    best_loss = std::min(best_loss, epoch_loss);
+    if (score < best) {
+      best = score;
+      if (o.validation_fraction > 0.0) best_net = net;
+    }
     if (no_improvement > o.patience) break;
   }
-  return net;
+  return o.validation_fraction > 0.0 ? best_net : net;
 }
 
 }  // namespace
@@ -185,6 +236,9 @@ void C2stOptions::Validate() const {
     throw std::invalid_argument("C2stOptions::max_epochs must be >= 1");
   if (patience < 0)
     throw std::invalid_argument("C2stOptions::patience must be >= 0");
+  if (!(validation_fraction >= 0.0 && validation_fraction < 0.5))
+    throw std::invalid_argument(
+        "C2stOptions::validation_fraction must be in [0, 0.5)");
   if (!(tolerance >= 0.0))
     throw std::invalid_argument("C2stOptions::tolerance must be >= 0");
   if (!(learning_rate > 0.0) || !std::isfinite(learning_rate))
@@ -229,10 +283,12 @@ C2stResult C2st(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
                                 std::max(1, n - 1));
     scale[k] = sd > 1e-12 * (1.0 + std::abs(mean[k])) ? 1.0 / sd : 1.0;
   }
-  Eigen::MatrixXd x(d, 2 * n);
-  x.leftCols(n) = (xa.colwise() - mean).array().colwise() * scale.array();
-  x.rightCols(n) = (xb.colwise() - mean).array().colwise() * scale.array();
-  Eigen::VectorXd y(2 * n);
+  MatrixF x(d, 2 * n);
+  x.leftCols(n) =
+      ((xa.colwise() - mean).array().colwise() * scale.array()).matrix().cast<float>();
+  x.rightCols(n) =
+      ((xb.colwise() - mean).array().colwise() * scale.array()).matrix().cast<float>();
+  Eigen::VectorXf y(2 * n);
   y.head(n).setOnes();  // candidate = class 1
   y.tail(n).setZero();
 
@@ -253,23 +309,22 @@ C2stResult C2st(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
   for (int f = 0; f < options.folds; ++f) {
     std::vector<int> train, test;
     for (int i = 0; i < 2 * n; ++i) (fold[i] == f ? test : train).push_back(i);
-    Eigen::MatrixXd x_train(d, train.size()), x_test(d, test.size());
-    Eigen::VectorXd y_train(train.size());
+    MatrixF x_train(d, train.size()), x_test(d, test.size());
+    Eigen::VectorXf y_train(train.size()), y_test(test.size());
     for (std::size_t i = 0; i < train.size(); ++i) {
       x_train.col(i) = x.col(train[i]);
       y_train[i] = y[train[i]];
     }
-    for (std::size_t i = 0; i < test.size(); ++i) x_test.col(i) = x.col(test[i]);
+    for (std::size_t i = 0; i < test.size(); ++i) {
+      x_test.col(i) = x.col(test[i]);
+      y_test[i] = y[test[i]];
+    }
     Rng rng(options.seed, 30 + static_cast<std::uint64_t>(f));
     int epochs = 0;
     const Mlp net = Train(x_train, y_train, result.hidden_width, options, &rng, &epochs);
     total_epochs += epochs;
-    Eigen::MatrixXd z1, h1, z2, h2;
-    const Eigen::RowVectorXd z = net.Forward(x_test, &z1, &h1, &z2, &h2);
-    int correct = 0;
-    for (std::size_t i = 0; i < test.size(); ++i)
-      correct += (z[i] > 0.0) == (y[test[i]] > 0.5);
-    result.fold_accuracies.push_back(static_cast<double>(correct) / test.size());
+    result.fold_accuracies.push_back(static_cast<double>(CountCorrect(net, x_test, y_test)) /
+                                     test.size());
   }
   // sbibm averages the folds' scores; the folds are (nearly) equal in size.
   result.accuracy = std::accumulate(result.fold_accuracies.begin(),

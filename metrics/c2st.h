@@ -21,21 +21,26 @@
 //  4. Stratified K-fold cross-validation (default 5): every class is
 //     shuffled and dealt round-robin into K folds, so each row is tested
 //     exactly once. (sbibm: unstratified shuffled KFold.)
-//  5. Classifier: sklearn's MLPClassifier defaults re-implemented with
-//     Eigen: two ReLU hidden layers of width 10 * d_features, one logistic
-//     output, log-loss + L2 penalty alpha/2 |W|^2 / batch, Glorot-uniform
-//     initialisation, Adam (lr 1e-3, betas 0.9/0.999, eps 1e-8), minibatches
-//     of min(200, n_train), reshuffled each epoch; training stops when the
-//     epoch's training loss has not improved by `tolerance` for
-//     `patience` epochs (sklearn's n_iter_no_change = 10, tol = 1e-4) or
-//     after `max_epochs` (sklearn: 1000; default here 200 to bound cost).
+//  5. Classifier: sklearn's MLPClassifier re-implemented with Eigen (float
+//     arithmetic): two ReLU hidden layers of width 10 * d_features, one
+//     logistic output, log-loss + L2 penalty alpha/2 |W|^2 / batch,
+//     Glorot-uniform initialisation, Adam (lr 1e-3, betas 0.9/0.999, eps
+//     1e-8), minibatches of min(200, n_train), reshuffled each epoch.
+//     Stopping differs from sbibm's setting (early_stopping = False,
+//     max_iter = 1000, which trains on the training loss for hundreds of
+//     epochs): by default sklearn's early_stopping = True rule, i.e. 10 % of
+//     each training fold is held out for validation and training stops
+//     after 11 epochs without a validation-accuracy gain of 1e-4, keeping
+//     the best network (~20 epochs for indistinguishable sets). This cuts
+//     the cost ~10x; a less trained classifier can only err towards 0.5.
 //  Everything is deterministic from `seed`: nsfg::Rng streams, no threads.
 //
-// Cost: O(K * epochs * n * (d w + w^2)) with w = 10 d features, i.e.
-// O(epochs N d^2 width-scaled). Measured (Release, one core of the
-// development machine, `C2stTest.RuntimeOf14DimensionalProblem`): two
-// 2000-row sets of the 14-D range-only layout (18 features, w = 180) take
-// about 3 s with the defaults below (max_samples_per_class = 1000: ~0.8 s).
+// Cost: O(K * epochs * n * (d w + w^2)) with w = 10 d features. Measured
+// (Release build, `C2st.FourteenDimensionalSameDistribution`, on the 2-core
+// development machine at load average ~5, so pessimistic): two sets of the
+// 14-D range-only layout (18 features, w = 180), same distribution: 1.7 s
+// with the default 1000 rows per class (~19 epochs per fold), 3.3 s with
+// 2000. Small problems (d <= 5) take 0.05-0.25 s.
 //
 // Noise floor: with n rows per class every row is tested once, so under the
 // null the mean accuracy has binomial standard deviation
@@ -66,8 +71,14 @@ struct C2stOptions {
   // Epoch cap (sklearn max_iter; sbibm: 1000). Training normally stops
   // earlier through `patience`.
   int max_epochs = 200;
-  // Stop after this many epochs without a training-loss improvement of at
-  // least `tolerance` (sklearn n_iter_no_change = 10, tol = 1e-4).
+  // Early stopping (sklearn early_stopping = True, validation_fraction =
+  // 0.1): this fraction of each training fold (stratified) is held out and
+  // training stops after `patience` + 1 epochs without a validation
+  // accuracy gain of at least `tolerance`, keeping the best network. 0
+  // selects sklearn's default rule on the training loss instead (sbibm),
+  // which typically runs to max_epochs and costs ~10x more.
+  double validation_fraction = 0.1;
+  // sklearn n_iter_no_change = 10, tol = 1e-4.
   int patience = 10;
   double tolerance = 1e-4;
   // Adam step size (sklearn learning_rate_init).

@@ -19,7 +19,7 @@ namespace {
 Layout LinearLayout(int d) {
   std::vector<Variable> v;
   for (int i = 0; i < d; ++i)
-    v.push_back(Variable{"r" + std::to_string(i), VariableKind::kMeasurement, Space::kR1});
+    v.push_back(Variable{std::string("r").append(std::to_string(i)), VariableKind::kMeasurement, Space::kR1});
   return Layout(v);
 }
 
@@ -44,12 +44,14 @@ TEST(C2st, SameDistributionIsNearOneHalf) {
 }
 
 // Bayes accuracy of N(0, I) vs N(mu, I) with equal priors: Phi(|mu| / 2).
-void ExpectBayesAccuracy(int d, double shift) {
+void ExpectBayesAccuracy(int d, double shift, double validation_fraction = 0.1) {
   const Layout layout = LinearLayout(d);
   const Eigen::VectorXd mu = Eigen::VectorXd::Constant(d, shift / std::sqrt(d));
   const Eigen::MatrixXd a = Normals(1000, mu, 3);
   const Eigen::MatrixXd b = Normals(1000, Eigen::VectorXd::Zero(d), 4);
-  const C2stResult r = C2st(a, b, layout);
+  C2stOptions o;
+  o.validation_fraction = validation_fraction;
+  const C2stResult r = C2st(a, b, layout, o);
   const double bayes = NormalCdf(shift / 2.0);
   // Upper: no classifier beats Bayes beyond noise. Lower: a well-trained
   // MLP loses at most a few percent in 1-5 D with 1600 training rows.
@@ -57,7 +59,10 @@ void ExpectBayesAccuracy(int d, double shift) {
   EXPECT_GE(r.accuracy, bayes - 0.04) << "d=" << d << " bayes=" << bayes;
 }
 
-TEST(C2st, ShiftedGaussianIn1dReachesBayesAccuracy) { ExpectBayesAccuracy(1, 1.0); }
+TEST(C2st, ShiftedGaussianIn1dReachesBayesAccuracy) {
+  ExpectBayesAccuracy(1, 1.0);
+  ExpectBayesAccuracy(1, 1.0, 0.0);  // sbibm's stopping rule on the training loss
+}
 TEST(C2st, ShiftedGaussianIn5dReachesBayesAccuracy) { ExpectBayesAccuracy(5, 1.5); }
 
 TEST(C2st, SeparatedSetsAreDistinguished) {
@@ -114,7 +119,7 @@ TEST(C2st, RejectsBadInput) {
 TEST(C2st, FourteenDimensionalSameDistribution) {
   std::vector<Variable> v;
   for (int i = 0; i < 4; ++i)
-    v.push_back(Variable{"X" + std::to_string(i), VariableKind::kPose, Space::kSE2});
+    v.push_back(Variable{std::string("X").append(std::to_string(i)), VariableKind::kPose, Space::kSE2});
   v.push_back(Variable{"L0", VariableKind::kLandmark, Space::kR2});
   const Layout layout(v);
   const Eigen::MatrixXd a = Normals(2000, Eigen::VectorXd::Zero(14), 10);

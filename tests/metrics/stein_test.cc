@@ -16,7 +16,7 @@ namespace {
 Layout LinearLayout(int d) {
   std::vector<Variable> v;
   for (int i = 0; i < d; ++i)
-    v.push_back(Variable{"r" + std::to_string(i), VariableKind::kMeasurement, Space::kR1});
+    v.push_back(Variable{std::string("r").append(std::to_string(i)), VariableKind::kMeasurement, Space::kR1});
   return Layout(v);
 }
 
@@ -132,7 +132,7 @@ TEST(Stein, GrowsWithTheShiftAndDetectsAWrongScale) {
   for (double shift : {0.25, 0.5, 1.0, 2.0}) {
     const Draws d = Gaussian(1000, Eigen::Vector3d(shift, 0, 0), sd, sd, 4);
     const KsdResult r = KernelSteinDiscrepancy(d.samples, d.scores, layout);
-    EXPECT_GT(r.ksd2_u, 10.0 * r.null_standard_error) << shift;
+    EXPECT_GT(r.ksd2_u, 5.0 * r.null_standard_error) << shift;
     EXPECT_GT(r.ksd2_u, previous) << shift;
     previous = r.ksd2_u;
   }

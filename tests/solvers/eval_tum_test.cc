@@ -56,7 +56,7 @@ class EvalTum : public ::testing::Test {
 
   // Step 1 has X0, L0, X1: a TUM line per pose, yaw as a z rotation.
   std::string TumLine(int k, double dx = 0.0) {
-    const Truth& t = truth_.at("X" + std::to_string(k));
+    const Truth& t = truth_.at(std::string("X").append(std::to_string(k)));
     std::ostringstream s;
     s.precision(17);
     s << k << " " << t.x + dx << " " << t.y << " 0 0 0 " << std::sin(t.theta / 2) << " "
@@ -176,25 +176,36 @@ TEST_F(EvalTum, MismatchesAreClearErrors) {
 }
 
 TEST_F(EvalTum, SamplesGetC2stUnlessSkipped) {
-  const CliRun cand =
-      Nsfg("solve " + problem_ + " --step 1 --nlive 200 --quiet --seed 2 --out " + dir_ + "/cand");
-  ASSERT_EQ(cand.status, 0) << cand.out;
-  const CliRun r = Eval(dir_ + "/cand", "--seed 3");
+  // The reference against itself: the two classes are subsets of the same
+  // rows, so a held-out row often has an identical twin with the other
+  // label in the training folds; no classifier beats chance (a memorising
+  // one scores below 0.5).
+  const CliRun r = Eval(dir_ + "/ref/samples.csv", "--seed 3");
   ASSERT_EQ(r.status, 0) << r.out;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   ASSERT_TRUE(j["c2st"].is_object()) << j.dump(2);
   const double sd = j["c2st"]["binomial_sd"].get<double>();
-  // Two NSFG runs of the same posterior: indistinguishable within noise.
-  EXPECT_LT(j["c2st"]["accuracy"].get<double>(), 0.5 + 4.0 * sd);
+  EXPECT_LE(j["c2st"]["accuracy"].get<double>(), 0.5 + 3.0 * sd);
   EXPECT_EQ(j["c2st"]["fold_accuracies"].size(), 5u);
-  EXPECT_TRUE(j["c2st"].contains("noise_floor"));
+  const double floor = j["c2st"]["noise_floor"].get<double>();
+  EXPECT_NEAR(floor, 0.5, 0.1);
   // Seeded: the same seed gives the same numbers.
-  EXPECT_EQ(nlohmann::json::parse(Eval(dir_ + "/cand", "--seed 3").out)["c2st"], j["c2st"]);
+  EXPECT_EQ(nlohmann::json::parse(Eval(dir_ + "/ref", "--seed 3").out)["c2st"], j["c2st"]);
   // No data-association factors: no weight section.
   EXPECT_FALSE(j.contains("association_weights"));
-  const CliRun skipped = Eval(dir_ + "/cand", "--no-c2st");
+  const CliRun skipped = Eval(dir_ + "/ref", "--no-c2st");
   ASSERT_EQ(skipped.status, 0) << skipped.out;
   EXPECT_TRUE(nlohmann::json::parse(skipped.out)["c2st"].is_null());
+  // A Gaussian 1 km away is told apart perfectly.
+  std::ofstream(dir_ + "/far.json") << R"({"variables": ["X0", "L0", "X1"],
+    "mean": [1000, 1000, 0, 1000, 1000, 1000, 1000, 0],
+    "covariance": [1,0,0,0,0,0,0,0, 0,1,0,0,0,0,0,0, 0,0,0.01,0,0,0,0,0, 0,0,0,1,0,0,0,0,
+                   0,0,0,0,1,0,0,0, 0,0,0,0,0,1,0,0, 0,0,0,0,0,0,1,0, 0,0,0,0,0,0,0,0.01]})";
+  const CliRun far = Eval(dir_ + "/far.json", "--c2st-max-samples 300");
+  ASSERT_EQ(far.status, 0) << far.out;
+  const nlohmann::json fj = nlohmann::json::parse(far.out);
+  EXPECT_GE(fj["c2st"]["accuracy"].get<double>(), 0.99);
+  EXPECT_EQ(fj["c2st"]["samples_per_class"], 300);
 }
 
 TEST(EvalAssociation, WeightErrorOfDataAssociationProblems) {
