@@ -47,6 +47,14 @@
 // sqrt(0.25 / (2 n)) (`C2stResult::binomial_sd`; 0.011 for n = 1000). The
 // metric's floor for a given reference is C2ST between two halves of the
 // reference (`NoiseFloor` in distances.h), which has half the rows.
+//
+// Duplicate rows. Resampled weighted sets (nested sampling) repeat rows; a
+// held-out row whose twin is in the training folds is recognised, which
+// biases the accuracy up when the twin has the same label (duplicates
+// within a set) and down when it has the other label (rows shared by both
+// sets: the reference against itself scores below 0.5). The noise floor is
+// computed from rows with the same duplication, so read the accuracy
+// against it rather than against 0.5.
 #pragma once
 
 #include <Eigen/Core>
