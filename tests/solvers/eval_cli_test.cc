@@ -137,6 +137,12 @@ TEST(EvalCliAuthors, ScoresTheAuthorsNutsAndGtsamAgainstNsfg) {
   EXPECT_GT(gtsam["distances"]["mmd2"]["value"].get<double>(), 0.1);
   EXPECT_LT(dyn["distances"]["mmd2"]["value"].get<double>(), 0.02 + floor);
   EXPECT_GT(gtsam["candidate"]["rmse"]["rmse"].get<double>(), 50.0);
+  // C2ST: one of two equally weighted, well separated modes against both
+  // has Bayes accuracy 1/2 * 1 + 1/2 * 1/2 = 0.75; the authors' NSFG is
+  // close to the floor.
+  EXPECT_NEAR(nuts["c2st"]["accuracy"].get<double>(), 0.75, 0.05);
+  EXPECT_LT(dyn["c2st"]["accuracy"].get<double>(),
+            dyn["c2st"]["noise_floor"].get<double>() + 0.1);
 }
 
 }  // namespace
