@@ -36,11 +36,12 @@
 //  Everything is deterministic from `seed`: nsfg::Rng streams, no threads.
 //
 // Cost: O(K * epochs * n * (d w + w^2)) with w = 10 d features. Measured
-// (Release build, `C2st.FourteenDimensionalSameDistribution`, on the 2-core
-// development machine at load average ~5, so pessimistic): two sets of the
-// 14-D range-only layout (18 features, w = 180), same distribution: 1.7 s
-// with the default 1000 rows per class (~19 epochs per fold), 3.3 s with
-// 2000. Small problems (d <= 5) take 0.05-0.25 s.
+// (Release build, `C2st.FourteenDimensionalSameDistribution`, one thread):
+// two sets of the 14-D range-only layout (18 features, w = 180), same
+// distribution: 0.87 s CPU with the default 1000 rows per class (~19
+// epochs per fold), 1.7 s CPU with 2000 (wall time 1.8 s / 3.4 s on the
+// shared 2-core machine at load ~6). Small problems (d <= 5) take
+// 0.05-0.25 s.
 //
 // Noise floor: with n rows per class every row is tested once, so under the
 // null the mean accuracy has binomial standard deviation

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -128,11 +129,14 @@ TEST(C2st, FourteenDimensionalSameDistribution) {
     C2stOptions o;
     o.max_samples_per_class = cap;
     const auto start = std::chrono::steady_clock::now();
+    const std::clock_t cpu_start = std::clock();
     const C2stResult r = C2st(a, b, layout, o);
+    const double cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::printf("C2ST 14-D, %d per class: %.3f s, %.1f epochs/fold, accuracy %.4f\n", cap,
-                seconds, r.mean_epochs, r.accuracy);
+    std::printf("C2ST 14-D, %d per class: %.3f s wall, %.3f s CPU, %.1f epochs/fold, "
+                "accuracy %.4f\n",
+                cap, seconds, cpu, r.mean_epochs, r.accuracy);
     EXPECT_EQ(r.num_features, 18);
     EXPECT_EQ(r.hidden_width, 180);
     // An over-fitting classifier may score below 0.5 on held-out rows, never
