@@ -54,6 +54,64 @@ std::vector<char> CircularMask(const Layout& layout) {
   return c;
 }
 
+// Indices of at most options.max_points rows (partial Fisher-Yates from
+// Rng(seed, 41)); all rows in order if there are few enough.
+std::vector<int> SubsampleRows(const Eigen::MatrixXd& samples,
+                               const SteinOptions& options) {
+  const int total = static_cast<int>(samples.rows());
+  if (total < 2) throw InputError("KSD needs at least 2 samples");
+  const int n = std::min(total, options.max_points);
+  std::vector<int> index(total);
+  std::iota(index.begin(), index.end(), 0);
+  if (n < total) {
+    Rng rng(options.seed, 41);
+    for (int i = 0; i < n; ++i) {
+      const int j = i + static_cast<int>(rng.UniformInt(
+                            static_cast<std::uint64_t>(total - i)));
+      std::swap(index[i], index[j]);
+    }
+  }
+  index.resize(n);
+  return index;
+}
+
+// The statistics of samples x and scores s stored as columns (d x n).
+KsdResult Ksd(const Eigen::MatrixXd& x, const Eigen::MatrixXd& s,
+              const Layout& layout, const SteinOptions& options) {
+  const int n = static_cast<int>(x.cols());
+  KsdResult r;
+  r.num_points = n;
+  r.length_scale = options.length_scale;
+  if (r.length_scale <= 0.0) {
+    r.length_scale = MedianPairwiseDistance(
+        EmbedCircular(x.transpose(), layout, options.circular_scale));
+    if (!(r.length_scale > 0.0))
+      throw InputError("KSD: median heuristic length scale is 0 (all samples identical)");
+  }
+  const double inv_l2 = 1.0 / (r.length_scale * r.length_scale);
+  const std::vector<char> circular = CircularMask(layout);
+  double off = 0.0, off2 = 0.0, diag = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double* xi = x.col(i).data();
+    const double* si = s.col(i).data();
+    diag += Stein(xi, si, xi, si, circular, inv_l2, options);
+    for (int j = i + 1; j < n; ++j) {
+      const double u = Stein(xi, si, x.col(j).data(), s.col(j).data(),
+                             circular, inv_l2, options);
+      off += u;
+      off2 += u * u;
+    }
+  }
+  const double nn = static_cast<double>(n);
+  const double pairs = nn * (nn - 1.0) / 2.0;
+  r.ksd2_u = off / pairs;
+  r.ksd2_v = (2.0 * off + diag) / (nn * nn);
+  r.null_standard_error = std::sqrt(2.0 * (off2 / pairs) / (nn * (nn - 1.0)));
+  NSFG_CHECK(std::isfinite(r.ksd2_u) && std::isfinite(r.ksd2_v))
+      << "KSD: non-finite statistic";
+  return r;
+}
+
 }  // namespace
 
 void SteinOptions::Validate() const {
@@ -102,59 +160,38 @@ KsdResult KernelSteinDiscrepancy(const Eigen::MatrixXd& samples,
                      "; both must be N x " + std::to_string(d));
   NSFG_CHECK(samples.allFinite()) << "KSD: samples contain non-finite values";
   NSFG_CHECK(scores.allFinite()) << "KSD: scores contain non-finite values";
-  const int total = static_cast<int>(samples.rows());
-  if (total < 2) throw InputError("KSD needs at least 2 samples");
-
   // Same subsample of rows for samples and scores; rows stored as columns
   // so each is contiguous.
-  const int n = std::min(total, options.max_points);
-  std::vector<int> index(total);
-  std::iota(index.begin(), index.end(), 0);
-  if (n < total) {
-    Rng rng(options.seed, 41);
-    for (int i = 0; i < n; ++i) {
-      const int j = i + static_cast<int>(rng.UniformInt(
-                            static_cast<std::uint64_t>(total - i)));
-      std::swap(index[i], index[j]);
-    }
-  }
+  const std::vector<int> index = SubsampleRows(samples, options);
+  const int n = static_cast<int>(index.size());
   Eigen::MatrixXd x(d, n), s(d, n);
   for (int i = 0; i < n; ++i) {
     x.col(i) = samples.row(index[i]).transpose();
     s.col(i) = scores.row(index[i]).transpose();
   }
+  return Ksd(x, s, layout, options);
+}
 
-  KsdResult r;
-  r.num_points = n;
-  r.length_scale = options.length_scale;
-  if (r.length_scale <= 0.0) {
-    r.length_scale = MedianPairwiseDistance(
-        EmbedCircular(x.transpose(), layout, options.circular_scale));
-    if (!(r.length_scale > 0.0))
-      throw InputError("KSD: median heuristic length scale is 0 (all samples identical)");
-  }
-  const double inv_l2 = 1.0 / (r.length_scale * r.length_scale);
-  const std::vector<char> circular = CircularMask(layout);
-  double off = 0.0, off2 = 0.0, diag = 0.0;
+KsdResult KernelSteinDiscrepancyOfScore(const Eigen::MatrixXd& samples,
+                                        const ScoreFunction& score,
+                                        const Layout& layout,
+                                        const SteinOptions& options) {
+  options.Validate();
+  const int d = layout.dimension();
+  if (samples.cols() != d)
+    throw InputError("KSD: samples have " + std::to_string(samples.cols()) +
+                     " columns, the layout has " + std::to_string(d));
+  NSFG_CHECK(samples.allFinite()) << "KSD: samples contain non-finite values";
+  const std::vector<int> index = SubsampleRows(samples, options);
+  const int n = static_cast<int>(index.size());
+  Eigen::MatrixXd x(d, n), s(d, n);
   for (int i = 0; i < n; ++i) {
-    const double* xi = x.col(i).data();
-    const double* si = s.col(i).data();
-    diag += Stein(xi, si, xi, si, circular, inv_l2, options);
-    for (int j = i + 1; j < n; ++j) {
-      const double u = Stein(xi, si, x.col(j).data(), s.col(j).data(),
-                             circular, inv_l2, options);
-      off += u;
-      off2 += u * u;
-    }
+    x.col(i) = samples.row(index[i]).transpose();
+    score(x.col(i).data(), s.col(i).data());
+    NSFG_CHECK(s.col(i).allFinite())
+        << "KSD: the score at sample row " << index[i] << " is not finite";
   }
-  const double nn = static_cast<double>(n);
-  const double pairs = nn * (nn - 1.0) / 2.0;
-  r.ksd2_u = off / pairs;
-  r.ksd2_v = (2.0 * off + diag) / (nn * nn);
-  r.null_standard_error = std::sqrt(2.0 * (off2 / pairs) / (nn * (nn - 1.0)));
-  NSFG_CHECK(std::isfinite(r.ksd2_u) && std::isfinite(r.ksd2_v))
-      << "KSD: non-finite statistic";
-  return r;
+  return Ksd(x, s, layout, options);
 }
 
 }  // namespace nsfg

@@ -45,6 +45,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 
 #include "problems/values.h"
 
@@ -93,5 +94,17 @@ KsdResult KernelSteinDiscrepancy(const Eigen::MatrixXd& samples,
                                  const Eigen::MatrixXd& scores,
                                  const Layout& layout,
                                  const SteinOptions& options = {});
+
+// KernelSteinDiscrepancy with the score computed by the caller's `score(x, gradient)`
+// (x and gradient of length layout.dimension(), e.g. a FlatEvaluator's log
+// posterior gradient), called once per row actually used (after
+// subsampling), so a large sample set costs max_points gradient calls.
+// NSFG_CHECK fails if a gradient is not finite (e.g. a sample outside the
+// support), naming the row.
+using ScoreFunction = std::function<void(const double* x, double* gradient)>;
+KsdResult KernelSteinDiscrepancyOfScore(const Eigen::MatrixXd& samples,
+                                        const ScoreFunction& score,
+                                        const Layout& layout,
+                                        const SteinOptions& options = {});
 
 }  // namespace nsfg

@@ -212,6 +212,31 @@ TEST(Stein, MedianHeuristicAndSubsampling) {
   EXPECT_NEAR(r.ksd2_u, 0.0, 3.0 * r.null_standard_error);
 }
 
+TEST(Stein, ScoreCallbackMatchesScoreMatrix) {
+  const Layout layout = LinearLayout(3);
+  const Eigen::Vector3d sd(1.0, 2.0, 0.5);
+  const Draws d = Gaussian(500, Eigen::Vector3d(0.5, 0, 0), sd, sd, 10);
+  SteinOptions o;
+  o.max_points = 200;  // the same 200 rows in both calls
+  int calls = 0;
+  const KsdResult by_matrix = KernelSteinDiscrepancy(d.samples, d.scores, layout, o);
+  const KsdResult by_callback = KernelSteinDiscrepancyOfScore(
+      d.samples,
+      [&](const double* x, double* g) {
+        ++calls;
+        for (int k = 0; k < 3; ++k) g[k] = -x[k] / (sd[k] * sd[k]);
+      },
+      layout, o);
+  EXPECT_EQ(calls, 200);
+  EXPECT_DOUBLE_EQ(by_callback.ksd2_u, by_matrix.ksd2_u);
+  EXPECT_DOUBLE_EQ(by_callback.ksd2_v, by_matrix.ksd2_v);
+  // A non-finite gradient is a bug report naming the row, not a silent NaN.
+  EXPECT_THROW(KernelSteinDiscrepancyOfScore(
+                   d.samples, [](const double*, double* g) { g[0] = g[1] = g[2] = NAN; },
+                   layout, o),
+               std::exception);
+}
+
 TEST(Stein, RejectsBadInput) {
   const Layout layout = LinearLayout(2);
   EXPECT_THROW(KernelSteinDiscrepancy(Eigen::MatrixXd::Zero(5, 2), Eigen::MatrixXd::Zero(4, 2),
