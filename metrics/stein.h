@@ -40,7 +40,8 @@
 // so read it together with the two-sample metrics on multimodal problems.
 //
 // Cost: O(n^2 d) time, O(n d) memory; inputs are subsampled (same rows of
-// samples and scores) to at most max_points rows.
+// samples and scores) to at most max_points rows. Measured: 0.24 s CPU for
+// n = 2000 rows of the 14-D range-only layout (Release, one thread).
 #pragma once
 
 #include <Eigen/Core>
