@@ -178,8 +178,9 @@ int RunEval(const EvalCli& cli) {
     }
   }
   if (cand.point) {
-    // A point estimate (MAP trajectory): RMSE, its log posterior density
-    // and where that density ranks among the reference samples'.
+    // A point estimate (MAP trajectory): RMSE, its unnormalised log
+    // posterior density (sum of the step's factor log-likelihoods) and where
+    // that density ranks among the reference samples' (by weight).
     const Eigen::VectorXd& x = *cand.point;
     j["candidate"]["rmse"] = RmseJson(RmseOfPoint(x, layout, problem.ground_truth));
     const FlatEvaluator eval(graph, layout);
@@ -202,7 +203,6 @@ int RunEval(const EvalCli& cli) {
                   {"reference_mass_below", mass_below}};
     cand_rows = x.transpose();
   }
-  nlohmann::json association = nullptr;
   const nlohmann::json ref_weights_json = AssociationWeights(graph, *ref.samples);
   if (!ref_weights_json.empty()) {
     const std::vector<HypothesisWeights> ref_weights = ParseWeights(ref_weights_json);
@@ -218,7 +218,7 @@ int RunEval(const EvalCli& cli) {
               .max_total_variation;
         },
         cli.seed);
-    association = WeightErrorJson(error);
+    nlohmann::json association = WeightErrorJson(error);
     association["noise_floor_max_total_variation"] = floor;
     association["reference"] = ref_weights_json;
     nlohmann::json cw = nlohmann::json::array();
@@ -228,9 +228,8 @@ int RunEval(const EvalCli& cli) {
     j["association_weights"] = association;
   }
   if (cand.point) {
-    const char* kNote = "not defined for a point estimate";
     j["distances"] = nullptr;
-    j["distances_note"] = kNote;
+    j["distances_note"] = "not defined for a point estimate";
     j["c2st"] = nullptr;
     return Report(cli, j);
   }
