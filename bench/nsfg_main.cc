@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bench/cli_bench.h"
 #include "bench/cli_eval.h"
 #include "bench/cli_generate.h"
 #include "bench/cli_info.h"
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
   nsfg::cli::AddGenerateCommand(app);
   nsfg::cli::AddSolveCommand(app);
   nsfg::cli::AddEvalCommand(app);
+  nsfg::cli::AddBenchCommand(app);
   try {
     app.parse(argc, argv);
     if (app.get_subcommands().empty()) {

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # nsfg quick start: install what is missing, build in Release, then
-#   bench/quickstart.sh        run the main job (writes into out/)
+#   bench/quickstart.sh        run the main job: the paper suite into results/runs/paper
 #   bench/quickstart.sh test   run the whole test suite
 # Works as root on a fresh Debian 12 machine (apt-get is quiet when all is
 # present). Environment: NSFG_BUILD_DIR (default build), NSFG_JOBS (nproc).
@@ -13,6 +13,10 @@ jobs="${NSFG_JOBS:-$(nproc)}"
 
 packages=(build-essential cmake git libeigen3-dev libceres-dev nlohmann-json3-dev
           libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev)
+# The Slurm job-array test (tests/slurm) starts a one-node Slurm cluster.
+if [[ "$mode" == test ]]; then
+  packages+=(slurmctld slurmd slurm-client munge python3)
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -34,18 +38,15 @@ case "$mode" in
     ctest --test-dir "$build" --output-on-failure -j "$jobs"
     ;;
   main)
-    out="$root/out"
-    mkdir -p "$out"
+    # The paper's benchmark suite (Fig. 6 and the sensor-network and
+    # ambiguous-association problems): one JSON record per job in
+    # results/runs/paper/records (bench/RECORDS.md). --resume continues an
+    # interrupted run; a finished one is kept as it is.
     nsfg="$build/bench/nsfg"
-    fg="$out/range_only_seed1.fg"
-    "$nsfg" generate range-only --seed 1 --out "$fg"
-    "$nsfg" info "$fg"
-    # The NSFG reference posterior of the last step, a MAP + Laplace baseline,
-    # and the baseline scored against the reference.
-    "$nsfg" solve "$fg" --step 3 --threads "$jobs" --seed 1 --out "$out/nsfg"
-    "$nsfg" solve "$fg" --step 3 --solver map-laplace --seed 1 --quiet --out "$out/map_laplace"
-    "$nsfg" eval --problem "$fg" --step 3 --reference "$out/nsfg" \
-      --candidate "$out/map_laplace" --out "$out/eval_map_laplace.json"
+    runs="$root/results/runs"
+    mkdir -p "$runs"
+    "$nsfg" bench paper --out "$runs/paper" --threads "$jobs" --resume
+    # Tables and figures from the records (nsfg table / nsfg plot) go here.
     ;;
   *)
     echo "usage: bench/quickstart.sh [main|test]" >&2

@@ -2,6 +2,7 @@
 add_library(nsfg_results
   context.cc
   npy.cc
+  record.cc
 )
 add_library(nsfg::results ALIAS nsfg_results)
 target_include_directories(nsfg_results PUBLIC ${PROJECT_SOURCE_DIR}

@@ -51,3 +51,18 @@ nsfg_test(metrics_test
     metrics/distances_test.cc
     metrics/gaussian_test.cc
   LIBS nsfg::metrics)
+
+# nsfg bench: suites (library) and the runner end to end (the nsfg program).
+nsfg_test(bench_test
+  SOURCES
+    bench/suite_test.cc
+    bench/bench_cli_test.cc
+  LIBS nsfg::bench)
+add_dependencies(bench_test nsfg)
+
+# The Slurm job-array test: a real single-node Slurm on localhost (skipped,
+# exit 77, without root or Slurm).
+add_test(NAME slurm_array_test
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_array_test.sh $<TARGET_FILE:nsfg>
+                 ${PROJECT_SOURCE_DIR}/bench/slurm/nsfg_bench_array.sbatch)
+set_tests_properties(slurm_array_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)

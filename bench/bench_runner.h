@@ -1,0 +1,74 @@
+// `nsfg bench`: runs a suite (bench/suite.h) into a suite directory laid
+// out as bench/RECORDS.md describes, one child process per job.
+//
+// Isolation. Every job runs as `nsfg bench-job DIR JOB_ID` (the program
+// re-executes itself, /proc/self/exe): a crash, an abort or a time-limit
+// kill (SIGKILL of the job's process group after its time_limit_seconds)
+// is recorded as `failed` or `timeout` and the suite goes on. Children die
+// with the runner (PR_SET_PDEATHSIG), so a killed runner leaves no orphans.
+// The child writes jobs/<id>/ (the `nsfg solve --out` files) and its part of
+// the record to jobs/<id>/job_record.json; the runner adds the wall time
+// and writes records/<id>.json, always last and atomically. A job's stdout
+// and stderr go to jobs/<id>/log.txt.
+//
+// Scheduling. `threads` cores are used as threads / job_threads concurrent
+// jobs of job_threads solver threads each (results do not depend on the
+// solver thread count). A job that has a reference job starts only once the
+// reference's record exists (the reference always runs first).
+//
+// Resume. Without --resume, a DIR that already holds records of the
+// selected jobs is refused (nothing is overwritten). With --resume, jobs
+// whose record says `ok` are skipped and the others re-run (their old job
+// folder is removed first, stale temporary files included). A DIR whose
+// suite.json differs from the suite's expansion is refused either way.
+//
+// Sharding: --shard I/N, or SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT
+// (I = TASK_ID - SLURM_ARRAY_TASK_MIN + 1) when --shard is not given; see
+// bench/suite.h for the deterministic split by problem.
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "solvers/solver.h"
+
+namespace nsfg {
+
+struct BenchOptions {
+  std::string suite = "paper";  // built-in name or suite JSON file
+  std::string out;              // the suite directory
+  int threads = 1;              // cores to use (>= 1)
+  int job_threads = 1;          // solver threads per job (>= 1)
+  bool resume = false;
+  // 0 = not given (then Slurm's array variables, else 1/1).
+  int shard = 0, num_shards = 0;
+  std::string data_dir = "../shared/data";  // plaza1's data root
+  bool quiet = false;
+  bool list = false;            // print the shard's job ids, run nothing
+  std::string executable;       // the nsfg program; "" = /proc/self/exe
+};
+
+// Runs the suite; returns the exit status (0 when every selected job has a
+// record, even a failed one; 130 when interrupted). Bad input (suite,
+// shard, DIR) throws InputError before anything is written.
+int RunBench(const BenchOptions& options);
+
+// The child side: runs one job of DIR/suite.json and writes
+// DIR/jobs/<job_id>/ and its job_record.json. Returns 0 if the record was
+// written (whatever the job's status).
+int RunBenchJob(const std::string& dir, const std::string& job_id, int threads);
+
+// The record's `statistics` block from a result (RECORDS.md; nulls where a
+// number does not apply).
+nlohmann::json RecordStatistics(const SolverResult& result);
+
+// The record's `metrics.reference` block: the candidate's equal-weight
+// samples against the reference job's, both over `layout`. The one place
+// to add reference metrics (c2st and association_weight_error are null
+// until they are wired).
+nlohmann::json ReferenceMetrics(const Eigen::MatrixXd& candidate, const Eigen::MatrixXd& reference,
+                                const Layout& layout, std::uint64_t seed,
+                                const std::string& reference_job);
+
+}  // namespace nsfg

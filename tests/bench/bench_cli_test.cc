@@ -1,0 +1,329 @@
+// `nsfg bench` end to end: the smoke suite's records against RECORDS.md,
+// failure and timeout recording, bad input, determinism, and a run killed
+// mid-way (SIGKILL) and resumed.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "problems/fg_io.h"
+#include "results/record.h"
+#include "tests/common/run_nsfg.h"
+
+namespace nsfg {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using testing::Nsfg;
+
+std::string TestDir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const std::string dir = ::testing::TempDir() + "/nsfg_bench_" + info->test_suite_name() + "_" +
+                          info->name() + "_" + std::to_string(getpid());
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::map<std::string, json> RecordsById(const std::string& dir) {
+  std::map<std::string, json> out;
+  for (const json& r : ReadRecords(dir)) out[r["job_id"]] = r;
+  return out;
+}
+
+std::vector<std::string> TmpFiles(const std::string& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.path().extension() == ".tmp") out.push_back(e.path());
+  return out;
+}
+
+std::set<std::string> ListJobs(const std::string& args) {
+  const auto run = Nsfg("bench " + args + " --list --out /nonexistent-never-created");
+  EXPECT_EQ(run.status, 0) << run.out;
+  std::set<std::string> ids;
+  std::istringstream in(run.out);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) ids.insert(line);
+  return ids;
+}
+
+// The numbers of a record that must not depend on when or where it ran.
+json Deterministic(const json& r) {
+  json s = r["statistics"];
+  s.erase("solve_seconds");
+  s.erase("likelihood_seconds");
+  return {{"seed", r["seed"]}, {"status", r["status"]}, {"statistics", s}, {"metrics", r["metrics"]}};
+}
+
+void ExpectSmokeRecordsValid(const std::string& dir) {
+  const auto records = RecordsById(dir);
+  const std::set<std::string> expected = ListJobs("smoke");
+  std::set<std::string> got;
+  for (const auto& [id, r] : records) got.insert(id);
+  EXPECT_EQ(got, expected);
+  for (const auto& [id, r] : records) {
+    EXPECT_THAT(RecordSchemaProblems(r), ::testing::IsEmpty()) << id;
+    EXPECT_EQ(r["schema"], kRecordSchema);
+    EXPECT_EQ(r["status"], "ok") << id << ": " << r["error"];
+    EXPECT_EQ(r["suite"], "smoke");
+    EXPECT_TRUE(r["context"].contains("git_commit") || !r["context"].empty());
+    EXPECT_TRUE(r["metrics"]["truth"]["rmse"].is_number()) << id;
+    EXPECT_TRUE(fs::exists(dir + "/" + r["artifacts"]["job_dir"].get<std::string>() + "/result.json"));
+    EXPECT_TRUE(fs::exists(dir + "/" + r["problem"]["file"].get<std::string>()));
+    const std::string label = r["solver"]["label"];
+    if (label == "nsfg") {
+      EXPECT_TRUE(r["metrics"]["reference"].is_null());
+      EXPECT_TRUE(r["statistics"]["log_evidence"].is_number());
+      EXPECT_TRUE(r["statistics"]["ess"].is_number());
+    } else {
+      ASSERT_TRUE(r["metrics"]["reference"].is_object()) << id;
+      EXPECT_EQ(r["metrics"]["reference"]["job_id"], r["problem"]["id"].get<std::string>() + "." +
+                                                         std::to_string(r["problem"]["step"].get<int>()) +
+                                                         ".nsfg.r0");
+      for (const char* k : {"mmd2", "mmd2_floor", "energy", "sliced_w2", "ks_max"})
+        EXPECT_TRUE(r["metrics"]["reference"][k].is_number()) << id << " " << k;
+      EXPECT_TRUE(r["metrics"]["reference"]["c2st"].is_null());
+    }
+    if (label == "map-laplace") {
+      EXPECT_TRUE(r["metrics"]["truth"]["nees"].is_number()) << id;
+      EXPECT_TRUE(r["statistics"]["efficiency"].is_null());
+    } else {
+      EXPECT_TRUE(r["metrics"]["truth"]["nees"].is_null());
+    }
+  }
+  EXPECT_THAT(TmpFiles(dir), ::testing::IsEmpty());
+}
+
+TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
+  const std::string dir = TestDir();
+  const auto run = Nsfg("bench smoke --out " + dir + "/a --threads 2 --quiet");
+  ASSERT_EQ(run.status, 0) << run.out;
+  ExpectSmokeRecordsValid(dir + "/a");
+  const json suite = ReadJsonFile(dir + "/a/suite.json");
+  EXPECT_EQ(suite["name"], "smoke");
+  EXPECT_EQ(suite["jobs"].size(), ListJobs("smoke").size());
+  // Same seeds and thread count -> the same statistics and metrics; here
+  // run one job at a time with 2 solver threads (nested sampling's results
+  // do not depend on the thread count).
+  const auto again = Nsfg("bench smoke --out " + dir + "/b --threads 2 --job-threads 2 --quiet");
+  ASSERT_EQ(again.status, 0) << again.out;
+  const auto a = RecordsById(dir + "/a"), b = RecordsById(dir + "/b");
+  ASSERT_EQ(a.size(), b.size());
+  for (const auto& [id, r] : a) {
+    if (r["solver"]["name"] == "smc") continue;  // smc's result depends on its threads
+    EXPECT_EQ(Deterministic(r), Deterministic(b.at(id))) << id;
+  }
+  // Without --resume an existing result is not overwritten.
+  const std::string before = Slurp(dir + "/a/records/" + a.begin()->first + ".json");
+  const auto refused = Nsfg("bench smoke --out " + dir + "/a --quiet");
+  EXPECT_EQ(refused.status, 2) << refused.out;
+  EXPECT_THAT(refused.out, ::testing::HasSubstr("--resume"));
+  EXPECT_EQ(Slurp(dir + "/a/records/" + a.begin()->first + ".json"), before);
+  // --resume with everything ok runs nothing and rewrites nothing.
+  const auto resumed = Nsfg("bench smoke --out " + dir + "/a --resume");
+  EXPECT_EQ(resumed.status, 0) << resumed.out;
+  EXPECT_THAT(resumed.out, ::testing::HasSubstr("0 to run"));
+  EXPECT_EQ(Slurp(dir + "/a/records/" + a.begin()->first + ".json"), before);
+}
+
+TEST(BenchCli, KilledRunResumesWithoutLossOrDuplicates) {
+  const std::string dir = TestDir() + "/suite";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = open("/dev/null", O_WRONLY);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    execl(NSFG_BINARY, NSFG_BINARY, "bench", "smoke", "--out", dir.c_str(), "--threads", "1",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Kill the runner as soon as the first record exists.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  std::map<std::string, std::string> before;
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir + "/records", ec))
+      if (e.path().extension() == ".json") before[e.path().filename()] = "";
+    if (!before.empty()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_FALSE(before.empty()) << "no record appeared";
+  // What was finished before the kill, byte for byte and by time.
+  std::map<std::string, fs::file_time_type> mtimes;
+  before.clear();
+  for (const auto& e : fs::directory_iterator(dir + "/records"))
+    if (e.path().extension() == ".json") {
+      before[e.path().filename()] = Slurp(e.path());
+      mtimes[e.path().filename()] = fs::last_write_time(e.path());
+    }
+  const std::size_t total = ListJobs("smoke").size();
+  ASSERT_LT(before.size(), total) << "the run finished before it was killed";
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+
+  const auto resumed = Nsfg("bench smoke --out " + dir + " --threads 2 --resume --quiet");
+  ASSERT_EQ(resumed.status, 0) << resumed.out;
+  ExpectSmokeRecordsValid(dir);  // every job exactly once (one file per id), all ok, no *.tmp
+  std::size_t n = 0;
+  for (const auto& e : fs::directory_iterator(dir + "/records")) n += e.path().extension() == ".json";
+  EXPECT_EQ(n, total);
+  for (const auto& [name, text] : before) {
+    EXPECT_EQ(Slurp(dir + "/records/" + name), text) << name << " was rewritten";
+    EXPECT_EQ(fs::last_write_time(dir + "/records/" + name), mtimes[name]) << name;
+  }
+  // The job set equals a fresh full run's, with the same numbers.
+  const std::string fresh = TestDir() + "/fresh";
+  ASSERT_EQ(Nsfg("bench smoke --out " + fresh + " --threads 2 --quiet").status, 0);
+  const auto a = RecordsById(dir), b = RecordsById(fresh);
+  ASSERT_EQ(a.size(), b.size());
+  for (const auto& [id, r] : a) {
+    ASSERT_TRUE(b.count(id)) << id;
+    if (r["solver"]["name"] != "smc") EXPECT_EQ(Deterministic(r), Deterministic(b.at(id))) << id;
+  }
+}
+
+TEST(BenchCli, FailuresAndTimeoutsAreRecordedAndTheSuiteGoesOn) {
+  const std::string dir = TestDir();
+  // A graph without any prior: the NSFG spanning tree cannot be built.
+  WriteFileAtomically(dir + "/no_prior.fg",
+                      "Variable Pose SE2 X0 0 0 0\nVariable Pose SE2 X1 1 0 0\n"
+                      "Factor SE2RelativeGaussianLikelihoodFactor X0 X1 1 0 0 covariance "
+                      "0.01 0 0 0 0.01 0 0 0 0.0004\n");
+  const json suite = {
+      {"name", "failures"},
+      {"seed", 3},
+      {"solvers",
+       {{"nsfg", {{"options", {{"nlive", 100}}}}},
+        {"slow", {{"name", "nsfg"}, {"options", {{"nlive", 20000}, {"dlogz", 1e-4}}}}},
+        {"nuts", json::object()},
+        {"map-laplace", {{"options", {{"map_laplace", {{"num_samples", 200}}}}}}}}},
+      {"problems",
+       {{{"file", "no_prior.fg"}, {"solvers", {"nsfg", "map-laplace"}}},
+        {{"generator", {{"kind", "range-only"}, {"seed", 2}}},
+         {"solvers", {"nsfg", "slow", "nuts", "map-laplace"}},
+         {"time_limit_seconds", 1.5}}}}}};
+  WriteFileAtomically(dir + "/suite.json", suite.dump(2));
+  const auto run = Nsfg("bench " + dir + "/suite.json --out " + dir + "/out --threads 2");
+  ASSERT_EQ(run.status, 0) << run.out;
+  const auto r = RecordsById(dir + "/out");
+  ASSERT_EQ(r.size(), 6u) << run.out;
+  for (const auto& [id, rec] : r) EXPECT_THAT(RecordSchemaProblems(rec), ::testing::IsEmpty()) << id;
+  const json& no_prior = r.at("no_prior.0.nsfg.r0");
+  EXPECT_EQ(no_prior["status"], "failed");
+  EXPECT_THAT(no_prior["error"].get<std::string>(), ::testing::HasSubstr("prior"));
+  EXPECT_TRUE(no_prior["metrics"]["truth"]["rmse"].is_null());
+  EXPECT_TRUE(no_prior["statistics"]["num_samples"].is_null());
+  const json& slow = r.at("range-only-s02.3.slow.r0");
+  EXPECT_EQ(slow["status"], "timeout");
+  EXPECT_THAT(slow["error"].get<std::string>(), ::testing::HasSubstr("time limit"));
+  EXPECT_GE(slow["wall_seconds"].get<double>(), 1.5);
+  EXPECT_LT(slow["wall_seconds"].get<double>(), 30.0);
+  // "nuts" is recorded as failed while Solve() does not know it.
+  const json& nuts = r.at("range-only-s02.3.nuts.r0");
+  if (nuts["status"] == "failed")
+    EXPECT_THAT(nuts["error"].get<std::string>(), ::testing::HasSubstr("nuts"));
+  // The suite went on: the other jobs finished.
+  EXPECT_EQ(r.at("range-only-s02.3.nsfg.r0")["status"], "ok");
+  EXPECT_EQ(r.at("range-only-s02.3.map-laplace.r0")["status"], "ok");
+  EXPECT_TRUE(r.at("range-only-s02.3.map-laplace.r0")["metrics"]["reference"].is_object());
+  EXPECT_THAT(TmpFiles(dir + "/out"), ::testing::IsEmpty());
+  // --resume re-runs exactly the failed and timed-out jobs.
+  const std::string ok_before = Slurp(dir + "/out/records/range-only-s02.3.nsfg.r0.json");
+  const auto resumed = Nsfg("bench " + dir + "/suite.json --out " + dir + "/out --resume");
+  EXPECT_EQ(resumed.status, 0) << resumed.out;
+  const int failed = (nuts["status"] != "ok") + 1 /*slow*/ + 2 /*no_prior*/;
+  EXPECT_THAT(resumed.out, ::testing::HasSubstr(std::to_string(failed) + " to run"));
+  EXPECT_EQ(Slurp(dir + "/out/records/range-only-s02.3.nsfg.r0.json"), ok_before);
+}
+
+TEST(BenchCli, BadInputExitsTwoAndWritesNothing) {
+  const std::string dir = TestDir();
+  auto expect_bad = [&](const std::string& args, const std::string& text) {
+    const auto run = Nsfg(args);
+    EXPECT_EQ(run.status, 2) << args << "\n" << run.out;
+    EXPECT_THAT(run.out, ::testing::HasSubstr(text)) << args;
+  };
+  expect_bad("bench nosuchsuite --out " + dir + "/x", "unknown suite \"nosuchsuite\"");
+  EXPECT_FALSE(fs::exists(dir + "/x"));
+  expect_bad("bench smoke --out " + dir + "/x --shard 0/0", "--shard");
+  expect_bad("bench smoke --out " + dir + "/x --shard 3/2", "--shard");
+  EXPECT_FALSE(fs::exists(dir + "/x"));
+  WriteFileAtomically(dir + "/bad.json", R"({"name": "bad", "solvers": {"nsfg": {}},
+    "problems": [{"generator": {"kind": "range-only", "params": {"num_poses": 3}}, "step": 2}]})");
+  expect_bad("bench " + dir + "/bad.json --out " + dir + "/x", "problems[0].step: unknown field");
+  WriteFileAtomically(dir + "/broken.json", "{\"name\": \"bad\",\n  \"solvers\": ");
+  expect_bad("bench " + dir + "/broken.json --out " + dir + "/x", "broken.json: not valid JSON");
+  EXPECT_FALSE(fs::exists(dir + "/x"));
+  WriteFileAtomically(dir + "/file", "not a directory");
+  expect_bad("bench smoke --out " + dir + "/file/sub", "cannot create the suite directory");
+  // A directory of another suite definition is refused, with or without --resume.
+  WriteFileAtomically(dir + "/other/suite.json", R"({"name": "other"})");
+  expect_bad("bench smoke --out " + dir + "/other --resume", "different suite definition");
+  EXPECT_EQ(Slurp(dir + "/other/suite.json"), R"({"name": "other"})");
+  EXPECT_FALSE(fs::exists(dir + "/other/problems/range-only-s01.fg"));
+  // Slurm variables out of range.
+  const std::string cmd = "env SLURM_ARRAY_TASK_ID=5 SLURM_ARRAY_TASK_COUNT=3 SLURM_ARRAY_TASK_MIN=0 " +
+                          std::string(NSFG_BINARY) + " bench smoke --out " + dir + "/y 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  char buf[512];
+  while (fgets(buf, sizeof buf, pipe)) out += buf;
+  const int status = pclose(pipe);
+  EXPECT_EQ(WEXITSTATUS(status), 2) << out;
+  EXPECT_THAT(out, ::testing::HasSubstr("SLURM_ARRAY_TASK_ID"));
+  EXPECT_FALSE(fs::exists(dir + "/y"));
+}
+
+TEST(BenchCli, ShardsAndSlurmVariablesSplitTheJobs) {
+  const std::set<std::string> all = ListJobs("paper");
+  EXPECT_EQ(all.size(), 125u);
+  std::set<std::string> seen;
+  for (int i = 1; i <= 3; ++i) {
+    const std::set<std::string> part = ListJobs("paper --shard " + std::to_string(i) + "/3");
+    EXPECT_FALSE(part.empty());
+    for (const std::string& id : part) EXPECT_TRUE(seen.insert(id).second) << id;
+    // The Slurm array task with the same position selects the same jobs.
+    const std::string env = "env SLURM_ARRAY_TASK_ID=" + std::to_string(i + 9) +
+                            " SLURM_ARRAY_TASK_MIN=10 SLURM_ARRAY_TASK_COUNT=3 ";
+    const std::string cmd = env + NSFG_BINARY + " bench paper --list --out /nonexistent 2>&1";
+    FILE* pipe = popen(cmd.c_str(), "r");
+    ASSERT_NE(pipe, nullptr);
+    std::set<std::string> slurm;
+    char line[512];
+    while (fgets(line, sizeof line, pipe)) {
+      std::string s(line);
+      while (!s.empty() && s.back() == '\n') s.pop_back();
+      if (!s.empty()) slurm.insert(s);
+    }
+    pclose(pipe);
+    EXPECT_EQ(slurm, part) << "task " << i;
+  }
+  EXPECT_EQ(seen, all);
+}
+
+}  // namespace
+}  // namespace nsfg
