@@ -485,7 +485,9 @@ int RunBench(const BenchOptions& opt) {
       record = BaseRecord(expanded, r.id, opt.job_threads);
       if (r.killed) {
         record["status"] = kStatusTimeout;
-        record["error"] = "exceeded the time limit of " + std::to_string(r.limit) +
+        char limit[64];
+        std::snprintf(limit, sizeof limit, "%g", r.limit);
+        record["error"] = std::string("exceeded the time limit of ") + limit +
                           " s and was killed (SIGKILL)";
       } else if (WIFSIGNALED(wstatus)) {
         record["error"] = std::string("the job was killed by signal ") +

@@ -122,17 +122,14 @@ TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
   const json suite = ReadJsonFile(dir + "/a/suite.json");
   EXPECT_EQ(suite["name"], "smoke");
   EXPECT_EQ(suite["jobs"].size(), ListJobs("smoke").size());
-  // Same seeds and thread count -> the same statistics and metrics; here
-  // run one job at a time with 2 solver threads (nested sampling's results
-  // do not depend on the thread count).
-  const auto again = Nsfg("bench smoke --out " + dir + "/b --threads 2 --job-threads 2 --quiet");
+  // Same seeds and thread count -> the same statistics and metrics (for
+  // every solver; map-laplace's Ceres and smc also depend on the solver
+  // thread count, nested sampling does not).
+  const auto again = Nsfg("bench smoke --out " + dir + "/b --threads 2 --quiet");
   ASSERT_EQ(again.status, 0) << again.out;
   const auto a = RecordsById(dir + "/a"), b = RecordsById(dir + "/b");
   ASSERT_EQ(a.size(), b.size());
-  for (const auto& [id, r] : a) {
-    if (r["solver"]["name"] == "smc") continue;  // smc's result depends on its threads
-    EXPECT_EQ(Deterministic(r), Deterministic(b.at(id))) << id;
-  }
+  for (const auto& [id, r] : a) EXPECT_EQ(Deterministic(r), Deterministic(b.at(id))) << id;
   // Without --resume an existing result is not overwritten.
   const std::string before = Slurp(dir + "/a/records/" + a.begin()->first + ".json");
   const auto refused = Nsfg("bench smoke --out " + dir + "/a --quiet");
@@ -147,7 +144,8 @@ TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
 }
 
 TEST(BenchCli, KilledRunResumesWithoutLossOrDuplicates) {
-  const std::string dir = TestDir() + "/suite";
+  const std::string base = TestDir();
+  const std::string dir = base + "/suite";
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
@@ -195,13 +193,13 @@ TEST(BenchCli, KilledRunResumesWithoutLossOrDuplicates) {
     EXPECT_EQ(fs::last_write_time(dir + "/records/" + name), mtimes[name]) << name;
   }
   // The job set equals a fresh full run's, with the same numbers.
-  const std::string fresh = TestDir() + "/fresh";
+  const std::string fresh = base + "/fresh";
   ASSERT_EQ(Nsfg("bench smoke --out " + fresh + " --threads 2 --quiet").status, 0);
   const auto a = RecordsById(dir), b = RecordsById(fresh);
   ASSERT_EQ(a.size(), b.size());
   for (const auto& [id, r] : a) {
     ASSERT_TRUE(b.count(id)) << id;
-    if (r["solver"]["name"] != "smc") EXPECT_EQ(Deterministic(r), Deterministic(b.at(id))) << id;
+    EXPECT_EQ(Deterministic(r), Deterministic(b.at(id))) << id;  // 1 solver thread both
   }
 }
 
@@ -212,26 +210,24 @@ TEST(BenchCli, FailuresAndTimeoutsAreRecordedAndTheSuiteGoesOn) {
                       "Variable Pose SE2 X0 0 0 0\nVariable Pose SE2 X1 1 0 0\n"
                       "Factor SE2RelativeGaussianLikelihoodFactor X0 X1 1 0 0 covariance "
                       "0.01 0 0 0 0.01 0 0 0 0.0004\n");
-  const json suite = {
-      {"name", "failures"},
-      {"seed", 3},
-      {"solvers",
-       {{"nsfg", {{"options", {{"nlive", 100}}}}},
-        {"slow", {{"name", "nsfg"}, {"options", {{"nlive", 20000}, {"dlogz", 1e-4}}}}},
-        {"nuts", json::object()},
-        {"map-laplace", {{"options", {{"map_laplace", {{"num_samples", 200}}}}}}}}},
-      {"problems",
-       {{{"file", "no_prior.fg"}, {"solvers", {"nsfg", "map-laplace"}}},
-        {{"generator", {{"kind", "range-only"}, {"seed", 2}}},
-         {"solvers", {"nsfg", "slow", "nuts", "map-laplace"}},
-         {"time_limit_seconds", 1.5}}}}}};
+  const json suite = json::parse(R"({
+    "name": "failures", "seed": 3,
+    "solvers": {
+      "nsfg": {"options": {"nlive": 100}},
+      "slow": {"name": "nsfg", "options": {"nlive": 20000, "dlogz": 1e-4}},
+      "nuts": {},
+      "map-laplace": {"options": {"map_laplace": {"num_samples": 200}}}},
+    "problems": [
+      {"file": "no_prior.fg", "solvers": ["nsfg", "map-laplace"]},
+      {"generator": {"kind": "range-only", "seed": 2},
+       "solvers": ["nsfg", "slow", "nuts", "map-laplace"], "time_limit_seconds": 1.5}]})");
   WriteFileAtomically(dir + "/suite.json", suite.dump(2));
   const auto run = Nsfg("bench " + dir + "/suite.json --out " + dir + "/out --threads 2");
   ASSERT_EQ(run.status, 0) << run.out;
   const auto r = RecordsById(dir + "/out");
   ASSERT_EQ(r.size(), 6u) << run.out;
   for (const auto& [id, rec] : r) EXPECT_THAT(RecordSchemaProblems(rec), ::testing::IsEmpty()) << id;
-  const json& no_prior = r.at("no_prior.0.nsfg.r0");
+  const json& no_prior = r.at("no_prior.1.nsfg.r0");
   EXPECT_EQ(no_prior["status"], "failed");
   EXPECT_THAT(no_prior["error"].get<std::string>(), ::testing::HasSubstr("prior"));
   EXPECT_TRUE(no_prior["metrics"]["truth"]["rmse"].is_null());
@@ -243,8 +239,9 @@ TEST(BenchCli, FailuresAndTimeoutsAreRecordedAndTheSuiteGoesOn) {
   EXPECT_LT(slow["wall_seconds"].get<double>(), 30.0);
   // "nuts" is recorded as failed while Solve() does not know it.
   const json& nuts = r.at("range-only-s02.3.nuts.r0");
-  if (nuts["status"] == "failed")
+  if (nuts["status"] == "failed") {
     EXPECT_THAT(nuts["error"].get<std::string>(), ::testing::HasSubstr("nuts"));
+  }
   // The suite went on: the other jobs finished.
   EXPECT_EQ(r.at("range-only-s02.3.nsfg.r0")["status"], "ok");
   EXPECT_EQ(r.at("range-only-s02.3.map-laplace.r0")["status"], "ok");
@@ -280,6 +277,7 @@ TEST(BenchCli, BadInputExitsTwoAndWritesNothing) {
   WriteFileAtomically(dir + "/file", "not a directory");
   expect_bad("bench smoke --out " + dir + "/file/sub", "cannot create the suite directory");
   // A directory of another suite definition is refused, with or without --resume.
+  fs::create_directories(dir + "/other");
   WriteFileAtomically(dir + "/other/suite.json", R"({"name": "other"})");
   expect_bad("bench smoke --out " + dir + "/other --resume", "different suite definition");
   EXPECT_EQ(Slurp(dir + "/other/suite.json"), R"({"name": "other"})");

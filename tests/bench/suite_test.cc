@@ -111,7 +111,9 @@ TEST(Suite, ShardsPartitionTheJobsByProblem) {
     EXPECT_EQ(shard_of_job.size(), e.jobs.size()) << n << " shards";
     for (const auto& [p, s] : shards_of_problem) EXPECT_EQ(s.size(), 1u);
     for (const Job& j : e.jobs)
-      if (!j.reference_job.empty()) EXPECT_EQ(shard_of_job.at(j.reference_job), shard_of_job.at(j.id));
+      if (!j.reference_job.empty()) {
+        EXPECT_EQ(shard_of_job.at(j.reference_job), shard_of_job.at(j.id));
+      }
     // Round-robin: every shard gets a problem when n <= 22.
     std::set<int> used;
     for (const auto& [id, s] : shard_of_job) used.insert(s);
@@ -142,12 +144,20 @@ TEST(Suite, ParseShard) {
 }
 
 TEST(Suite, MalformedInputNamesTheField) {
+  // Generator params are checked when the problem is built.
   json j = Minimal();
   j["problems"][0]["generator"]["params"]["num_pose"] = 3;
-  EXPECT_NE(ErrorOf(j).find("test.json.problems[0].generator.params.num_pose: unknown field"),
-            std::string::npos)
-      << ErrorOf(j);
-  // Generator params are checked when the problem is built.
+  {
+    const Suite s = ParseSuite(j, "test.json");
+    try {
+      BuildSuiteProblem(s.problems[0], "");
+      ADD_FAILURE() << "no error";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("range-only-s03: generator.params.num_pose: unknown field"),
+                std::string::npos)
+          << e.what();
+    }
+  }
   j = Minimal();
   j["problems"][0]["generator"]["params"]["num_poses"] = "three";
   {
