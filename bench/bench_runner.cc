@@ -252,6 +252,11 @@ json ReferenceMetrics(const Eigen::MatrixXd& candidate, const Eigen::MatrixXd& r
   if (candidate.rows() < 2 || reference.rows() < 4) return m;
   DistanceOptions o;
   o.seed = seed;
+  // 1000 rows per side for the O(n^2) MMD and energy sums (the library's
+  // default is 2000): 4x cheaper, so the metrics stay a small part of a
+  // cheap job; the noise floor is computed with the same setting.
+  o.max_points = 1000;
+  m["max_points"] = o.max_points;
   const SampleMetric mmd = [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
     return Mmd(a, b, layout, o).mmd2;
   };

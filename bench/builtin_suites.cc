@@ -85,9 +85,14 @@ json PaperSuite() {
     if (s == 1) p["steps"] = "all";
     problems.push_back(p);
   }
-  // Sensor network (Tak et al.'s layout, 8-D), box [-1.2, 1.8]^2 as the authors'.
+  // Sensor network (Tak et al.'s layout, 8-D), solved by the authors with
+  // NS(UnifPr) on the box [-1.2, 1.8]^2, nlive 1000, dlogz 0.01
+  // (REFERENCE.md §7.1): that is its reference. Its anchors are not
+  // variables, so no prior roots an NSFG spanning tree: nsfg and
+  // map-laplace (dead-reckoning init uses the tree) are recorded as failed.
   json snl = Generated("sensor-network", "sensor-network", 0);
-  snl["options"] = {{"ns-uniform", {{"box", {-1.2, 1.8, -1.2, 1.8}}}},
+  snl["reference"] = "ns-uniform";
+  snl["options"] = {{"ns-uniform", {{"box", {-1.2, 1.8, -1.2, 1.8}}, {"nlive", 1000}, {"dlogz", 0.01}}},
                     {"smc", {{"box", {-1.2, 1.8, -1.2, 1.8}}}}};
   problems.push_back(snl);
   // The ambiguous-association problem (the authors' octagon, 28-D).
