@@ -330,7 +330,7 @@ int RunBenchJob(const std::string& dir, const std::string& job_id, int threads) 
 int RunBench(const BenchOptions& opt) {
   if (opt.threads < 1) throw InputError("--threads: must be >= 1");
   if (opt.job_threads < 1) throw InputError("--job-threads: must be >= 1");
-  if (opt.out.empty()) throw InputError("--out: the suite directory is required");
+  if (opt.out.empty() && !opt.list) throw InputError("--out: the suite directory is required");
   int shard = opt.shard, num_shards = opt.num_shards;
   std::string shard_source = "--shard";
   if (num_shards == 0) {

@@ -57,7 +57,7 @@ json SmokeSuite() {
 
 // The paper's solver settings scaled to the budget (README lists them).
 json PaperSolvers() {
-  return {{"nsfg", {{"options", {{"nlive", 500}, {"dlogz", 0.05}}}}},
+  return {{"nsfg", {{"options", {{"nlive", 1000}, {"dlogz", 0.05}}}}},
           {"ns-uniform", {{"options", {{"nlive", 250}, {"dlogz", 0.1}}}}},
           {"map-laplace", {{"options", {{"map_laplace", {{"num_samples", 5000}}}}}}},
           {"nuts",

@@ -19,7 +19,7 @@ void AddBenchCommand(CLI::App& app) {
       "Run a benchmark suite (problems x solvers x repetitions) into a suite directory of "
       "job records (bench/RECORDS.md). SUITE: paper (default), plaza1, smoke or a suite JSON file");
   bench->add_option("suite", o->suite, "Built-in suite name or suite JSON file")->capture_default_str();
-  bench->add_option("--out", o->out, "Suite directory (created)")->required();
+  bench->add_option("--out", o->out, "Suite directory (created; required unless --list)");
   bench->add_option("--threads", o->threads,
                     "Cores to use: threads / job-threads jobs run at once")
       ->capture_default_str();

@@ -58,7 +58,7 @@ std::vector<std::string> TmpFiles(const std::string& dir) {
 }
 
 std::set<std::string> ListJobs(const std::string& args) {
-  const auto run = Nsfg("bench " + args + " --list --out /nonexistent-never-created");
+  const auto run = Nsfg("bench " + args + " --list");
   EXPECT_EQ(run.status, 0) << run.out;
   std::set<std::string> ids;
   std::istringstream in(run.out);
@@ -264,6 +264,7 @@ TEST(BenchCli, BadInputExitsTwoAndWritesNothing) {
     EXPECT_THAT(run.out, ::testing::HasSubstr(text)) << args;
   };
   expect_bad("bench nosuchsuite --out " + dir + "/x", "unknown suite \"nosuchsuite\"");
+  expect_bad("bench smoke", "--out");
   EXPECT_FALSE(fs::exists(dir + "/x"));
   expect_bad("bench smoke --out " + dir + "/x --shard 0/0", "--shard");
   expect_bad("bench smoke --out " + dir + "/x --shard 3/2", "--shard");
@@ -273,6 +274,9 @@ TEST(BenchCli, BadInputExitsTwoAndWritesNothing) {
   expect_bad("bench " + dir + "/bad.json --out " + dir + "/x", "problems[0].step: unknown field");
   WriteFileAtomically(dir + "/broken.json", "{\"name\": \"bad\",\n  \"solvers\": ");
   expect_bad("bench " + dir + "/broken.json --out " + dir + "/x", "broken.json: not valid JSON");
+  EXPECT_FALSE(fs::exists(dir + "/x"));
+  expect_bad("bench plaza1 --data " + dir + "/nodata --out " + dir + "/x",
+             dir + "/nodata/Plaza1/raw/Plaza1_DR.txt: missing");
   EXPECT_FALSE(fs::exists(dir + "/x"));
   WriteFileAtomically(dir + "/file", "not a directory");
   expect_bad("bench smoke --out " + dir + "/file/sub", "cannot create the suite directory");
