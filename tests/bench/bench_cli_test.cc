@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -254,6 +255,61 @@ TEST(BenchCli, FailuresAndTimeoutsAreRecordedAndTheSuiteGoesOn) {
   const int failed = (nuts["status"] != "ok") + 1 /*slow*/ + 2 /*no_prior*/;
   EXPECT_THAT(resumed.out, ::testing::HasSubstr(std::to_string(failed) + " to run"));
   EXPECT_EQ(Slurp(dir + "/out/records/range-only-s02.3.nsfg.r0.json"), ok_before);
+}
+
+// The pids of running `nsfg bench-job <dir> ...` processes (from /proc).
+std::vector<pid_t> JobProcesses(const std::string& dir) {
+  std::vector<pid_t> out;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmd = Slurp(e.path().string() + "/cmdline");
+    std::replace(cmd.begin(), cmd.end(), '\0', ' ');
+    if (cmd.find("bench-job " + dir + " ") != std::string::npos) out.push_back(std::stoi(name));
+  }
+  return out;
+}
+
+TEST(BenchCli, ACrashedJobIsRecordedAsFailed) {
+  const std::string dir = TestDir();
+  const json suite = json::parse(R"({
+    "name": "crash", "seed": 4,
+    "solvers": {"nsfg": {"options": {"nlive": 100}},
+                "slow": {"name": "nsfg", "options": {"nlive": 20000, "dlogz": 1e-4}}},
+    "problems": [{"generator": {"kind": "range-only", "seed": 2}, "solvers": ["nsfg", "slow"],
+                  "time_limit_seconds": 120}]})");
+  WriteFileAtomically(dir + "/suite.json", suite.dump());
+  const std::string out = dir + "/out";
+  const pid_t runner = fork();
+  ASSERT_GE(runner, 0);
+  if (runner == 0) {
+    const int fd = open("/dev/null", O_WRONLY);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    execl(NSFG_BINARY, NSFG_BINARY, "bench", (dir + "/suite.json").c_str(), "--out", out.c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Wait for the slow job's process, then crash it from outside.
+  const std::string slow = "range-only-s02.3.slow.r0";
+  std::vector<pid_t> pids;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (fs::exists(out + "/records/range-only-s02.3.nsfg.r0.json")) pids = JobProcesses(out);
+    if (!pids.empty()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_EQ(pids.size(), 1u);
+  kill(pids[0], SIGSEGV);
+  int status = 0;
+  waitpid(runner, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const json r = ReadJsonFile(out + "/records/" + slow + ".json");
+  EXPECT_EQ(r["status"], "failed");
+  EXPECT_THAT(r["error"].get<std::string>(), ::testing::HasSubstr("killed by signal 11"));
+  EXPECT_THAT(RecordSchemaProblems(r), ::testing::IsEmpty());
+  EXPECT_THAT(TmpFiles(out), ::testing::IsEmpty());
 }
 
 TEST(BenchCli, BadInputExitsTwoAndWritesNothing) {
