@@ -24,7 +24,7 @@ void AddBenchCommand(CLI::App& app) {
                     "Cores to use: threads / job-threads jobs run at once")
       ->capture_default_str();
   bench->add_option("--job-threads", o->job_threads,
-                    "Solver threads per job (results do not depend on it)")
+                    "Solver threads per job (nested sampling gives the same numbers for any value; map-laplace and smc may not)")
       ->capture_default_str();
   bench->add_flag("--resume", o->resume,
                   "Skip jobs whose record is ok, re-run failed, timed-out and missing ones");
