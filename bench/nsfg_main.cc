@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bench/cli_bench.h"
 #include "bench/cli_eval.h"
 #include "bench/cli_generate.h"
 #include "bench/cli_info.h"
@@ -25,6 +26,7 @@ int main(int argc, char** argv) {
   nsfg::cli::AddGenerateCommand(app);
   nsfg::cli::AddSolveCommand(app);
   nsfg::cli::AddEvalCommand(app);
+  nsfg::cli::AddBenchCommand(app);
   nsfg::cli::AddTableCommand(app);
   nsfg::cli::AddPlotCommand(app);
   try {

@@ -62,10 +62,21 @@ nsfg_test(results_test
     results/table_test.cc
   LIBS nsfg::results)
 
+# nsfg bench (suites library, the runner end to end), nsfg table and nsfg
+# plot through the nsfg program.
 find_package(ZLIB REQUIRED)  # tests/common/png.h decodes the rendered plots
 nsfg_test(bench_test
   SOURCES
+    bench/suite_test.cc
+    bench/bench_cli_test.cc
     bench/table_cli_test.cc
     bench/plot_cli_test.cc
-  LIBS nsfg::results ZLIB::ZLIB)
+  LIBS nsfg::bench ZLIB::ZLIB)
 add_dependencies(bench_test nsfg)
+
+# The Slurm job-array test: a real single-node Slurm on localhost (skipped,
+# exit 77, without root or Slurm).
+add_test(NAME slurm_array_test
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_array_test.sh $<TARGET_FILE:nsfg>
+                 ${PROJECT_SOURCE_DIR}/bench/slurm/nsfg_bench_array.sbatch)
+set_tests_properties(slurm_array_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
