@@ -22,6 +22,7 @@ struct SolveCli {
   std::string target = "exact";
   std::string association = "mixture";
   std::vector<double> box;
+  std::string init;  // map-laplace / nuts initialisation ("" = the solver's default)
   bool quiet = false;
   SolverOptions options;
 };
@@ -39,6 +40,10 @@ int RunSolve(SolveCli& cli) {
   if (!cli.box.empty()) {
     if (cli.box.size() != 4) throw std::invalid_argument("--box: expected xmin,xmax,ymin,ymax");
     o.box = UniformBox{cli.box[0], cli.box[1], cli.box[2], cli.box[3]};
+  }
+  if (!cli.init.empty()) {
+    o.map_laplace.init = cli.init;
+    o.nuts.init = cli.init;
   }
   o.Validate();  // before any work
 
@@ -89,7 +94,7 @@ void AddSolveCommand(CLI::App& app) {
       "solve", "Solve a factor graph (or one time step) and write result.json and samples");
   solve->add_option("file", cli->path, "Factor-graph file (.fg, .g2o or TORO .graph)")->required();
   solve->add_option("--out", cli->out, "Output directory")->required();
-  solve->add_option("--solver", cli->options.solver, "nsfg, ns-uniform, map-laplace or smc")
+  solve->add_option("--solver", cli->options.solver, "nsfg, ns-uniform, map-laplace, smc or nuts")
       ->capture_default_str();
   solve->add_option("--step", cli->step, "Solve time step K (0-based) instead of the whole graph")
       ->check(CLI::NonNegativeNumber);
@@ -129,9 +134,9 @@ void AddSolveCommand(CLI::App& app) {
   solve->add_option("--box", cli->box, "ns-uniform / smc box xmin,xmax,ymin,ymax (default -100,250,-100,250)")
       ->delimiter(',');
   // map-laplace (solvers/map_laplace.h).
-  solve->add_option("--init", cli->options.map_laplace.init,
-                    "map-laplace: initialisation, dead-reckoning or tree-prior")
-      ->capture_default_str();
+  solve->add_option("--init", cli->init,
+                    "map-laplace / nuts: initialisation, dead-reckoning or tree-prior "
+                    "(default: dead-reckoning for map-laplace, tree-prior for nuts)");
   solve->add_option("--num-starts", cli->options.map_laplace.num_starts,
                     "map-laplace: LM starts (extra starts are seeded tree-prior draws)")
       ->capture_default_str();
@@ -143,6 +148,20 @@ void AddSolveCommand(CLI::App& app) {
       ->capture_default_str();
   solve->add_option("--ess-fraction", cli->options.smc.ess_fraction,
                     "smc: target ESS of each stage's incremental weights, as a fraction of N")
+      ->capture_default_str();
+  // nuts (solvers/nuts.h).
+  solve->add_option("--chains", cli->options.nuts.chains,
+                    "nuts: chains (run min(chains, threads) at a time; the paper ran 12)")
+      ->capture_default_str();
+  solve->add_option("--tune", cli->options.nuts.tune, "nuts: warm-up iterations per chain")
+      ->capture_default_str();
+  solve->add_option("--draws", cli->options.nuts.draws, "nuts: kept draws per chain")
+      ->capture_default_str();
+  solve->add_option("--target-accept", cli->options.nuts.target_accept,
+                    "nuts: dual-averaging target acceptance statistic")
+      ->capture_default_str();
+  solve->add_option("--max-tree-depth", cli->options.nuts.max_tree_depth,
+                    "nuts: at most 2^depth leapfrog steps per draw")
       ->capture_default_str();
   solve->add_flag("--quiet", cli->quiet, "No progress output on stderr");
   solve->add_flag("--profile", cli->options.nested.measure_likelihood_time,

@@ -8,8 +8,11 @@
 // CostFunction convention and lets samplers evaluate factors on a flat vector
 // without copies.
 //
-// Three capabilities:
+// Four capabilities:
 //  * LogLikelihood: finite or -inf outside the support, never NaN.
+//  * LogLikelihoodAndGradient: the same value and its exact gradient by
+//    forward-mode automatic differentiation (ceres::Jet over each factor's
+//    templated Evaluate<T>, implemented once in FactorImpl, problems/factors.h).
 //  * Residual: for factors that are Gaussian in some error e, a whitened
 //    residual r with l = -0.5 |r|^2 + LogNormalizer() + extra, where `extra`
 //    is 0 except for SE(2) Gaussians, whose density in (x, y, theta)
@@ -60,6 +63,20 @@ class Factor {
   // l(x); x[i] points at the coordinates of keys()[i].
   virtual double LogLikelihood(const double* const* x) const = 0;
   double LogLikelihood(const Values& values) const;
+
+  // l(x) and dl/dx: gradient[i] receives SpaceDimension(KeySpaces()[i])
+  // partial derivatives with respect to x[i]'s coordinates. Exact (forward
+  // AD, no finite differences); the value equals LogLikelihood(x) up to
+  // rounding (headings are wrapped with floor for AD types, with remainder
+  // for doubles). Never NaN:
+  //  * where l = -inf (outside the support, or overflow) the gradient is 0;
+  //  * where l is finite but not differentiable (a range factor at distance
+  //    exactly 0, a heading exactly at the +-pi seam of a wrap) the
+  //    non-finite partial derivatives are set to 0.
+  // Heading coordinates are differentiated as unconstrained reals: l is
+  // 2 pi-periodic in them, and so is the gradient.
+  virtual double LogLikelihoodAndGradient(const double* const* x,
+                                          double* const* gradient) const = 0;
 
   // Whether exp(l) integrates to 1 over its measurement (false for the
   // sensor-network factors, which drop constants: REFERENCE.md §14.8).

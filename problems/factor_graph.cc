@@ -1,10 +1,12 @@
 #include "problems/factor_graph.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
 
 #include "problems/core.h"
+#include "problems/math.h"
 
 namespace nsfg {
 
@@ -96,13 +98,41 @@ FactorGraph FactorGraph::Subgraph(const std::vector<Key>& keys,
 }
 
 FlatEvaluator::FlatEvaluator(const FactorGraph& graph, const Layout& layout)
-    : factors_(graph.factors()) {
+    : factors_(graph.factors()), dimension_(layout.dimension()) {
   for (const FactorPtr& f : factors_) {
-    std::vector<int> offs;
+    std::vector<int> offs, dims;
     for (const Key& k : f->keys()) offs.push_back(layout.OffsetOf(k));
+    for (Space s : f->KeySpaces()) dims.push_back(SpaceDimension(s));
     max_keys_ = std::max(max_keys_, static_cast<int>(offs.size()));
     offsets_.push_back(std::move(offs));
+    dims_.push_back(std::move(dims));
   }
+}
+
+double FlatEvaluator::LogPosteriorAndGradient(const double* x, double* gradient) const {
+  constexpr int kStack = 32, kMaxDim = 3;
+  std::fill(gradient, gradient + dimension_, 0.0);
+  const double* pointers[kStack];
+  double buffer[kStack * kMaxDim];
+  double* grads[kStack];
+  for (int j = 0; j < kStack; ++j) grads[j] = buffer + kMaxDim * j;
+  double sum = 0.0;
+  for (int i = 0; i < num_factors(); ++i) {
+    const std::vector<int>& offs = offsets_[i];
+    const std::vector<int>& dims = dims_[i];
+    NSFG_CHECK(offs.size() <= kStack) << "factor with " << offs.size() << " keys";
+    for (std::size_t j = 0; j < offs.size(); ++j) pointers[j] = x + offs[j];
+    const double l = factors_[i]->LogLikelihoodAndGradient(pointers, grads);
+    sum += l;
+    if (sum == kNegInf) break;
+    for (std::size_t j = 0; j < offs.size(); ++j)
+      for (int c = 0; c < dims[j]; ++c) gradient[offs[j] + c] += grads[j][c];
+  }
+  if (!(sum > kNegInf)) {
+    std::fill(gradient, gradient + dimension_, 0.0);
+    return std::isnan(sum) ? sum : kNegInf;
+  }
+  return sum;
 }
 
 double FlatEvaluator::FactorLogLikelihood(int i, const double* x) const {

@@ -66,8 +66,14 @@ class FlatEvaluator {
   FlatEvaluator(const FactorGraph& graph, const Layout& layout);
   // sum_f l_f(x) over all factors.
   double LogPosterior(const double* x) const;
+  // sum_f l_f(x) and its gradient (layout dimension numbers written to
+  // `gradient`), by each factor's forward-mode AD
+  // (Factor::LogLikelihoodAndGradient). Where the sum is -inf the whole
+  // gradient is 0; it is never NaN for finite x.
+  double LogPosteriorAndGradient(const double* x, double* gradient) const;
   // l_f(x) of factor i.
   double FactorLogLikelihood(int i, const double* x) const;
+  int dimension() const { return dimension_; }
   int num_factors() const { return static_cast<int>(factors_.size()); }
   // Offsets (into the flat vector) of factor i's keys.
   const std::vector<int>& offsets(int i) const { return offsets_[i]; }
@@ -75,7 +81,10 @@ class FlatEvaluator {
  private:
   std::vector<FactorPtr> factors_;
   std::vector<std::vector<int>> offsets_;
+  // Coordinates of each key of each factor (for the gradient).
+  std::vector<std::vector<int>> dims_;
   int max_keys_ = 0;
+  int dimension_ = 0;
 };
 
 inline constexpr int kProblemSchemaVersion = 1;

@@ -439,13 +439,24 @@ std::string Joined(const std::vector<Key>& keys) {
 }
 }  // namespace
 
+namespace internal {
+BinaryKind BinaryKindOf(const Factor& component) {
+  if (dynamic_cast<const RangeFactor*>(&component)) return BinaryKind::kRange;
+  if (dynamic_cast<const SE2BetweenFactor*>(&component)) return BinaryKind::kSE2Between;
+  if (dynamic_cast<const R2BetweenFactor*>(&component)) return BinaryKind::kR2Between;
+  NSFG_CHECK(false) << "mixture component of class " << component.TypeName()
+                    << " is not one MakeBinaryFactor builds";
+  return BinaryKind::kRange;
+}
+}  // namespace internal
+
 // --- DataAssociationFactor ---------------------------------------------------
 
 DataAssociationFactor::DataAssociationFactor(Key observer, std::vector<Key> observed,
                                              std::vector<double> weights,
                                              std::string binary_type, std::vector<double> z,
                                              std::vector<double> sigma)
-    : Factor(ObserverAndDistinct(observer, observed)),
+    : FactorImpl(ObserverAndDistinct(observer, observed)),
       observed_(std::move(observed)),
       weights_raw_(std::move(weights)),
       binary_type_(std::move(binary_type)),
@@ -459,6 +470,7 @@ DataAssociationFactor::DataAssociationFactor(Key observer, std::vector<Key> obse
   for (double w : weights_) log_weights_.push_back(std::log(w));
   for (const Key& v : observed_) {
     components_.push_back(MakeBinaryFactor(binary_type_, keys()[0], v, z_, sigma_));
+    kinds_.push_back(internal::BinaryKindOf(*components_.back()));
     int slot = 0;
     while (keys()[slot] != v) ++slot;
     slots_.push_back(slot);
@@ -482,19 +494,6 @@ void DataAssociationFactor::ComponentLogLikelihoods(const double* const* x, doub
   }
 }
 
-double DataAssociationFactor::LogLikelihood(const double* const* x) const {
-  constexpr int kStack = 16;
-  double stack[kStack];
-  std::vector<double> heap;
-  double* a = stack;
-  if (num_components() > kStack) {
-    heap.resize(num_components());
-    a = heap.data();
-  }
-  ComponentLogLikelihoods(x, a);
-  return LogSumExp(a, num_components());
-}
-
 std::string DataAssociationFactor::FgFields() const {
   return "Observer " + keys()[0] + " Observed " + Joined(observed_) + " Weights " +
          FormatDoubles(weights_raw_) + " Binary " + binary_type_ + " Observation " +
@@ -506,7 +505,7 @@ std::string DataAssociationFactor::FgFields() const {
 NullHypothesisFactor::NullHypothesisFactor(Key key1, Key key2, double w1, double w2,
                                            std::string binary_type, std::vector<double> z,
                                            std::vector<double> sigma, double null_scale)
-    : Factor({key1, key2}),
+    : FactorImpl({key1, key2}),
       weights_raw_{w1, w2},
       binary_type_(std::move(binary_type)),
       z_(std::move(z)),
@@ -522,13 +521,7 @@ NullHypothesisFactor::NullHypothesisFactor(Key key1, Key key2, double w1, double
   std::vector<double> scaled(sigma_);
   for (double& s : scaled) s *= null_scale;
   components_[1] = MakeBinaryFactor(binary_type_, key1, key2, z_, scaled);
-}
-
-double NullHypothesisFactor::LogLikelihood(const double* const* x) const {
-  double a[2];
-  for (int k = 0; k < 2; ++k)
-    a[k] = weights_[k] > 0.0 ? components_[k]->LogLikelihood(x) + std::log(weights_[k]) : kNegInf;
-  return LogSumExp(a, 2);
+  kind_ = internal::BinaryKindOf(*components_[0]);
 }
 
 void NullHypothesisFactor::Generate(int child, const double* u, const double* const* x,

@@ -11,10 +11,12 @@
 
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
+#include <ceres/jet.h>  // header-only forward-mode AD type
 
 #include "problems/factor.h"
 #include "problems/gaussian_noise.h"
@@ -23,7 +25,46 @@
 
 namespace nsfg {
 
-// CRTP helper: implements the double LogLikelihood through Derived::Evaluate.
+namespace internal {
+
+// The value part of a scalar: itself for double, .a for a Jet.
+inline double ScalarPart(double v) { return v; }
+template <int N>
+double ScalarPart(const ceres::Jet<double, N>& v) {
+  return v.a;
+}
+
+// log(sum_i exp(a_i)) in any scalar, shifted by the largest term (so its
+// derivative is exact: sum_i softmax_i da_i); -inf terms are skipped, and an
+// all -inf (or empty) input gives -inf.
+template <typename T>
+T LogSumExpT(const T* a, int n) {
+  using std::exp;
+  using std::log;
+  int best = -1;
+  double m = kNegInf;
+  for (int i = 0; i < n; ++i)
+    if (ScalarPart(a[i]) > m) {
+      m = ScalarPart(a[i]);
+      best = i;
+    }
+  if (best < 0) return T(kNegInf);
+  T sum(0.0);
+  for (int i = 0; i < n; ++i)
+    if (ScalarPart(a[i]) > kNegInf) sum += exp(a[i] - a[best]);
+  return a[best] + log(sum);
+}
+
+}  // namespace internal
+
+// CRTP helper: implements the double LogLikelihood and the AD gradient
+// (Factor::LogLikelihoodAndGradient) through Derived::Evaluate<T>, the one
+// templated log-likelihood every factor class provides.
+//
+// Gradient: forward mode with ceres::Jet<double, N>, N = 3 for factors of at
+// most 3 coordinates, 6 up to 6 coordinates (every binary factor), and
+// chunks of 8 derivative directions otherwise (data-association mixtures
+// over many landmarks: one pass per chunk).
 template <typename Derived>
 class FactorImpl : public Factor {
  public:
@@ -37,7 +78,76 @@ class FactorImpl : public Factor {
     return l;
   }
 
+  double LogLikelihoodAndGradient(const double* const* x,
+                                  double* const* gradient) const override {
+    std::call_once(dims_once_, [this] {
+      for (Space s : this->KeySpaces()) {
+        dims_.push_back(SpaceDimension(s));
+        total_dim_ += dims_.back();
+      }
+    });
+    double l;
+    if (total_dim_ <= 3) {
+      l = Gradient<3>(x, gradient);
+    } else if (total_dim_ <= 6) {
+      l = Gradient<6>(x, gradient);
+    } else {
+      l = Gradient<8>(x, gradient);
+    }
+    if (std::isnan(l)) {
+      if (HasNaNInput(x)) return l;
+      l = kNegInf;
+    }
+    const int n = num_keys();
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < dims_[i]; ++j) {
+        double& g = gradient[i][j];
+        if (l == kNegInf || !std::isfinite(g)) g = 0.0;
+      }
+    return l;
+  }
+
  private:
+  // One forward pass per chunk of N derivative directions.
+  template <int N>
+  double Gradient(const double* const* x, double* const* gradient) const {
+    using J = ceres::Jet<double, N>;
+    constexpr int kStackJets = 8, kMaxKeys = 32;
+    const int n = num_keys();
+    NSFG_CHECK(n <= kMaxKeys) << TypeName() << " with " << n << " keys";
+    J stack[kStackJets];
+    std::vector<J> heap;
+    J* jets = stack;
+    if (total_dim_ > kStackJets) {
+      heap.resize(total_dim_);
+      jets = heap.data();
+    }
+    const J* pointers[kMaxKeys];
+    {
+      int k = 0;
+      for (int i = 0; i < n; ++i) {
+        pointers[i] = jets + k;
+        k += dims_[i];
+      }
+    }
+    double value = kNegInf;
+    for (int start = 0; start < total_dim_; start += N) {
+      int k = 0;
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < dims_[i]; ++j, ++k) {
+          jets[k] = J(x[i][j]);
+          if (k >= start && k < start + N) jets[k].v[k - start] = 1.0;
+        }
+      const J l = static_cast<const Derived*>(this)->template Evaluate<J>(pointers);
+      value = l.a;
+      k = 0;
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < dims_[i]; ++j, ++k)
+          if (k >= start && k < start + N) gradient[i][j] = l.v[k - start];
+    }
+    return value;
+  }
+
   bool HasNaNInput(const double* const* x) const {
     const std::vector<Space> spaces = this->KeySpaces();
     for (std::size_t i = 0; i < spaces.size(); ++i)
@@ -45,6 +155,12 @@ class FactorImpl : public Factor {
         if (std::isnan(x[i][j])) return true;
     return false;
   }
+
+  // Coordinates per key and their sum, computed on the first gradient call
+  // (KeySpaces is virtual, so not in the constructor).
+  mutable std::once_flag dims_once_;
+  mutable std::vector<int> dims_;
+  mutable int total_dim_ = 0;
 };
 
 // log f - log q for a child drawn on a ring of radius rho = r + sigma z around
@@ -398,11 +514,38 @@ std::unique_ptr<Factor> MakeBinaryFactor(const std::string& type_name, const Key
                                          const Key& key2, const std::vector<double>& z,
                                          const std::vector<double>& sigma);
 
+namespace internal {
+
+// The classes MakeBinaryFactor builds, for typed (templated) evaluation of
+// mixture components.
+enum class BinaryKind { kRange, kSE2Between, kR2Between };
+BinaryKind BinaryKindOf(const Factor& component);  // NSFG_CHECKs the class
+
+template <typename T>
+T EvaluateBinary(const Factor& f, BinaryKind kind, const T* const* x) {
+  switch (kind) {
+    case BinaryKind::kRange: return static_cast<const RangeFactor&>(f).Evaluate(x);
+    case BinaryKind::kSE2Between: return static_cast<const SE2BetweenFactor&>(f).Evaluate(x);
+    case BinaryKind::kR2Between: return static_cast<const R2BetweenFactor&>(f).Evaluate(x);
+  }
+  return T(kNegInf);
+}
+
+// A component's log-likelihood as its own LogLikelihood reports it: NaN from
+// overflow at finite inputs is -inf (the component is outside its support),
+// so one overflowing hypothesis does not poison the mixture.
+template <typename T>
+void SanitizeComponent(T* v) {
+  if (std::isnan(ScalarPart(*v))) *v = T(kNegInf);
+}
+
+}  // namespace internal
+
 // 3.9 AmbiguousDataAssociationFactor (observer O; observed V_1..V_K; weights)
 //   a_k = l_{C_k}(O, V_k) + log w_k,  l = logsumexp_k a_k  (exact, shifted).
 // Keys are O followed by the distinct V_k in first-seen order; one component
 // per listed V_k. Always in the likelihood (never a tree edge).
-class DataAssociationFactor : public Factor {
+class DataAssociationFactor : public FactorImpl<DataAssociationFactor> {
  public:
   DataAssociationFactor(Key observer, std::vector<Key> observed, std::vector<double> weights,
                         std::string binary_type, std::vector<double> z,
@@ -412,8 +555,24 @@ class DataAssociationFactor : public Factor {
   FactorRole Role() const override { return FactorRole::kMixture; }
   std::vector<Space> KeySpaces() const override;
 
-  double LogLikelihood(const double* const* x) const override;
-  using Factor::LogLikelihood;
+  template <typename T>
+  T Evaluate(const T* const* x) const {
+    constexpr int kStack = 16;
+    T stack[kStack];
+    std::vector<T> heap;
+    T* a = stack;
+    if (num_components() > kStack) {
+      heap.resize(num_components());
+      a = heap.data();
+    }
+    for (int k = 0; k < num_components(); ++k) {
+      const T* pair[2] = {x[0], x[slots_[k]]};
+      a[k] = internal::EvaluateBinary(*components_[k], kinds_[k], pair);
+      internal::SanitizeComponent(&a[k]);
+      a[k] += log_weights_[k];
+    }
+    return internal::LogSumExpT(a, num_components());
+  }
   // a_k for each component (length num_components()).
   void ComponentLogLikelihoods(const double* const* x, double* a) const;
   int num_components() const { return static_cast<int>(components_.size()); }
@@ -430,6 +589,7 @@ class DataAssociationFactor : public Factor {
   std::string binary_type_;
   std::vector<double> z_, sigma_;
   std::vector<std::unique_ptr<Factor>> components_;
+  std::vector<internal::BinaryKind> kinds_;
   std::vector<int> slots_;
 };
 
@@ -437,7 +597,7 @@ class DataAssociationFactor : public Factor {
 // the mixture of the binary factor with noise sigma (weight w1) and with
 // noise k sigma (weight w2). May be a tree edge: u0 picks the component
 // (u0 < w1), is rescaled, and that component's rule runs.
-class NullHypothesisFactor : public Factor {
+class NullHypothesisFactor : public FactorImpl<NullHypothesisFactor> {
  public:
   NullHypothesisFactor(Key key1, Key key2, double w1, double w2, std::string binary_type,
                        std::vector<double> z, std::vector<double> sigma, double null_scale);
@@ -446,8 +606,21 @@ class NullHypothesisFactor : public Factor {
   FactorRole Role() const override { return FactorRole::kNullHypo; }
   std::vector<Space> KeySpaces() const override { return components_[0]->KeySpaces(); }
 
-  double LogLikelihood(const double* const* x) const override;
-  using Factor::LogLikelihood;
+  // l = log(w1 f1 + w2 f2) (exact log-sum-exp).
+  template <typename T>
+  T Evaluate(const T* const* x) const {
+    T a[2];
+    for (int k = 0; k < 2; ++k) {
+      if (!(weights_[k] > 0.0)) {
+        a[k] = T(kNegInf);
+        continue;
+      }
+      a[k] = internal::EvaluateBinary(*components_[k], kind_, x);
+      internal::SanitizeComponent(&a[k]);
+      a[k] += std::log(weights_[k]);
+    }
+    return internal::LogSumExpT(a, 2);
+  }
   bool CanGenerate(int child) const override { return components_[0]->CanGenerate(child); }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
@@ -463,6 +636,7 @@ class NullHypothesisFactor : public Factor {
   std::vector<double> z_, sigma_;
   double null_scale_;
   std::unique_ptr<Factor> components_[2];
+  internal::BinaryKind kind_;
 };
 
 // 3.11 SE2BearingLikelihoodFactor (X1, X2; b; sigma; min/max range):

@@ -1,5 +1,6 @@
 #include "problems/fg_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -123,6 +124,12 @@ MixtureFields ParseMixture(const Line& line, bool null_hypo) {
 FactorPtr ParseFactor(const Line& line) {
   if (line.size() < 2) line.Fail("expected a factor class after \"Factor\"");
   const std::string& type = line[1];
+  // The list is the reader's contract: a class parsed below but missing from
+  // it is rejected, so every readable class is listed (and covered by the
+  // tests that iterate over FgFactorClassNames()).
+  const std::vector<std::string>& known = FgFactorClassNames();
+  if (std::find(known.begin(), known.end(), type) == known.end())
+    line.Fail("unknown factor class \"" + type + "\"");
   if (type == "UnarySE2ApproximateGaussianPriorFactor") {
     line.ExpectFields(14, "var x y theta covariance|information <9 numbers>");
     const std::string& kw = line[6];
@@ -223,10 +230,31 @@ FactorPtr ParseFactor(const Line& line) {
                                                   m.weights[1], m.binary, m.z, m.sigma,
                                                   m.null_scale);
   }
-  line.Fail("unknown factor class \"" + type + "\"");
+  NSFG_CHECK(false) << "factor class " << type << " is listed but has no parser";
+  return nullptr;
 }
 
 }  // namespace
+
+const std::vector<std::string>& FgFactorClassNames() {
+  static const std::vector<std::string> names = {
+      "UnarySE2ApproximateGaussianPriorFactor",
+      "SE2RelativeGaussianLikelihoodFactor",
+      "SE2R2RangeGaussianLikelihoodFactor",
+      "SE2SE2RangeGaussianLikelihoodFactor",
+      "R2RangeGaussianLikelihoodFactor",
+      "R2RelativeGaussianLikelihoodFactor",
+      "UnaryR2GaussianPriorFactor",
+      "UncertainUnaryR2RangeGaussianPriorFactor",
+      "UncertainR2RangeGaussianLikelihoodFactor",
+      "SE2BearingLikelihoodFactor",
+      "UnaryR2RangeGaussianPriorFactor",
+      SE2PointObservationFactor::kTypeName,
+      "AmbiguousDataAssociationFactor",
+      "BinaryFactorWithNullHypo",
+  };
+  return names;
+}
 
 Problem ReadFg(std::istream& in, const std::string& path) {
   Problem problem;

@@ -20,10 +20,14 @@
 
 #include <iosfwd>
 #include <string>
+#include <vector>
 
 #include "problems/factor_graph.h"
 
 namespace nsfg {
+
+// Every factor class name the reader accepts, in no particular order.
+const std::vector<std::string>& FgFactorClassNames();
 
 // Reads a file; throws InputError naming path:line and the field.
 Problem ReadFgFile(const std::string& path);

@@ -12,6 +12,8 @@ add_library(nsfg_solvers
   solver.cc
   map_laplace.cc
   smc.cc
+  mcmc_diagnostics.cc
+  nuts.cc
 )
 add_library(nsfg::solvers ALIAS nsfg_solvers)
 target_include_directories(nsfg_solvers PUBLIC ${PROJECT_SOURCE_DIR})

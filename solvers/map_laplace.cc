@@ -375,25 +375,7 @@ SolverResult SolveMapLaplace(const FactorGraph& graph,
       return x0;
     }
     const NsfgModel& m = tree_model();
-    std::vector<double> u(dim, 0.5);
-    if (how == "tree-prior") {
-      for (double& v : u) v = rng.UniformOpen();
-    } else {
-      // Dead reckoning: means everywhere, random angles on range rings.
-      const TreeSplit& split = m.split();
-      auto randomize_ring = [&](int factor, int child) {
-        const Factor& f = *graph.factors()[factor];
-        if (!f.HasTreeCorrection()) return;
-        const Key& key = f.keys()[child];
-        const int off = layout.OffsetOf(key);
-        const int d = graph.variable(key).dimension();
-        for (int j = 1; j < d; ++j) u[off + j] = rng.UniformOpen();
-      };
-      for (int i : split.roots) randomize_ring(i, 0);
-      for (const TreeEdge& e : split.edges) randomize_ring(e.factor, e.child);
-    }
-    m.PriorTransform(u.data(), x0.data());
-    return x0;
+    return how == "tree-prior" ? TreePriorPoint(m, &rng) : DeadReckoningPoint(m, graph, &rng);
   };
 
   ceres::Solver::Options solver_options;

@@ -303,11 +303,13 @@ const char* ToString(SolverStatus status) {
 }
 
 void SolverOptions::Validate() const {
-  if (solver != "nsfg" && solver != "ns-uniform" && solver != "map-laplace" && solver != "smc")
+  if (solver != "nsfg" && solver != "ns-uniform" && solver != "map-laplace" && solver != "smc" &&
+      solver != "nuts")
     throw std::invalid_argument("solver: unknown solver \"" + solver +
-                                "\" (expected nsfg, ns-uniform, map-laplace or smc)");
+                                "\" (expected nsfg, ns-uniform, map-laplace, smc or nuts)");
   if (solver == "map-laplace") map_laplace.Validate();  // map-laplace
   if (solver == "smc") smc.Validate();                  // smc
+  if (solver == "nuts") nuts.Validate();                // nuts
   if (sampler != "auto" && sampler != "rwalk" && sampler != "slice")
     throw std::invalid_argument("sampler: expected auto, rwalk or slice, got \"" + sampler + "\"");
   if (threads < 1) throw std::invalid_argument("threads: must be >= 1, got " + std::to_string(threads));
@@ -331,10 +333,26 @@ void SolverOptions::Validate() const {
 }
 
 nlohmann::json SolverOptions::ToJson() const {
-  nlohmann::json j = {
-      {"solver", solver},
-      {"seed", seed},
-      {"threads", threads},
+  nlohmann::json j = {{"solver", solver}, {"seed", seed}, {"threads", threads}};
+  auto box_json = [&]() {
+    return nlohmann::json{{"x_min", box.x_min}, {"x_max", box.x_max}, {"y_min", box.y_min},
+                          {"y_max", box.y_max}};
+  };
+  if (solver == "map-laplace") {  // map-laplace
+    j["map_laplace"] = map_laplace.ToJson();
+    return j;
+  }
+  if (solver == "smc") {  // smc
+    j["smc"] = smc.ToJson();
+    j["box"] = box_json();
+    return j;
+  }
+  if (solver == "nuts") {  // nuts
+    j["nuts"] = nuts.ToJson();
+    return j;
+  }
+  // Nested sampling (nsfg, ns-uniform).
+  j.update({
       {"nlive", nested.nlive},
       {"dlogz", nested.dlogz},
       {"max_iterations", nested.max_iterations},
@@ -345,22 +363,15 @@ nlohmann::json SolverOptions::ToJson() const {
       {"enlarge", nested.enlarge},
       {"queue_size", nested.queue_size},
       {"add_live", nested.add_live},
-  };
-  if (solver == "map-laplace") {  // map-laplace
-    j["map_laplace"] = map_laplace.ToJson();
-  } else if (solver == "smc") {  // smc
-    j["smc"] = smc.ToJson();
-    j["box"] = {{"x_min", box.x_min}, {"x_max", box.x_max}, {"y_min", box.y_min},
-                {"y_max", box.y_max}};
-  } else if (solver == "nsfg") {
+  });
+  if (solver == "nsfg") {
     j["target"] = NsfgTargetName(target);
     j["association"] = association == AssociationMode::kMixture ? "mixture" : "evidence";
     j["direct_samples"] = direct_samples;
     if (association == AssociationMode::kEvidence)
       j["max_association_combinations"] = max_association_combinations;
   } else {
-    j["box"] = {{"x_min", box.x_min}, {"x_max", box.x_max}, {"y_min", box.y_min},
-                {"y_max", box.y_max}};
+    j["box"] = box_json();
   }
   return j;
 }
@@ -418,6 +429,8 @@ SolverResult Solve(const FactorGraph& graph, const SolverOptions& options) {
     r = SolveMapLaplace(graph, options);
   } else if (options.solver == "smc") {  // smc
     r = SolveSmc(graph, options);
+  } else if (options.solver == "nuts") {  // nuts
+    r = SolveNuts(graph, options);
   } else if (options.solver == "nsfg") {
     r = options.association == AssociationMode::kEvidence ? SolveNsfgEvidence(graph, options)
                                                           : SolveNsfgMixture(graph, options);

@@ -19,6 +19,14 @@
 //    (solvers/map_laplace.h; the authors' GTSAM baseline, REFERENCE.md §13.1).
 //  * "smc" — likelihood-tempered sequential Monte Carlo under the uniform box
 //    prior of NS(UnifPr) (solvers/smc.h; the PyMC SMC baseline, §13.2).
+//  * "nuts" — the No-U-Turn sampler on the full log posterior sum_f l_f
+//    (improper flat prior) with AD gradients, Stan's warm-up, several
+//    chains in parallel, split-R-hat / bulk and tail ESS in `diagnostics`
+//    (solvers/nuts.h; the PyMC NUTS baseline, §13.2).
+//
+// SolverOptions::ToJson records the fields the chosen solver reads: the
+// common ones (solver, seed, threads), then nested sampling's (nsfg,
+// ns-uniform), map_laplace's, smc's (and the box) or nuts'.
 #pragma once
 
 #include <cstdint>
@@ -31,6 +39,7 @@
 #include "problems/sample_set.h"
 #include "solvers/map_laplace.h"  // map-laplace
 #include "solvers/nested_sampler.h"
+#include "solvers/nuts.h"  // nuts
 #include "solvers/smc.h"  // smc
 #include "solvers/tree_split.h"
 
@@ -49,7 +58,7 @@ enum class AssociationMode {
 };
 
 struct SolverOptions {
-  // "nsfg", "ns-uniform", "map-laplace" or "smc".
+  // "nsfg", "ns-uniform", "map-laplace", "smc" or "nuts".
   std::string solver = "nsfg";
   // Master seed: every random choice of the solve flows from it.
   std::uint64_t seed = 0;
@@ -85,9 +94,13 @@ struct SolverOptions {
   // smc settings (solvers/smc.h); box, seed and threads come from above.
   SmcOptions smc;
 
+  // nuts settings (solvers/nuts.h); seed and threads come from above
+  // (threads bound the chains run at once).
+  NutsOptions nuts;
+
   // Throws std::invalid_argument naming the first invalid field.
   void Validate() const;
-  // All options, for the result's record.
+  // The options the chosen solver uses, for the result's record.
   nlohmann::json ToJson() const;
 };
 

@@ -206,4 +206,31 @@ void UniformPriorModel::PriorTransform(const double* u, double* x) const {
   for (std::size_t i = 0; i < lo_.size(); ++i) x[i] = lo_[i] + width_[i] * u[i];
 }
 
+std::vector<double> TreePriorPoint(const NsfgModel& model, Rng* rng) {
+  const int dim = model.dimension();
+  std::vector<double> u(dim), x(dim);
+  for (double& v : u) v = rng->UniformOpen();
+  model.PriorTransform(u.data(), x.data());
+  return x;
+}
+
+std::vector<double> DeadReckoningPoint(const NsfgModel& model, const FactorGraph& graph, Rng* rng) {
+  const int dim = model.dimension();
+  const Layout& layout = model.layout();
+  std::vector<double> u(dim, 0.5), x(dim);
+  const TreeSplit& split = model.split();
+  auto randomize_ring = [&](int factor, int child) {
+    const Factor& f = *graph.factors()[factor];
+    if (!f.HasTreeCorrection()) return;
+    const Key& key = f.keys()[child];
+    const int off = layout.OffsetOf(key);
+    const int d = graph.variable(key).dimension();
+    for (int j = 1; j < d; ++j) u[off + j] = rng->UniformOpen();
+  };
+  for (int i : split.roots) randomize_ring(i, 0);
+  for (const TreeEdge& e : split.edges) randomize_ring(e.factor, e.child);
+  model.PriorTransform(u.data(), x.data());
+  return x;
+}
+
 }  // namespace nsfg

@@ -22,6 +22,7 @@
 #include <Eigen/Core>
 
 #include "problems/factor_graph.h"
+#include "problems/random.h"
 
 namespace nsfg {
 
@@ -93,6 +94,18 @@ class NsfgModel {
   std::vector<Step> tree_;        // roots then edges
   std::vector<Step> likelihood_;
 };
+
+// Starting points from the spanning tree, shared by map-laplace and nuts
+// (flat vectors in model.layout() order).
+//  * TreePriorPoint: one draw of the tree prior, u uniform on (0, 1)^d.
+//  * DeadReckoningPoint: u = 0.5 everywhere (roots at their prior means,
+//    children composed along the tree edges' measurements), except the
+//    rules with a ring (range edges, HasTreeCorrection): their angle (and an
+//    SE2 child's heading) coordinates are uniform, so a new landmark lands on
+//    a random point of its first range circle (the paper's GTSAM init,
+//    REFERENCE.md §13.1, around the dead-reckoned pose).
+std::vector<double> TreePriorPoint(const NsfgModel& model, Rng* rng);
+std::vector<double> DeadReckoningPoint(const NsfgModel& model, const FactorGraph& graph, Rng* rng);
 
 // The uniform-box prior of NS(UnifPr) (REFERENCE.md §5): every x and y
 // coordinate uniform on [lo, hi], every heading on [-pi, pi).
