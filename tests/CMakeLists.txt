@@ -28,6 +28,7 @@ nsfg_test(problems_test
     problems/shared_data_test.cc
     problems/generators_test.cc
     problems/cli_test.cc
+    problems/gradient_test.cc
   LIBS nsfg::problems)
 
 nsfg_test(solvers_test
@@ -39,6 +40,8 @@ nsfg_test(solvers_test
     solvers/eval_cli_test.cc
     solvers/map_laplace_test.cc
     solvers/smc_test.cc
+    solvers/mcmc_diagnostics_test.cc
+    solvers/nuts_test.cc
   LIBS nsfg::solvers nsfg::results nsfg::metrics)
 
 # The CLI tests run the nsfg program.
