@@ -505,6 +505,22 @@ SolverResult SolveNuts(const FactorGraph& graph, const SolverOptions& options) {
                          {"inverse_metric", std::vector<double>(ch.inverse_metric.data(),
                                                                 ch.inverse_metric.data() + dim)}});
   }
+  // Headings: the density is 2 pi-periodic, so chains started on either side
+  // of the +-pi seam sample the same mode at lifts 2 pi apart. Diagnose
+  // them as mu + wrap(theta - mu) around the pooled circular mean mu: equal
+  // lifts of one mode coincide, distinct heading modes still differ.
+  for (int j = 0; j < dim; ++j) {
+    if (!layout.IsCircularCoordinate(j)) continue;
+    double sum_s = 0.0, sum_c = 0.0;
+    for (const Eigen::MatrixXd& ch : chains)
+      for (int i = 0; i < n; ++i) {
+        sum_s += std::sin(ch(i, j));
+        sum_c += std::cos(ch(i, j));
+      }
+    const double mu = std::atan2(sum_s, sum_c);
+    for (Eigen::MatrixXd& ch : chains)
+      for (int i = 0; i < n; ++i) ch(i, j) = mu + WrapAngle(ch(i, j) - mu);
+  }
   const ChainDiagnostics diag = DiagnoseChains(chains);
   r.status = SolverStatus::kConverged;
   r.message = divergences > 0 ? std::to_string(divergences) + " divergent transitions" : "";
@@ -523,7 +539,9 @@ SolverResult SolveNuts(const FactorGraph& graph, const SolverOptions& options) {
       {"num_gradients", nuts.num_gradients},
       {"per_chain", per_chain},
       {"convergence", diag.ToJson(layout.ColumnNames())},
-      {"headings", "sampled unwrapped; samples wrapped to [-pi, pi); diagnostics on unwrapped draws"},
+      {"headings",
+       "sampled unwrapped; samples wrapped to [-pi, pi); diagnostics on mu + wrap(theta - mu), "
+       "mu the pooled circular mean"},
   };
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;

@@ -30,7 +30,9 @@
 // gradient of FlatEvaluator::LogPosteriorAndGradient. Headings are
 // unconstrained reals during sampling (the density is 2 pi-periodic in
 // them); the output samples wrap them to [-pi, pi). Diagnostics (split-R-hat,
-// bulk/tail ESS: solvers/mcmc_diagnostics.h) use the unwrapped draws.
+// bulk/tail ESS: solvers/mcmc_diagnostics.h) see each heading as
+// mu + wrap(theta - mu), mu the circular mean of all kept draws, so chains
+// at different 2 pi lifts of one mode are not mistaken for different modes.
 //
 // Initialisation (`init`), one start per chain:
 //  * "tree-prior" (default): a draw from the NSFG spanning-tree prior

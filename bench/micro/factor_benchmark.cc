@@ -1,6 +1,7 @@
 // Micro-benchmarks of the model's hot kernels: one factor's log-likelihood
-// per factor type, and the whole-graph log posterior on flat vectors for the
-// graphs of the paper (range-only 14-D, pose graph 30-D, Plaza1 95-D).
+// per factor type, and the whole-graph log posterior (and log posterior +
+// AD gradient, BM_GraphGradient_*) on flat vectors for the graphs of the
+// paper (range-only 14-D, pose graph 30-D, Plaza1 95-D).
 //
 // Whole-graph cases read ../shared/data when present (NSFG_SHARED_DATA env
 // var or the default relative path); absent files skip those cases.
@@ -100,8 +101,10 @@ const char* kPlaza1 = "Plaza1/Plaza1EFG/factor_graph_trim.fg";
 const char* kPlaza1Ada = "Plaza1/Plaza1ADA0.6EFG/factor_graph_trim.fg";
 
 // Whole-graph log posterior (all factors) on a flat vector at jittered
-// ground truth.
-void RunGraph(benchmark::State& state, const std::string& relative, int fallback) {
+// ground truth; with `gradient`, the log posterior and its AD gradient
+// (FlatEvaluator::LogPosteriorAndGradient, what NUTS calls).
+void RunGraph(benchmark::State& state, const std::string& relative, int fallback,
+              bool gradient = false) {
   const Problem p = LoadGraph(relative, fallback);
   if (p.graph.num_variables() == 0) {
     state.SkipWithError(("missing " + SharedData() + "/" + relative).c_str());
@@ -115,9 +118,15 @@ void RunGraph(benchmark::State& state, const std::string& relative, int fallback
   std::vector<Eigen::VectorXd> xs(kPoints, truth);
   for (auto& x : xs)
     for (int i = 0; i < x.size(); ++i) x[i] += 0.05 * rng.Normal();
+  Eigen::VectorXd g(layout.dimension());
   int i = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(eval.LogPosterior(xs[i].data()));
+    if (gradient) {
+      benchmark::DoNotOptimize(eval.LogPosteriorAndGradient(xs[i].data(), g.data()));
+      benchmark::DoNotOptimize(g.data());
+    } else {
+      benchmark::DoNotOptimize(eval.LogPosterior(xs[i].data()));
+    }
     i = (i + 1) & (kPoints - 1);
   }
   state.counters["dim"] = layout.dimension();
@@ -168,6 +177,15 @@ BENCHMARK(BM_Graph_RangeOnly14);
 BENCHMARK(BM_Graph_PoseGraph30);
 BENCHMARK(BM_Graph_Plaza1_95);
 BENCHMARK(BM_Graph_Plaza1ADA06_95);
+
+void BM_GraphGradient_RangeOnly14(benchmark::State& s) { RunGraph(s, kRangeOnly, 0, true); }
+void BM_GraphGradient_PoseGraph30(benchmark::State& s) { RunGraph(s, kPoseGraph, 1, true); }
+void BM_GraphGradient_Plaza1_95(benchmark::State& s) { RunGraph(s, kPlaza1, -1, true); }
+void BM_GraphGradient_Plaza1ADA06_95(benchmark::State& s) { RunGraph(s, kPlaza1Ada, -1, true); }
+BENCHMARK(BM_GraphGradient_RangeOnly14);
+BENCHMARK(BM_GraphGradient_PoseGraph30);
+BENCHMARK(BM_GraphGradient_Plaza1_95);
+BENCHMARK(BM_GraphGradient_Plaza1ADA06_95);
 
 void BM_NsfgTransform_RangeOnly14(benchmark::State& s) { RunNsfg(s, kRangeOnly, 0, true); }
 void BM_NsfgTransform_PoseGraph30(benchmark::State& s) { RunNsfg(s, kPoseGraph, 1, true); }

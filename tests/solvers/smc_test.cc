@@ -9,9 +9,11 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "problems/factors.h"
 #include "problems/math.h"
+#include "solvers/mcmc_diagnostics.h"
 #include "solvers/smc.h"
 #include "tests/common/linear_gaussian.h"
 #include "solvers/solver.h"
@@ -164,6 +166,50 @@ TEST(Smc, PeriodicCoordinateStraddlingTheSeam) {
   EXPECT_NEAR(std::sqrt(sum2 / n), sd, 0.15 * sd);
   // The proposal sees one narrow cloud, not two halves at 0 and 1.
   EXPECT_GT(r.stages.back().acceptance, 0.1);
+}
+
+// Independent SMC runs treated as chains (each run's particles in random
+// order): the rank-normalised split-R-hat sees any run-to-run disagreement
+// in location or scale. Also the 4 log Z agree within their errors.
+TEST(Smc, FourIndependentRunsAgreeAsChains) {
+  const LinearGaussian lg = MakeChainWithLoops();
+  std::vector<Eigen::MatrixXd> runs;
+  std::vector<double> log_z, log_z_error;
+  for (std::uint64_t seed = 31; seed < 35; ++seed) {
+    const SolverResult r = Solve(lg.graph, SmcSolverOptions(seed));
+    ASSERT_EQ(r.status, SolverStatus::kConverged) << r.message;
+    runs.push_back(r.samples.samples);
+    log_z.push_back(r.log_evidence);
+    log_z_error.push_back(r.log_evidence_error);
+  }
+  const ChainDiagnostics diag = DiagnoseChains(runs);
+  EXPECT_LT(diag.max_split_rhat, 1.01);
+  const double exact = lg.log_evidence - 10 * std::log(50.0);
+  for (std::size_t k = 0; k < log_z.size(); ++k)
+    EXPECT_NEAR(log_z[k], exact, 4.0 * log_z_error[k] + 0.1) << k;
+  std::cout << "[smc 4 runs 10-D] max split R-hat " << diag.max_split_rhat << ", min bulk ESS "
+            << diag.min_bulk_ess << "\n";
+
+  // The banana of BananaMeanAndEvidenceMatchQuadrature.
+  SmcProblem p;
+  p.dim = 2;
+  p.prior_transform = [](const double* u, double* x) {
+    x[0] = -5.0 + 11.0 * u[0];
+    x[1] = -4.0 + 29.0 * u[1];
+  };
+  p.log_likelihood = [](const double* x) {
+    const double a = x[0] - 0.5, b = (x[1] - (x[0] * x[0] - 1.0)) / 0.5;
+    return -0.5 * a * a - 0.5 * b * b;
+  };
+  std::vector<Eigen::MatrixXd> banana;
+  for (std::uint64_t seed = 41; seed < 45; ++seed) {
+    const SmcResult r = RunSmc(p, SmcOptions(), seed, 2);
+    ASSERT_TRUE(r.converged);
+    banana.push_back(r.x);
+  }
+  const ChainDiagnostics bd = DiagnoseChains(banana);
+  EXPECT_LT(bd.max_split_rhat, 1.01);
+  std::cout << "[smc 4 runs banana] max split R-hat " << bd.max_split_rhat << "\n";
 }
 
 TEST(Smc, ThreadCountDoesNotChangeResults) {
