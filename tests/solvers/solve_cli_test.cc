@@ -97,9 +97,11 @@ TEST_F(SolveCli, SameSeedSameNumbersWhateverTheThreads) {
 
 TEST_F(SolveCli, BadOptionsExitTwoBeforeWork) {
   const std::string out = *dir_ + "/bad";
-  for (const std::string& args :
+  for (const std::string args :
        {"--nlive 1", "--dlogz -1", "--sampler gibbs", "--target best", "--solver magic",
-        "--threads 0", "--step 9", "--box 1,0,0,1 --solver ns-uniform"}) {
+        "--threads 0", "--step 9", "--box 1,0,0,1 --solver ns-uniform",
+        "--solver nuts --chains 0", "--solver nuts --target-accept 1.5",
+        "--solver nuts --init zeros"}) {
     const CliRun r = Nsfg("solve " + *dir_ + "/ro.fg --quiet --out " + out + " " + args);
     EXPECT_EQ(r.status, 2) << args << ": " << r.out;
     EXPECT_EQ(r.out.rfind("nsfg: ", 0), 0u) << args << ": " << r.out;
@@ -120,9 +122,11 @@ TEST_F(SolveCli, GraphsWithoutARootAreRefusedWithTheReason) {
 }
 
 TEST_F(SolveCli, EverySolverWritesTheSameFiles) {
-  for (const std::string& solver : {"ns-uniform", "map-laplace", "smc"}) {
+  for (const std::string solver : {"ns-uniform", "map-laplace", "smc", "nuts"}) {
     const std::string out = *dir_ + "/" + solver;
-    const std::string extra = solver == "smc" ? " --num-particles 300" : " --nlive 150";
+    const std::string extra = solver == "smc"    ? " --num-particles 300"
+                              : solver == "nuts" ? " --chains 3 --tune 200 --draws 100"
+                                                 : " --nlive 150";
     const CliRun r = Nsfg("solve " + *dir_ + "/ro.fg --step 1 --quiet --seed 3 --solver " + solver +
                           extra + " --out " + out);
     ASSERT_EQ(r.status, 0) << solver << ": " << r.out;
@@ -132,6 +136,13 @@ TEST_F(SolveCli, EverySolverWritesTheSameFiles) {
     EXPECT_EQ(j["statistics"]["dimension"], 8) << solver;
     EXPECT_GT(j["statistics"]["num_samples"].get<int>(), 100) << solver;
     EXPECT_EQ(ReadNpy(out + "/samples.npy").cols(), 8) << solver;
+    // `options` records the fields this solver uses.
+    EXPECT_EQ(j["options"].contains("nlive"), solver == "ns-uniform") << solver;
+    if (solver == "nuts") {
+      EXPECT_EQ(j["options"]["nuts"]["chains"], 3);
+      EXPECT_EQ(j["statistics"]["num_samples"], 300);
+      EXPECT_TRUE(j["diagnostics"]["nuts"]["convergence"].contains("max_split_rhat"));
+    }
   }
 }
 
