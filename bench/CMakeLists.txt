@@ -9,7 +9,8 @@ nsfg_warnings(nsfg)
 
 # nsfg::bench — suites, the bench runner and the solve-output writer (also
 # linked by the tests).
-add_library(nsfg_bench suite.cc builtin_suites.cc bench_runner.cc solve_output.cc)
+add_library(nsfg_bench suite.cc builtin_suites.cc bench_runner.cc solve_output.cc
+                       sample_metrics.cc)
 add_library(nsfg::bench ALIAS nsfg_bench)
 target_include_directories(nsfg_bench PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(nsfg_bench PUBLIC nsfg::problems nsfg::solvers nsfg::metrics nsfg::results)

@@ -18,6 +18,7 @@
 #include <sstream>
 #include <thread>
 
+#include "bench/sample_metrics.h"
 #include "bench/solve_output.h"
 #include "bench/suite.h"
 #include "metrics/distances.h"
@@ -235,18 +236,20 @@ json RecordStatistics(const SolverResult& r) {
   // points; MCMC solvers report theirs in diagnostics (MERGE: the names the
   // nuts solver uses are looked up here, first match wins).
   s["ess"] = FirstNumber(d, {{"nested_sampling", "effective_sample_size"},
-                             {"nuts", "ess_min"}, {"nuts", "ess"}, {"ess_min"}, {"ess"}});
-  s["rhat_max"] = FirstNumber(d, {{"nuts", "rhat_max"}, {"rhat_max"}});
+                             {"nuts", "convergence", "min_bulk_ess"}, {"ess_min"}, {"ess"}});
+  s["rhat_max"] = FirstNumber(d, {{"nuts", "convergence", "max_split_rhat"}, {"rhat_max"}});
   s["divergences"] = FirstNumber(d, {{"nuts", "divergences"}, {"divergences"}});
   return s;
 }
 
-json ReferenceMetrics(const Eigen::MatrixXd& candidate, const Eigen::MatrixXd& reference,
-                      const Layout& layout, std::uint64_t seed, const std::string& reference_job) {
+json ReferenceMetrics(const FactorGraph& graph, const Eigen::MatrixXd& candidate,
+                      const Eigen::MatrixXd& reference, const Layout& layout, std::uint64_t seed,
+                      const std::string& reference_job) {
   json m = {{"job_id", reference_job}, {"mmd2", nullptr},   {"mmd2_floor", nullptr},
             {"energy", nullptr},       {"sliced_w2", nullptr}, {"ks_max", nullptr},
-            // MERGE: c2st and association_weight_error come from another branch.
-            {"c2st", nullptr},         {"association_weight_error", nullptr},
+            {"c2st", nullptr},         {"c2st_floor", nullptr},
+            {"association_weight_error", nullptr}, {"association_weight_error_floor", nullptr},
+            {"ksd2", nullptr},         {"ksd2_reference", nullptr},
             {"candidate_num_samples", candidate.rows()},
             {"reference_num_samples", reference.rows()}};
   if (candidate.rows() < 2 || reference.rows() < 4) return m;
@@ -269,6 +272,24 @@ json ReferenceMetrics(const Eigen::MatrixXd& candidate, const Eigen::MatrixXd& r
   double ks = 0.0;
   for (const KsResult& k : MarginalKs(candidate, reference, layout)) ks = std::max(ks, k.statistic);
   m["ks_max"] = ks;
+  // C2ST with 1000 rows per class (~1 s for 14-D), its floor from two
+  // halves of the reference.
+  C2stOptions c;
+  c.seed = seed;
+  const json c2st = C2stWithFloor(candidate, reference, layout, c);
+  m["c2st"] = NumberOrNull(c2st.at("accuracy").get<double>());
+  m["c2st_floor"] = NumberOrNull(c2st.at("noise_floor").get<double>());
+  const json weights = AssociationWeightErrorWithFloor(graph, layout, candidate, reference, seed);
+  if (!weights.is_null()) {
+    m["association_weight_error"] = NumberOrNull(weights.at("max_total_variation").get<double>());
+    m["association_weight_error_floor"] =
+        NumberOrNull(weights.at("noise_floor_max_total_variation").get<double>());
+  }
+  const json ksd = KsdWithFloor(graph, layout, candidate, reference, seed, o.max_points);
+  if (ksd.contains("ksd2_u")) {
+    m["ksd2"] = NumberOrNull(ksd.at("ksd2_u").get<double>());
+    m["ksd2_reference"] = NumberOrNull(ksd.at("reference_ksd2_u").get<double>());
+  }
   return m;
 }
 
@@ -294,7 +315,7 @@ int RunBenchJob(const std::string& dir, const std::string& job_id, int threads) 
                          {"num_variables", graph.num_variables()},
                          {"num_factors", graph.num_factors()}};
     if (problem.metadata.contains("generator")) problem_json["generator"] = problem.metadata;
-    cli::WriteSolveOutput(jdir, result, problem_json, o.ToJson());
+    cli::WriteSolveOutput(jdir, result, problem_json, o.ToJson(), /*write_csv=*/false);
     record["statistics"] = RecordStatistics(result);
     if (result.status == SolverStatus::kFailed) {
       record["status"] = kStatusFailed;
@@ -311,7 +332,7 @@ int RunBenchJob(const std::string& dir, const std::string& job_id, int threads) 
         const Layout& layout = result.samples.layout;
         const Eigen::MatrixXd ref_rows = ReadReferenceSamples(dir, ref_id, layout);
         record["metrics"]["reference"] =
-            ReferenceMetrics(result.samples.samples, ref_rows, layout, o.seed, ref_id);
+            ReferenceMetrics(graph, result.samples.samples, ref_rows, layout, o.seed, ref_id);
       }
     }
   } catch (const std::exception& e) {

@@ -13,6 +13,7 @@
 
 #include "bench/cli_common.h"
 #include "bench/estimate_io.h"
+#include "bench/sample_metrics.h"
 #include "metrics/association.h"
 #include "metrics/c2st.h"
 #include "metrics/distances.h"
@@ -45,37 +46,6 @@ struct EvalCli {
   std::string tum_prefix;  // TUM candidate: pose-name prefix ("" = inferred)
   bool tum = false;        // read the candidate as TUM whatever its suffix
 };
-
-std::vector<HypothesisWeights> ParseWeights(const nlohmann::json& j) {
-  std::vector<HypothesisWeights> out;
-  for (const auto& f : j)
-    out.push_back({f["factor"].get<int>(), f["observer"].get<std::string>(),
-                   f["observed"].get<std::vector<std::string>>(),
-                   f["posterior"].get<std::vector<double>>()});
-  return out;
-}
-
-// Posterior hypothesis weights of `rows` (equal weights) on `graph`.
-std::vector<HypothesisWeights> WeightsOfRows(const FactorGraph& graph, const Layout& layout,
-                                             const Eigen::MatrixXd& rows) {
-  SampleSet s;
-  s.layout = layout;
-  s.samples = rows;
-  return ParseWeights(AssociationWeights(graph, s));
-}
-
-nlohmann::json WeightErrorJson(const AssociationWeightError& e) {
-  nlohmann::json factors = nlohmann::json::array();
-  for (const FactorWeightError& f : e.factors)
-    factors.push_back({{"factor", f.factor},
-                       {"observer", f.observer},
-                       {"max_abs_difference", f.max_abs_difference},
-                       {"total_variation", f.total_variation}});
-  return {{"max_abs_difference", e.max_abs_difference},
-          {"max_total_variation", e.max_total_variation},
-          {"mean_total_variation", e.mean_total_variation},
-          {"factors", factors}};
-}
 
 // Samples from a Gaussian over (x, y, theta) coordinates: mean + L z with
 // headings wrapped (the estimate is taken to be Gaussian in these
@@ -203,30 +173,10 @@ int RunEval(const EvalCli& cli) {
                   {"reference_mass_below", mass_below}};
     cand_rows = x.transpose();
   }
-  const nlohmann::json ref_weights_json = AssociationWeights(graph, *ref.samples);
-  if (!ref_weights_json.empty()) {
-    const std::vector<HypothesisWeights> ref_weights = ParseWeights(ref_weights_json);
-    const std::vector<HypothesisWeights> cand_weights =
-        cand.samples ? ParseWeights(AssociationWeights(graph, *cand.samples))
-                     : WeightsOfRows(graph, layout, cand_rows);
-    const AssociationWeightError error = CompareAssociationWeights(cand_weights, ref_weights);
-    const double floor = NoiseFloor(
-        ref_rows,
-        [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-          return CompareAssociationWeights(WeightsOfRows(graph, layout, a),
-                                           WeightsOfRows(graph, layout, b))
-              .max_total_variation;
-        },
-        cli.seed);
-    nlohmann::json association = WeightErrorJson(error);
-    association["noise_floor_max_total_variation"] = floor;
-    association["reference"] = ref_weights_json;
-    nlohmann::json cw = nlohmann::json::array();
-    for (const HypothesisWeights& h : cand_weights)
-      cw.push_back({{"factor", h.factor}, {"posterior", h.weights}});
-    association["candidate"] = cw;
-    j["association_weights"] = association;
-  }
+  // Association weights of a point estimate are its responsibilities.
+  const nlohmann::json association =
+      AssociationWeightErrorWithFloor(graph, layout, cand_rows, ref_rows, cli.seed);
+  if (!association.is_null()) j["association_weights"] = association;
   if (cand.point) {
     j["distances"] = nullptr;
     j["distances_note"] = "not defined for a point estimate";
@@ -268,26 +218,9 @@ int RunEval(const EvalCli& cli) {
     C2stOptions copt;
     copt.seed = cli.seed;
     copt.max_samples_per_class = cli.c2st_max_samples;
-    const C2stResult c = C2st(cand_rows, ref_rows, layout, copt);
-    const C2stResult floor = [&] {
-      C2stResult f;
-      NoiseFloor(
-          ref_rows,
-          [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-            f = C2st(a, b, layout, copt);
-            return f.accuracy;
-          },
-          cli.seed);
-      return f;
-    }();
-    j["c2st"] = {{"accuracy", c.accuracy},
-                 {"fold_accuracies", c.fold_accuracies},
-                 {"samples_per_class", c.samples_per_class},
-                 {"binomial_sd", c.binomial_sd},
-                 {"mean_epochs", c.mean_epochs},
-                 {"noise_floor", floor.accuracy},
-                 {"noise_floor_binomial_sd", floor.binomial_sd}};
+    j["c2st"] = C2stWithFloor(cand_rows, ref_rows, layout, copt);
   }
+  j["ksd"] = KsdWithFloor(graph, layout, cand_rows, ref_rows, cli.seed, cli.max_points);
   return Report(cli, j);
 }
 
@@ -314,6 +247,14 @@ int Report(const EvalCli& cli, const nlohmann::json& j) {
     std::printf("| C2ST accuracy (0.5 = indistinguishable, binomial sd %.2g) | %.4g | %.4g |\n",
                 c["binomial_sd"].get<double>(), c["accuracy"].get<double>(),
                 c["noise_floor"].get<double>());
+  }
+  if (j.contains("ksd") && j["ksd"].contains("ksd2_u")) {
+    const auto& k = j["ksd"];
+    std::printf("| kernel Stein discrepancy KSD^2 (U; null sd %.2g) | %.4g | %.4g |\n",
+                k["null_standard_error"].get<double>(), k["ksd2_u"].get<double>(),
+                k["reference_ksd2_u"].get<double>());
+  } else if (j.contains("ksd")) {
+    std::printf("| kernel Stein discrepancy | %s | |\n", j["ksd"]["error"].get<std::string>().c_str());
   }
   if (j.contains("association_weights")) {
     const auto& a = j["association_weights"];

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # nsfg quick start: install what is missing, build in Release, then
-#   bench/quickstart.sh        run the main job: the paper suite into results/runs/paper
+#   bench/quickstart.sh        run the main job: the paper suite into results/runs/paper,
+#                              then its tables and plots
 #   bench/quickstart.sh test   run the whole test suite
 # Works as root on a fresh Debian 12 machine (apt-get is quiet when all is
 # present). Environment: NSFG_BUILD_DIR (default build), NSFG_JOBS (nproc).
@@ -12,7 +13,8 @@ build="${NSFG_BUILD_DIR:-$root/build}"
 jobs="${NSFG_JOBS:-$(nproc)}"
 
 packages=(build-essential cmake git libeigen3-dev libceres-dev nlohmann-json3-dev
-          libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev)
+          libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev
+          gnuplot-nox fonts-dejavu-core)
 # The Slurm job-array test (tests/slurm) starts a one-node Slurm cluster.
 if [[ "$mode" == test ]]; then
   packages+=(slurmctld slurmd slurm-client munge python3)
@@ -46,7 +48,11 @@ case "$mode" in
     runs="$root/results/runs"
     mkdir -p "$runs"
     "$nsfg" bench paper --out "$runs/paper" --threads "$jobs" --resume
-    # Tables and figures from the records (nsfg table / nsfg plot) go here.
+    # Tables (results/runs/paper/tables/summary.{md,csv,tex}) and figures
+    # (results/runs/paper/plots/*.png, listed in plots/index.md).
+    "$nsfg" table "$runs/paper" --format all
+    "$nsfg" table "$runs/paper"
+    "$nsfg" plot "$runs/paper"
     ;;
   *)
     echo "usage: bench/quickstart.sh [main|test]" >&2

@@ -50,13 +50,15 @@ std::string SamplesCsv(const SampleSet& samples) {
 }
 
 void WriteSolveOutput(const std::string& dir, const SolverResult& result,
-                      const nlohmann::json& problem, const nlohmann::json& options) {
+                      const nlohmann::json& problem, const nlohmann::json& options,
+                      bool write_csv) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw InputError(dir + ": cannot create the output directory: " + ec.message());
-  WriteFileAtomically(dir + "/samples.csv", SamplesCsv(result.samples));
+  if (write_csv) WriteFileAtomically(dir + "/samples.csv", SamplesCsv(result.samples));
   WriteFileAtomically(dir + "/samples.npy", NpyBytes(result.samples.samples));
-  nlohmann::json files = {{"samples_csv", "samples.csv"}, {"samples_npy", "samples.npy"}};
+  nlohmann::json files = {{"samples_npy", "samples.npy"}};
+  if (write_csv) files["samples_csv"] = "samples.csv";
   if (result.weighted.size() > 0) {
     const int d = result.weighted.layout.dimension();
     Eigen::MatrixXd w(result.weighted.size(), d + 3);

@@ -1,6 +1,7 @@
 // Writes a solve's output directory:
 //   result.json   context block, problem, options, statistics, diagnostics
 //   samples.csv   equal-weight samples, header "X0.x X0.y X0.theta L0.x ..."
+//                 (not written by `nsfg bench` jobs)
 //   samples.npy   the same matrix (float64, rows = samples)
 //   weighted.npy  weighted points (nested sampling only): the coordinates
 //                 followed by log_weight, log_likelihood, log_volume columns
@@ -19,8 +20,11 @@ namespace nsfg::cli {
 // The statistics block of a result (the keys every consumer reads).
 nlohmann::json ResultStatistics(const SolverResult& result);
 
+// `write_csv` false skips samples.csv (the suite runner: samples.npy holds
+// the same numbers at a third of the size).
 void WriteSolveOutput(const std::string& dir, const SolverResult& result,
-                      const nlohmann::json& problem, const nlohmann::json& options);
+                      const nlohmann::json& problem, const nlohmann::json& options,
+                      bool write_csv = true);
 
 // Equal-weight samples as CSV with a header line of column names.
 std::string SamplesCsv(const SampleSet& samples);

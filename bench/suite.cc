@@ -337,15 +337,12 @@ SolverOptions SolverOptionsFromJson(const std::string& name, const json& options
     s.Done();
   }
   if (f.Has("nuts")) {
-    // MERGE: SolverOptions::nuts (solvers/nuts.h) is on another branch; the
-    // lead connects these four keys to it, e.g. o.nuts.chains.
-    int chains = 0, tune = 0, draws = 0;
-    double target_accept = 0.0;
     Fields u(f.Raw("nuts"), f.Where("nuts"));
-    u.Int("chains", &chains);
-    u.Int("tune", &tune);
-    u.Int("draws", &draws);
-    u.Double("target_accept", &target_accept);
+    u.Int("chains", &o.nuts.chains);
+    u.Int("tune", &o.nuts.tune);
+    u.Int("draws", &o.nuts.draws);
+    u.Double("target_accept", &o.nuts.target_accept);
+    u.Int("max_tree_depth", &o.nuts.max_tree_depth);
     u.Done();
   }
   f.Done();
