@@ -26,6 +26,12 @@ T WrapAngle(const T& angle) {
     // std::remainder is exact: r in [-pi, pi].
     const T r = std::remainder(angle, T(kTwoPi));
     return r >= T(kPi) ? r - T(kTwoPi) : r;
+  } else if constexpr (requires(T t) { t.a = 0.0; }) {
+    // A forward-mode AD type with a value part `a` (ceres::Jet): wrap the
+    // value, keep the derivatives (the wrap has slope 1).
+    T wrapped = angle;
+    wrapped.a = WrapAngle(angle.a);
+    return wrapped;
   } else {
     using std::floor;
     const T shifted = angle + kPi;
