@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <iostream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -266,9 +267,9 @@ double TrueModeFraction(const Eigen::MatrixXd& s, int l0) {
 // NUTS put all its samples in one mode. With overdispersed starts (a draw of
 // the tree prior per chain, the default) our chains land in both modes, but
 // no chain ever crosses between them: NUTS does not mix, and split-R-hat on
-// L0.x flags it (R-hat >> 1.1). (With all chains started in one basin, as
-// PyMC's jittered common start, R-hat could not see the missing mode; the
-// per-chain fractions below show that every chain alone is one-moded.)
+// L0.x flags it (R-hat >> 1.1). With all chains started in one basin (as
+// PyMC's jittered common start) R-hat cannot see the missing mode:
+// CommonStartStaysInOneModeAndRhatCannotSeeIt.
 TEST(NutsSeed1, StepTwoDoesNotMixBetweenTheMirrorModesAndRhatFlagsIt) {
   NSFG_REQUIRE_SHARED_DATA();
   const auto start = std::chrono::steady_clock::now();
@@ -285,23 +286,29 @@ TEST(NutsSeed1, StepTwoDoesNotMixBetweenTheMirrorModesAndRhatFlagsIt) {
   const int l0 = r.samples.layout.OffsetOf("L0");
   const int n = o.nuts.draws;
   int in_true = 0, in_mirror = 0;
-  std::string fractions;
+  std::ostringstream fractions;
   for (int c = 0; c < o.nuts.chains; ++c) {
-    const double f = TrueModeFraction(r.samples.samples.middleRows(c * n, n), l0);
-    fractions += std::to_string(f) + " ";
-    EXPECT_TRUE(f == 0.0 || f == 1.0) << "chain " << c << " mixes: " << f;
-    in_true += f == 1.0;
-    in_mirror += f == 0.0;
-    // A chain outside the true mode sits at the mirror point.
     const Eigen::MatrixXd ch = r.samples.samples.middleRows(c * n, n);
-    if (f == 0.0) {
-      EXPECT_NEAR(ch.col(l0).mean(), 160.0, 20.0);
-      EXPECT_NEAR(ch.col(l0 + 1).mean(), 0.0, 20.0);
+    // Draws within 40 of the truth (0, 0) and of the mirror point (160, 0).
+    int near_true = 0, near_mirror = 0;
+    for (int i = 0; i < n; ++i) {
+      near_true += std::hypot(ch(i, l0), ch(i, l0 + 1)) < 40.0;
+      near_mirror += std::hypot(ch(i, l0) - 160.0, ch(i, l0 + 1)) < 40.0;
     }
+    fractions << static_cast<double>(near_true) / n << "/" << static_cast<double>(near_mirror) / n
+              << " ";
+    // No chain visits both modes.
+    EXPECT_TRUE(near_true == 0 || near_mirror == 0)
+        << "chain " << c << " mixes: " << near_true << " true, " << near_mirror << " mirror";
+    // Each chain is (almost) entirely in its one mode.
+    EXPECT_GT(std::max(near_true, near_mirror), 0.95 * n) << "chain " << c;
+    in_true += near_true > near_mirror;
+    in_mirror += near_mirror > near_true;
   }
   const auto& conv = r.diagnostics.at("nuts").at("convergence");
   const double rhat_l0x = conv.at("per_coordinate").at("L0.x").at("split_rhat").get<double>();
-  std::cout << "[nuts seed1 step 2] per-chain true-mode fractions " << fractions << "; R-hat(L0.x) "
+  std::cout << "[nuts seed1 step 2] per-chain fractions true/mirror " << fractions.str()
+            << "; R-hat(L0.x) "
             << rhat_l0x << ", max R-hat " << conv.at("max_split_rhat") << ", "
             << r.BriefReport() << ", " << Seconds(start) << " s\n";
   // With 8 tree-prior starts both modes are reached (this seed: see the
@@ -310,6 +317,34 @@ TEST(NutsSeed1, StepTwoDoesNotMixBetweenTheMirrorModesAndRhatFlagsIt) {
   ASSERT_GT(in_mirror, 0);
   EXPECT_GT(rhat_l0x, 1.1);
   EXPECT_GT(conv.at("max_split_rhat").get<double>(), 1.1);
+}
+
+// The paper's situation: every chain starts in one basin (PyMC's jittered
+// common start; here the ground truth as a study start). Then no chain finds
+// the mirror mode, R-hat cannot see the missing mode (it compares chains
+// that agree), and the pooled mode weight is ~1 instead of NSFG's ~0.5.
+TEST(NutsSeed1, CommonStartStaysInOneModeAndRhatCannotSeeIt) {
+  NSFG_REQUIRE_SHARED_DATA();
+  const Seed1& s = LoadSeed1();
+  const FactorGraph g = StepGraph(s.problem.graph, s.plan, 2);
+  SolverOptions o;
+  o.solver = "nuts";
+  o.seed = 2;
+  o.threads = 2;
+  o.nuts.chains = 4;
+  o.nuts.tune = 1000;
+  o.nuts.init = "values";
+  o.nuts.initial_values = s.problem.ground_truth;
+  const SolverResult r = Solve(g, o);
+  ASSERT_EQ(r.status, SolverStatus::kConverged) << r.message;
+  const int l0 = r.samples.layout.OffsetOf("L0");
+  const double pooled = TrueModeFraction(r.samples.samples, l0);
+  const auto& conv = r.diagnostics.at("nuts").at("convergence");
+  const double rhat_l0x = conv.at("per_coordinate").at("L0.x").at("split_rhat").get<double>();
+  std::cout << "[nuts seed1 step 2, common start] pooled true-mode fraction " << pooled
+            << " (NSFG ~0.5), R-hat(L0.x) " << rhat_l0x << "\n";
+  EXPECT_EQ(pooled, 1.0);
+  EXPECT_LT(rhat_l0x, 1.05);
 }
 
 // map-laplace from the paper's initialisation (dead reckoning from the root
@@ -322,7 +357,7 @@ TEST(MapLaplaceSeed1, DeadReckoningInitFallsIntoTheMirrorForSomeSeeds) {
   for (int step : {2, 3}) {
     const FactorGraph g = StepGraph(s.problem.graph, s.plan, step);
     int mirrored = 0;
-    std::string where;
+    std::ostringstream where;
     for (int seed = 1; seed <= 20; ++seed) {
       SolverOptions o;
       o.solver = "map-laplace";
@@ -334,11 +369,10 @@ TEST(MapLaplaceSeed1, DeadReckoningInitFallsIntoTheMirrorForSomeSeeds) {
       const int l0 = g.MakeLayout().OffsetOf("L0");
       const bool truth = std::hypot(map[l0], map[l0 + 1]) < 40.0;
       mirrored += !truth;
-      where += "(" + std::to_string(static_cast<int>(std::round(map[l0]))) + "," +
-               std::to_string(static_cast<int>(std::round(map[l0 + 1]))) + ") ";
+      where << "(" << std::round(map[l0]) << "," << std::round(map[l0 + 1]) << ") ";
     }
     std::cout << "[map-laplace seed1 step " << step << "] " << mirrored
-              << "/20 seeds away from the true L0: " << where << "\n";
+              << "/20 seeds away from the true L0: " << where.str() << "\n";
     EXPECT_GT(mirrored, 0) << step;
     EXPECT_LT(mirrored, 20) << step;
   }
