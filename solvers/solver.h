@@ -113,7 +113,10 @@ struct SolverResult {
   std::string message;
   std::uint64_t seed = 0;
 
-  // Equal-weight posterior samples (rows in random order).
+  // Equal-weight posterior samples: rows in random order, except for nuts,
+  // whose rows are chain-major (rows [c * draws, (c + 1) * draws) are chain
+  // c's kept draws in order; diagnostics["nuts"]["chains"] chains), so that
+  // the chain structure survives; take random rows, not a prefix.
   SampleSet samples;
   // Weighted points (nested sampling's dead + final live points) with
   // normalised log-weights; empty for direct sampling.
