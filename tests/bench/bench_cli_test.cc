@@ -101,9 +101,13 @@ void ExpectSmokeRecordsValid(const std::string& dir) {
       EXPECT_EQ(r["metrics"]["reference"]["job_id"], r["problem"]["id"].get<std::string>() + "." +
                                                          std::to_string(r["problem"]["step"].get<int>()) +
                                                          ".nsfg.r0");
-      for (const char* k : {"mmd2", "mmd2_floor", "energy", "sliced_w2", "ks_max"})
+      for (const char* k : {"mmd2", "mmd2_floor", "energy", "sliced_w2", "ks_max", "c2st",
+                            "c2st_floor", "ksd2", "ksd2_reference"})
         EXPECT_TRUE(r["metrics"]["reference"][k].is_number()) << id << " " << k;
-      EXPECT_TRUE(r["metrics"]["reference"]["c2st"].is_null());
+      EXPECT_GE(r["metrics"]["reference"]["c2st"].get<double>(), 0.0);
+      EXPECT_LE(r["metrics"]["reference"]["c2st"].get<double>(), 1.0);
+      // No data-association factor in the smoke problems.
+      EXPECT_TRUE(r["metrics"]["reference"]["association_weight_error"].is_null());
     }
     if (label == "map-laplace") {
       EXPECT_TRUE(r["metrics"]["truth"]["nees"].is_number()) << id;
@@ -216,12 +220,14 @@ TEST(BenchCli, FailuresAndTimeoutsAreRecordedAndTheSuiteGoesOn) {
     "solvers": {
       "nsfg": {"options": {"nlive": 100}},
       "slow": {"name": "nsfg", "options": {"nlive": 20000, "dlogz": 1e-4}},
-      "nuts": {},
+      "nuts": {"options": {"nuts": {"chains": 2, "tune": 200, "draws": 200}}},
       "map-laplace": {"options": {"map_laplace": {"num_samples": 200}}}},
     "problems": [
       {"file": "no_prior.fg", "solvers": ["nsfg", "map-laplace"]},
       {"generator": {"kind": "range-only", "seed": 2},
-       "solvers": ["nsfg", "slow", "nuts", "map-laplace"], "time_limit_seconds": 1.5}]})");
+       "solvers": ["nsfg", "nuts", "map-laplace"]},
+      {"id": "slow", "generator": {"kind": "range-only", "seed": 2},
+       "solvers": ["slow"], "time_limit_seconds": 1.5}]})");
   WriteFileAtomically(dir + "/suite.json", suite.dump(2));
   const auto run = Nsfg("bench " + dir + "/suite.json --out " + dir + "/out --threads 2");
   ASSERT_EQ(run.status, 0) << run.out;
@@ -233,16 +239,15 @@ TEST(BenchCli, FailuresAndTimeoutsAreRecordedAndTheSuiteGoesOn) {
   EXPECT_THAT(no_prior["error"].get<std::string>(), ::testing::HasSubstr("prior"));
   EXPECT_TRUE(no_prior["metrics"]["truth"]["rmse"].is_null());
   EXPECT_TRUE(no_prior["statistics"]["num_samples"].is_null());
-  const json& slow = r.at("range-only-s02.3.slow.r0");
+  const json& slow = r.at("slow.3.slow.r0");
   EXPECT_EQ(slow["status"], "timeout");
   EXPECT_THAT(slow["error"].get<std::string>(), ::testing::HasSubstr("time limit"));
   EXPECT_GE(slow["wall_seconds"].get<double>(), 1.5);
   EXPECT_LT(slow["wall_seconds"].get<double>(), 30.0);
-  // "nuts" is recorded as failed while Solve() does not know it.
   const json& nuts = r.at("range-only-s02.3.nuts.r0");
-  if (nuts["status"] == "failed") {
-    EXPECT_THAT(nuts["error"].get<std::string>(), ::testing::HasSubstr("nuts"));
-  }
+  EXPECT_EQ(nuts["status"], "ok") << nuts["error"];
+  EXPECT_TRUE(nuts["statistics"]["rhat_max"].is_number());
+  EXPECT_TRUE(nuts["statistics"]["divergences"].is_number());
   // The suite went on: the other jobs finished.
   EXPECT_EQ(r.at("range-only-s02.3.nsfg.r0")["status"], "ok");
   EXPECT_EQ(r.at("range-only-s02.3.map-laplace.r0")["status"], "ok");
@@ -252,7 +257,7 @@ TEST(BenchCli, FailuresAndTimeoutsAreRecordedAndTheSuiteGoesOn) {
   const std::string ok_before = Slurp(dir + "/out/records/range-only-s02.3.nsfg.r0.json");
   const auto resumed = Nsfg("bench " + dir + "/suite.json --out " + dir + "/out --resume");
   EXPECT_EQ(resumed.status, 0) << resumed.out;
-  const int failed = (nuts["status"] != "ok") + 1 /*slow*/ + 2 /*no_prior*/;
+  const int failed = 1 /*slow*/ + 2 /*no_prior*/;
   EXPECT_THAT(resumed.out, ::testing::HasSubstr(std::to_string(failed) + " to run"));
   EXPECT_EQ(Slurp(dir + "/out/records/range-only-s02.3.nsfg.r0.json"), ok_before);
 }
