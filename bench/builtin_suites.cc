@@ -88,12 +88,17 @@ json PaperSuite() {
   // Sensor network (Tak et al.'s layout, 8-D), solved by the authors with
   // NS(UnifPr) on the box [-1.2, 1.8]^2, nlive 1000, dlogz 0.01
   // (REFERENCE.md §7.1): that is its reference. Its anchors are not
-  // variables, so no prior roots an NSFG spanning tree: nsfg and
-  // map-laplace (dead-reckoning init uses the tree) are recorded as failed.
+  // variables, so no prior roots an NSFG spanning tree: nsfg is recorded as
+  // failed, and map-laplace (10 starts) and nuts start from uniform draws in
+  // the box.
   json snl = Generated("sensor-network", "sensor-network", 0);
   snl["reference"] = "ns-uniform";
   snl["options"] = {{"ns-uniform", {{"box", {-1.2, 1.8, -1.2, 1.8}}, {"nlive", 1000}, {"dlogz", 0.01}}},
-                    {"smc", {{"box", {-1.2, 1.8, -1.2, 1.8}}}}};
+                    {"smc", {{"box", {-1.2, 1.8, -1.2, 1.8}}}},
+                    {"map-laplace",
+                     {{"box", {-1.2, 1.8, -1.2, 1.8}},
+                      {"map_laplace", {{"init", "box"}, {"num_starts", 10}}}}},
+                    {"nuts", {{"box", {-1.2, 1.8, -1.2, 1.8}}, {"nuts", {{"init", "box"}}}}}};
   problems.push_back(snl);
   // The ambiguous-association problem (the authors' octagon, 28-D).
   json da = Generated("ambiguous-association", "ambiguous-range", 0);

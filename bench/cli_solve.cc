@@ -135,7 +135,7 @@ void AddSolveCommand(CLI::App& app) {
       ->delimiter(',');
   // map-laplace (solvers/map_laplace.h).
   solve->add_option("--init", cli->init,
-                    "map-laplace / nuts: initialisation, dead-reckoning or tree-prior "
+                    "map-laplace / nuts: initialisation, dead-reckoning, tree-prior or box (uniform in --box) "
                     "(default: dead-reckoning for map-laplace, tree-prior for nuts)");
   solve->add_option("--num-starts", cli->options.map_laplace.num_starts,
                     "map-laplace: LM starts (extra starts are seeded tree-prior draws)")

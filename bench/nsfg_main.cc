@@ -1,7 +1,8 @@
 // The `nsfg` command: one program, one verb per task.
 //
 // Exit status: 0 success; 2 bad input (a malformed file, an impossible
-// option), with one line on stderr naming the file, line and field; 1 an
+// option), with one line on stderr naming the file, line and field; 3 the
+// solver failed (`nsfg solve`); 130 interrupted (`nsfg bench`); 1 an
 // internal error (a bug: please report it).
 #include <iostream>
 
@@ -35,6 +36,9 @@ int main(int argc, char** argv) {
       std::cout << app.help();
       return 0;
     }
+  } catch (const CLI::RuntimeError& e) {
+    // A verb's own exit status (e.g. 3: the sampler failed; 130: interrupted).
+    return e.get_exit_code();
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;

@@ -343,6 +343,7 @@ SolverOptions SolverOptionsFromJson(const std::string& name, const json& options
     u.Int("draws", &o.nuts.draws);
     u.Double("target_accept", &o.nuts.target_accept);
     u.Int("max_tree_depth", &o.nuts.max_tree_depth);
+    u.String("init", &o.nuts.init);
     u.Done();
   }
   f.Done();

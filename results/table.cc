@@ -22,9 +22,12 @@ const std::vector<TableMetric>& TableMetrics() {
       {"log_evidence", "/statistics/log_evidence", "log Z", "$\\log Z$"},
       {"mmd2", "/metrics/reference/mmd2", "MMD²", "MMD$^2$"},
       {"energy", "/metrics/reference/energy", "energy", "energy"},
-      {"sliced_w2", "/metrics/reference/sliced_w2", "sliced W2²", "SW$_2^2$"},
+      {"sliced_w2", "/metrics/reference/sliced_w2", "sliced W2", "SW$_2$"},
       {"ks_max", "/metrics/reference/ks_max", "max KS", "KS$_{\\max}$"},
       {"c2st", "/metrics/reference/c2st", "C2ST", "C2ST"},
+      {"ksd2", "/metrics/reference/ksd2", "KSD²", "KSD$^2$"},
+      {"association_weight_error", "/metrics/reference/association_weight_error",
+       "assoc. weight TV", "assoc. TV"},
   };
   return metrics;
 }

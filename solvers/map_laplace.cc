@@ -296,7 +296,7 @@ double Seconds(std::chrono::steady_clock::time_point start) {
 }  // namespace
 
 void MapLaplaceOptions::Validate() const {
-  if (init != "dead-reckoning" && init != "tree-prior" && init != "values")
+  if (init != "dead-reckoning" && init != "tree-prior" && init != "box" && init != "values")
     throw std::invalid_argument(
         "map_laplace.init: expected dead-reckoning, tree-prior or values, got "
         "\"" +
@@ -367,13 +367,15 @@ SolverResult SolveMapLaplace(const FactorGraph& graph,
   auto initial = [&](int start, std::string* kind) {
     std::vector<double> x0(dim, 0.0);
     Rng rng(options.seed, kInitStream + static_cast<std::uint64_t>(start));
-    const std::string how = start == 0 ? mo.init : "tree-prior";
+    // Extra starts: tree-prior draws, or box draws when the start is "box".
+    const std::string how = start == 0 ? mo.init : (mo.init == "box" ? "box" : "tree-prior");
     *kind = how;
     if (how == "values") {
       const Eigen::VectorXd flat = layout.Flatten(mo.initial_values);
       for (int i = 0; i < dim; ++i) x0[i] = flat[i];
       return x0;
     }
+    if (how == "box") return BoxPoint(UniformPriorModel(graph, options.box), &rng);
     const NsfgModel& m = tree_model();
     return how == "tree-prior" ? TreePriorPoint(m, &rng) : DeadReckoningPoint(m, graph, &rng);
   };

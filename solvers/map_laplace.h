@@ -54,6 +54,9 @@
 //    rescales u0 = 0.5 when choosing its component, so it is not exactly at
 //    the measurement.)
 //  * "tree-prior": one seeded draw of the prior transform with uniform u.
+//  * "box": one seeded uniform draw from SolverOptions::box (headings
+//    uniform), for graphs without a prior that roots the tree (sensor
+//    networks); extra starts are box draws too.
 //  * "values": `initial_values` (test and study use; it may be ground truth,
 //    which a benchmark solver must not see, so diagnostics["init"] records
 //    "values" and diagnostics["init_from_values"] = true).

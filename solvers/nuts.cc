@@ -388,8 +388,8 @@ void NutsOptions::Validate() const {
   if (max_tree_depth < 1 || max_tree_depth > 30)
     throw std::invalid_argument("nuts.max_tree_depth: must be in [1, 30], got " +
                                 std::to_string(max_tree_depth));
-  if (init != "tree-prior" && init != "dead-reckoning" && init != "values")
-    throw std::invalid_argument("nuts.init: expected tree-prior, dead-reckoning or values, got \"" +
+  if (init != "tree-prior" && init != "dead-reckoning" && init != "box" && init != "values")
+    throw std::invalid_argument("nuts.init: expected tree-prior, dead-reckoning, box or values, got \"" +
                                 init + "\"");
   if (init == "values" && initial_values.size() == 0)
     throw std::invalid_argument("nuts.initial_values: init \"values\" needs initial values");
@@ -443,7 +443,9 @@ SolverResult SolveNuts(const FactorGraph& graph, const SolverOptions& options) {
   const FlatEvaluator evaluator(graph, layout);
   const int dim = layout.dimension();
   std::unique_ptr<NsfgModel> model;
-  if (no.init != "values") model = std::make_unique<NsfgModel>(graph, NsfgTarget::kExact);
+  std::unique_ptr<UniformPriorModel> box_model;
+  if (no.init == "box") box_model = std::make_unique<UniformPriorModel>(graph, options.box);
+  else if (no.init != "values") model = std::make_unique<NsfgModel>(graph, NsfgTarget::kExact);
   Eigen::VectorXd given;
   if (no.init == "values") given = layout.Flatten(no.initial_values);
 
@@ -458,7 +460,8 @@ SolverResult SolveNuts(const FactorGraph& graph, const SolverOptions& options) {
       std::copy(given.data(), given.data() + dim, x);
       return;
     }
-    v = no.init == "tree-prior" ? TreePriorPoint(*model, rng) : DeadReckoningPoint(*model, graph, rng);
+    if (no.init == "box") v = BoxPoint(*box_model, rng);
+    else v = no.init == "tree-prior" ? TreePriorPoint(*model, rng) : DeadReckoningPoint(*model, graph, rng);
     std::copy(v.begin(), v.end(), x);
   };
   const NutsResult nuts = RunNuts(problem, no, options.seed, options.threads);

@@ -40,6 +40,8 @@
 //    so that R-hat can see chains that settle in different modes;
 //  * "dead-reckoning": map-laplace's start (tree means, landmarks on a random
 //    point of their first range circle; random per chain);
+//  * "box": a uniform draw from SolverOptions::box (headings uniform), for
+//    graphs without a prior that roots the tree (sensor networks);
 //  * "values": `initial_values` for every chain (tests, studies).
 // A start with log p = -inf is redrawn (up to 100 times, then the chain fails).
 //

@@ -206,6 +206,14 @@ void UniformPriorModel::PriorTransform(const double* u, double* x) const {
   for (std::size_t i = 0; i < lo_.size(); ++i) x[i] = lo_[i] + width_[i] * u[i];
 }
 
+std::vector<double> BoxPoint(const UniformPriorModel& model, Rng* rng) {
+  const int dim = model.dimension();
+  std::vector<double> u(dim), x(dim);
+  for (double& v : u) v = rng->UniformOpen();
+  model.PriorTransform(u.data(), x.data());
+  return x;
+}
+
 std::vector<double> TreePriorPoint(const NsfgModel& model, Rng* rng) {
   const int dim = model.dimension();
   std::vector<double> u(dim), x(dim);

@@ -133,4 +133,10 @@ class UniformPriorModel {
   std::vector<double> lo_, width_;
 };
 
+// A uniform draw from the box prior (flat vector in model.layout() order):
+// the starting point of map-laplace and nuts with init "box", for graphs
+// without a prior that roots a spanning tree (e.g. sensor networks, whose
+// anchors are not variables).
+std::vector<double> BoxPoint(const UniformPriorModel& model, Rng* rng);
+
 }  // namespace nsfg

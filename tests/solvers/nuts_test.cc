@@ -12,7 +12,10 @@
 #include <stdexcept>
 #include <string>
 
+#include <limits>
+
 #include "problems/fg_io.h"
+#include "problems/generators.h"
 #include "problems/math.h"
 #include "problems/steps.h"
 #include "solvers/mcmc_diagnostics.h"
@@ -376,6 +379,63 @@ TEST(MapLaplaceSeed1, DeadReckoningInitFallsIntoTheMirrorForSomeSeeds) {
     EXPECT_GT(mirrored, 0) << step;
     EXPECT_LT(mirrored, 20) << step;
   }
+}
+
+
+// The sensor network has no prior that roots a spanning tree (its anchors
+// are not variables), so map-laplace and nuts start from uniform draws in
+// the box. The best MAP must be at least as probable as every sample of the
+// NS(UnifPr) reference, and NUTS must run with its diagnostics.
+TEST(SensorNetwork, BoxInitialisationLetsMapLaplaceAndNutsRun) {
+  const Problem problem = GenerateSensorNetwork(SensorNetworkOptions{}, 0);
+  const FactorGraph& graph = problem.graph;
+  SolverOptions base;
+  base.seed = 5;
+  base.threads = 2;
+  base.box = {-1.2, 1.8, -1.2, 1.8};
+
+  SolverOptions tree = base;
+  tree.solver = "nuts";
+  bool refused = false;  // tree-prior init: there is no tree
+  try {
+    refused = Solve(graph, tree).status == SolverStatus::kFailed;
+  } catch (const std::exception&) {
+    refused = true;
+  }
+  EXPECT_TRUE(refused);
+
+  SolverOptions ns = base;
+  ns.solver = "ns-uniform";
+  ns.nested.nlive = 500;
+  ns.nested.dlogz = 0.1;
+  const SolverResult ref = Solve(graph, ns);
+  ASSERT_NE(ref.status, SolverStatus::kFailed) << ref.message;
+  const FlatEvaluator evaluator(graph, ref.samples.layout);
+  double best_sample = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < ref.samples.size(); ++i) {
+    const Eigen::VectorXd row = ref.samples.samples.row(i);
+    best_sample = std::max(best_sample, evaluator.LogPosterior(row.data()));
+  }
+
+  SolverOptions map = base;
+  map.solver = "map-laplace";
+  map.map_laplace.init = "box";
+  map.map_laplace.num_starts = 10;
+  const SolverResult m = Solve(graph, map);
+  ASSERT_EQ(m.status, SolverStatus::kConverged) << m.message;
+  EXPECT_EQ(m.diagnostics["init"], "box");
+  EXPECT_GE(m.diagnostics["log_posterior_at_map"].get<double>(), best_sample - 1e-6);
+
+  SolverOptions nuts = base;
+  nuts.solver = "nuts";
+  nuts.nuts.init = "box";
+  nuts.nuts.tune = 500;
+  nuts.nuts.draws = 300;
+  const SolverResult n = Solve(graph, nuts);
+  ASSERT_EQ(n.status, SolverStatus::kConverged) << n.message;
+  EXPECT_EQ(n.samples.size(), 4 * 300);
+  EXPECT_EQ(n.diagnostics["init"], "box");
+  EXPECT_TRUE(n.diagnostics["nuts"]["convergence"]["max_split_rhat"].is_number());
 }
 
 }  // namespace
