@@ -131,7 +131,7 @@ void AddSolveCommand(CLI::App& app) {
   solve->add_option("--max-combinations", cli->options.max_association_combinations,
                     "Evidence route: refuse above this many combinations")
       ->capture_default_str();
-  solve->add_option("--box", cli->box, "ns-uniform / smc box xmin,xmax,ymin,ymax (default -100,250,-100,250)")
+  solve->add_option("--box", cli->box, "ns-uniform / smc / --init box: box xmin,xmax,ymin,ymax (default -100,250,-100,250)")
       ->delimiter(',');
   // map-laplace (solvers/map_laplace.h).
   solve->add_option("--init", cli->init,

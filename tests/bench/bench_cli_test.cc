@@ -21,29 +21,17 @@
 #include "problems/fg_io.h"
 #include "results/record.h"
 #include "tests/common/run_nsfg.h"
+#include "tests/common/test_files.h"
 
 namespace nsfg {
 namespace {
 
+using testing::FreshTestDir;
+using testing::ReadFileText;
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 using testing::Nsfg;
-
-std::string TestDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const std::string dir = ::testing::TempDir() + "/nsfg_bench_" + info->test_suite_name() + "_" +
-                          info->name() + "_" + std::to_string(getpid());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 std::map<std::string, json> RecordsById(const std::string& dir) {
   std::map<std::string, json> out;
@@ -120,7 +108,7 @@ void ExpectSmokeRecordsValid(const std::string& dir) {
 }
 
 TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
-  const std::string dir = TestDir();
+  const std::string dir = FreshTestDir("nsfg_bench");
   const auto run = Nsfg("bench smoke --out " + dir + "/a --threads 2 --quiet");
   ASSERT_EQ(run.status, 0) << run.out;
   ExpectSmokeRecordsValid(dir + "/a");
@@ -136,20 +124,20 @@ TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
   ASSERT_EQ(a.size(), b.size());
   for (const auto& [id, r] : a) EXPECT_EQ(Deterministic(r), Deterministic(b.at(id))) << id;
   // Without --resume an existing result is not overwritten.
-  const std::string before = Slurp(dir + "/a/records/" + a.begin()->first + ".json");
+  const std::string before = ReadFileText(dir + "/a/records/" + a.begin()->first + ".json");
   const auto refused = Nsfg("bench smoke --out " + dir + "/a --quiet");
   EXPECT_EQ(refused.status, 2) << refused.out;
   EXPECT_THAT(refused.out, ::testing::HasSubstr("--resume"));
-  EXPECT_EQ(Slurp(dir + "/a/records/" + a.begin()->first + ".json"), before);
+  EXPECT_EQ(ReadFileText(dir + "/a/records/" + a.begin()->first + ".json"), before);
   // --resume with everything ok runs nothing and rewrites nothing.
   const auto resumed = Nsfg("bench smoke --out " + dir + "/a --resume");
   EXPECT_EQ(resumed.status, 0) << resumed.out;
   EXPECT_THAT(resumed.out, ::testing::HasSubstr("0 to run"));
-  EXPECT_EQ(Slurp(dir + "/a/records/" + a.begin()->first + ".json"), before);
+  EXPECT_EQ(ReadFileText(dir + "/a/records/" + a.begin()->first + ".json"), before);
 }
 
 TEST(BenchCli, KilledRunResumesWithoutLossOrDuplicates) {
-  const std::string base = TestDir();
+  const std::string base = FreshTestDir("nsfg_bench");
   const std::string dir = base + "/suite";
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
@@ -180,7 +168,7 @@ TEST(BenchCli, KilledRunResumesWithoutLossOrDuplicates) {
   before.clear();
   for (const auto& e : fs::directory_iterator(dir + "/records"))
     if (e.path().extension() == ".json") {
-      before[e.path().filename()] = Slurp(e.path());
+      before[e.path().filename()] = ReadFileText(e.path());
       mtimes[e.path().filename()] = fs::last_write_time(e.path());
     }
   const std::size_t total = ListJobs("smoke").size();
@@ -194,7 +182,7 @@ TEST(BenchCli, KilledRunResumesWithoutLossOrDuplicates) {
   for (const auto& e : fs::directory_iterator(dir + "/records")) n += e.path().extension() == ".json";
   EXPECT_EQ(n, total);
   for (const auto& [name, text] : before) {
-    EXPECT_EQ(Slurp(dir + "/records/" + name), text) << name << " was rewritten";
+    EXPECT_EQ(ReadFileText(dir + "/records/" + name), text) << name << " was rewritten";
     EXPECT_EQ(fs::last_write_time(dir + "/records/" + name), mtimes[name]) << name;
   }
   // The job set equals a fresh full run's, with the same numbers.
@@ -209,7 +197,7 @@ TEST(BenchCli, KilledRunResumesWithoutLossOrDuplicates) {
 }
 
 TEST(BenchCli, FailuresAndTimeoutsAreRecordedAndTheSuiteGoesOn) {
-  const std::string dir = TestDir();
+  const std::string dir = FreshTestDir("nsfg_bench");
   // A graph without any prior: the NSFG spanning tree cannot be built.
   WriteFileAtomically(dir + "/no_prior.fg",
                       "Variable Pose SE2 X0 0 0 0\nVariable Pose SE2 X1 1 0 0\n"
@@ -254,12 +242,12 @@ TEST(BenchCli, FailuresAndTimeoutsAreRecordedAndTheSuiteGoesOn) {
   EXPECT_TRUE(r.at("range-only-s02.3.map-laplace.r0")["metrics"]["reference"].is_object());
   EXPECT_THAT(TmpFiles(dir + "/out"), ::testing::IsEmpty());
   // --resume re-runs exactly the failed and timed-out jobs.
-  const std::string ok_before = Slurp(dir + "/out/records/range-only-s02.3.nsfg.r0.json");
+  const std::string ok_before = ReadFileText(dir + "/out/records/range-only-s02.3.nsfg.r0.json");
   const auto resumed = Nsfg("bench " + dir + "/suite.json --out " + dir + "/out --resume");
   EXPECT_EQ(resumed.status, 0) << resumed.out;
   const int failed = 1 /*slow*/ + 2 /*no_prior*/;
   EXPECT_THAT(resumed.out, ::testing::HasSubstr(std::to_string(failed) + " to run"));
-  EXPECT_EQ(Slurp(dir + "/out/records/range-only-s02.3.nsfg.r0.json"), ok_before);
+  EXPECT_EQ(ReadFileText(dir + "/out/records/range-only-s02.3.nsfg.r0.json"), ok_before);
 }
 
 // The pids of running `nsfg bench-job <dir> ...` processes (from /proc).
@@ -268,7 +256,7 @@ std::vector<pid_t> JobProcesses(const std::string& dir) {
   for (const auto& e : fs::directory_iterator("/proc")) {
     const std::string name = e.path().filename();
     if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::string cmd = Slurp(e.path().string() + "/cmdline");
+    std::string cmd = ReadFileText(e.path().string() + "/cmdline");
     std::replace(cmd.begin(), cmd.end(), '\0', ' ');
     if (cmd.find("bench-job " + dir + " ") != std::string::npos) out.push_back(std::stoi(name));
   }
@@ -276,7 +264,7 @@ std::vector<pid_t> JobProcesses(const std::string& dir) {
 }
 
 TEST(BenchCli, ACrashedJobIsRecordedAsFailed) {
-  const std::string dir = TestDir();
+  const std::string dir = FreshTestDir("nsfg_bench");
   const json suite = json::parse(R"({
     "name": "crash", "seed": 4,
     "solvers": {"nsfg": {"options": {"nlive": 100}},
@@ -318,7 +306,7 @@ TEST(BenchCli, ACrashedJobIsRecordedAsFailed) {
 }
 
 TEST(BenchCli, BadInputExitsTwoAndWritesNothing) {
-  const std::string dir = TestDir();
+  const std::string dir = FreshTestDir("nsfg_bench");
   auto expect_bad = [&](const std::string& args, const std::string& text) {
     const auto run = Nsfg(args);
     EXPECT_EQ(run.status, 2) << args << "\n" << run.out;
@@ -345,7 +333,7 @@ TEST(BenchCli, BadInputExitsTwoAndWritesNothing) {
   fs::create_directories(dir + "/other");
   WriteFileAtomically(dir + "/other/suite.json", R"({"name": "other"})");
   expect_bad("bench smoke --out " + dir + "/other --resume", "different suite definition");
-  EXPECT_EQ(Slurp(dir + "/other/suite.json"), R"({"name": "other"})");
+  EXPECT_EQ(ReadFileText(dir + "/other/suite.json"), R"({"name": "other"})");
   EXPECT_FALSE(fs::exists(dir + "/other/problems/range-only-s01.fg"));
   // Slurm variables out of range.
   const std::string cmd = "env SLURM_ARRAY_TASK_ID=5 SLURM_ARRAY_TASK_COUNT=3 SLURM_ARRAY_TASK_MIN=0 " +

@@ -17,29 +17,18 @@
 #include "tests/common/png.h"
 #include "tests/common/run_nsfg.h"
 #include "tests/common/test_data.h"
+#include "tests/common/test_files.h"
 
 namespace nsfg {
 namespace {
+
+using testing::FreshTestDir;
+using testing::ReadFileText;
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using testing::CliRun;
 using testing::Nsfg;
-
-std::string ReadText(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-std::string TempDir() {
-  const std::string dir = ::testing::TempDir() + "/nsfg_plot_cli_" +
-                          ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 bool HaveGnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
@@ -58,7 +47,7 @@ void Job(const std::string& dir, const std::string& problem_id, const std::strin
                         (step < 0 ? "" : " --step " + std::to_string(step)) +
                         " --seed 3 --quiet " + solve_args + " --out " + dir + "/" + job_dir);
   ASSERT_EQ(r.status, 0) << r.out;
-  const nlohmann::json result = nlohmann::json::parse(ReadText(dir + "/" + job_dir + "/result.json"));
+  const nlohmann::json result = nlohmann::json::parse(ReadFileText(dir + "/" + job_dir + "/result.json"));
   const nlohmann::json& s = result["statistics"];
   const std::string reference = problem_id + "." + step_name + ".nsfg.r0";
   nlohmann::json record = {
@@ -131,7 +120,7 @@ void ExpectRealPng(const std::string& path, int width, int height) {
 
 TEST(PlotCli, DrawsEveryPlotOfASolvedSuite) {
   REQUIRE_GNUPLOT();
-  const std::string dir = TempDir();
+  const std::string dir = FreshTestDir("nsfg_plot_cli");
   MakeSuite(dir);
   if (HasFatalFailure()) return;
   const CliRun r = Nsfg("plot " + dir + " --size 640,480 --max-points 300");
@@ -141,7 +130,7 @@ TEST(PlotCli, DrawsEveryPlotOfASolvedSuite) {
       "samples_pose-graph-s01_sall.png", "runtime_vs_dimension.png",
       "runtime_vs_dimension_range-only.png", "bars.png",
       "nsrun_range-only-s01.3.nsfg.r0.png", "nsrun_pose-graph-s01.all.nsfg.r0.png"};
-  const std::string index = ReadText(dir + "/plots/index.md");
+  const std::string index = ReadFileText(dir + "/plots/index.md");
   for (const std::string& png : expected) {
     ExpectRealPng(dir + "/plots/" + png, 640, 480);
     EXPECT_THAT(index, HasSubstr("- [" + png + "](" + png + "): ")) << png;
@@ -156,7 +145,7 @@ TEST(PlotCli, DrawsEveryPlotOfASolvedSuite) {
   EXPECT_EQ(pngs.size(), expected.size());
   // The sample data are a seeded subset of --max-points rows per variable:
   // the 14-D step-3 panel of nsfg has 5 variables x 300 points.
-  const std::string data = ReadText(dir + "/plots/samples_range-only-s01_s3_nsfg.dat");
+  const std::string data = ReadFileText(dir + "/plots/samples_range-only-s01_s3_nsfg.dat");
   int rows = 0;
   for (std::istringstream in(data); !in.eof();) {
     std::string line;
@@ -167,11 +156,11 @@ TEST(PlotCli, DrawsEveryPlotOfASolvedSuite) {
   // The same seed draws the same subset.
   const CliRun again = Nsfg("plot " + dir + " --size 640,480 --max-points 300 --out " + dir + "/again");
   ASSERT_EQ(again.status, 0) << again.out;
-  EXPECT_EQ(ReadText(dir + "/again/samples_range-only-s01_s3_nsfg.dat"), data);
+  EXPECT_EQ(ReadFileText(dir + "/again/samples_range-only-s01_s3_nsfg.dat"), data);
   // The run plot's posterior mass: weights scaled to a maximum of 1, and a
   // cumulative mass rising to 1.
   double max_weight = 0.0, last_mass = 0.0;
-  for (std::istringstream in(ReadText(dir + "/plots/nsrun_range-only-s01.3.nsfg.r0.dat")); !in.eof();) {
+  for (std::istringstream in(ReadFileText(dir + "/plots/nsrun_range-only-s01.3.nsfg.r0.dat")); !in.eof();) {
     std::string line;
     std::getline(in, line);
     if (line.empty() || line[0] == '#') continue;
@@ -192,7 +181,7 @@ TEST(PlotCli, DrawsEveryPlotOfASolvedSuite) {
   EXPECT_FALSE(fs::exists(dir + "/capped/samples_pose-graph-s01_sall.png"));
   // The range-only measurement lines are drawn (ranges: 4 poses to L0 at step 3).
   // 3 odometry edges and 4 ranges (one per pose) at step 3, two end points each.
-  const std::string edges = ReadText(dir + "/plots/samples_range-only-s01_s3_edges.dat");
+  const std::string edges = ReadFileText(dir + "/plots/samples_range-only-s01_s3_edges.dat");
   int points = 0;
   for (std::istringstream in(edges); !in.eof();) {
     std::string line;
@@ -200,14 +189,14 @@ TEST(PlotCli, DrawsEveryPlotOfASolvedSuite) {
     if (!line.empty()) ++points;
   }
   EXPECT_EQ(points, 2 * (3 + 4));
-  EXPECT_THAT(ReadText(dir + "/plots/samples_range-only-s01_s3.gp"), HasSubstr("title 'range'"));
+  EXPECT_THAT(ReadFileText(dir + "/plots/samples_range-only-s01_s3.gp"), HasSubstr("title 'range'"));
 }
 
 // Records alone (no job folders): the summary plots are still drawn, the
 // sample and run plots are left out with a warning naming the missing file.
 TEST(PlotCli, DrawsSummaryPlotsFromRecordsAlone) {
   REQUIRE_GNUPLOT();
-  const std::string dir = TempDir();
+  const std::string dir = FreshTestDir("nsfg_plot_cli");
   const CliRun r = Nsfg("plot " + testing::TestData("bench_records") + " --size 800,600 --out " + dir);
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("samples.npy: missing"));
@@ -219,7 +208,7 @@ TEST(PlotCli, DrawsSummaryPlotsFromRecordsAlone) {
 // colour and no foreground, so ExpectRealPng would reject it; a file that
 // is not a PNG is refused.
 TEST(PngCheck, TellsABlankImageFromADrawing) {
-  const std::string dir = TempDir();
+  const std::string dir = FreshTestDir("nsfg_plot_cli");
   const int w = 64, h = 32;
   auto chunk = [](const std::string& type, const std::string& data) {
     std::string out;
@@ -264,7 +253,7 @@ TEST(PngCheck, TellsABlankImageFromADrawing) {
 }
 
 TEST(PlotCli, RefusesBadInputWithStatus2) {
-  const std::string dir = TempDir();
+  const std::string dir = FreshTestDir("nsfg_plot_cli");
   CliRun r = Nsfg("plot " + dir);
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.out, HasSubstr(dir + ": no records/ folder"));
@@ -282,7 +271,7 @@ TEST(PlotCli, RefusesBadInputWithStatus2) {
 }
 
 TEST(PlotCli, NamesTheDebianPackageWhenGnuplotIsMissing) {
-  const std::string dir = TempDir();
+  const std::string dir = FreshTestDir("nsfg_plot_cli");
   const std::string command = "env PATH=" + dir + "/empty-path " + std::string(NSFG_BINARY) +
                               " plot " + testing::TestData("bench_records") + " --out " + dir +
                               "/p 2>&1";
@@ -300,7 +289,7 @@ TEST(PlotCli, NamesTheDebianPackageWhenGnuplotIsMissing) {
 }
 
 TEST(PlotCli, ReportsAFailingGnuplot) {
-  const std::string dir = TempDir();
+  const std::string dir = FreshTestDir("nsfg_plot_cli");
   const std::string fake = dir + "/fake-gnuplot";
   std::ofstream(fake) << "#!/bin/sh\necho \"line 3: undefined variable: foo\" >&2\nexit 1\n";
   fs::permissions(fake, fs::perms::owner_all);

@@ -9,29 +9,18 @@
 
 #include "tests/common/run_nsfg.h"
 #include "tests/common/test_data.h"
+#include "tests/common/test_files.h"
 
 namespace nsfg {
 namespace {
+
+using testing::FreshTestDir;
+using testing::ReadFileText;
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using testing::CliRun;
 using testing::Nsfg;
-
-std::string ReadText(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-std::string TempDir() {
-  const std::string dir = ::testing::TempDir() + "/nsfg_table_cli_" +
-                          ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 const std::string kRecords = testing::TestData("bench_records");
 
@@ -44,41 +33,41 @@ TEST(TableCli, PrintsTheGoldenMarkdown) {
   std::size_t n;
   while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) out.append(buffer, n);
   EXPECT_EQ(pclose(pipe), 0);
-  EXPECT_EQ(out, ReadText(kRecords + "/expected_summary.md"));
+  EXPECT_EQ(out, ReadFileText(kRecords + "/expected_summary.md"));
 }
 
 TEST(TableCli, WritesAllFormatsIntoAFolder) {
-  const std::string dir = TempDir();
+  const std::string dir = FreshTestDir("nsfg_table_cli");
   const CliRun r = Nsfg("table " + kRecords + " --format all --out " + dir + "/tables");
   ASSERT_EQ(r.status, 0) << r.out;
   for (const char* ext : {"md", "csv", "tex"})
-    EXPECT_EQ(ReadText(dir + "/tables/summary." + ext),
-              ReadText(kRecords + "/expected_summary." + ext))
+    EXPECT_EQ(ReadFileText(dir + "/tables/summary." + ext),
+              ReadFileText(kRecords + "/expected_summary." + ext))
         << ext;
   const CliRun csv = Nsfg("table " + kRecords + " --format csv --out " + dir + "/s.csv");
   ASSERT_EQ(csv.status, 0) << csv.out;
-  EXPECT_EQ(ReadText(dir + "/s.csv"), ReadText(kRecords + "/expected_summary.csv"));
+  EXPECT_EQ(ReadFileText(dir + "/s.csv"), ReadFileText(kRecords + "/expected_summary.csv"));
   // An existing folder gets summary.<ext>.
   const CliRun tex = Nsfg("table " + kRecords + " --format latex --out " + dir);
   ASSERT_EQ(tex.status, 0) << tex.out;
-  EXPECT_EQ(ReadText(dir + "/summary.tex"), ReadText(kRecords + "/expected_summary.tex"));
+  EXPECT_EQ(ReadFileText(dir + "/summary.tex"), ReadFileText(kRecords + "/expected_summary.tex"));
   // No temporary files are left behind.
   for (const auto& e : fs::recursive_directory_iterator(dir))
     EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
 }
 
 TEST(TableCli, DefaultsToDirTablesForAllFormats) {
-  const std::string dir = TempDir();
+  const std::string dir = FreshTestDir("nsfg_table_cli");
   fs::copy(kRecords + "/records", dir + "/records");
   const CliRun r = Nsfg("table " + dir + " --format all");
   ASSERT_EQ(r.status, 0) << r.out;
-  EXPECT_EQ(ReadText(dir + "/tables/summary.md"), ReadText(kRecords + "/expected_summary.md"));
+  EXPECT_EQ(ReadFileText(dir + "/tables/summary.md"), ReadFileText(kRecords + "/expected_summary.md"));
   EXPECT_TRUE(fs::exists(dir + "/tables/summary.csv"));
   EXPECT_TRUE(fs::exists(dir + "/tables/summary.tex"));
 }
 
 TEST(TableCli, RefusesBadInputWithStatus2) {
-  const std::string dir = TempDir();
+  const std::string dir = FreshTestDir("nsfg_table_cli");
   CliRun r = Nsfg("table " + dir);
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.out, HasSubstr(dir + ": no records/ folder"));

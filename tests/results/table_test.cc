@@ -16,31 +16,20 @@
 
 #include "problems/core.h"
 #include "tests/common/test_data.h"
+#include "tests/common/test_files.h"
 
 namespace nsfg {
 namespace {
 
+using testing::FreshTestDir;
+using testing::ReadFileText;
+
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
-
-std::string ReadText(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
 void WriteText(const std::string& path, const std::string& text) {
   std::ofstream f(path);
   f << text;
-}
-
-std::string TempDir() {
-  const std::string dir = ::testing::TempDir() + "/nsfg_table_" +
-                          ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
 }
 
 // A minimal valid record.
@@ -151,24 +140,24 @@ TEST(Table, MatchesGoldenFiles) {
       WriteText(dir + "/" + file, text);
       continue;
     }
-    EXPECT_EQ(text, ReadText(dir + "/" + file))
+    EXPECT_EQ(text, ReadFileText(dir + "/" + file))
         << file << " differs; if the change is intended, rerun with NSFG_UPDATE_GOLDEN=1";
   }
 }
 
 TEST(Table, MergesShardsFromSeveralDirectories) {
-  const std::string dir = TempDir();
+  const std::string dir = FreshTestDir("nsfg_table");
   fs::create_directories(dir + "/a/records");
   fs::create_directories(dir + "/b/records");
   int i = 0;
   for (const auto& e : fs::directory_iterator(testing::TestData("bench_records/records")))
     fs::copy_file(e.path(), dir + (i++ % 2 ? "/a" : "/b") + "/records/" + e.path().filename().string());
   const SummaryTable t = Summarize(ReadBenchRecords({dir + "/a", dir + "/b"}));
-  EXPECT_EQ(FormatMarkdown(t), ReadText(testing::TestData("bench_records/expected_summary.md")));
+  EXPECT_EQ(FormatMarkdown(t), ReadFileText(testing::TestData("bench_records/expected_summary.md")));
 }
 
 TEST(Table, RefusesTheSameJobTwice) {
-  const std::string dir = TempDir();
+  const std::string dir = FreshTestDir("nsfg_table");
   for (const char* shard : {"/a", "/b"}) {
     fs::create_directories(dir + shard + "/records");
     WriteText(dir + shard + "/records/j0.json", Record("j0", "range-only", "nsfg", "ok", 1.0, 0).dump());
@@ -183,7 +172,7 @@ TEST(Table, RefusesTheSameJobTwice) {
 
 // Each malformed folder: the message names the folder or file and the problem.
 TEST(Table, RefusesMalformedSuiteDirectories) {
-  const std::string dir = TempDir();
+  const std::string dir = FreshTestDir("nsfg_table");
   auto message = [](const std::string& d) -> std::string {
     try {
       ReadBenchRecords({d});

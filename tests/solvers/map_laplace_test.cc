@@ -16,9 +16,12 @@
 #include "tests/common/linear_gaussian.h"
 #include "solvers/solver.h"
 #include "tests/common/test_data.h"
+#include "tests/common/test_files.h"
 
 namespace nsfg {
 namespace {
+
+using testing::ExpectInvalidField;
 
 
 using testing::LinearGaussian;
@@ -333,33 +336,24 @@ TEST(MapLaplace, UnobservedSensorTermIsExactInValue) {
 TEST(MapLaplace, ValidateRejectsBadOptions) {
   SolverOptions o = MapOptions();
   EXPECT_NO_THROW(o.Validate());
-  auto expect_field = [](SolverOptions bad, const std::string& field) {
-    try {
-      bad.Validate();
-      ADD_FAILURE() << "no throw for " << field;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(field), std::string::npos)
-          << e.what();
-    }
-  };
   SolverOptions bad = o;
   bad.map_laplace.init = "ground-truth";
-  expect_field(bad, "map_laplace.init");
+  ExpectInvalidField(bad, "map_laplace.init");
   bad = o;
   bad.map_laplace.num_starts = 0;
-  expect_field(bad, "map_laplace.num_starts");
+  ExpectInvalidField(bad, "map_laplace.num_starts");
   bad = o;
   bad.map_laplace.num_samples = -1;
-  expect_field(bad, "map_laplace.num_samples");
+  ExpectInvalidField(bad, "map_laplace.num_samples");
   bad = o;
   bad.map_laplace.max_iterations = 0;
-  expect_field(bad, "map_laplace.max_iterations");
+  ExpectInvalidField(bad, "map_laplace.max_iterations");
   bad = o;
   bad.map_laplace.init = "values";  // without values
-  expect_field(bad, "map_laplace.initial_values");
+  ExpectInvalidField(bad, "map_laplace.initial_values");
   bad = o;
   bad.solver = "map";
-  expect_field(bad, "solver");
+  ExpectInvalidField(bad, "solver");
   EXPECT_EQ(o.ToJson().at("map_laplace").at("init"), "dead-reckoning");
 }
 

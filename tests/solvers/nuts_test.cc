@@ -23,9 +23,12 @@
 #include "solvers/solver.h"
 #include "tests/common/linear_gaussian.h"
 #include "tests/common/test_data.h"
+#include "tests/common/test_files.h"
 
 namespace nsfg {
 namespace {
+
+using testing::ExpectInvalidField;
 
 using testing::LinearGaussian;
 using testing::MakeChainWithLoops;
@@ -168,38 +171,30 @@ TEST(Nuts, ThreadCountDoesNotChangeResults) {
 }
 
 TEST(Nuts, OptionsAreValidatedAndRecorded) {
-  auto expect_field = [](SolverOptions o, const std::string& field) {
-    try {
-      o.Validate();
-      ADD_FAILURE() << "no exception for " << field;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-    }
-  };
   SolverOptions ok;
   ok.solver = "nuts";
   EXPECT_NO_THROW(ok.Validate());
   SolverOptions o = ok;
   o.nuts.chains = 0;
-  expect_field(o, "nuts.chains");
+  ExpectInvalidField(o, "nuts.chains");
   o = ok;
   o.nuts.tune = -1;
-  expect_field(o, "nuts.tune");
+  ExpectInvalidField(o, "nuts.tune");
   o = ok;
   o.nuts.draws = 3;
-  expect_field(o, "nuts.draws");
+  ExpectInvalidField(o, "nuts.draws");
   o = ok;
   o.nuts.target_accept = 1.0;
-  expect_field(o, "nuts.target_accept");
+  ExpectInvalidField(o, "nuts.target_accept");
   o = ok;
   o.nuts.max_tree_depth = 0;
-  expect_field(o, "nuts.max_tree_depth");
+  ExpectInvalidField(o, "nuts.max_tree_depth");
   o = ok;
   o.nuts.init = "zeros";
-  expect_field(o, "nuts.init");
+  ExpectInvalidField(o, "nuts.init");
   o = ok;
   o.nuts.init = "values";
-  expect_field(o, "nuts.initial_values");
+  ExpectInvalidField(o, "nuts.initial_values");
   // Defaults as documented (paper: tune 2000, draws 500, 0.9, depth 10).
   const nlohmann::json j = ok.ToJson();
   EXPECT_EQ(j.at("nuts").at("tune"), 2000);

@@ -16,10 +16,13 @@
 #include "solvers/mcmc_diagnostics.h"
 #include "solvers/smc.h"
 #include "tests/common/linear_gaussian.h"
+#include "tests/common/test_files.h"
 #include "solvers/solver.h"
 
 namespace nsfg {
 namespace {
+
+using testing::ExpectInvalidField;
 
 
 using testing::LinearGaussian;
@@ -234,45 +237,37 @@ TEST(Smc, ThreadCountDoesNotChangeResults) {
 }
 
 TEST(Smc, ValidateRejectsBadOptions) {
-  auto expect_field = [](SolverOptions o, const std::string& field) {
-    try {
-      o.Validate();
-      ADD_FAILURE() << "no exception for " << field;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-    }
-  };
   SolverOptions ok = SmcSolverOptions(0);
   EXPECT_NO_THROW(ok.Validate());
   SolverOptions o = ok;
   o.smc.num_particles = 1;
-  expect_field(o, "smc.num_particles");
+  ExpectInvalidField(o, "smc.num_particles");
   o = ok;
   o.smc.ess_fraction = 0.0;
-  expect_field(o, "smc.ess_fraction");
+  ExpectInvalidField(o, "smc.ess_fraction");
   o.smc.ess_fraction = 1.0;
-  expect_field(o, "smc.ess_fraction");
+  ExpectInvalidField(o, "smc.ess_fraction");
   o = ok;
   o.smc.min_steps = 0;
-  expect_field(o, "smc.min_steps");
+  ExpectInvalidField(o, "smc.min_steps");
   o = ok;
   o.smc.max_steps = 1;
-  expect_field(o, "smc.max_steps");
+  ExpectInvalidField(o, "smc.max_steps");
   o = ok;
   o.smc.correlation_threshold = 1.5;
-  expect_field(o, "smc.correlation_threshold");
+  ExpectInvalidField(o, "smc.correlation_threshold");
   o = ok;
   o.smc.target_acceptance = 0.0;
-  expect_field(o, "smc.target_acceptance");
+  ExpectInvalidField(o, "smc.target_acceptance");
   o = ok;
   o.smc.max_stages = 0;
-  expect_field(o, "smc.max_stages");
+  ExpectInvalidField(o, "smc.max_stages");
   o = ok;
   o.box.x_max = o.box.x_min;
-  expect_field(o, "box");
+  ExpectInvalidField(o, "box");
   o = ok;
   o.threads = 0;
-  expect_field(o, "threads");
+  ExpectInvalidField(o, "threads");
   // The smc fields are only checked for solver smc.
   SolverOptions other;
   other.smc.num_particles = 0;

@@ -10,9 +10,12 @@
 #include "results/npy.h"
 #include "tests/common/run_nsfg.h"
 #include "tests/common/test_data.h"
+#include "tests/common/test_files.h"
 
 namespace nsfg {
 namespace {
+
+using testing::ReadFileText;
 
 using testing::CliRun;
 using testing::Nsfg;
@@ -22,13 +25,6 @@ std::string TempDir(const std::string& name) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
-}
-
-std::string ReadText(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
 }
 
 // Each test has its own folder (ctest runs tests as parallel processes)
@@ -50,7 +46,7 @@ TEST_F(SolveCli, WritesResultSamplesAndWeightedPoints) {
   const CliRun r =
       Nsfg("solve " + *dir_ + "/ro.fg --step 2 --nlive 200 --seed 5 --quiet --out " + out);
   ASSERT_EQ(r.status, 0) << r.out;
-  const nlohmann::json j = nlohmann::json::parse(ReadText(out + "/result.json"));
+  const nlohmann::json j = nlohmann::json::parse(ReadFileText(out + "/result.json"));
   for (const char* key : {"program", "version", "git_commit", "build_type", "dependencies", "host",
                           "date", "schema_version"})
     EXPECT_TRUE(j["context"].contains(key)) << key;
@@ -89,7 +85,7 @@ TEST_F(SolveCli, SameSeedSameNumbersWhateverTheThreads) {
     const CliRun r = Nsfg("solve " + *dir_ + "/ro.fg --step 1 --nlive 150 --seed 8 --quiet --threads " +
                           threads + " --out " + out);
     ASSERT_EQ(r.status, 0) << r.out;
-    csv[t] = ReadText(out + "/samples.csv");
+    csv[t] = ReadFileText(out + "/samples.csv");
   }
   EXPECT_EQ(csv[0], csv[1]);
   EXPECT_EQ(csv[0], csv[2]);
@@ -130,7 +126,7 @@ TEST_F(SolveCli, EverySolverWritesTheSameFiles) {
     const CliRun r = Nsfg("solve " + *dir_ + "/ro.fg --step 1 --quiet --seed 3 --solver " + solver +
                           extra + " --out " + out);
     ASSERT_EQ(r.status, 0) << solver << ": " << r.out;
-    const nlohmann::json j = nlohmann::json::parse(ReadText(out + "/result.json"));
+    const nlohmann::json j = nlohmann::json::parse(ReadFileText(out + "/result.json"));
     EXPECT_EQ(j["solver"], solver);
     EXPECT_EQ(j["statistics"]["status"], "converged") << solver;
     EXPECT_EQ(j["statistics"]["dimension"], 8) << solver;
@@ -149,9 +145,9 @@ TEST_F(SolveCli, EverySolverWritesTheSameFiles) {
 TEST_F(SolveCli, AFailedRunDoesNotReplaceAGoodResult) {
   const std::string out = *dir_ + "/keep";
   ASSERT_EQ(Nsfg("solve " + *dir_ + "/ro.fg --step 1 --nlive 100 --quiet --out " + out).status, 0);
-  const std::string before = ReadText(out + "/result.json");
+  const std::string before = ReadFileText(out + "/result.json");
   EXPECT_EQ(Nsfg("solve " + *dir_ + "/ro.fg --step 7 --quiet --out " + out).status, 2);
-  EXPECT_EQ(ReadText(out + "/result.json"), before);
+  EXPECT_EQ(ReadFileText(out + "/result.json"), before);
 }
 
 }  // namespace
