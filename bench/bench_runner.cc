@@ -273,9 +273,11 @@ json ReferenceMetrics(const FactorGraph& graph, const Eigen::MatrixXd& candidate
   for (const KsResult& k : MarginalKs(candidate, reference, layout)) ks = std::max(ks, k.statistic);
   m["ks_max"] = ks;
   // C2ST with 1000 rows per class (~1 s for 14-D), its floor from two
-  // halves of the reference.
+  // halves of the reference; the hidden width is capped at 256 so that
+  // high-dimensional steps (Plaza1: up to 95-D) cost seconds, not minutes.
   C2stOptions c;
   c.seed = seed;
+  c.max_hidden_width = 256;
   const json c2st = C2stWithFloor(candidate, reference, layout, c);
   m["c2st"] = NumberOrNull(c2st.at("accuracy").get<double>());
   m["c2st_floor"] = NumberOrNull(c2st.at("noise_floor").get<double>());

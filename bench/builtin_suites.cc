@@ -13,6 +13,7 @@
 //    that budget; the settings below are the largest that do.
 //  * plaza1: Fig. 11, NSFG over all 29 steps of Plaza1 with 0/20/40/60 %
 //    ambiguous ranges (the authors' ambiguous pose sets), 6 seeds each.
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -128,7 +129,10 @@ json Plaza1Suite() {
     json params = {{"ambiguous_fraction", std::stod(fraction)}};
     if (!poses.empty()) params["ambiguous_poses"] = poses;
     json p = Generated("plaza1", "plaza1", 0, params);
-    p["id"] = "plaza1-ada" + fraction;
+    // Ids by percentage (plaza1-ada00 ... plaza1-ada60), so that job ids
+    // such as plaza1-ada20.5.nsfg.r0 read unambiguously.
+    const int percent = static_cast<int>(std::lround(100.0 * std::stod(fraction)));
+    p["id"] = std::string("plaza1-ada") + (percent < 10 ? "0" : "") + std::to_string(percent);
     p["steps"] = "all";
     p["repetitions"] = 6;
     problems.push_back(p);

@@ -232,6 +232,8 @@ void C2stOptions::Validate() const {
   if (hidden_width_factor < 1)
     throw std::invalid_argument(
         "C2stOptions::hidden_width_factor must be >= 1");
+  if (max_hidden_width < 0)
+    throw std::invalid_argument("C2stOptions::max_hidden_width must be >= 0");
   if (max_epochs < 1)
     throw std::invalid_argument("C2stOptions::max_epochs must be >= 1");
   if (patience < 0)
@@ -304,6 +306,8 @@ C2stResult C2st(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
   result.samples_per_class = n;
   result.num_features = d;
   result.hidden_width = options.hidden_width_factor * d;
+  if (options.max_hidden_width > 0)
+    result.hidden_width = std::min(result.hidden_width, options.max_hidden_width);
   result.binomial_sd = std::sqrt(0.25 / (2.0 * n));
   double total_epochs = 0.0;
   for (int f = 0; f < options.folds; ++f) {

@@ -77,6 +77,12 @@ struct C2stOptions {
   // Hidden layer width = hidden_width_factor * (number of features)
   // (sbibm: 10).
   int hidden_width_factor = 10;
+  // If > 0, the hidden width is at most this (the cost grows with the
+  // square of the width: a 95-D Plaza1 step has ~130 features, i.e. width
+  // 1300 uncapped). 0 = sbibm's uncapped 10 x features. A narrower
+  // network learns more slowly within `patience`, so a cap can only bias
+  // the accuracy towards 0.5.
+  int max_hidden_width = 0;
   // Epoch cap (sklearn max_iter; sbibm: 1000). Training normally stops
   // earlier through `patience`.
   int max_epochs = 200;

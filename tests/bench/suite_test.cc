@@ -131,7 +131,7 @@ TEST(Suite, BuiltinsParse) {
   EXPECT_THROW(LoadSuite("nope"), InputError);
   const Suite plaza = LoadSuite("plaza1");
   ASSERT_EQ(plaza.problems.size(), 4u);
-  EXPECT_EQ(plaza.problems[2].id, "plaza1-ada0.4");
+  EXPECT_EQ(plaza.problems[2].id, "plaza1-ada40");
   EXPECT_EQ(plaza.problems[2].repetitions, 6);
   EXPECT_TRUE(plaza.problems[2].all_steps);
 }

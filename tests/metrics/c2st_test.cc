@@ -75,6 +75,21 @@ TEST(C2st, SeparatedSetsAreDistinguished) {
   EXPECT_GE(r.accuracy, 0.99);
 }
 
+TEST(C2st, CappedHiddenWidthStillSeparates) {
+  const Layout layout = LinearLayout(3);
+  const Eigen::MatrixXd a = Normals(500, Eigen::Vector3d(20, 0, 0), 5);
+  const Eigen::MatrixXd b = Normals(500, Eigen::Vector3d::Zero(), 6);
+  C2stOptions o;
+  o.max_hidden_width = 16;  // uncapped: 10 x 3 = 30
+  const C2stResult r = C2st(a, b, layout, o);
+  EXPECT_EQ(r.hidden_width, 16);
+  // A narrower network learns more slowly within the early-stopping
+  // patience (uncapped: >= 0.99 on these sets), but still separates them.
+  EXPECT_GE(r.accuracy, 0.95);
+  o.max_hidden_width = -1;
+  EXPECT_THROW(C2st(a, b, layout, o), std::invalid_argument);
+}
+
 TEST(C2st, HeadingsAreCircular) {
   // The same wrapped-normal heading around +-pi, once wrapped to [-pi, pi)
   // and once unwrapped (values near pi and beyond): indistinguishable on

@@ -13,10 +13,15 @@
 #include "problems/fg_io.h"
 #include "problems/steps.h"
 #include "solvers/solver.h"
+#include "tests/common/seed1.h"
 #include "tests/common/test_data.h"
 
 namespace nsfg {
 namespace {
+
+using testing::LoadSeed1;
+using testing::Seed1;
+using testing::TrueModeFraction;
 
 // ---------------------------------------------------------------------------
 // A linear-Gaussian R^2 graph: prior on P0, odometry P0-P1-P2-P3 and loop
@@ -249,21 +254,6 @@ Factor AmbiguousDataAssociationFactor Observer X1 Observed L1 L2 Weights 0.3 0.7
 // ---------------------------------------------------------------------------
 // SingleRobotRangeOnly seed1 (REFERENCE.md §12.3).
 
-struct Seed1 {
-  Problem problem;
-  StepPlan plan;
-};
-
-const Seed1& LoadSeed1() {
-  static const Seed1 s = [] {
-    Seed1 s;
-    s.problem = ReadFgFile(testing::SharedData("SingleRobotRangeOnly/seed1/factor_graph.fg"));
-    s.plan = PlanSteps(s.problem.graph);
-    return s;
-  }();
-  return s;
-}
-
 SolverResult SolveSeed1(int step, NsfgTarget target, const std::string& solver = "nsfg",
                         std::uint64_t seed = 1) {
   SolverOptions o;  // the authors' settings: nlive 1000, dlogz 0.01, rwalk
@@ -321,13 +311,6 @@ Eigen::MatrixXd ReadAuthorsSamples(const std::string& stem, const Layout& layout
     col += d;
   }
   return m;
-}
-
-// Fraction of rows whose L0 lies within 40 of the truth (0, 0).
-double TrueModeFraction(const Eigen::MatrixXd& s, int l0) {
-  int n = 0;
-  for (int i = 0; i < s.rows(); ++i) n += std::hypot(s(i, l0), s(i, l0 + 1)) < 40.0;
-  return static_cast<double>(n) / s.rows();
 }
 
 TEST(NsfgSeed1, SamplesAgreeWithTheAuthorsNestedSampling) {

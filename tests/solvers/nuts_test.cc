@@ -22,11 +22,16 @@
 #include "solvers/nuts.h"
 #include "solvers/solver.h"
 #include "tests/common/linear_gaussian.h"
+#include "tests/common/seed1.h"
 #include "tests/common/test_data.h"
 #include "tests/common/test_files.h"
 
 namespace nsfg {
 namespace {
+
+using testing::LoadSeed1;
+using testing::Seed1;
+using testing::TrueModeFraction;
 
 using testing::ExpectInvalidField;
 
@@ -237,28 +242,6 @@ TEST(Nuts, InitialValuesAreUsedAndRecorded) {
 
 // ---------------------------------------------------------------------------
 // SingleRobotRangeOnly seed1.
-
-struct Seed1 {
-  Problem problem;
-  StepPlan plan;
-};
-
-const Seed1& LoadSeed1() {
-  static const Seed1 s = [] {
-    Seed1 s;
-    s.problem = ReadFgFile(testing::SharedData("SingleRobotRangeOnly/seed1/factor_graph.fg"));
-    s.plan = PlanSteps(s.problem.graph);
-    return s;
-  }();
-  return s;
-}
-
-// Fraction of a chain's draws with L0 within 40 of the truth (0, 0).
-double TrueModeFraction(const Eigen::MatrixXd& s, int l0) {
-  int n = 0;
-  for (int i = 0; i < s.rows(); ++i) n += std::hypot(s(i, l0), s(i, l0 + 1)) < 40.0;
-  return static_cast<double>(n) / s.rows();
-}
 
 // REFERENCE.md §12.2: at step 2 the posterior of L0 is bimodal, ~50/50
 // between the truth (0, 0) and its mirror (160, 0) (NSFG), and the paper's
