@@ -90,16 +90,19 @@ json PaperSuite() {
   // NS(UnifPr) on the box [-1.2, 1.8]^2, nlive 1000, dlogz 0.01
   // (REFERENCE.md §7.1): that is its reference. Its anchors are not
   // variables, so no prior roots an NSFG spanning tree: nsfg is recorded as
-  // failed, and map-laplace (10 starts) and nuts start from uniform draws in
-  // the box.
+  // failed, and map-laplace (10 starts) starts from uniform draws in the
+  // box. nuts is not run: its target (all factors, flat prior, §13.2) is
+  // improper here, as a sensor with only "unobserved" relations can drift
+  // away for ever (measured: RMSE 5e10); the box is a prior only for
+  // ns-uniform and smc.
   json snl = Generated("sensor-network", "sensor-network", 0);
   snl["reference"] = "ns-uniform";
   snl["options"] = {{"ns-uniform", {{"box", {-1.2, 1.8, -1.2, 1.8}}, {"nlive", 1000}, {"dlogz", 0.01}}},
                     {"smc", {{"box", {-1.2, 1.8, -1.2, 1.8}}}},
                     {"map-laplace",
                      {{"box", {-1.2, 1.8, -1.2, 1.8}},
-                      {"map_laplace", {{"init", "box"}, {"num_starts", 10}}}}},
-                    {"nuts", {{"box", {-1.2, 1.8, -1.2, 1.8}}, {"nuts", {{"init", "box"}}}}}};
+                      {"map_laplace", {{"init", "box"}, {"num_starts", 10}}}}}};
+  snl["solvers"] = {"ns-uniform", "nsfg", "map-laplace", "smc"};
   problems.push_back(snl);
   // The ambiguous-association problem (the authors' octagon, 28-D).
   json da = Generated("ambiguous-association", "ambiguous-range", 0);

@@ -351,7 +351,7 @@ TEST(BenchCli, BadInputExitsTwoAndWritesNothing) {
 
 TEST(BenchCli, ShardsAndSlurmVariablesSplitTheJobs) {
   const std::set<std::string> all = ListJobs("paper");
-  EXPECT_EQ(all.size(), 125u);
+  EXPECT_EQ(all.size(), 124u);
   std::set<std::string> seen;
   for (int i = 1; i <= 3; ++i) {
     const std::set<std::string> part = ListJobs("paper --shard " + std::to_string(i) + "/3");

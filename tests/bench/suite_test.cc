@@ -96,9 +96,10 @@ TEST(Suite, SeedsDependOnSuiteSeedAndJobIdOnly) {
 TEST(Suite, ShardsPartitionTheJobsByProblem) {
   const Expanded e = Expand(BuiltinSuiteJson("paper"));
   // Fig. 6: 10 + 10 problems, range-only-s01 at 4 steps, sensor network,
-  // ambiguous association; 5 solvers each.
+  // ambiguous association; 5 solvers each, but no nuts on the sensor
+  // network (its flat-prior target is improper).
   EXPECT_EQ(e.suite.problems.size(), 22u);
-  EXPECT_EQ(e.jobs.size(), (10 + 9 + 4 + 1 + 1) * 5u);
+  EXPECT_EQ(e.jobs.size(), (10 + 9 + 4 + 1 + 1) * 5u - 1);
   for (int n = 1; n <= 5; ++n) {
     std::map<std::string, int> shard_of_job;
     std::map<int, std::set<int>> shards_of_problem;
