@@ -1,7 +1,7 @@
 # nsfg::bench — the `nsfg` command line and the micro-benchmarks.
 add_executable(nsfg nsfg_main.cc cli_info.cc cli_generate.cc cli_solve.cc
                     cli_eval.cc estimate_io.cc
-                    cli_table.cc cli_plot.cc plots.cc)
+                    cli_table.cc cli_plot.cc plots.cc cli_reference.cc)
 target_include_directories(nsfg PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(nsfg PRIVATE nsfg::problems nsfg::solvers nsfg::metrics
                                    nsfg::results CLI11::CLI11)
@@ -9,7 +9,7 @@ nsfg_warnings(nsfg)
 
 # nsfg::bench — suites, the bench runner and the solve-output writer (also
 # linked by the tests).
-add_library(nsfg_bench suite.cc builtin_suites.cc bench_runner.cc solve_output.cc
+add_library(nsfg_bench suite.cc builtin_suites.cc bench_runner.cc solve_output.cc reference.cc reference_store.cc
                        sample_metrics.cc)
 add_library(nsfg::bench ALIAS nsfg_bench)
 target_include_directories(nsfg_bench PUBLIC ${PROJECT_SOURCE_DIR})

@@ -7,6 +7,16 @@
 
 namespace nsfg::cli {
 
+// Exit statuses of the verbs (bench/nsfg_main.cc lists them all).
+inline constexpr int kExitBadInput = 2;
+inline constexpr int kExitSolverFailed = 3;
+// A nested-sampling run stopped by --max-calls, --max-iterations or
+// --time-limit before its stopping rule (`nsfg solve`, `nsfg reference`).
+inline constexpr int kExitUnconverged = 4;
+// `nsfg reference` ran but its certificate failed (the failing checks are
+// on stderr and in certificate.json).
+inline constexpr int kExitNotCertified = 5;
+
 // Reads a problem by its suffix: .g2o (g2o), .graph (TORO), anything else
 // the .fg format. Throws InputError naming the file.
 Problem LoadProblem(const std::string& path);

@@ -83,7 +83,16 @@ int RunSolve(SolveCli& cli) {
   WriteSolveOutput(cli.out, result, problem_json, o.ToJson());
   if (!cli.quiet) std::cerr << result.BriefReport() << "\n";
   std::cout << "wrote " << cli.out << "/result.json (" << ToString(result.status) << ")\n";
-  return result.status == SolverStatus::kFailed ? 3 : 0;
+  if (result.status == SolverStatus::kFailed) return 3;
+  if (IsBudgetStop(result.status)) {
+    // Never a silent budget stop: the samples and log Z of an unconverged
+    // run are not a posterior.
+    std::cerr << "nsfg: not converged: " << result.message
+              << "; the samples and log Z are not a converged result (raise the budget: "
+                 "--max-calls / --max-iterations / --time-limit; 0 = no limit)\n";
+    return kExitUnconverged;
+  }
+  return 0;
 }
 
 }  // namespace
@@ -116,11 +125,16 @@ void AddSolveCommand(CLI::App& app) {
                     "Proposals per batch (results depend on it, not on --threads)")
       ->capture_default_str();
   solve->add_option("--max-iterations", cli->options.nested.max_iterations,
-                    "Iteration budget (0 = 100 nlive)")
+                    "Iteration budget (0 = no limit); a run stopped by it exits with status 4")
       ->capture_default_str();
   solve->add_option("--max-calls", cli->options.nested.max_calls,
-                    "Likelihood-call budget (0 = 10000 nlive)")
+                    "Likelihood-call budget (0 = no limit); a run stopped by it exits with status 4")
       ->capture_default_str();
+  solve->add_option("--time-limit", cli->options.nested.time_limit_seconds,
+                    "Wall-clock budget in seconds for nested sampling (0 = no limit); a run "
+                    "stopped by it exits with status 4")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   solve->add_option("--target", cli->target,
                     "NSFG target: exact (the factor-graph posterior) or authors (uncorrected)")
       ->capture_default_str();

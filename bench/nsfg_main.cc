@@ -2,7 +2,10 @@
 //
 // Exit status: 0 success; 2 bad input (a malformed file, an impossible
 // option), with one line on stderr naming the file, line and field; 3 the
-// solver failed (`nsfg solve`); 130 interrupted (`nsfg bench`); 1 an
+// solver failed (`nsfg solve`, `nsfg reference`); 4 a nested-sampling run
+// stopped by a budget (--max-calls, --max-iterations, --time-limit) before
+// it converged (`nsfg solve`, `nsfg reference`); 5 a reference that ran but
+// is not certified (`nsfg reference`); 130 interrupted (`nsfg bench`); 1 an
 // internal error (a bug: please report it).
 #include <iostream>
 
@@ -13,6 +16,7 @@
 #include "bench/cli_generate.h"
 #include "bench/cli_info.h"
 #include "bench/cli_plot.h"
+#include "bench/cli_reference.h"
 #include "bench/cli_solve.h"
 #include "bench/cli_table.h"
 #include "problems/core.h"
@@ -26,6 +30,7 @@ int main(int argc, char** argv) {
   nsfg::cli::AddInfoCommand(app);
   nsfg::cli::AddGenerateCommand(app);
   nsfg::cli::AddSolveCommand(app);
+  nsfg::cli::AddReferenceCommand(app);
   nsfg::cli::AddEvalCommand(app);
   nsfg::cli::AddBenchCommand(app);
   nsfg::cli::AddTableCommand(app);

@@ -7,6 +7,7 @@ add_library(nsfg_metrics
   c2st.cc
   stein.cc
   association.cc
+  insertion_index.cc
 )
 add_library(nsfg::metrics ALIAS nsfg_metrics)
 target_link_libraries(nsfg_metrics PUBLIC nsfg::problems Eigen3::Eigen)

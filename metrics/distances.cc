@@ -325,6 +325,55 @@ std::vector<KsResult> MarginalKs(const Eigen::MatrixXd& a,
   return results;
 }
 
+std::vector<KsResult> WeightedMarginalKs(const SampleSet& a, const SampleSet& b) {
+  CheckColumns(a.samples, a.layout, "candidate");
+  CheckColumns(b.samples, a.layout, "reference");
+  const Eigen::VectorXd wa = a.NormalizedWeights(), wb = b.NormalizedWeights();
+  auto kish = [](const Eigen::VectorXd& w) {
+    const double s2 = w.squaredNorm();
+    return s2 > 0 ? w.sum() * w.sum() / s2 : 0.0;
+  };
+  const double na = kish(wa), nb = kish(wb);
+  const std::vector<std::string> names = a.layout.ColumnNames();
+  std::vector<KsResult> results;
+  struct Point {
+    double value, weight;
+    int set;
+  };
+  std::vector<Point> points;
+  for (int c = 0; c < a.samples.cols(); ++c) {
+    const bool circular = a.layout.IsCircularCoordinate(c);
+    points.clear();
+    for (int i = 0; i < a.samples.rows(); ++i) {
+      if (wa[i] <= 0) continue;
+      const double v = a.samples(i, c);
+      points.push_back({circular ? WrapAngle(v) : v, wa[i], 0});
+    }
+    for (int i = 0; i < b.samples.rows(); ++i) {
+      if (wb[i] <= 0) continue;
+      const double v = b.samples(i, c);
+      points.push_back({circular ? WrapAngle(v) : v, wb[i], 1});
+    }
+    std::sort(points.begin(), points.end(),
+              [](const Point& x, const Point& y) { return x.value < y.value; });
+    double fa = 0.0, fb = 0.0, d = 0.0;
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      (points[k].set == 0 ? fa : fb) += points[k].weight;
+      // Compare only after the last of a run of tied values.
+      if (k + 1 < points.size() && points[k + 1].value == points[k].value) continue;
+      d = std::max(d, std::abs(fa - fb));
+    }
+    KsResult r;
+    r.column = names[c];
+    r.statistic = d;
+    const double ne = na + nb > 0 ? na * nb / (na + nb) : 0.0;
+    const double sqrt_ne = std::sqrt(ne);
+    r.p_value = ne > 0 ? KolmogorovSurvival((sqrt_ne + 0.12 + 0.11 / sqrt_ne) * d) : 1.0;
+    results.push_back(std::move(r));
+  }
+  return results;
+}
+
 double NoiseFloor(const Eigen::MatrixXd& reference, const SampleMetric& metric,
                   std::uint64_t seed) {
   const int n = static_cast<int>(reference.rows());

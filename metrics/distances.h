@@ -139,6 +139,15 @@ std::vector<KsResult> MarginalKs(const Eigen::MatrixXd& a,
                                  const Eigen::MatrixXd& b,
                                  const Layout& layout);
 
+// Two-sample Kolmogorov-Smirnov test of every coordinate between two
+// *weighted* sets (e.g. the points of two nested-sampling runs with their
+// posterior weights; angles wrapped to [-pi, pi)): D = sup |F_A - F_B| of
+// the weighted empirical CDFs, p-value as MarginalKs with the sizes replaced
+// by the Kish effective sample sizes (sum w)^2 / sum w^2 of each set (so
+// resampled or unevenly weighted points do not make the test
+// anti-conservative). Zero-weight points are ignored. Cost as MarginalKs.
+std::vector<KsResult> WeightedMarginalKs(const SampleSet& a, const SampleSet& b);
+
 // Kolmogorov survival function Q_KS(lambda) = 2 sum_{k>=1} (-1)^{k-1}
 // exp(-2 k^2 lambda^2), 1 for lambda <= 0. Accurate to ~1e-12.
 double KolmogorovSurvival(double lambda);

@@ -11,6 +11,7 @@ add_library(nsfg_problems
   g2o_io.cc
   generators.cc
   plaza1.cc
+  sha256.cc
 )
 add_library(nsfg::problems ALIAS nsfg_problems)
 target_include_directories(nsfg_problems PUBLIC ${PROJECT_SOURCE_DIR}

@@ -1,5 +1,9 @@
 #include "problems/math.h"
 
+#include <algorithm>
+
+#include "problems/core.h"
+
 namespace nsfg {
 
 // Wichura, M. J. (1988). Algorithm AS 241: The percentage points of the
@@ -46,6 +50,39 @@ double NormalQuantile(double p) {
               0.59983220655588793769) * r + 1.0);
   }
   return q < 0.0 ? -value : value;
+}
+
+double RegularizedGammaQ(double a, double x) {
+  NSFG_CHECK(a > 0.0 && x >= 0.0) << "RegularizedGammaQ(" << a << ", " << x << ")";
+  if (x == 0.0) return 1.0;
+  const double log_prefactor = -x + a * std::log(x) - std::lgamma(a);
+  if (x < a + 1.0) {
+    // P(a, x) = e^-x x^a / Gamma(a + 1) sum_n x^n / ((a + 1) ... (a + n)).
+    double term = 1.0 / a, sum = term, ap = a;
+    for (int n = 0; n < 1000; ++n) {
+      ap += 1.0;
+      term *= x / ap;
+      sum += term;
+      if (std::abs(term) < std::abs(sum) * 1e-16) break;
+    }
+    return std::clamp(1.0 - sum * std::exp(log_prefactor), 0.0, 1.0);
+  }
+  // Q(a, x) = e^-x x^a / Gamma(a) * 1 / (x + 1 - a - 1 (1 - a) / (x + 3 - a - ...)).
+  constexpr double kTiny = 1e-300;
+  double b = x + 1.0 - a, c = 1.0 / kTiny, d = 1.0 / b, h = d;
+  for (int i = 1; i < 1000; ++i) {
+    const double an = -i * (i - a);
+    b += 2.0;
+    d = an * d + b;
+    if (std::abs(d) < kTiny) d = kTiny;
+    c = b + an / c;
+    if (std::abs(c) < kTiny) c = kTiny;
+    d = 1.0 / d;
+    const double delta = d * c;
+    h *= delta;
+    if (std::abs(delta - 1.0) < 1e-16) break;
+  }
+  return std::clamp(std::exp(log_prefactor) * h, 0.0, 1.0);
 }
 
 }  // namespace nsfg

@@ -48,6 +48,16 @@ T WrapAngle(const T& angle) {
 // at 1; NaN input gives NaN.
 double NormalQuantile(double p);
 
+// Regularised upper incomplete gamma function Q(a, x) = Gamma(a, x) /
+// Gamma(a) for a > 0, x >= 0 (series for x < a + 1, Lentz continued
+// fraction otherwise; Numerical Recipes §6.2), relative accuracy ~1e-14.
+double RegularizedGammaQ(double a, double x);
+
+// P(chi^2_k > x): the chi-square survival function, Q(k / 2, x / 2).
+inline double ChiSquareSurvival(double x, double k) {
+  return x <= 0.0 ? 1.0 : RegularizedGammaQ(0.5 * k, 0.5 * x);
+}
+
 // Standard normal CDF Phi(x).
 inline double NormalCdf(double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); }
 

@@ -1,5 +1,5 @@
 # nsfg::solvers — the Solver interface and every solver (nested sampling,
-# NSFG, NS with uniform priors; baselines later). The only Ceres user.
+# NSFG, NS with uniform priors, map-laplace, smc, nuts). The only Ceres user.
 add_library(nsfg_solvers
   # --- nested-sampling engine (unit hypercube) ---
   nested_sampler.cc
@@ -13,6 +13,7 @@ add_library(nsfg_solvers
   map_laplace.cc
   smc.cc
   mcmc_diagnostics.cc
+  ns_runs.cc
   nuts.cc
 )
 add_library(nsfg::solvers ALIAS nsfg_solvers)

@@ -126,11 +126,10 @@ class Sampler {
         pool_(options.threads),
         dead_(problem.dim) {
     slices_ = options.slices > 0 ? options.slices : std::max(5, d_ + 3);
-    max_iterations_ = options.max_iterations > 0
-                          ? options.max_iterations
-                          : static_cast<std::int64_t>(100) * n_;
-    max_calls_ = options.max_calls > 0 ? options.max_calls
-                                       : static_cast<std::int64_t>(10000) * n_;
+    constexpr std::int64_t kUnlimited = std::numeric_limits<std::int64_t>::max();
+    max_iterations_ =
+        options.max_iterations > 0 ? options.max_iterations : kUnlimited;
+    max_calls_ = options.max_calls > 0 ? options.max_calls : kUnlimited;
     double interval = options.update_interval;
     if (interval <= 0.0) {
       interval = options.method == LrpsMethod::kRwalk ? 0.15 * options.walks
@@ -181,6 +180,23 @@ class Sampler {
                                          start_time_)
         .count();
   }
+  // True (status_ and message_ set) if the call or time budget is spent.
+  bool BudgetSpent() {
+    if (ncall_ >= max_calls_) {
+      status_ = NestedSamplerStatus::kMaxCalls;
+      message_ = "reached max_calls = " + std::to_string(max_calls_);
+      return true;
+    }
+    if (options_.time_limit_seconds > 0.0 &&
+        Elapsed() >= options_.time_limit_seconds) {
+      status_ = NestedSamplerStatus::kTimeLimit;
+      std::ostringstream os;
+      os << "reached time_limit_seconds = " << options_.time_limit_seconds;
+      message_ = os.str();
+      return true;
+    }
+    return false;
+  }
   void Fail(std::string message) {
     status_ = NestedSamplerStatus::kFailed;
     message_ = std::move(message);
@@ -204,8 +220,10 @@ class Sampler {
   std::vector<double> live_u_, live_x_, live_logl_;
   std::vector<std::pair<double, int>> heap_;  // min-heap of (logl, index)
   double lmax_ = kLogLFloor;                  // largest live logl
-  // Dead points in death order.
+  // Dead points in death order, with their slots.
   PointStore dead_;
+  std::vector<int> dead_thread_;
+  std::vector<int> insertion_index_;
 
   bool bound_active_ = false;
   std::vector<Ellipsoid> ellipsoids_;
@@ -268,16 +286,20 @@ NestedSamplerResult Sampler::Run() {
       message_ = "reached max_iterations = " + std::to_string(max_iterations_);
       break;
     }
-    if (ncall_ >= max_calls_) {
-      status_ = NestedSamplerStatus::kMaxCalls;
-      message_ = "reached max_calls = " + std::to_string(max_calls_);
-      break;
-    }
+    if (BudgetSpent()) break;
     int slot = -1;
     if (!NextReplacement(lmin, &slot)) break;
     RecordDeath(worst);
     // The replacement takes the dead point's place.
     const ProposalResult& r = batch_[slot];
+    {
+      // Insertion index among the other live points (the dead slot still
+      // holds the old point, whose logl is the minimum: exclude it).
+      const double new_logl = std::max(r.logl, kLogLFloor);
+      int below = 0;
+      for (int i = 0; i < n_; ++i) below += live_logl_[i] < new_logl;
+      insertion_index_.push_back(below - 1);
+    }
     std::copy_n(&batch_u_[static_cast<std::size_t>(slot) * d_], d_,
                 &live_u_[static_cast<std::size_t>(worst) * d_]);
     std::copy_n(&batch_x_[static_cast<std::size_t>(slot) * d_], d_,
@@ -348,11 +370,7 @@ bool Sampler::NextReplacement(double logl_star, int* slot) {
         return true;
       }
     }
-    if (ncall_ >= max_calls_) {
-      status_ = NestedSamplerStatus::kMaxCalls;
-      message_ = "reached max_calls = " + std::to_string(max_calls_);
-      return false;
-    }
+    if (BudgetSpent()) return false;
     if (failed_batches >= kMaxFailedBatches) {
       Fail(std::string(options_.method == LrpsMethod::kRwalk
                            ? "random walk"
@@ -518,6 +536,7 @@ void Sampler::RecordDeath(int worst) {
   log_volume_ = -static_cast<double>(niter_) * dlv_;
   const std::size_t off = static_cast<std::size_t>(worst) * d_;
   dead_.Append(&live_u_[off], &live_x_[off], logl);
+  dead_thread_.push_back(worst);
 }
 
 void Sampler::ReportProgress(double delta_logz) {
@@ -584,6 +603,9 @@ void Sampler::Finalize(bool include_live) {
         log_x_final + std::log1p(-static_cast<double>(k + 1) / (n_ + 1));
     divisor[i] = n_ - k;
   }
+  res.thread = dead_thread_;
+  res.thread.insert(res.thread.end(), live_order.begin(), live_order.end());
+  res.insertion_index = std::move(insertion_index_);
   res.log_likelihood = logl;
   res.log_volume.assign(log_x.begin() + 1, log_x.end());
 
@@ -722,11 +744,15 @@ void NestedSamplerOptions::Validate() const {
   }
   if (max_iterations < 0) {
     InvalidOption("max_iterations",
-                  "must be >= 0 (0 = 100 * nlive)" + Got(max_iterations));
+                  "must be >= 0 (0 = no limit)" + Got(max_iterations));
   }
   if (max_calls < 0) {
-    InvalidOption("max_calls",
-                  "must be >= 0 (0 = 10000 * nlive)" + Got(max_calls));
+    InvalidOption("max_calls", "must be >= 0 (0 = no limit)" + Got(max_calls));
+  }
+  if (!(time_limit_seconds >= 0.0) || !std::isfinite(time_limit_seconds)) {
+    InvalidOption("time_limit_seconds",
+                  "must be finite and >= 0 (0 = no limit)" +
+                      Got(time_limit_seconds));
   }
   if (method != LrpsMethod::kRwalk && method != LrpsMethod::kSlice) {
     InvalidOption("method", "is not a valid LrpsMethod");
@@ -802,6 +828,8 @@ const char* ToString(NestedSamplerStatus status) {
       return "MAX_ITERATIONS";
     case NestedSamplerStatus::kMaxCalls:
       return "MAX_CALLS";
+    case NestedSamplerStatus::kTimeLimit:
+      return "TIME_LIMIT";
     case NestedSamplerStatus::kFailed:
       return "FAILED";
   }

@@ -126,13 +126,19 @@ struct NestedSamplerOptions {
   // Stop when log(Z + L_max X) - log Z < dlogz, i.e. when the live points
   // can add at most a fraction exp(dlogz) - 1 to Z (dynesty's criterion).
   double dlogz = 0.01;
-  // Maximum number of iterations (dead points); 0 means 100 * nlive (the
-  // authors' setting).
+  // Maximum number of iterations (dead points); 0 means no limit. (The
+  // authors capped runs at 100 * nlive iterations and 10000 * nlive calls;
+  // a 54-D multi-robot graph needs ~60 M calls at nlive 1000, so a fixed
+  // cap stops correct runs early. A run stopped by any budget reports it in
+  // `status`: it is not a converged result.)
   std::int64_t max_iterations = 0;
   // Maximum number of likelihood calls, including the nlive initial ones;
   // checked before each iteration and each batch, so a run may overshoot by
-  // one batch. 0 means 10000 * nlive (the authors' setting).
+  // one batch. 0 means no limit.
   std::int64_t max_calls = 0;
+  // Wall-clock budget in seconds, checked before each iteration and each
+  // batch (status kTimeLimit); 0 means no limit.
+  double time_limit_seconds = 0.0;
   // LRPS once the bound is active (see the file comment).
   LrpsMethod method = LrpsMethod::kRwalk;
   // rwalk: number of random-walk steps per new point (dynesty default 25);
@@ -227,6 +233,7 @@ enum class NestedSamplerStatus {
   kConverged,      // dlogz criterion met
   kMaxIterations,  // max_iterations reached
   kMaxCalls,       // max_calls reached
+  kTimeLimit,      // time_limit_seconds reached
   kFailed,         // see `message`
 };
 
@@ -284,6 +291,18 @@ struct NestedSamplerResult {
   std::vector<double> log_likelihood;
   std::vector<double> log_volume;
   std::vector<double> log_weight;
+  // The live-point slot each point occupied (0..nlive-1). The points of one
+  // slot, in death order, form a single-live-point nested-sampling run (a
+  // "thread", Higson et al. 2018, Statistics and Computing 29, 881): each
+  // replaced the previous one under the constraint L > L(previous). Merging
+  // and bootstrapping runs (solvers/ns_runs.h) works on threads.
+  std::vector<int> thread;
+  // For every replacement (iteration i = 1..num_iterations whose new point
+  // was accepted), the insertion index of the new point: the number of the
+  // other nlive - 1 live points with a strictly lower log L. Under a perfect likelihood-restricted sampler it is uniform on
+  // {0, ..., nlive - 1} (Fowlie, Handley & Su 2020, MNRAS 497, 5256); a
+  // sampler that does not decorrelate inserts too close to its start.
+  std::vector<int> insertion_index;
 
   // Equal-weight posterior samples: systematic resampling of the points
   // (as many samples as points), then shuffled; `equal_weight_indices` are

@@ -26,6 +26,7 @@ SolverStatus FromNested(NestedSamplerStatus s) {
     case NestedSamplerStatus::kConverged: return SolverStatus::kConverged;
     case NestedSamplerStatus::kMaxIterations: return SolverStatus::kMaxIterations;
     case NestedSamplerStatus::kMaxCalls: return SolverStatus::kMaxCalls;
+    case NestedSamplerStatus::kTimeLimit: return SolverStatus::kTimeLimit;
     case NestedSamplerStatus::kFailed: return SolverStatus::kFailed;
   }
   return SolverStatus::kFailed;
@@ -68,6 +69,9 @@ SolverResult RunNested(const Model& model, const SolverOptions& options) {
                                                              static_cast<long>(ns.log_weight.size()));
   r.weighted_log_likelihood = ns.log_likelihood;
   r.weighted_log_volume = ns.log_volume;
+  r.weighted_thread = ns.thread;
+  r.insertion_index = ns.insertion_index;
+  r.nlive = ns.nlive;
   r.has_evidence = true;
   r.log_evidence = ns.log_evidence;
   r.log_evidence_error = ns.log_evidence_error;
@@ -297,9 +301,15 @@ const char* ToString(SolverStatus status) {
     case SolverStatus::kConverged: return "converged";
     case SolverStatus::kMaxIterations: return "max_iterations";
     case SolverStatus::kMaxCalls: return "max_calls";
+    case SolverStatus::kTimeLimit: return "time_limit";
     case SolverStatus::kFailed: return "failed";
   }
   return "?";
+}
+
+bool IsBudgetStop(SolverStatus status) {
+  return status == SolverStatus::kMaxIterations || status == SolverStatus::kMaxCalls ||
+         status == SolverStatus::kTimeLimit;
 }
 
 void SolverOptions::Validate() const {
@@ -357,6 +367,7 @@ nlohmann::json SolverOptions::ToJson() const {
       {"dlogz", nested.dlogz},
       {"max_iterations", nested.max_iterations},
       {"max_calls", nested.max_calls},
+      {"time_limit_seconds", nested.time_limit_seconds},
       {"sampler", sampler},
       {"walks", nested.walks},
       {"slices", nested.slices},

@@ -104,8 +104,14 @@ struct SolverOptions {
   nlohmann::json ToJson() const;
 };
 
-enum class SolverStatus { kConverged, kMaxIterations, kMaxCalls, kFailed };
+// kConverged: the solver's own stopping rule was met. kMaxIterations,
+// kMaxCalls and kTimeLimit: a budget stopped it first, so the result is not
+// converged (`nsfg solve` exits with status 4, `nsfg bench` records the job
+// as "unconverged"). kFailed: see `message`.
+enum class SolverStatus { kConverged, kMaxIterations, kMaxCalls, kTimeLimit, kFailed };
 const char* ToString(SolverStatus status);
+// True for the budget stops kMaxIterations, kMaxCalls and kTimeLimit.
+bool IsBudgetStop(SolverStatus status);
 
 struct SolverResult {
   std::string solver;
@@ -123,6 +129,12 @@ struct SolverResult {
   SampleSet weighted;
   std::vector<double> weighted_log_likelihood;
   std::vector<double> weighted_log_volume;
+  // Nested sampling only: the live-point slot (thread) of every weighted
+  // point, the insertion index of every replacement, and nlive (see
+  // NestedSamplerResult); empty / 0 otherwise.
+  std::vector<int> weighted_thread;
+  std::vector<int> insertion_index;
+  int nlive = 0;
 
   bool has_evidence = false;
   double log_evidence = kNegInf;

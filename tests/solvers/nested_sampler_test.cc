@@ -732,8 +732,9 @@ TEST(NestedSampler, PlateauFailsInsteadOfHanging) {
 
 // A constraint the LRPS can never satisfy (the likelihood turns -inf for
 // every new point after the first calls) ends with kFailed (scale collapse
-// or 100 failed batches) or at the default max_calls = 10000 nlive, never
-// in a hang, and the partial result is finite.
+// or 100 failed batches) or at max_calls = 10000 nlive (the authors' cap;
+// the default is no cap), never in a hang, and the partial result is
+// finite.
 TEST(NestedSampler, StuckSamplerFailsGracefully) {
   for (LrpsMethod method : {LrpsMethod::kRwalk, LrpsMethod::kSlice}) {
     std::atomic<long> calls{0};
@@ -746,6 +747,7 @@ TEST(NestedSampler, StuckSamplerFailsGracefully) {
     NestedSamplerOptions o;
     o.nlive = 50;
     o.method = method;
+    o.max_calls = 10000 * o.nlive;
     const NestedSamplerResult r = RunNestedSampler(p, o);
     if (r.status == NestedSamplerStatus::kFailed) {
       EXPECT_THAT(r.message,

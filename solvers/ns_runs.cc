@@ -1,0 +1,190 @@
+#include "solvers/ns_runs.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+#include "problems/math.h"
+#include "problems/random.h"
+#include "solvers/internal/worker_pool.h"
+#include "solvers/internal/ziggurat.h"
+
+namespace nsfg {
+namespace {
+
+// Death order: increasing log L, ties (and -inf) in index order.
+std::vector<int> DeathOrder(const NsThreadedRun& run) {
+  std::vector<int> order(run.log_likelihood.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return run.log_likelihood[a] < run.log_likelihood[b];
+  });
+  return order;
+}
+
+// is_last[k]: sorted point k is the last point of its thread.
+std::vector<char> LastOfThread(const NsThreadedRun& run, const std::vector<int>& order) {
+  std::vector<int> last(run.num_threads, -1);
+  for (std::size_t k = 0; k < order.size(); ++k) last[run.thread[order[k]]] = static_cast<int>(k);
+  std::vector<char> is_last(order.size(), 0);
+  for (int k : last)
+    if (k >= 0) is_last[k] = 1;
+  return is_last;
+}
+
+}  // namespace
+
+void NsThreadedRun::Append(const std::vector<double>& logl, const std::vector<int>& th,
+                           int threads) {
+  if (logl.size() != th.size())
+    throw std::invalid_argument("NsThreadedRun::Append: log_likelihood and thread sizes differ");
+  log_likelihood.insert(log_likelihood.end(), logl.begin(), logl.end());
+  for (int t : th) thread.push_back(t + num_threads);
+  num_threads += threads;
+}
+
+void NsThreadedRun::Validate() const {
+  if (log_likelihood.size() != thread.size())
+    throw std::invalid_argument("NsThreadedRun: log_likelihood has " +
+                                std::to_string(log_likelihood.size()) + " points, thread " +
+                                std::to_string(thread.size()));
+  for (std::size_t i = 0; i < thread.size(); ++i) {
+    if (thread[i] < 0 || thread[i] >= num_threads)
+      throw std::invalid_argument("NsThreadedRun: thread[" + std::to_string(i) + "] = " +
+                                  std::to_string(thread[i]) + " outside [0, " +
+                                  std::to_string(num_threads) + ")");
+    const double l = log_likelihood[i];
+    if (std::isnan(l) || l == std::numeric_limits<double>::infinity())
+      throw std::invalid_argument("NsThreadedRun: log_likelihood[" + std::to_string(i) +
+                                  "] is not finite or -inf");
+  }
+}
+
+NsRunWeights ComputeRunWeights(const NsThreadedRun& run) {
+  run.Validate();
+  const int total = static_cast<int>(run.log_likelihood.size());
+  NsRunWeights w;
+  w.order = DeathOrder(run);
+  const std::vector<char> is_last = LastOfThread(run, w.order);
+  int alive = 0;
+  {
+    std::vector<char> seen(run.num_threads, 0);
+    for (int t : run.thread) {
+      alive += !seen[t];
+      seen[t] = 1;
+    }
+  }
+  const int n_max = alive;
+  w.log_volume.assign(total, 0.0);
+  std::vector<double> log_wt(total, kNegInf), log_dvol(total, kNegInf);
+  double log_x = 0.0, prev = kNegInf;
+  for (int k = 0; k < total; ++k) {
+    const int i = w.order[k];
+    const double shrink = std::log1p(1.0 / alive);  // -log(n / (n + 1))
+    const double next = log_x - shrink;
+    log_dvol[k] = std::log(0.5) + log_x + std::log1p(-std::exp(-shrink));
+    const double l = run.log_likelihood[i];
+    log_wt[k] = LogAddExp(prev, l) + log_dvol[k];
+    prev = l;
+    log_x = next;
+    w.log_volume[i] = log_x;
+    if (is_last[k]) --alive;
+  }
+  const double log_z = total > 0 ? LogSumExp(log_wt) : kNegInf;
+  w.log_evidence = log_z;
+  w.log_weight.assign(total, kNegInf);
+  if (!std::isfinite(log_z)) return w;
+  double h = 0.0;
+  prev = kNegInf;
+  for (int k = 0; k < total; ++k) {
+    const int i = w.order[k];
+    w.log_weight[i] = log_wt[k] - log_z;
+    const double l = run.log_likelihood[i];
+    // The two halves of each trapezoid, as in the engine.
+    if (prev != kNegInf) h += std::exp(log_dvol[k] + prev - log_z) * (prev - log_z);
+    if (l != kNegInf) h += std::exp(log_dvol[k] + l - log_z) * (l - log_z);
+    prev = l;
+  }
+  w.information = std::max(h, 0.0);
+  w.log_evidence_error = n_max > 0 ? std::sqrt(w.information / n_max) : 0.0;
+  double s1 = 0.0, s2 = 0.0;
+  for (double lw : w.log_weight) {
+    const double x = std::exp(lw);
+    s1 += x;
+    s2 += x * x;
+  }
+  w.effective_sample_size = s2 > 0 ? s1 * s1 / s2 : 0.0;
+  return w;
+}
+
+NsBootstrap BootstrapEvidence(const NsThreadedRun& run, int replicates, std::uint64_t seed,
+                              bool resample_threads, bool jitter, int threads) {
+  run.Validate();
+  if (replicates < 2)
+    throw std::invalid_argument("BootstrapEvidence: replicates must be >= 2, got " +
+                                std::to_string(replicates));
+  const int total = static_cast<int>(run.log_likelihood.size());
+  const std::vector<int> order = DeathOrder(run);
+  const std::vector<char> is_last = LastOfThread(run, order);
+  std::vector<double> sorted_logl(total);
+  std::vector<int> sorted_thread(total);
+  for (int k = 0; k < total; ++k) {
+    sorted_logl[k] = run.log_likelihood[order[k]];
+    sorted_thread[k] = run.thread[order[k]];
+  }
+  // Threads that hold points (only those are resampled).
+  std::vector<int> present;
+  {
+    std::vector<char> seen(run.num_threads, 0);
+    for (int t : run.thread) seen[t] = 1;
+    for (int t = 0; t < run.num_threads; ++t)
+      if (seen[t]) present.push_back(t);
+  }
+  const double shift = ComputeRunWeights(run).log_evidence;
+  NsBootstrap out;
+  out.replicates = replicates;
+  out.log_evidence.assign(replicates, kNegInf);
+  if (!std::isfinite(shift) || present.empty()) return out;
+  internal::WorkerPool pool(std::max(1, threads));
+  pool.ParallelFor(replicates, [&](int b, int) {
+    Rng rng(seed, static_cast<std::uint64_t>(b));
+    std::vector<int> multiplicity(run.num_threads, 0);
+    if (resample_threads) {
+      for (std::size_t j = 0; j < present.size(); ++j)
+        ++multiplicity[present[rng.UniformInt(present.size())]];
+    } else {
+      for (int t : present) multiplicity[t] = 1;
+    }
+    int alive = static_cast<int>(present.size());
+    double log_x = 0.0, prev = kNegInf, acc = 0.0;
+    for (int k = 0; k < total; ++k) {
+      const int m = multiplicity[sorted_thread[k]];
+      const double l = sorted_logl[k];
+      for (int c = 0; c < m; ++c) {
+        const double shrink = jitter ? internal::ZigguratExponential(&rng) / alive
+                                     : std::log1p(1.0 / alive);
+        if (l != kNegInf) {
+          const double log_avg = LogAddExp(prev, l) + std::log(0.5);
+          acc += std::exp(log_avg + log_x + std::log1p(-std::exp(-shrink)) - shift);
+        }
+        prev = l;
+        log_x -= shrink;
+        if (is_last[k]) --alive;
+      }
+    }
+    out.log_evidence[b] = acc > 0 ? shift + std::log(acc) : kNegInf;
+  });
+  double mean = 0.0;
+  for (double v : out.log_evidence) mean += v;
+  mean /= replicates;
+  double var = 0.0;
+  for (double v : out.log_evidence) var += (v - mean) * (v - mean);
+  out.mean = mean;
+  out.sd = std::sqrt(var / (replicates - 1));
+  return out;
+}
+
+}  // namespace nsfg
