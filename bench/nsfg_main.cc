@@ -10,6 +10,7 @@
 
 #include "bench/cli_bench.h"
 #include "bench/cli_eval.h"
+#include "bench/cli_evidence.h"
 #include "bench/cli_generate.h"
 #include "bench/cli_info.h"
 #include "bench/cli_plot.h"
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
   nsfg::cli::AddGenerateCommand(app);
   nsfg::cli::AddSolveCommand(app);
   nsfg::cli::AddEvalCommand(app);
+  nsfg::cli::AddEvidenceCommand(app);
   nsfg::cli::AddBenchCommand(app);
   nsfg::cli::AddTableCommand(app);
   nsfg::cli::AddPlotCommand(app);

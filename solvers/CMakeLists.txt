@@ -14,6 +14,7 @@ add_library(nsfg_solvers
   smc.cc
   mcmc_diagnostics.cc
   nuts.cc
+  bridge_sampling.cc
 )
 add_library(nsfg::solvers ALIAS nsfg_solvers)
 target_include_directories(nsfg_solvers PUBLIC ${PROJECT_SOURCE_DIR})

@@ -43,6 +43,7 @@ nsfg_test(solvers_test
     solvers/smc_test.cc
     solvers/mcmc_diagnostics_test.cc
     solvers/nuts_test.cc
+    solvers/bridge_sampling_test.cc
   LIBS nsfg::solvers nsfg::results nsfg::metrics)
 
 # The CLI tests run the nsfg program.
