@@ -6,6 +6,7 @@
 #include "solvers/bridge_sampling.h"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -97,6 +98,8 @@ TEST(BridgeSampling, LinearGaussianErrorIsCalibratedOverTwentyFiveSeeds) {
     const Eigen::Map<const Eigen::VectorXd> zv(z.data(), z.size());
     const double mean = zv.mean();
     const double sd = std::sqrt((zv.array() - mean).square().sum() / (z.size() - 1.0));
+    std::printf("%s proposal: (log Z - truth) / error over %zu seeds: mean %.2f, sd %.2f\n",
+                ToString(proposal), z.size(), mean, sd);
     EXPECT_GE(sd, 0.6) << ToString(proposal);
     EXPECT_LE(sd, 1.5) << ToString(proposal);
     EXPECT_LT(std::abs(mean), 3.0 * sd / std::sqrt(z.size())) << ToString(proposal);
@@ -223,6 +226,39 @@ TEST(BridgeSampling, RepeatedRowsReduceTheEffectiveSize) {
   EXPECT_NEAR(r.log_evidence, lg.log_evidence, 3 * r.log_evidence_error) << r.BriefReport();
 }
 
+// Nested sampling's equal-weight output resamples its points with
+// replacement. 3000 rows resampled from 1000 exact draws repeat each draw ~3
+// times (duplicate-row ESS ~ N / 4 per half); with that ESS in the error,
+// (log Z - truth) / error over 25 seeds still has sd near 1.
+TEST(BridgeSampling, ResampledRowsErrorIsCalibratedOverTwentyFiveSeeds) {
+  const LinearGaussian lg = MakeChainWithLoops();
+  const Layout layout = lg.graph.MakeLayout();
+  std::vector<double> z;
+  double ess_fraction = 0.0;
+  for (std::uint64_t seed = 200; seed < 225; ++seed) {
+    const SampleSet base = GaussianSamples(layout, lg.mean, lg.covariance, 1000, seed);
+    SampleSet s = base;
+    s.samples.resize(3000, base.samples.cols());
+    Rng pick(seed, 5);
+    for (int i = 0; i < 3000; ++i) s.samples.row(i) = base.samples.row(pick.UniformInt(1000));
+    BridgeSamplingOptions o;
+    o.seed = seed;
+    const BridgeSamplingResult r = BridgeSamplingEvidence(lg.graph, s, o);
+    ASSERT_EQ(r.status, BridgeStatus::kConverged) << r.message;
+    z.push_back((r.log_evidence - lg.log_evidence) / r.log_evidence_error);
+    ess_fraction += r.effective_n1_error / r.n1 / 25.0;
+  }
+  const Eigen::Map<const Eigen::VectorXd> zv(z.data(), z.size());
+  const double mean = zv.mean();
+  const double sd = std::sqrt((zv.array() - mean).square().sum() / (z.size() - 1.0));
+  std::printf("resampled rows: effective N1 / N1 %.2f; (log Z - truth) / error: mean %.2f, sd %.2f\n",
+              ess_fraction, mean, sd);
+  EXPECT_LT(ess_fraction, 0.4);
+  EXPECT_GE(sd, 0.6);
+  EXPECT_LE(sd, 1.5);
+  EXPECT_LT(std::abs(mean), 3.0 * sd / std::sqrt(z.size()));
+}
+
 TEST(BridgeSampling, HittingMaxIterationsIsReported) {
   const LinearGaussian lg = MakeChainWithLoops();
   const SampleSet s = GaussianSamples(lg.graph.MakeLayout(), lg.mean, lg.covariance, 600, 3);
@@ -269,29 +305,43 @@ TEST(BridgeSampling, OptionsAndInputsAreValidated) {
   EXPECT_THROW(BridgeSamplingEvidence(other, s, BridgeSamplingOptions()), std::invalid_argument);
 }
 
-// seed1 step 3 (14-D, range-only): the exact-target log Z is -2.84 by
-// independent Monte Carlo (NsfgSeed1.EvidenceOfTheExactTarget). The
-// posterior has mirror modes of the landmark; NSFG's samples cover both.
-TEST(BridgeSamplingSeed1, Step3AgreesWithMonteCarloAndNsfg) {
+// seed1 (range-only), exact target: log Z = 2.45, 0.03, -2.84 at steps 1-3
+// by independent Monte Carlo (NsfgSeed1.EvidenceOfTheExactTarget, which
+// allows 0.01 for its precision). Bridge sampling from NSFG's samples
+// (default options, threads 2). Step 3 (14-D): NSFG's samples put the
+// landmark in the true mode only, so the posterior is unimodal there, but
+// X3's heading straddles +-pi (sd 3.1 rad in raw coordinates), which the
+// tangent shift handles. Step 2 (11-D) is bimodal: the landmark has two
+// mirror modes of equal weight (~160 apart). One normal (or t) fitted to
+// both spreads over the gap; it still works here because each mode is
+// wide (landmark sd ~5) and the proposal draws that land in the modes are
+// enough, but the error is ten times that of step 3 (0.07 vs 0.006), and
+// both proposals are checked.
+TEST(BridgeSamplingSeed1, Steps2And3AgreeWithMonteCarloAndNsfg) {
   NSFG_REQUIRE_SHARED_DATA();
   const testing::Seed1& s1 = testing::LoadSeed1();
-  const FactorGraph graph = StepGraph(s1.problem.graph, s1.plan, 3);
-  SolverOptions so;
-  so.seed = 1;
-  so.threads = 2;
-  const SolverResult ns = Solve(graph, so);
-  ASSERT_EQ(ns.status, SolverStatus::kConverged) << ns.message;
-  for (BridgeProposal proposal : {BridgeProposal::kNormal, BridgeProposal::kStudentT}) {
-    BridgeSamplingOptions o;
-    o.proposal = proposal;
-    o.seed = 1;
-    const BridgeSamplingResult r = BridgeSamplingEvidence(graph, ns.samples, o);
-    ASSERT_EQ(r.status, BridgeStatus::kConverged) << r.message;
-    EXPECT_NEAR(r.log_evidence, -2.84, 3 * r.log_evidence_error + 0.01) << r.BriefReport();
-    EXPECT_NEAR(r.log_evidence, ns.log_evidence,
-                3 * std::hypot(r.log_evidence_error, ns.log_evidence_error))
-        << r.BriefReport() << " vs NSFG " << ns.log_evidence;
-    EXPECT_LT(r.log_evidence_error, 0.2) << r.BriefReport();
+  const double expected[] = {0, 2.45, 0.03, -2.84};
+  for (int step = 2; step <= 3; ++step) {
+    const FactorGraph graph = StepGraph(s1.problem.graph, s1.plan, step);
+    SolverOptions so;
+    so.seed = 1;
+    so.threads = 2;
+    const SolverResult ns = Solve(graph, so);
+    ASSERT_EQ(ns.status, SolverStatus::kConverged) << ns.message;
+    for (BridgeProposal proposal : {BridgeProposal::kNormal, BridgeProposal::kStudentT}) {
+      BridgeSamplingOptions o;
+      o.proposal = proposal;
+      o.seed = 1;
+      const BridgeSamplingResult r = BridgeSamplingEvidence(graph, ns.samples, o);
+      ASSERT_EQ(r.status, BridgeStatus::kConverged) << r.message;
+      EXPECT_NEAR(r.log_evidence, expected[step], 3 * r.log_evidence_error + 0.01)
+          << "step " << step << ": " << r.BriefReport();
+      EXPECT_NEAR(r.log_evidence, ns.log_evidence,
+                  3 * std::hypot(r.log_evidence_error, ns.log_evidence_error))
+          << "step " << step << ": " << r.BriefReport() << " vs NSFG " << ns.log_evidence;
+      EXPECT_LT(r.log_evidence_error, step == 3 ? 0.03 : 0.15) << r.BriefReport();
+      EXPECT_EQ(r.num_headings, step + 1);
+    }
   }
 }
 
