@@ -154,17 +154,17 @@ struct BridgeSamplingResult {
   int iterations = 0;
 
   BridgeProposal proposal = BridgeProposal::kNormal;
-  double dof = 0.0;     // Student-t only (0 for normal)
-  int num_fit = 0;      // rows that fitted g (whole groups of repeats: about N/2)
-  int n1 = 0;           // rows in the iteration
-  int n2 = 0;           // proposal draws
+  double dof = 0.0;  // Student-t only (0 for normal)
+  int num_fit = 0;   // rows that fitted g (whole groups of repeats: about N/2)
+  int n1 = 0;        // rows in the iteration
+  int n2 = 0;        // proposal draws
   // N1eff used in s1, s2 (median coordinate ESS, duplicates) and in the
   // error (f2's ESS, duplicates), and their parts.
   double effective_n1 = 0.0;
   double effective_n1_error = 0.0;
   double effective_n1_autocorrelation = 0.0;  // median coordinate ESS
   double effective_n1_f2_autocorrelation = 0.0;
-  double effective_n1_unique_rows = 0.0;      // N1^2 / sum k_u^2
+  double effective_n1_unique_rows = 0.0;  // N1^2 / sum k_u^2
   int num_unique_rows = 0;
 
   // Headings: how many, log P0(B) and its relative variance.
@@ -190,20 +190,23 @@ using LogDensityFunction = std::function<double(const double*)>;
 // (rows of posterior.samples, in the order drawn: MCMC chains in sequence,
 // or nested sampling's resampled rows). Draws from `rng` only, so the result
 // is a function of (inputs, rng state). Throws std::invalid_argument for bad
-// options, weighted samples (resample them first), non-finite samples or
-// fewer than 2 (D + 2) rows (the fit needs a full-rank covariance, checked
-// too); an algorithmic failure is a kFailed status with a message.
-BridgeSamplingResult BridgeSamplingEvidence(const LogDensityFunction& log_density,
-                                            const SampleSet& posterior,
-                                            const BridgeSamplingOptions& options, Rng* rng);
+// options, weighted samples (resample them first), non-finite samples,
+// fewer than 2 (D + 2) rows, or halves (after keeping repeats together) of
+// fewer than D + 2 rows; an algorithmic failure (a singular fitted
+// covariance, non-finite densities, no proposal mass in the heading box) is
+// a kFailed status with a message, never an exception.
+BridgeSamplingResult BridgeSamplingEvidence(
+    const LogDensityFunction& log_density, const SampleSet& posterior,
+    const BridgeSamplingOptions& options, Rng* rng);
 // The same with Rng(options.seed).
-BridgeSamplingResult BridgeSamplingEvidence(const LogDensityFunction& log_density,
-                                            const SampleSet& posterior,
-                                            const BridgeSamplingOptions& options);
+BridgeSamplingResult BridgeSamplingEvidence(
+    const LogDensityFunction& log_density, const SampleSet& posterior,
+    const BridgeSamplingOptions& options);
 // The graph's evidence log ∫ prod_f f(x) dx (FlatEvaluator::LogPosterior over
 // posterior.layout, whose variables must be the graph's, by name and space,
 // in any order; std::invalid_argument otherwise), with Rng(options.seed).
-BridgeSamplingResult BridgeSamplingEvidence(const FactorGraph& graph, const SampleSet& posterior,
-                                            const BridgeSamplingOptions& options);
+BridgeSamplingResult BridgeSamplingEvidence(
+    const FactorGraph& graph, const SampleSet& posterior,
+    const BridgeSamplingOptions& options);
 
 }  // namespace nsfg
