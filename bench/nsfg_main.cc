@@ -13,6 +13,7 @@
 
 #include "bench/cli_bench.h"
 #include "bench/cli_eval.h"
+#include "bench/cli_evidence.h"
 #include "bench/cli_generate.h"
 #include "bench/cli_info.h"
 #include "bench/cli_plot.h"
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
   nsfg::cli::AddSolveCommand(app);
   nsfg::cli::AddReferenceCommand(app);
   nsfg::cli::AddEvalCommand(app);
+  nsfg::cli::AddEvidenceCommand(app);
   nsfg::cli::AddBenchCommand(app);
   nsfg::cli::AddTableCommand(app);
   nsfg::cli::AddPlotCommand(app);

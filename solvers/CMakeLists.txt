@@ -15,6 +15,7 @@ add_library(nsfg_solvers
   mcmc_diagnostics.cc
   ns_runs.cc
   nuts.cc
+  bridge_sampling.cc
 )
 add_library(nsfg::solvers ALIAS nsfg_solvers)
 target_include_directories(nsfg_solvers PUBLIC ${PROJECT_SOURCE_DIR})

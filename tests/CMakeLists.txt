@@ -45,6 +45,7 @@ nsfg_test(solvers_test
     solvers/mcmc_diagnostics_test.cc
     solvers/nuts_test.cc
     solvers/ns_runs_test.cc
+    solvers/bridge_sampling_test.cc
   LIBS nsfg::solvers nsfg::results nsfg::metrics)
 
 # The CLI tests run the nsfg program.
