@@ -12,6 +12,7 @@
 
 #include "problems/fg_io.h"
 #include "problems/generators.h"
+#include "problems/linear_gaussian.h"
 #include "problems/plaza1.h"
 
 namespace nsfg::cli {
@@ -246,6 +247,42 @@ void AddPlaza1(CLI::App* generate) {
   });
 }
 
+void AddLinearGaussian(CLI::App* generate) {
+  CLI::App* sub = generate->add_subcommand(
+      kLinearGaussianKind,
+      "Pose-graph walk with closed-form truth: R2 (exact) or SE2 at tiny rotation noise "
+      "(problems/linear_gaussian.h)");
+  auto common = std::make_shared<Common>();
+  auto o = std::make_shared<LinearGaussianOptions>();
+  auto space = std::make_shared<std::string>("r2");
+  AddCommon(sub, common.get(), true);
+  sub->add_option("--num-poses", o->num_poses, "Number of poses (2 or 3 dimensions each)")
+      ->capture_default_str();
+  sub->add_option("--space", *space, "r2: R^2 points (exact truth); se2: SE(2) poses (Laplace)")
+      ->check(CLI::IsMember({"r2", "se2"}))
+      ->capture_default_str();
+  sub->add_option("--grid-size", o->grid_size, "Grid vertices per side")->capture_default_str();
+  sub->add_option("--cell-scale", o->cell_scale, "Vertex spacing")->capture_default_str();
+  sub->add_option("--loop-fraction", o->loop_fraction,
+                  "Probability of a loop closure to an earlier non-adjacent pose at each pose "
+                  "k >= 2")
+      ->capture_default_str();
+  sub->add_option("--prior-sigma", o->prior_sigma, "Translation std-dev of the prior on X0")
+      ->capture_default_str();
+  sub->add_option("--odometry-sigma", o->odometry_sigma,
+                  "Translation std-dev of odometry and loop closures")
+      ->capture_default_str();
+  sub->add_option("--rotation-sigma", o->rotation_sigma,
+                  "se2: heading std-dev of every factor (radians)")
+      ->capture_default_str();
+  sub->callback([=] {
+    LinearGaussianOptions options = *o;
+    options.space = ParseLinearGaussianSpace(*space);
+    options.noise_free = common->noise_free;
+    Write(GenerateLinearGaussian(options, common->seed), common->out);
+  });
+}
+
 }  // namespace
 
 void AddGenerateCommand(CLI::App& app) {
@@ -259,6 +296,7 @@ void AddGenerateCommand(CLI::App& app) {
   AddSensorNetwork(generate);
   AddAmbiguousRange(generate);
   AddPlaza1(generate);
+  AddLinearGaussian(generate);
 }
 
 }  // namespace nsfg::cli

@@ -10,6 +10,7 @@
 #include "bench/cli_common.h"
 #include "problems/fg_io.h"
 #include "problems/g2o_io.h"
+#include "problems/linear_gaussian.h"
 #include "problems/steps.h"
 
 namespace nsfg::cli {
@@ -48,6 +49,24 @@ nlohmann::json Describe(const FactorGraph& graph) {
   j["num_components"] = c.num_components;
   j["has_prior"] = c.has_prior;
   j["unanchored_variables"] = c.unanchored;
+  // Exact log evidence of a linear-Gaussian graph (problems/linear_gaussian.h):
+  // a dense Cholesky factorisation, skipped above kMaxExactDimension.
+  constexpr int kMaxExactDimension = 3000;
+  std::string reason;
+  j["exact_log_evidence"] = nullptr;
+  if (!IsLinearGaussian(graph, &reason)) {
+    j["exact_log_evidence_note"] = "not linear-Gaussian: " + reason;
+  } else if (graph.dimension() > kMaxExactDimension) {
+    j["exact_log_evidence_note"] = "linear-Gaussian, but above " +
+                                   std::to_string(kMaxExactDimension) +
+                                   " dimensions (not computed: dense O(D^3))";
+  } else {
+    try {
+      j["exact_log_evidence"] = ExactLinearGaussianPosterior(graph).log_evidence;
+    } catch (const InputError& e) {
+      j["exact_log_evidence_note"] = e.what();
+    }
+  }
   nlohmann::json names = nlohmann::json::array();
   for (const Variable& v : graph.variables()) names.push_back(v.key);
   j["variables"] = names;
@@ -107,6 +126,9 @@ int RunInfo(const InfoOptions& options) {
   if (!j["connected"].get<bool>()) std::cout << " (" << j["num_components"] << " components)";
   std::cout << "\n";
   std::cout << "root prior  " << (j["has_prior"].get<bool>() ? "yes" : "no") << "\n";
+  if (!j["exact_log_evidence"].is_null())
+    std::cout << "exact log Z " << j["exact_log_evidence"].get<double>()
+              << " (linear-Gaussian)\n";
   if (!j["unanchored_variables"].empty()) {
     std::cout << "unanchored  " << j["unanchored_variables"].size()
               << " variable(s) in components without a prior factor:";

@@ -9,6 +9,7 @@
 #include "problems/fg_io.h"
 #include "problems/g2o_io.h"
 #include "problems/generators.h"
+#include "problems/linear_gaussian.h"
 #include "problems/plaza1.h"
 #include "problems/random.h"
 #include "problems/steps.h"
@@ -217,6 +218,24 @@ Problem GenerateFromParams(const std::string& kind, const json& params, std::uin
                                              : AmbiguousRangeOptions::ObservedOrder::kLandmarkOrder;
     ValidateAt(o, where);
     p = GenerateAmbiguousRange(o, seed);
+  } else if (kind == kLinearGaussianKind) {
+    LinearGaussianOptions o;
+    std::string space = LinearGaussianSpaceName(o.space);
+    f.Int("num_poses", &o.num_poses);
+    f.String("space", &space);
+    f.Int("grid_size", &o.grid_size);
+    f.Double("cell_scale", &o.cell_scale);
+    f.Double("loop_fraction", &o.loop_fraction);
+    f.Double("prior_sigma", &o.prior_sigma);
+    f.Double("odometry_sigma", &o.odometry_sigma);
+    f.Double("rotation_sigma", &o.rotation_sigma);
+    f.Bool("noise_free", &o.noise_free);
+    f.Done();
+    if (space != "r2" && space != "se2")
+      throw InputError(f.Where("space") + ": expected r2 or se2, got \"" + space + "\"");
+    o.space = ParseLinearGaussianSpace(space);
+    ValidateAt(o, where);
+    p = GenerateLinearGaussian(o, seed);
   } else if (kind == kPlaza1Kind) {
     Plaza1Options o;
     f.Int("num_poses", &o.num_poses);
@@ -248,7 +267,7 @@ Problem GenerateFromParams(const std::string& kind, const json& params, std::uin
   } else {
     throw InputError(where + ": unknown generator kind \"" + kind +
                      "\" (expected pose-graph, range-only, multi-robot-range, sensor-network, "
-                     "ambiguous-range or plaza1)");
+                     "ambiguous-range, linear-gaussian or plaza1)");
   }
   return p;
 }

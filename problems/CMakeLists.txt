@@ -10,6 +10,7 @@ add_library(nsfg_problems
   fg_io.cc
   g2o_io.cc
   generators.cc
+  linear_gaussian.cc
   plaza1.cc
 )
 add_library(nsfg::problems ALIAS nsfg_problems)

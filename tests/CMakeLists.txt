@@ -29,6 +29,7 @@ nsfg_test(problems_test
     problems/generators_test.cc
     problems/cli_test.cc
     problems/gradient_test.cc
+    problems/linear_gaussian_test.cc
   LIBS nsfg::problems)
 
 nsfg_test(solvers_test
@@ -43,6 +44,7 @@ nsfg_test(solvers_test
     solvers/smc_test.cc
     solvers/mcmc_diagnostics_test.cc
     solvers/nuts_test.cc
+    solvers/closed_form_test.cc
   LIBS nsfg::solvers nsfg::results nsfg::metrics)
 
 # The CLI tests run the nsfg program.

@@ -13,74 +13,23 @@
 #include "problems/fg_io.h"
 #include "problems/steps.h"
 #include "solvers/solver.h"
+#include "tests/common/linear_gaussian.h"
 #include "tests/common/seed1.h"
 #include "tests/common/test_data.h"
 
 namespace nsfg {
 namespace {
 
+using testing::LinearGaussian;
 using testing::LoadSeed1;
 using testing::Seed1;
 using testing::TrueModeFraction;
 
 // ---------------------------------------------------------------------------
-// A linear-Gaussian R^2 graph: prior on P0, odometry P0-P1-P2-P3 and loop
-// closures P0-P3, P1-P3. Every factor is e_f = A_f x - b_f ~ N(0, C_f), so
-// the evidence and the posterior are Gaussian integrals.
-struct LinearGaussian {
-  FactorGraph graph;
-  double log_evidence;
-  Eigen::VectorXd mean;
-  Eigen::MatrixXd covariance;
-};
-
-LinearGaussian MakeLinearGaussian() {
-  LinearGaussian lg;
-  const int n = 4, d = 2 * n;
-  for (int i = 0; i < n; ++i)
-    lg.graph.AddVariable({"P" + std::to_string(i), VariableKind::kPose, Space::kR2});
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(d, d);
-  Eigen::VectorXd h = Eigen::VectorXd::Zero(d);
-  double constant = 0.0;  // sum of normalisers - 0.5 b^T W b
-  auto add = [&](const Eigen::MatrixXd& a, const Eigen::Vector2d& b, const Eigen::Matrix2d& c) {
-    const Eigen::Matrix2d w = c.inverse();
-    J += a.transpose() * w * a;
-    h += a.transpose() * w * b;
-    constant += -0.5 * std::log((2 * kPi * c).determinant()) - 0.5 * b.dot(w * b);
-  };
-  Eigen::Matrix2d c0;
-  c0 << 0.5, 0.1, 0.1, 0.3;
-  const Eigen::Vector2d m0(1.0, -2.0);
-  lg.graph.AddFactor(std::make_shared<R2PriorFactor>("P0", m0, "covariance", c0));
-  Eigen::MatrixXd a0 = Eigen::MatrixXd::Zero(2, d);
-  a0.block(0, 0, 2, 2).setIdentity();
-  add(a0, m0, c0);
-  struct Rel {
-    int i, j;
-    Eigen::Vector2d m;
-    Eigen::Matrix2d c;
-  };
-  Eigen::Matrix2d odo, loop;
-  odo << 0.2, 0.05, 0.05, 0.4;
-  loop << 1.0, -0.3, -0.3, 0.8;
-  const std::vector<Rel> rels = {{0, 1, {3.0, 0.5}, odo},  {1, 2, {2.5, 1.0}, odo},
-                                 {2, 3, {-0.5, 3.0}, odo}, {0, 3, {5.5, 4.0}, loop},
-                                 {1, 3, {1.8, 4.2}, loop}};
-  for (const Rel& r : rels) {
-    lg.graph.AddFactor(std::make_shared<R2BetweenFactor>(
-        "P" + std::to_string(r.i), "P" + std::to_string(r.j), r.m, "covariance", r.c));
-    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(2, d);
-    a.block(0, 2 * r.i, 2, 2) = -Eigen::Matrix2d::Identity();
-    a.block(0, 2 * r.j, 2, 2) = Eigen::Matrix2d::Identity();
-    add(a, r.m, r.c);
-  }
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(J);
-  lg.mean = ldlt.solve(h);
-  lg.covariance = ldlt.solve(Eigen::MatrixXd::Identity(d, d));
-  lg.log_evidence = constant + 0.5 * h.dot(lg.mean) + 0.5 * d * kLogTwoPi -
-                    0.5 * std::log(J.determinant());
-  return lg;
-}
+// A linear-Gaussian R^2 graph (tests/common/linear_gaussian.h FourPointLoop,
+// 8-D): prior on P0, odometry P0-P1-P2-P3 and loop closures P0-P3, P1-P3,
+// with the exact evidence and posterior of ExactLinearGaussianPosterior.
+LinearGaussian MakeLinearGaussian() { return testing::MakeFourPointLoop(); }
 
 double EffectiveSize(const SolverResult& r) {
   return r.diagnostics["nested_sampling"]["effective_sample_size"].get<double>();
