@@ -2,7 +2,9 @@
 #include "bench/cli_info.h"
 
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
+#include <sstream>
 #include <memory>
 
 #include <nlohmann/json.hpp>
@@ -126,9 +128,11 @@ int RunInfo(const InfoOptions& options) {
   if (!j["connected"].get<bool>()) std::cout << " (" << j["num_components"] << " components)";
   std::cout << "\n";
   std::cout << "root prior  " << (j["has_prior"].get<bool>() ? "yes" : "no") << "\n";
-  if (!j["exact_log_evidence"].is_null())
-    std::cout << "exact log Z " << j["exact_log_evidence"].get<double>()
-              << " (linear-Gaussian)\n";
+  if (!j["exact_log_evidence"].is_null()) {
+    std::ostringstream v;
+    v << std::setprecision(10) << j["exact_log_evidence"].get<double>();
+    std::cout << "exact log Z " << v.str() << " (linear-Gaussian)\n";
+  }
   if (!j["unanchored_variables"].empty()) {
     std::cout << "unanchored  " << j["unanchored_variables"].size()
               << " variable(s) in components without a prior factor:";

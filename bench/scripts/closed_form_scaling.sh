@@ -8,7 +8,9 @@
 # log_evidence_error_simulated).
 # Usage: bench/scripts/closed_form_scaling.sh BUILD_DIR [DIMS...] > table.md
 #        (DIMS default: 30 90 150 300; NSFG_SEED (default 1) seeds solve and
-#        generate; NSFG_THREADS (default 2).)
+#        generate; NSFG_THREADS (default 2); NSFG_SOLVE_ARGS, e.g.
+#        "--max-calls 2000000000", is appended to `nsfg solve`, and the
+#        status column says whether a run converged or hit its budget.)
 set -euo pipefail
 build="${1:?usage: closed_form_scaling.sh BUILD_DIR [DIMS...]}"
 shift
@@ -22,15 +24,17 @@ trap 'rm -rf "$out"' EXIT
 
 echo "seed $seed, threads $threads, $(nproc) cores, $(date -u +%Y-%m-%dT%H:%M:%SZ)"
 echo
-echo "| dim | exact log Z | NSFG log Z +- err | deviation | calls | wall s |"
-echo "| --- | --- | --- | --- | --- | --- |"
+echo "| dim | exact log Z | NSFG log Z +- err | deviation | status | calls | wall s |"
+echo "| --- | --- | --- | --- | --- | --- | --- |"
 for d in "${dims[@]}"; do
   if [ $((d % 2)) -ne 0 ]; then echo "dimension $d is odd (R2: 2 per pose)" >&2; exit 2; fi
   fg="$out/lg$d.fg"
   "$nsfg" generate linear-gaussian --num-poses $((d / 2)) --space r2 --seed "$seed" \
     --out "$fg" >/dev/null
   "$nsfg" info --json "$fg" > "$out/info$d.json"
-  "$nsfg" solve "$fg" --seed "$seed" --threads "$threads" --quiet --out "$out/run$d" >/dev/null
+  # shellcheck disable=SC2086  # NSFG_SOLVE_ARGS is a list of words
+  "$nsfg" solve "$fg" --seed "$seed" --threads "$threads" --quiet --out "$out/run$d" \
+    ${NSFG_SOLVE_ARGS:-} >/dev/null || [ $? -eq 3 ]
   python3 - "$out/info$d.json" "$out/run$d/result.json" <<'PY'
 import json, sys
 info = json.load(open(sys.argv[1]))
@@ -39,6 +43,6 @@ exact = info["exact_log_evidence"]
 err = max(s["log_evidence_error"], s["log_evidence_error_simulated"])
 dev = (s["log_evidence"] - exact) / err
 print(f"| {info['dimension']} | {exact:.3f} | {s['log_evidence']:.3f} +- {err:.3f} | "
-      f"{dev:+.1f} sigma | {s['num_calls']} | {s['wall_seconds']:.1f} |")
+      f"{dev:+.1f} sigma | {s['status']} | {s['num_calls']} | {s['wall_seconds']:.1f} |")
 PY
 done

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "problems/fg_io.h"
+#include "problems/linear_gaussian.h"
 #include "tests/common/run_nsfg.h"
 #include "tests/common/test_data.h"
 
@@ -83,7 +85,7 @@ TEST(Cli, EveryGeneratorWritesAFileThatInfoReadsBack) {
   };
   std::vector<Kind> kinds = {{"pose-graph", 30},        {"range-only", 14},
                              {"multi-robot-range", 54}, {"sensor-network", 8},
-                             {"ambiguous-range", 28}};
+                             {"ambiguous-range", 28}, {"linear-gaussian", 30}};
   if (testing::HaveSharedData()) kinds.push_back({"plaza1", 95});
   for (const Kind& k : kinds) {
     const std::string file = dir + "/" + k.name + ".fg";
@@ -97,6 +99,31 @@ TEST(Cli, EveryGeneratorWritesAFileThatInfoReadsBack) {
     EXPECT_EQ(j["connected"], true) << k.name;
     EXPECT_EQ(j["seed"], 3) << k.name;
   }
+}
+
+TEST(Cli, InfoReportsTheExactLogEvidenceOfLinearGaussianGraphs) {
+  const std::string dir = ::testing::TempDir() + "/nsfg_cli_lg";
+  std::filesystem::create_directories(dir);
+  const std::string r2 = dir + "/lg90.fg", se2 = dir + "/se90.fg";
+  ASSERT_EQ(Nsfg("generate linear-gaussian --num-poses 45 --space r2 --seed 4 --out " + r2).status,
+            0);
+  ASSERT_EQ(
+      Nsfg("generate linear-gaussian --num-poses 30 --space se2 --seed 4 --out " + se2).status, 0);
+  const CliRun a = Nsfg("info --json " + r2);
+  ASSERT_EQ(a.status, 0) << a.out;
+  const nlohmann::json ja = nlohmann::json::parse(a.out);
+  EXPECT_EQ(ja["dimension"], 90);
+  const double exact = ExactLinearGaussianPosterior(ReadFgFile(r2).graph).log_evidence;
+  EXPECT_DOUBLE_EQ(ja["exact_log_evidence"].get<double>(), exact);
+  const CliRun b = Nsfg("info --json " + se2);
+  ASSERT_EQ(b.status, 0) << b.out;
+  const nlohmann::json jb = nlohmann::json::parse(b.out);
+  EXPECT_EQ(jb["dimension"], 90);
+  EXPECT_TRUE(jb["exact_log_evidence"].is_null());
+  EXPECT_NE(jb["exact_log_evidence_note"].get<std::string>().find("not linear-Gaussian"),
+            std::string::npos);
+  EXPECT_NE(Nsfg("info " + r2).out.find("exact log Z "), std::string::npos);
+  EXPECT_EQ(Nsfg("generate linear-gaussian --space r3 --out " + r2).status, 2);
 }
 
 TEST(Cli, InfoReportsDisconnectedGraphsAndMissingPriors) {
