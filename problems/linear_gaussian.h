@@ -12,7 +12,8 @@
 // UnaryR2GaussianPriorFactor or R2RelativeGaussianLikelihoodFactor). Each
 // factor is e_f = A_f x - b_f ~ N(0, C_f) with
 //   prior    A_f = [.. I ..] at the key,            b_f = mu,
-//   between  A_f = [.. -I .. I ..] at (key1, key2), b_f = m   (e = P2 - P1 - m),
+//   between  A_f = [.. -I .. I ..] at (key1, key2), b_f = m   (e = P2 - P1 -
+//   m),
 // so log p~(x) = sum_f [c_f - 0.5 |U_f (A_f x - b_f)|^2] with U_f^T U_f =
 // C_f^-1 and c_f = -0.5 log det(2 pi C_f). In information form
 //   J = sum_f A_f^T W_f A_f,  h = sum_f A_f^T W_f b_f,  W_f = C_f^-1,
@@ -44,10 +45,9 @@
 // of the same graph).
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "problems/factor_graph.h"
 #include "problems/values.h"
@@ -59,12 +59,12 @@ namespace nsfg {
 // of the mean).
 struct GaussianTruth {
   Layout layout;
-  double log_evidence = 0.0;    // log integral of prod_f f(x) dx, Eq. (1)
-  Eigen::VectorXd mean;         // posterior mean (= MAP)
-  Eigen::MatrixXd covariance;   // posterior covariance J^-1
+  double log_evidence = 0.0;        // log integral of prod_f f(x) dx, Eq. (1)
+  Eigen::VectorXd mean;             // posterior mean (= MAP)
+  Eigen::MatrixXd covariance;       // posterior covariance J^-1
   double log_det_covariance = 0.0;  // log det J^-1 (from the Cholesky factor)
-  std::string method;           // "exact" or "laplace"
-  int iterations = 0;           // Gauss-Newton iterations (laplace; 0 for exact)
+  std::string method;               // "exact" or "laplace"
+  int iterations = 0;  // Gauss-Newton iterations (laplace; 0 for exact)
 };
 
 // Whether ExactLinearGaussianPosterior applies to `graph`: every variable is
@@ -100,7 +100,8 @@ struct LaplaceTruthOptions {
 // value, or a Hessian that is not positive definite; std::runtime_error if
 // Gauss-Newton does not converge within max_iterations (a truth helper must
 // not return an unconverged value).
-GaussianTruth LaplaceGaussianPosterior(const FactorGraph& graph, const Values& initial,
+GaussianTruth LaplaceGaussianPosterior(const FactorGraph& graph,
+                                       const Values& initial,
                                        const LaplaceTruthOptions& options = {});
 
 // --- The `linear-gaussian` generator ----------------------------------------
@@ -122,20 +123,26 @@ GaussianTruth LaplaceGaussianPosterior(const FactorGraph& graph, const Values& i
 // the ground truth is a draw from the posterior's generative model. Sizes:
 // 2 N dimensions for R2 (N = 15, 45, 75, 150 -> 30, 90, 150, 300-D), 3 N for
 // SE2 (N = 10, 30, 50, 100). Metadata: {"generator": "linear-gaussian",
-// "parameters": {every field, space as "r2" | "se2"}, "seed", "schema_version"}.
+// "parameters": {every field, space as "r2" | "se2"}, "seed",
+// "schema_version"}.
 struct LinearGaussianOptions {
-  int num_poses = 15;             // >= 1 (default: 30-D in R2)
-  Space space = Space::kR2;       // kR2 or kSE2
-  int grid_size = 4;              // grid vertices per side, >= 2
-  double cell_scale = 20.0;       // vertex spacing, > 0
-  double loop_fraction = 1.0;     // per pose k >= 2, probability of a loop closure, in [0, 1]
-  double prior_sigma = 1.0;       // translation std-dev (x and y) of the prior on X0, > 0
-  double odometry_sigma = 1.0;    // translation std-dev of odometry and loop closures, > 0
-  double rotation_sigma = 1e-4;   // SE2 only: heading std-dev of every factor (radians), > 0
-  bool noise_free = false;        // measurements equal the truth
-  void Validate() const;          // throws std::invalid_argument naming the field
+  int num_poses = 15;        // >= 1 (default: 30-D in R2)
+  Space space = Space::kR2;  // kR2 or kSE2
+  int grid_size = 4;         // grid vertices per side, >= 2
+  double cell_scale = 20.0;  // vertex spacing, > 0
+  double loop_fraction =
+      1.0;  // per pose k >= 2, probability of a loop closure, in [0, 1]
+  double prior_sigma =
+      1.0;  // translation std-dev (x and y) of the prior on X0, > 0
+  double odometry_sigma =
+      1.0;  // translation std-dev of odometry and loop closures, > 0
+  double rotation_sigma =
+      1e-4;  // SE2 only: heading std-dev of every factor (radians), > 0
+  bool noise_free = false;  // measurements equal the truth
+  void Validate() const;    // throws std::invalid_argument naming the field
 };
-Problem GenerateLinearGaussian(const LinearGaussianOptions& options, std::uint64_t seed);
+Problem GenerateLinearGaussian(const LinearGaussianOptions& options,
+                               std::uint64_t seed);
 
 inline constexpr const char* kLinearGaussianKind = "linear-gaussian";
 
