@@ -30,6 +30,7 @@ nsfg_test(problems_test
     problems/cli_test.cc
     problems/gradient_test.cc
     problems/sha256_test.cc
+    problems/linear_gaussian_test.cc
   LIBS nsfg::problems)
 
 nsfg_test(solvers_test
@@ -46,6 +47,7 @@ nsfg_test(solvers_test
     solvers/nuts_test.cc
     solvers/ns_runs_test.cc
     solvers/bridge_sampling_test.cc
+    solvers/closed_form_test.cc
   LIBS nsfg::solvers nsfg::results nsfg::metrics)
 
 # The CLI tests run the nsfg program.
