@@ -17,6 +17,7 @@
 #include "metrics/insertion_index.h"
 #include "problems/math.h"
 #include "problems/random.h"
+#include "solvers/bridge_sampling.h"
 #include "solvers/ns_runs.h"
 
 namespace nsfg {
@@ -27,6 +28,8 @@ constexpr std::uint64_t kRunSeedStream = 0x5EED0000ULL;
 constexpr std::uint64_t kBootstrapStream = 0xB0075000ULL;
 constexpr std::uint64_t kPoolStream = 0x9001ULL;
 constexpr std::uint64_t kC2stStream = 0xC257ULL;
+// Bootstrap replicates of the marginal CDFs (effective sizes for KS).
+constexpr int kCdfReplicates = 60;
 
 double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -91,28 +94,46 @@ SampleSet MergedPoints(const std::vector<SolverResult>& runs, const std::vector<
   return s;
 }
 
-// Points of `set` whose thread parity is `parity` (thread ids of `threads`),
-// reweighted as a run of their own.
-SampleSet ThreadParityHalf(const SampleSet& set, const std::vector<double>& logl,
-                           const std::vector<int>& threads, int parity) {
-  NsThreadedRun half;
-  std::vector<int> rows;
-  int max_thread = 0;
-  for (int t : threads) max_thread = std::max(max_thread, t);
-  for (std::size_t i = 0; i < threads.size(); ++i) {
-    if (threads[i] % 2 != parity) continue;
-    rows.push_back(static_cast<int>(i));
-    half.log_likelihood.push_back(logl[i]);
-    half.thread.push_back(threads[i] / 2);
+// Per column, the effective sample size of a run's weighted marginal CDF:
+// min over the quartiles q of the pooled marginal (`cuts`) of
+// F(q) (1 - F(q)) / Var_bootstrap(F(q)), at most the Kish size. The
+// bootstrap (threads resampled) carries the nested
+// sampling noise of how much mass each region gets, which Kish's weight
+// count does not see.
+std::vector<double> CdfEffectiveSizes(const NsThreadedRun& run, const SampleSet& points,
+                                      const Eigen::MatrixXd& cuts, int replicates,
+                                      std::uint64_t seed, int threads) {
+  const std::vector<std::vector<double>> boot = BootstrapWeights(run, replicates, seed, threads);
+  const Eigen::VectorXd w = points.NormalizedWeights();
+  const double kish = points.EffectiveSampleSize();
+  const int d = static_cast<int>(points.samples.cols());
+  std::vector<double> out(d, kish);
+  for (int c = 0; c < d; ++c) {
+    const bool circular = points.layout.IsCircularCoordinate(c);
+    for (int q = 0; q < cuts.rows(); ++q) {
+      const double cut = cuts(q, c);
+      std::vector<char> below(points.size());
+      double f = 0.0;
+      for (int i = 0; i < points.size(); ++i) {
+        const double v = circular ? WrapAngle(points.samples(i, c)) : points.samples(i, c);
+        below[i] = v <= cut;
+        if (below[i]) f += w[i];
+      }
+      double mean = 0.0, sq = 0.0;
+      for (const std::vector<double>& b : boot) {
+        double fb = 0.0;
+        for (int i = 0; i < points.size(); ++i)
+          if (below[i]) fb += b[i];
+        mean += fb;
+        sq += fb * fb;
+      }
+      const double n = static_cast<double>(boot.size());
+      const double var = std::max((sq - mean * mean / n) / (n - 1), 1e-300);
+      const double fq = std::clamp(f, 1e-6, 1 - 1e-6);
+      out[c] = std::min(out[c], fq * (1 - fq) / var);
+    }
   }
-  half.num_threads = max_thread / 2 + 1;
-  const NsRunWeights w = ComputeRunWeights(half);
-  SampleSet s;
-  s.layout = set.layout;
-  s.samples.resize(static_cast<long>(rows.size()), set.layout.dimension());
-  for (std::size_t k = 0; k < rows.size(); ++k) s.samples.row(static_cast<long>(k)) = set.samples.row(rows[k]);
-  s.log_weights = Eigen::Map<const Eigen::VectorXd>(w.log_weight.data(), static_cast<long>(rows.size()));
-  return s;
+  return out;
 }
 
 double MaxTotalVariation(const std::vector<HypothesisWeights>& a,
@@ -280,25 +301,44 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
   const int concurrent = std::min(options.threads, num_runs);
   const int per_run_threads = std::max(1, options.threads / concurrent);
   std::mutex progress_mutex;
+  // Progress: one line every few seconds with each running run's state.
+  std::vector<std::string> run_state(num_runs, "waiting");
+  auto last_line = std::chrono::steady_clock::now();
   ParallelTasks(num_runs, concurrent, [&](int r) {
     SolverOptions o = options.solver;
     o.seed = ref.run_seeds[r];
     o.sampler = ref.run_samplers[r];
     o.threads = per_run_threads;
     o.nested.progress = nullptr;
+    if (options.progress) {
+      o.nested.progress_interval = 100;
+      o.nested.progress = [&, r](const NestedSamplerProgress& p) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        std::ostringstream os;
+        os << "iter " << p.iteration << " dlogz " << Format(p.delta_log_evidence, 3);
+        run_state[r] = os.str();
+        if (Seconds(last_line) < 5.0) return;
+        last_line = std::chrono::steady_clock::now();
+        std::string line = Format(Seconds(start), 3) + " s:";
+        for (int q = 0; q < num_runs; ++q) line += " | run " + std::to_string(q) + " " + run_state[q];
+        options.progress(line);
+      };
+    }
     if (options.time_limit_seconds > 0) {
       o.nested.time_limit_seconds = std::max(1e-3, options.time_limit_seconds - Seconds(start));
     }
     ref.runs[r] = Solve(graph, o);
     if (options.progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
+      run_state[r] = "done";
       options.progress("run " + std::to_string(r) + " (" + ref.run_samplers[r] +
                        "): " + ref.runs[r].BriefReport());
     }
   });
 
   const std::vector<SolverResult>& runs = ref.runs;
-  const bool direct = runs[0].weighted.size() == 0;
+  // No likelihood factors: every run sampled the tree prior directly.
+  const bool direct = runs[0].diagnostics.contains("direct_sampling");
   int unconverged = 0;
   SolverStatus pooled_status = SolverStatus::kConverged;
   std::string messages;
@@ -320,7 +360,7 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
       if (runs[r].weighted.size() == 0) return;
       const NsBootstrap b =
           BootstrapEvidence(ThreadedRun(runs[r]), options.bootstrap_replicates,
-                            Rng(options.seed, kBootstrapStream + r)(), true, true, 1);
+                            Rng(options.seed, kBootstrapStream + r)(), true, false, 1);
       run_error[r] = std::max(b.sd, runs[r].log_evidence_error);
       insertion[r] = TestInsertionIndices(runs[r].insertion_index, runs[r].nlive,
                                           options.insertion_window);
@@ -386,7 +426,7 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     merged.thread = pooled_threads;
     merged.num_threads = pooled.nlive;
     bootstrap_error = BootstrapEvidence(merged, options.bootstrap_replicates,
-                                        Rng(options.seed, kBootstrapStream + 999)(), true, true,
+                                        Rng(options.seed, kBootstrapStream + 999)(), true, false,
                                         options.threads)
                           .sd;
     if (num_runs >= 2) {
@@ -395,7 +435,7 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
       for (const SolverResult& r : runs) var += (r.log_evidence - mean) * (r.log_evidence - mean);
       spread_error = std::sqrt(var / (num_runs - 1) / num_runs);
     }
-    pooled.log_evidence_error = std::max({spread_error, bootstrap_error, w.log_evidence_error});
+    pooled.log_evidence_error = std::max(spread_error, bootstrap_error);
     pooled.log_evidence_error_simulated = bootstrap_error;
     const int n = std::max(options.num_samples,
                            static_cast<int>(std::ceil(w.effective_sample_size)));
@@ -518,8 +558,34 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     double min_p = 1.0;
     std::string worst_column;
     nlohmann::json ks_runs = nlohmann::json::array();
+    // Quartiles of the pooled marginals, where the CDFs' effective sizes
+    // are measured.
+    Eigen::MatrixXd cuts(3, d);
+    {
+      const Eigen::MatrixXd& rows = pooled.samples.samples;
+      for (int c = 0; c < d; ++c) {
+        std::vector<double> v(rows.rows());
+        for (int i = 0; i < rows.rows(); ++i)
+          v[i] = pooled.samples.layout.IsCircularCoordinate(c) ? WrapAngle(rows(i, c)) : rows(i, c);
+        std::sort(v.begin(), v.end());
+        for (int q = 0; q < 3; ++q) cuts(q, c) = v[(q + 1) * (v.size() - 1) / 4];
+      }
+    }
+    std::vector<std::vector<double>> ess_single(num_runs), ess_others(num_runs);
+    ParallelTasks(2 * num_runs, options.threads, [&](int t) {
+      const int r = t / 2;
+      std::vector<int> which;
+      for (int q = 0; q < num_runs; ++q)
+        if ((t % 2 == 0) == (q == r)) which.push_back(q);
+      NsThreadedRun run;
+      for (int q : which) run.Append(runs[q].weighted_log_likelihood, runs[q].weighted_thread, runs[q].nlive);
+      const std::uint64_t seed = Rng(options.seed, kBootstrapStream + 2000 + t)();
+      (t % 2 == 0 ? ess_single[r] : ess_others[r]) = CdfEffectiveSizes(
+          run, t % 2 == 0 ? single[r] : others[r], cuts, kCdfReplicates, seed, 1);
+    });
     for (int r = 0; r < num_runs; ++r) {
-      const std::vector<KsResult> ks = WeightedMarginalKs(single[r], others[r]);
+      const std::vector<KsResult> ks =
+          WeightedMarginalKs(single[r], others[r], &ess_single[r], &ess_others[r]);
       double run_min = 1.0;
       std::string run_worst;
       for (const KsResult& k : ks) {
@@ -528,7 +594,12 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
           run_worst = k.column;
         }
       }
-      ks_runs.push_back({{"min_p_value", run_min}, {"column", run_worst}});
+      double min_ess = 1e300;
+      for (double e : ess_single[r]) min_ess = std::min(min_ess, e);
+      ks_runs.push_back({{"min_p_value", run_min},
+                         {"column", run_worst},
+                         {"min_effective_size", min_ess},
+                         {"kish_size", single[r].EffectiveSampleSize()}});
       if (run_min < min_p) {
         min_p = run_min;
         worst_column = run_worst;
@@ -547,10 +618,12 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
       for (int r = 0; r < num_runs; ++r)
         min_ess = std::min({min_ess, single[r].EffectiveSampleSize(),
                             others[r].EffectiveSampleSize()});
-      const SampleSet half_a = ThreadParityHalf(pooled.weighted, pooled_thread_logl,
-                                                pooled_threads, 0);
-      const SampleSet half_b = ThreadParityHalf(pooled.weighted, pooled_thread_logl,
-                                                pooled_threads, 1);
+      // Floor: the first against the second half of the runs (independent
+      // runs, so it includes the run-to-run noise of nested sampling).
+      std::vector<int> first_runs, second_runs;
+      for (int r = 0; r < num_runs; ++r) (r < num_runs / 2 ? first_runs : second_runs).push_back(r);
+      const SampleSet half_a = MergedPoints(runs, first_runs);
+      const SampleSet half_b = MergedPoints(runs, second_runs);
       min_ess = std::min({min_ess, half_a.EffectiveSampleSize(), half_b.EffectiveSampleSize()});
       const int n = std::max(20, std::min(options.c2st_samples, static_cast<int>(min_ess / 2)));
       std::vector<double> accuracy(num_runs + 1, 0.5);
@@ -572,8 +645,8 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
       for (int r = 0; r < num_runs; ++r) worst_accuracy = std::max(worst_accuracy, accuracy[r]);
       ReferenceCheck c2 = Check("posterior_c2st",
                                 "C2ST of each run against the others: largest accuracy, at most "
-                                "max(0.5, floor) + 3 binomial sd (floor: the pooled run's two "
-                                "thread-parity halves)",
+                                "max(0.5, floor) + 3 binomial sd (floor: first against second "
+                                "half of the runs)",
                                 worst_accuracy, "<=", std::max(0.5, floor) + 3.0 * sd);
       c2.details = {{"accuracies", std::vector<double>(accuracy.begin(), accuracy.end() - 1)},
                     {"floor", floor},
@@ -582,6 +655,56 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
       ref.checks.push_back(c2);
     } else {
       ref.checks.push_back(NotApplicable("posterior_c2st", "disabled (--no-c2st)"));
+    }
+
+    // An independent evidence: bridge sampling from the pooled samples
+    // against a normal proposal fitted to them (solvers/bridge_sampling.h).
+    // The nested sampler's log Z comes from prior volumes, bridge
+    // sampling's from density values at posterior and proposal draws, so a
+    // sampler that misses posterior mass or mis-weights it cannot bias both
+    // the same way.
+    if (options.solver.solver == "nsfg" && options.solver.target != NsfgTarget::kExact) {
+      ref.checks.push_back(NotApplicable(
+          "bridge_sampling", "the authors' target is not the graph's density (no bridge)"));
+    } else {
+      const FlatEvaluator evaluator(graph, pooled.samples.layout);
+      LogDensityFunction log_density;
+      if (options.solver.solver == "ns-uniform") {
+        // NS(UnifPr): the box prior's density times the factors.
+        const double log_volume = options.solver.box.LogVolume(pooled.samples.layout);
+        const Layout& layout = pooled.samples.layout;
+        const UniformBox box = options.solver.box;
+        log_density = [&evaluator, &layout, box, log_volume](const double* x) {
+          for (int v = 0; v < layout.num_variables(); ++v) {
+            const int o = layout.Offset(v);
+            if (!(x[o] >= box.x_min && x[o] <= box.x_max && x[o + 1] >= box.y_min &&
+                  x[o + 1] <= box.y_max))
+              return kNegInf;
+          }
+          return evaluator.LogPosterior(x) - log_volume;
+        };
+      } else {
+        log_density = [&evaluator](const double* x) { return evaluator.LogPosterior(x); };
+      }
+      BridgeSamplingOptions bo;
+      bo.seed = Rng(options.seed, kC2stStream + 1000)();
+      const BridgeSamplingResult b = BridgeSamplingEvidence(log_density, pooled.samples, bo);
+      if (!b.IsUsable()) {
+        ReferenceCheck c = NotApplicable("bridge_sampling", "bridge sampling did not converge: " +
+                                                                b.message);
+        ref.checks.push_back(c);
+      } else {
+        const double combined = std::hypot(pooled.log_evidence_error, b.log_evidence_error);
+        const double z = std::abs(pooled.log_evidence - b.log_evidence) / combined;
+        ReferenceCheck c = Check("bridge_sampling",
+                                 "log Z agrees with bridge sampling from the pooled samples "
+                                 "(normal proposal): |difference| / combined error",
+                                 z, "<=", 3.0);
+        c.details = {{"log_evidence", b.log_evidence},
+                     {"log_evidence_error", b.log_evidence_error},
+                     {"effective_n1", b.effective_n1}};
+        ref.checks.push_back(c);
+      }
     }
 
     // Data-association weights.

@@ -15,8 +15,8 @@
 //                       budget or a failure. statistic = unconverged runs.
 //  log_evidence_chi2    the runs' log Z agree: chi^2 = sum_r (lnZ_r -
 //                       lnZ_w)^2 / s_r^2 about their inverse-variance mean,
-//                       s_r = each run's bootstrap error (threads resampled
-//                       and shrinkage simulated); p-value of chi^2_(R-1)
+//                       s_r = each run's bootstrap error (threads resampled,
+//                       Higson et al. 2018); p-value of chi^2_(R-1)
 //                       must exceed alpha (0.01).
 //  insertion_index      each run's insertion indices are uniform (Fowlie,
 //                       Handley & Su 2020; metrics/insertion_index.h), on
@@ -25,13 +25,17 @@
 //                       alpha / (2R) (Bonferroni).
 //  posterior_c2st       each run against the others merged: C2ST accuracy
 //                       (metrics/c2st.h) at most max(0.5, floor) + 3
-//                       binomial sd, floor = C2ST between the two halves of
-//                       the pooled run split by thread parity (disjoint,
-//                       each a valid run).
+//                       binomial sd, floor = C2ST between the first and the
+//                       second half of the runs (independent runs, so the
+//                       floor includes nested sampling's run-to-run noise).
 //  marginal_ks          each run against the others: every coordinate's
-//                       weighted two-sample KS p-value (effective sizes)
-//                       above alpha / (R D) (Bonferroni over runs and
-//                       coordinates).
+//                       weighted two-sample KS p-value above alpha / (R D)
+//                       (Bonferroni over runs and coordinates), with
+//                       effective sizes from a bootstrap of the marginal
+//                       CDFs at the pooled quartiles (threads resampled): the Kish size of the weights
+//                       ignores how nested sampling's volume noise moves
+//                       mass between regions, and overstates the
+//                       information by 10-100x.
 //  association_weights  graphs with data-association factors: the largest
 //                       total variation of one factor's hypothesis weights
 //                       between a run and the others at most 3 x floor +

@@ -325,7 +325,9 @@ std::vector<KsResult> MarginalKs(const Eigen::MatrixXd& a,
   return results;
 }
 
-std::vector<KsResult> WeightedMarginalKs(const SampleSet& a, const SampleSet& b) {
+std::vector<KsResult> WeightedMarginalKs(const SampleSet& a, const SampleSet& b,
+                                         const std::vector<double>* effective_a,
+                                         const std::vector<double>* effective_b) {
   CheckColumns(a.samples, a.layout, "candidate");
   CheckColumns(b.samples, a.layout, "reference");
   const Eigen::VectorXd wa = a.NormalizedWeights(), wb = b.NormalizedWeights();
@@ -366,7 +368,9 @@ std::vector<KsResult> WeightedMarginalKs(const SampleSet& a, const SampleSet& b)
     KsResult r;
     r.column = names[c];
     r.statistic = d;
-    const double ne = na + nb > 0 ? na * nb / (na + nb) : 0.0;
+    const double ea = effective_a ? (*effective_a)[c] : na;
+    const double eb = effective_b ? (*effective_b)[c] : nb;
+    const double ne = ea + eb > 0 ? ea * eb / (ea + eb) : 0.0;
     const double sqrt_ne = std::sqrt(ne);
     r.p_value = ne > 0 ? KolmogorovSurvival((sqrt_ne + 0.12 + 0.11 / sqrt_ne) * d) : 1.0;
     results.push_back(std::move(r));

@@ -146,7 +146,12 @@ std::vector<KsResult> MarginalKs(const Eigen::MatrixXd& a,
 // by the Kish effective sample sizes (sum w)^2 / sum w^2 of each set (so
 // resampled or unevenly weighted points do not make the test
 // anti-conservative). Zero-weight points are ignored. Cost as MarginalKs.
-std::vector<KsResult> WeightedMarginalKs(const SampleSet& a, const SampleSet& b);
+// `effective_a` / `effective_b`, if given, hold one effective size per
+// column instead of the Kish sizes (e.g. from a bootstrap of the CDF, for
+// nested-sampling runs whose points are not independent).
+std::vector<KsResult> WeightedMarginalKs(const SampleSet& a, const SampleSet& b,
+                                         const std::vector<double>* effective_a = nullptr,
+                                         const std::vector<double>* effective_b = nullptr);
 
 // Kolmogorov survival function Q_KS(lambda) = 2 sum_{k>=1} (-1)^{k-1}
 // exp(-2 k^2 lambda^2), 1 for lambda <= 0. Accurate to ~1e-12.

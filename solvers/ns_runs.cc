@@ -120,62 +120,91 @@ NsRunWeights ComputeRunWeights(const NsThreadedRun& run) {
   return w;
 }
 
+namespace {
+
+// Sorted view of a run shared by the bootstrap functions.
+struct SortedRun {
+  std::vector<int> order;
+  std::vector<char> is_last;
+  std::vector<double> logl;
+  std::vector<int> thread;
+  std::vector<int> present;  // threads that hold points
+  double shift = 0.0;        // nominal log Z
+};
+
+SortedRun Sort(const NsThreadedRun& run) {
+  SortedRun s;
+  const int total = static_cast<int>(run.log_likelihood.size());
+  s.order = DeathOrder(run);
+  s.is_last = LastOfThread(run, s.order);
+  s.logl.resize(total);
+  s.thread.resize(total);
+  for (int k = 0; k < total; ++k) {
+    s.logl[k] = run.log_likelihood[s.order[k]];
+    s.thread[k] = run.thread[s.order[k]];
+  }
+  std::vector<char> seen(run.num_threads, 0);
+  for (int t : run.thread) seen[t] = 1;
+  for (int t = 0; t < run.num_threads; ++t)
+    if (seen[t]) s.present.push_back(t);
+  s.shift = ComputeRunWeights(run).log_evidence;
+  return s;
+}
+
+// One replicate: threads resampled (multiplicities) and shrinkage drawn;
+// returns Z / exp(shift) and, if weights != nullptr, each sorted point's
+// weight (summed over its copies, relative to exp(shift)).
+double Replicate(const SortedRun& s, int num_threads, Rng* rng, bool resample_threads, bool jitter,
+                 std::vector<double>* weights) {
+  const int total = static_cast<int>(s.logl.size());
+  std::vector<int> multiplicity(num_threads, 0);
+  if (resample_threads) {
+    for (std::size_t j = 0; j < s.present.size(); ++j)
+      ++multiplicity[s.present[rng->UniformInt(s.present.size())]];
+  } else {
+    for (int t : s.present) multiplicity[t] = 1;
+  }
+  if (weights) weights->assign(total, 0.0);
+  int alive = static_cast<int>(s.present.size());
+  double log_x = 0.0, prev = kNegInf, acc = 0.0;
+  for (int k = 0; k < total; ++k) {
+    const int m = multiplicity[s.thread[k]];
+    const double l = s.logl[k];
+    for (int c = 0; c < m; ++c) {
+      const double shrink =
+          jitter ? internal::ZigguratExponential(rng) / alive : std::log1p(1.0 / alive);
+      if (l != kNegInf) {
+        const double log_avg = LogAddExp(prev, l) + std::log(0.5);
+        const double term = std::exp(log_avg + log_x + std::log1p(-std::exp(-shrink)) - s.shift);
+        acc += term;
+        if (weights) (*weights)[k] += term;
+      }
+      prev = l;
+      log_x -= shrink;
+      if (s.is_last[k]) --alive;
+    }
+  }
+  return acc;
+}
+
+}  // namespace
+
 NsBootstrap BootstrapEvidence(const NsThreadedRun& run, int replicates, std::uint64_t seed,
                               bool resample_threads, bool jitter, int threads) {
   run.Validate();
   if (replicates < 2)
     throw std::invalid_argument("BootstrapEvidence: replicates must be >= 2, got " +
                                 std::to_string(replicates));
-  const int total = static_cast<int>(run.log_likelihood.size());
-  const std::vector<int> order = DeathOrder(run);
-  const std::vector<char> is_last = LastOfThread(run, order);
-  std::vector<double> sorted_logl(total);
-  std::vector<int> sorted_thread(total);
-  for (int k = 0; k < total; ++k) {
-    sorted_logl[k] = run.log_likelihood[order[k]];
-    sorted_thread[k] = run.thread[order[k]];
-  }
-  // Threads that hold points (only those are resampled).
-  std::vector<int> present;
-  {
-    std::vector<char> seen(run.num_threads, 0);
-    for (int t : run.thread) seen[t] = 1;
-    for (int t = 0; t < run.num_threads; ++t)
-      if (seen[t]) present.push_back(t);
-  }
-  const double shift = ComputeRunWeights(run).log_evidence;
+  const SortedRun s = Sort(run);
   NsBootstrap out;
   out.replicates = replicates;
   out.log_evidence.assign(replicates, kNegInf);
-  if (!std::isfinite(shift) || present.empty()) return out;
+  if (!std::isfinite(s.shift) || s.present.empty()) return out;
   internal::WorkerPool pool(std::max(1, threads));
   pool.ParallelFor(replicates, [&](int b, int) {
     Rng rng(seed, static_cast<std::uint64_t>(b));
-    std::vector<int> multiplicity(run.num_threads, 0);
-    if (resample_threads) {
-      for (std::size_t j = 0; j < present.size(); ++j)
-        ++multiplicity[present[rng.UniformInt(present.size())]];
-    } else {
-      for (int t : present) multiplicity[t] = 1;
-    }
-    int alive = static_cast<int>(present.size());
-    double log_x = 0.0, prev = kNegInf, acc = 0.0;
-    for (int k = 0; k < total; ++k) {
-      const int m = multiplicity[sorted_thread[k]];
-      const double l = sorted_logl[k];
-      for (int c = 0; c < m; ++c) {
-        const double shrink = jitter ? internal::ZigguratExponential(&rng) / alive
-                                     : std::log1p(1.0 / alive);
-        if (l != kNegInf) {
-          const double log_avg = LogAddExp(prev, l) + std::log(0.5);
-          acc += std::exp(log_avg + log_x + std::log1p(-std::exp(-shrink)) - shift);
-        }
-        prev = l;
-        log_x -= shrink;
-        if (is_last[k]) --alive;
-      }
-    }
-    out.log_evidence[b] = acc > 0 ? shift + std::log(acc) : kNegInf;
+    const double acc = Replicate(s, run.num_threads, &rng, resample_threads, jitter, nullptr);
+    out.log_evidence[b] = acc > 0 ? s.shift + std::log(acc) : kNegInf;
   });
   double mean = 0.0;
   for (double v : out.log_evidence) mean += v;
@@ -184,6 +213,25 @@ NsBootstrap BootstrapEvidence(const NsThreadedRun& run, int replicates, std::uin
   for (double v : out.log_evidence) var += (v - mean) * (v - mean);
   out.mean = mean;
   out.sd = std::sqrt(var / (replicates - 1));
+  return out;
+}
+
+std::vector<std::vector<double>> BootstrapWeights(const NsThreadedRun& run, int replicates,
+                                                  std::uint64_t seed, int threads) {
+  run.Validate();
+  if (replicates < 1)
+    throw std::invalid_argument("BootstrapWeights: replicates must be >= 1");
+  const SortedRun s = Sort(run);
+  const int total = static_cast<int>(s.logl.size());
+  std::vector<std::vector<double>> out(replicates, std::vector<double>(total, 0.0));
+  if (!std::isfinite(s.shift) || s.present.empty()) return out;
+  internal::WorkerPool pool(std::max(1, threads));
+  pool.ParallelFor(replicates, [&](int b, int) {
+    Rng rng(seed, static_cast<std::uint64_t>(b));
+    std::vector<double> sorted_weights;
+    const double acc = Replicate(s, run.num_threads, &rng, true, false, &sorted_weights);
+    for (int k = 0; k < total; ++k) out[b][s.order[k]] = acc > 0 ? sorted_weights[k] / acc : 0.0;
+  });
   return out;
 }
 

@@ -13,10 +13,15 @@
 //  * merging: R independent runs of nlive points are one run of R nlive
 //    points (dynesty `merge_runs`), whose weights and evidence follow from
 //    the pooled log-likelihoods alone;
-//  * the bootstrap (dynesty `resample_run` + `jitter_run`): resample the
-//    threads with replacement and draw the prior-volume shrinkage
-//    t ~ Beta(n, 1) afresh; the standard deviation of log Z over replicates
-//    estimates its sampling error including the variation between threads.
+//  * the bootstrap (dynesty `resample_run`; Higson et al. 2018): resample
+//    the threads with replacement and recompute the run with expected
+//    volumes; the standard deviation of log Z over replicates estimates its
+//    sampling error, the prior-volume shrinkage noise included (threads are
+//    independent realisations of it). Simulating the shrinkage t ~ Beta(n, 1)
+//    afresh as well (dynesty `jitter_run`) estimates the same first-order
+//    error a second time: combined, the two overstate it by ~sqrt(2)
+//    (measured on seed1 step 3: 0.122 against 0.086 from the spread of
+//    independent runs), so the reference uses the thread bootstrap alone.
 //
 // Volumes: the i-th death (in increasing log L) with n threads alive shrinks
 // the volume by t_i, log X_i = log X_(i-1) + log t_i; its expectation in the
@@ -80,11 +85,20 @@ struct NsBootstrap {
 };
 
 // `replicates` bootstrap replicates (>= 2) of log Z: threads resampled with
-// replacement (if resample_threads) and shrinkage simulated (if jitter),
+// replacement (if resample_threads) and/or shrinkage simulated (if jitter;
+// use one of the two, see above),
 // from Rng(seed, replicate); parallel over `threads` workers, the result
 // does not depend on their number. O(replicates N) after one sort.
 NsBootstrap BootstrapEvidence(const NsThreadedRun& run, int replicates, std::uint64_t seed,
-                              bool resample_threads = true, bool jitter = true,
+                              bool resample_threads = true, bool jitter = false,
                               int threads = 1);
+
+// `replicates` bootstrap replicates of the points' normalised posterior
+// weights (threads resampled, expected volumes; a point whose thread is
+// drawn m times gets the sum of its m copies' weights), indexed like the
+// input: out[b][i]. For the sampling variance of posterior expectations
+// (Higson et al. 2018), e.g. the effective sample size of a marginal CDF.
+std::vector<std::vector<double>> BootstrapWeights(const NsThreadedRun& run, int replicates,
+                                                  std::uint64_t seed, int threads = 1);
 
 }  // namespace nsfg

@@ -79,6 +79,7 @@ nsfg_test(bench_test
     bench/bench_cli_test.cc
     bench/table_cli_test.cc
     bench/plot_cli_test.cc
+    bench/reference_test.cc
   LIBS nsfg::bench ZLIB::ZLIB)
 add_dependencies(bench_test nsfg)
 

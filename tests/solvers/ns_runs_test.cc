@@ -95,12 +95,14 @@ TEST(NsRuns, MergedRunsAreOneRunWithTheSumOfLivePoints) {
 }
 
 // Over 30 independent runs (one seed each), the spread of log Z equals the
-// bootstrap error each run reports (within the sampling error of a
-// standard deviation from 30 values, ~13 %; bounds at ~3 of those).
+// thread-bootstrap error each run reports, and the shrinkage simulation
+// alone gives the same (within the sampling error of a standard deviation
+// from 30 values, ~13 %; bounds at ~3 of those); doing both counts the
+// error twice (~sqrt 2 too large).
 TEST(NsRuns, BootstrapErrorMatchesTheSpreadOfIndependentRuns) {
   const int dim = 3;
   const double sigma = 0.3, exact = ExactLogZ(dim, sigma);
-  std::vector<double> dev, boot, jitter_only;
+  std::vector<double> dev, boot, jitter_only, both;
   for (int s = 0; s < 30; ++s) {
     NestedSamplerOptions o;
     o.nlive = 100;
@@ -111,19 +113,21 @@ TEST(NsRuns, BootstrapErrorMatchesTheSpreadOfIndependentRuns) {
     const NsThreadedRun run = Threaded(r);
     boot.push_back(BootstrapEvidence(run, 100, 5 + s).sd);
     jitter_only.push_back(BootstrapEvidence(run, 100, 5 + s, false, true).sd);
+    both.push_back(BootstrapEvidence(run, 100, 5 + s, true, true).sd);
     dev.push_back(r.log_evidence - exact);
   }
-  double spread = 0.0, mean_boot = 0.0, mean_jitter = 0.0;
+  double spread = 0.0, mean_boot = 0.0, mean_jitter = 0.0, mean_both = 0.0;
   for (int s = 0; s < 30; ++s) {
     spread += dev[s] * dev[s] / 30;
     mean_boot += boot[s] / 30;
     mean_jitter += jitter_only[s] / 30;
+    mean_both += both[s] / 30;
   }
   spread = std::sqrt(spread);
   EXPECT_GT(spread / mean_boot, 0.6) << spread << " vs " << mean_boot;
   EXPECT_LT(spread / mean_boot, 1.4) << spread << " vs " << mean_boot;
-  // The shrinkage simulation alone is the engine's simulated error.
-  EXPECT_NEAR(mean_jitter, mean_boot, 0.35 * mean_boot);
+  EXPECT_NEAR(mean_jitter, mean_boot, 0.25 * mean_boot);
+  EXPECT_NEAR(mean_both / mean_boot, std::sqrt(2.0), 0.25);
 }
 
 TEST(NsRuns, BootstrapIsDeterministicAndThreadIndependent) {

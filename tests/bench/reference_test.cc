@@ -1,0 +1,301 @@
+// Certified references (bench/reference.h): a correct sampler is certified
+// and its evidence is right; a broken sampler, a starved budget or a single
+// run are not certified; the reported error is calibrated over independent
+// seeds; the `nsfg reference` verb writes the documented files and exit
+// statuses.
+#include "bench/reference.h"
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "bench/reference_store.h"
+#include "problems/linear_gaussian.h"
+#include "problems/steps.h"
+#include "results/npy.h"
+#include "tests/common/linear_gaussian.h"
+#include "tests/common/run_nsfg.h"
+#include "tests/common/seed1.h"
+#include "tests/common/test_data.h"
+#include "tests/common/test_files.h"
+
+namespace nsfg {
+namespace {
+
+using testing::CliRun;
+using testing::Nsfg;
+using testing::ReadFileText;
+
+const ReferenceCheck* FindCheck(const Reference& ref, const std::string& name) {
+  for (const ReferenceCheck& c : ref.checks)
+    if (c.name == name) return &c;
+  return nullptr;
+}
+
+std::string Describe(const Reference& ref) {
+  return ref.SummaryMarkdown();
+}
+
+TEST(Reference, LinearGaussianIsCertifiedWithTheExactEvidence) {
+  const testing::LinearGaussian lg = testing::MakeChainWithLoops();
+  ReferenceOptions o;
+  o.seed = 41;
+  o.threads = 2;
+  o.solver.nested.nlive = 400;
+  const Reference ref = BuildReference(lg.graph, o);
+  ASSERT_TRUE(ref.certified) << Describe(ref);
+  EXPECT_EQ(ref.runs.size(), 4u);
+  EXPECT_EQ(ref.run_samplers[0], "rwalk");
+  EXPECT_EQ(ref.run_samplers[1], "slice");
+  EXPECT_NEAR(ref.pooled.log_evidence, lg.log_evidence, 3 * ref.pooled.log_evidence_error);
+  EXPECT_GE(ref.pooled.samples.size(), 10000);
+  // The pooled run has the live points of all runs.
+  EXPECT_EQ(ref.pooled.nlive, 1600);
+  for (const char* name :
+       {"converged", "insertion_index", "log_evidence_chi2", "marginal_ks", "posterior_c2st"}) {
+    const ReferenceCheck* c = FindCheck(ref, name);
+    ASSERT_NE(c, nullptr) << name;
+    EXPECT_TRUE(c->applicable && c->passed) << name;
+  }
+  EXPECT_FALSE(FindCheck(ref, "association_weights")->applicable);
+  // Posterior mean within Monte-Carlo error of the pooled samples.
+  const Eigen::VectorXd mean = ref.pooled.samples.samples.colwise().mean();
+  const double n_eff = ref.pooled.weighted.EffectiveSampleSize();
+  for (int i = 0; i < mean.size(); ++i)
+    EXPECT_NEAR(mean[i], lg.mean[i], 5 * std::sqrt(lg.covariance(i, i) / n_eff)) << i;
+}
+
+// A random walk of one step per new point barely moves from its start: the
+// insertion indices are far from uniform and the certificate fails, on a
+// problem whose evidence is known (and which the broken runs get wrong).
+TEST(Reference, OneStepRandomWalkFailsTheInsertionIndexCheck) {
+  LinearGaussianOptions lo;
+  lo.num_poses = 5;  // 10-D
+  const Problem p = GenerateLinearGaussian(lo, 2);
+  const GaussianTruth truth = ExactLinearGaussianPosterior(p.graph);
+  ReferenceOptions o;
+  o.seed = 42;
+  o.threads = 2;
+  o.samplers = {"rwalk"};
+  o.solver.nested.nlive = 400;
+  o.solver.nested.walks = 1;
+  const Reference ref = BuildReference(p.graph, o);
+  EXPECT_FALSE(ref.certified);
+  const ReferenceCheck* c = FindCheck(ref, "insertion_index");
+  ASSERT_NE(c, nullptr);
+  EXPECT_FALSE(c->passed) << Describe(ref);
+  EXPECT_LT(c->statistic, 1e-4);
+  const std::vector<std::string> failed = ref.FailedChecks();
+  EXPECT_NE(std::find(failed.begin(), failed.end(), "insertion_index"), failed.end());
+  // The same graph with the default walk is certified and right.
+  ReferenceOptions good = o;
+  good.solver.nested.walks = 25;
+  good.samplers = {"rwalk", "slice"};
+  const Reference ok = BuildReference(p.graph, good);
+  EXPECT_TRUE(ok.certified) << Describe(ok);
+  EXPECT_NEAR(ok.pooled.log_evidence, truth.log_evidence, 3 * ok.pooled.log_evidence_error);
+}
+
+TEST(Reference, BudgetStarvedRunsAreNotCertified) {
+  const testing::LinearGaussian lg = testing::MakeChainWithLoops();
+  ReferenceOptions o;
+  o.seed = 43;
+  o.solver.nested.nlive = 200;
+  o.solver.nested.max_calls = 3000;
+  const Reference ref = BuildReference(lg.graph, o);
+  EXPECT_FALSE(ref.certified);
+  EXPECT_EQ(ref.pooled.status, SolverStatus::kMaxCalls);
+  const ReferenceCheck* c = FindCheck(ref, "converged");
+  ASSERT_NE(c, nullptr);
+  EXPECT_FALSE(c->passed);
+  EXPECT_EQ(c->statistic, 4);
+  // Nothing compares unconverged runs.
+  EXPECT_EQ(FindCheck(ref, "log_evidence_chi2"), nullptr);
+}
+
+TEST(Reference, OneRunIsNotACertificate) {
+  const testing::LinearGaussian lg = testing::MakeChainWithLoops();
+  ReferenceOptions o;
+  o.seed = 44;
+  o.runs = 1;
+  o.solver.nested.nlive = 200;
+  const Reference ref = BuildReference(lg.graph, o);
+  EXPECT_FALSE(ref.certified);
+  ASSERT_NE(FindCheck(ref, "runs"), nullptr);
+  EXPECT_FALSE(FindCheck(ref, "runs")->passed);
+}
+
+TEST(Reference, OptionsAreValidatedBeforeWork) {
+  ReferenceOptions o;
+  o.runs = 0;
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  o = ReferenceOptions();
+  o.samplers = {"metropolis"};
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  o = ReferenceOptions();
+  o.solver.solver = "nuts";
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  o = ReferenceOptions();
+  o.solver.association = AssociationMode::kEvidence;
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
+}
+
+// Calibration: over 24 independent seeds (one seed per reference), the
+// standard deviation of (log Z - exact) / reported error lies in [0.7, 1.3].
+// For a standard normal z the sd of 24 draws has a relative sd of ~15 %,
+// so the band is about 2 of those either side of 1.
+TEST(Reference, ReportedErrorIsCalibratedOnALinearGaussianGraph) {
+  const testing::LinearGaussian lg = testing::MakeChainWithLoops();
+  std::vector<double> z;
+  for (int s = 0; s < 24; ++s) {
+    ReferenceOptions o;
+    o.seed = 5000 + 7919 * s;
+    o.threads = 2;
+    o.c2st = false;
+    o.solver.nested.nlive = 200;
+    o.solver.nested.dlogz = 0.05;
+    o.bootstrap_replicates = 100;
+    const Reference ref = BuildReference(lg.graph, o);
+    ASSERT_EQ(ref.pooled.status, SolverStatus::kConverged);
+    z.push_back((ref.pooled.log_evidence - lg.log_evidence) / ref.pooled.log_evidence_error);
+  }
+  double m = 0, v = 0;
+  for (double x : z) m += x / z.size();
+  for (double x : z) v += (x - m) * (x - m) / (z.size() - 1);
+  const double sd = std::sqrt(v);
+  EXPECT_GE(sd, 0.7);
+  EXPECT_LE(sd, 1.3);
+  EXPECT_LT(std::abs(m), 3 * sd / std::sqrt(z.size())) << "biased evidence";
+}
+
+// Seed1 (the authors' range-only data, REFERENCE §12.3: exact-target log Z
+// 2.45, 0.03, -2.84 at steps 1-3 by independent Monte Carlo): certified at
+// the defaults, within 3 reported errors.
+TEST(ReferenceSeed1, StepsOneToThreeAreCertifiedAtTheDefaults) {
+  NSFG_REQUIRE_SHARED_DATA();
+  const testing::Seed1& s = testing::LoadSeed1();
+  const double expected[] = {0, 2.45, 0.03, -2.84};
+  for (int step = 1; step <= 3; ++step) {
+    ReferenceOptions o;
+    o.seed = 100 + step;
+    o.threads = 2;
+    const Reference ref = BuildReference(StepGraph(s.problem.graph, s.plan, step), o);
+    EXPECT_TRUE(ref.certified) << "step " << step << "\n" << Describe(ref);
+    EXPECT_NEAR(ref.pooled.log_evidence, expected[step], 3 * ref.pooled.log_evidence_error + 0.01)
+        << step;
+  }
+}
+
+TEST(ReferenceSeed1, ReportedErrorIsCalibratedAtStepThree) {
+  NSFG_REQUIRE_SHARED_DATA();
+  const testing::Seed1& s = testing::LoadSeed1();
+  const FactorGraph graph = StepGraph(s.problem.graph, s.plan, 3);
+  std::vector<double> z;
+  for (int k = 0; k < 24; ++k) {
+    ReferenceOptions o;
+    o.seed = 9000 + 104729 * k;
+    o.threads = 2;
+    o.c2st = false;
+    o.bootstrap_replicates = 100;
+    o.solver.nested.nlive = 500;
+    o.solver.nested.dlogz = 0.05;
+    const Reference ref = BuildReference(graph, o);
+    ASSERT_EQ(ref.pooled.status, SolverStatus::kConverged);
+    // The Monte-Carlo value's own error (~0.01) is added in quadrature.
+    const double err = std::hypot(ref.pooled.log_evidence_error, 0.01);
+    z.push_back((ref.pooled.log_evidence - (-2.84)) / err);
+  }
+  double m = 0, v = 0;
+  for (double x : z) m += x / z.size();
+  for (double x : z) v += (x - m) * (x - m) / (z.size() - 1);
+  const double sd = std::sqrt(v);
+  EXPECT_GE(sd, 0.7);
+  EXPECT_LE(sd, 1.3);
+  EXPECT_LT(std::abs(m), 3.5 * sd / std::sqrt(z.size())) << "biased evidence";
+}
+
+// ---------------------------------------------------------------------------
+// The verb.
+
+class ReferenceCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = testing::FreshTestDir(
+        std::string("nsfg_reference_") +
+        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    const CliRun gen = Nsfg("generate range-only --seed 2 --out " + dir_ + "/ro.fg");
+    ASSERT_EQ(gen.status, 0) << gen.out;
+  }
+  std::string dir_;
+};
+
+TEST_F(ReferenceCli, WritesACertifiedReferenceDirectory) {
+  const std::string out = dir_ + "/ref";
+  const CliRun r = Nsfg("reference " + dir_ +
+                        "/ro.fg --step 2 --nlive 300 --seed 3 --threads 2 --quiet --out " + out);
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("certified"), std::string::npos);
+  for (const char* f : {"result.json", "samples.npy", "samples.csv", "weighted.npy",
+                        "certificate.json", "certificate.md"})
+    EXPECT_TRUE(std::filesystem::exists(out + "/" + f)) << f;
+  const nlohmann::json cert = ReadCertificate(out);
+  EXPECT_TRUE(cert["certified"].get<bool>());
+  EXPECT_TRUE(cert["failed_checks"].empty());
+  for (const nlohmann::json& c : cert["checks"]) {
+    for (const char* key :
+         {"name", "description", "applicable", "passed", "statistic", "comparison", "threshold"})
+      EXPECT_TRUE(c.contains(key)) << key;
+  }
+  const nlohmann::json& p = cert["provenance"];
+  EXPECT_EQ(p["graph_sha256"].get<std::string>().size(), 64u);
+  EXPECT_EQ(p["step"], 2);
+  for (const char* key : {"options", "context", "wall_seconds", "num_calls"})
+    EXPECT_TRUE(p.contains(key)) << key;
+  EXPECT_TRUE(p["context"].contains("git_commit"));
+  EXPECT_EQ(cert["runs"].size(), 4u);
+  EXPECT_GE(ReadNpy(out + "/samples.npy").rows(), 10000);
+  // Same seed, same numbers.
+  const CliRun again = Nsfg("reference " + dir_ +
+                            "/ro.fg --step 2 --nlive 300 --seed 3 --threads 1 --quiet --out " +
+                            dir_ + "/ref2");
+  ASSERT_EQ(again.status, 0) << again.out;
+  EXPECT_EQ(ReadCertificate(dir_ + "/ref2")["log_evidence"], cert["log_evidence"]);
+  EXPECT_EQ(ReadFileText(dir_ + "/ref2/samples.csv"), ReadFileText(out + "/samples.csv"));
+}
+
+TEST_F(ReferenceCli, StarvedBudgetExitsFourAndOneRunExitsFive) {
+  const CliRun starved = Nsfg("reference " + dir_ + "/ro.fg --step 2 --nlive 100 --max-calls 500 "
+                              "--quiet --out " + dir_ + "/starved");
+  EXPECT_EQ(starved.status, 4) << starved.out;
+  EXPECT_NE(starved.out.find("check converged failed"), std::string::npos) << starved.out;
+  EXPECT_FALSE(ReadCertificate(dir_ + "/starved")["certified"].get<bool>());
+  const CliRun single = Nsfg("reference " + dir_ + "/ro.fg --step 2 --nlive 100 --runs 1 --quiet "
+                             "--out " + dir_ + "/single");
+  EXPECT_EQ(single.status, 5) << single.out;
+  const CliRun bad = Nsfg("reference " + dir_ + "/ro.fg --runs 0 --out " + dir_ + "/bad");
+  EXPECT_EQ(bad.status, 2) << bad.out;
+  EXPECT_FALSE(std::filesystem::exists(dir_ + "/bad"));
+}
+
+TEST(SolveCliBudget, BudgetStopExitsFourAndSaysSo) {
+  const std::string dir = testing::FreshTestDir("nsfg_solve_budget");
+  ASSERT_EQ(Nsfg("generate range-only --seed 2 --out " + dir + "/ro.fg").status, 0);
+  const CliRun r = Nsfg("solve " + dir + "/ro.fg --step 2 --nlive 100 --max-calls 500 --quiet --out " +
+                        dir + "/run");
+  EXPECT_EQ(r.status, 4) << r.out;
+  EXPECT_NE(r.out.find("not converged"), std::string::npos) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(ReadFileText(dir + "/run/result.json"));
+  EXPECT_EQ(j["statistics"]["status"], "max_calls");
+  const CliRun t = Nsfg("solve " + dir + "/ro.fg --step 2 --time-limit 0.000001 --quiet --out " +
+                        dir + "/run_t");
+  EXPECT_EQ(t.status, 4) << t.out;
+  EXPECT_EQ(nlohmann::json::parse(ReadFileText(dir + "/run_t/result.json"))["statistics"]["status"],
+            "time_limit");
+}
+
+}  // namespace
+}  // namespace nsfg
