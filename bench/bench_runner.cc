@@ -18,6 +18,8 @@
 #include <sstream>
 #include <thread>
 
+#include "bench/reference.h"
+#include "bench/reference_store.h"
 #include "bench/sample_metrics.h"
 #include "bench/solve_output.h"
 #include "bench/suite.h"
@@ -37,6 +39,20 @@ using nlohmann::json;
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// Rows per side of the O(n^2) MMD, energy and KSD sums (the library's
+// default is 2000): 4x cheaper, so the metrics stay a small part of a cheap
+// job; the reference's noise floors use the same setting.
+constexpr int kReferenceMaxPoints = 1000;
+
+// C2ST with 1000 rows per class (~1 s for 14-D); the hidden width is
+// capped at 256 so that high-dimensional steps (Plaza1: up to 95-D) cost
+// seconds, not minutes. The floor (floors.json) uses the same options.
+C2stOptions ReferenceC2stOptions() {
+  C2stOptions c;
+  c.max_hidden_width = 256;
+  return c;
+}
 
 double SecondsSince(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
@@ -84,7 +100,10 @@ json NullStatistics() {
 
 // Everything known about a job before it runs, with the statistics and
 // metrics blocks present and null (RECORDS.md).
-json BaseRecord(const json& suite, const std::string& job_id, int threads) {
+json ReferenceStatus(const std::string& rdir, const std::string& address);
+std::string ReferenceDir(const std::string& dir, const std::string& address);
+
+json BaseRecord(const std::string& dir, const json& suite, const std::string& job_id, int threads) {
   const json& job = FindJob(suite, job_id);
   const json& p = FindProblem(suite, job.at("problem"));
   const int step = job.at("step");
@@ -101,6 +120,11 @@ json BaseRecord(const json& suite, const std::string& job_id, int threads) {
                   {"num_variables", facts.at("num_variables")},
                   {"num_factors", facts.at("num_factors")}};
   if (!p.at("source_file").is_null()) problem["source_file"] = p.at("source_file");
+  json metrics = {{"truth", NullTruth()}, {"reference", nullptr}};
+  if (job.at("reference").is_string()) {
+    const std::string address = job.at("reference");
+    metrics["reference_status"] = ReferenceStatus(ReferenceDir(dir, address), address);
+  }
   return {{"schema", kRecordSchema},
           {"context", json::object()},
           {"suite", suite.at("name")},
@@ -119,7 +143,7 @@ json BaseRecord(const json& suite, const std::string& job_id, int threads) {
           {"time_limit_seconds", job.at("time_limit_seconds")},
           {"wall_seconds", nullptr},
           {"statistics", NullStatistics()},
-          {"metrics", {{"truth", NullTruth()}, {"reference", nullptr}}},
+          {"metrics", metrics},
           {"artifacts", {{"job_dir", "jobs/" + job_id}, {"log", "jobs/" + job_id + "/log.txt"}}}};
 }
 
@@ -185,16 +209,67 @@ json TruthMetrics(const SolverResult& result, const Values& truth) {
   return t;
 }
 
-// Reads the reference job's equal-weight samples, columns checked against
-// the layout (same problem and step, so the same order).
-Eigen::MatrixXd ReadReferenceSamples(const std::string& dir, const std::string& ref,
-                                     const Layout& layout) {
-  const std::string rdir = dir + "/jobs/" + ref;
+// Reads a reference directory's equal-weight samples, columns checked
+// against the layout (same problem and step, so the same order).
+Eigen::MatrixXd ReadReferenceSamples(const std::string& rdir, const Layout& layout) {
   const json r = ReadJsonFile(rdir + "/result.json");
   const std::vector<std::string> columns = r.at("columns").get<std::vector<std::string>>();
   if (columns != layout.ColumnNames())
     throw InputError(rdir + "/result.json: its columns differ from this job's layout");
   return ReadNpy(rdir + "/samples.npy");
+}
+
+const json& FindReference(const json& suite, const std::string& address) {
+  for (const json& r : suite.at("references"))
+    if (r.at("address") == address) return r;
+  throw InputError("suite.json: no reference \"" + address + "\"");
+}
+
+std::string ReferenceDir(const std::string& dir, const std::string& address) {
+  return dir + "/references/" + address;
+}
+
+// True if DIR/references/<address> is a complete reference (its
+// certificate reads back and agrees with result.json) with its floors.
+bool ReferenceComplete(const std::string& rdir) {
+  if (!IsReferenceDirectory(rdir) || !fs::is_regular_file(rdir + "/floors.json")) return false;
+  try {
+    ReadCertificate(rdir);
+    return true;
+  } catch (const InputError&) {
+    return false;
+  }
+}
+
+// metrics.reference_status of a reference directory (RECORDS.md):
+// {"address", "certified", "status", "failed_checks", "error"}; status is
+// "certified", "not-certified", "unconverged" (a run stopped by a budget),
+// "failed" or "timeout" (the build did not finish), or "missing".
+json ReferenceStatus(const std::string& rdir, const std::string& address) {
+  json s = {{"address", address}, {"certified", false}, {"status", "missing"},
+            {"failed_checks", json::array()}, {"error", ""}};
+  if (ReferenceComplete(rdir)) {
+    const json cert = ReadCertificate(rdir);
+    s["certified"] = cert.at("certified").get<bool>();
+    s["failed_checks"] = cert.value("failed_checks", json::array());
+    bool unconverged = false;
+    for (const json& c : s["failed_checks"]) unconverged |= c == "converged";
+    s["status"] = s["certified"].get<bool>() ? "certified" : unconverged ? "unconverged" : "not-certified";
+    return s;
+  }
+  if (fs::is_regular_file(rdir + "/failure.json")) {
+    try {
+      const json f = ReadJsonFile(rdir + "/failure.json");
+      s["status"] = f.value("status", std::string(kStatusFailed));
+      s["error"] = f.value("error", std::string());
+    } catch (const InputError& e) {
+      s["status"] = kStatusFailed;
+      s["error"] = e.what();
+    }
+    return s;
+  }
+  s["error"] = "the reference was not built (" + rdir + " is incomplete)";
+  return s;
 }
 
 volatile sig_atomic_t g_interrupted = 0;
@@ -209,7 +284,8 @@ std::string Hms(double seconds) {
 }
 
 struct Running {
-  std::string id;
+  std::string id;         // job id, or "reference <problem>.<step>"
+  std::string address;    // a reference build: its address ("" for a job)
   pid_t pid = 0;
   Clock::time_point start;
   double limit = 0;
@@ -243,28 +319,32 @@ json RecordStatistics(const SolverResult& r) {
 }
 
 json ReferenceMetrics(const FactorGraph& graph, const Eigen::MatrixXd& candidate,
-                      const Eigen::MatrixXd& reference, const Layout& layout, std::uint64_t seed,
-                      const std::string& reference_job) {
-  json m = {{"job_id", reference_job}, {"mmd2", nullptr},   {"mmd2_floor", nullptr},
-            {"energy", nullptr},       {"sliced_w2", nullptr}, {"ks_max", nullptr},
-            {"c2st", nullptr},         {"c2st_floor", nullptr},
-            {"association_weight_error", nullptr}, {"association_weight_error_floor", nullptr},
-            {"ksd2", nullptr},         {"ksd2_reference", nullptr},
+                      const Eigen::MatrixXd& reference, const json& floors, const Layout& layout,
+                      std::uint64_t seed, const std::string& address) {
+  auto floor = [&](const char* key) {
+    return floors.contains(key) && floors[key].is_number() ? floors[key] : json(nullptr);
+  };
+  json m = {{"address", address},
+            {"certified", true},
+            {"mmd2", nullptr},
+            {"mmd2_floor", floor("mmd2_floor")},
+            {"energy", nullptr},
+            {"sliced_w2", nullptr},
+            {"ks_max", nullptr},
+            {"c2st", nullptr},
+            {"c2st_floor", floor("c2st_floor")},
+            {"association_weight_error", nullptr},
+            {"association_weight_error_floor", floor("association_weight_error_floor")},
+            {"ksd2", nullptr},
+            {"ksd2_reference", floor("ksd2_reference")},
             {"candidate_num_samples", candidate.rows()},
-            {"reference_num_samples", reference.rows()}};
+            {"reference_num_samples", reference.rows()},
+            {"max_points", kReferenceMaxPoints}};
   if (candidate.rows() < 2 || reference.rows() < 4) return m;
   DistanceOptions o;
   o.seed = seed;
-  // 1000 rows per side for the O(n^2) MMD and energy sums (the library's
-  // default is 2000): 4x cheaper, so the metrics stay a small part of a
-  // cheap job; the noise floor is computed with the same setting.
-  o.max_points = 1000;
-  m["max_points"] = o.max_points;
-  const SampleMetric mmd = [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-    return Mmd(a, b, layout, o).mmd2;
-  };
-  m["mmd2"] = NumberOrNull(mmd(candidate, reference));
-  m["mmd2_floor"] = NumberOrNull(NoiseFloor(reference, mmd, seed));
+  o.max_points = kReferenceMaxPoints;
+  m["mmd2"] = NumberOrNull(Mmd(candidate, reference, layout, o).mmd2);
   m["energy"] = NumberOrNull(EnergyDistance(candidate, reference, layout, o));
   // sliced_w2 is the sliced Wasserstein-2 distance itself (the square root
   // of SlicedWasserstein2Squared), in embedded length units.
@@ -272,32 +352,70 @@ json ReferenceMetrics(const FactorGraph& graph, const Eigen::MatrixXd& candidate
   double ks = 0.0;
   for (const KsResult& k : MarginalKs(candidate, reference, layout)) ks = std::max(ks, k.statistic);
   m["ks_max"] = ks;
-  // C2ST with 1000 rows per class (~1 s for 14-D), its floor from two
-  // halves of the reference; the hidden width is capped at 256 so that
-  // high-dimensional steps (Plaza1: up to 95-D) cost seconds, not minutes.
-  C2stOptions c;
+  C2stOptions c = ReferenceC2stOptions();
   c.seed = seed;
-  c.max_hidden_width = 256;
-  const json c2st = C2stWithFloor(candidate, reference, layout, c);
-  m["c2st"] = NumberOrNull(c2st.at("accuracy").get<double>());
-  m["c2st_floor"] = NumberOrNull(c2st.at("noise_floor").get<double>());
-  const json weights = AssociationWeightErrorWithFloor(graph, layout, candidate, reference, seed);
-  if (!weights.is_null()) {
-    m["association_weight_error"] = NumberOrNull(weights.at("max_total_variation").get<double>());
-    m["association_weight_error_floor"] =
-        NumberOrNull(weights.at("noise_floor_max_total_variation").get<double>());
-  }
-  const json ksd = KsdWithFloor(graph, layout, candidate, reference, seed, o.max_points);
-  if (ksd.contains("ksd2_u")) {
-    m["ksd2"] = NumberOrNull(ksd.at("ksd2_u").get<double>());
-    m["ksd2_reference"] = NumberOrNull(ksd.at("reference_ksd2_u").get<double>());
-  }
+  m["c2st"] = NumberOrNull(C2st(candidate, reference, layout, c).accuracy);
+  m["association_weight_error"] = MaxAssociationTotalVariation(graph, layout, candidate, reference);
+  const json scale = floor("ksd_length_scale");
+  if (scale.is_number())
+    m["ksd2"] = KsdOfCandidate(graph, layout, candidate, scale.get<double>(), seed, kReferenceMaxPoints);
   return m;
+}
+
+int RunBenchReference(const std::string& dir, const std::string& address, int threads) {
+  const json suite = ReadJsonFile(dir + "/suite.json");
+  const json& entry = FindReference(suite, address);
+  const std::string rdir = ReferenceDir(dir, address);
+  std::error_code ec;
+  fs::create_directories(rdir, ec);
+  try {
+    const json& p = FindProblem(suite, entry.at("problem"));
+    const Problem problem = ReadFgFile(dir + "/" + p.at("file").get<std::string>());
+    const StepPlan plan = PlanSteps(problem.graph);
+    const int step = entry.at("step");
+    const FactorGraph graph = StepGraph(problem.graph, plan, step);
+    const std::string where = entry.at("problem").get<std::string>() + "." + std::to_string(step) +
+                              ".reference: options";
+    ReferenceOptions o = SuiteReferenceOptions(
+        entry.at("solver"), entry.at("solver_options"), entry.at("seed").get<std::uint64_t>(),
+        entry.at("time_limit_seconds").get<double>(), where);
+    o.threads = threads;
+    // The address must describe what is built (the suite.json was written
+    // by this program version, so this only fails on a hand-edited file).
+    const std::string sha = GraphSha256(graph, problem.ground_truth);
+    if (ReferenceAddress(sha, ReferenceAddressOptions(o)) != address)
+      throw InputError(dir + "/suite.json: reference " + address +
+                       " does not match its problem, step and options (edited by hand?)");
+    o.progress = [](const std::string& message) { std::cerr << "reference: " << message << "\n"; };
+    const Reference ref = BuildReference(graph, o);
+    // The floors first: certificate.json (written last by
+    // WriteReferenceDirectory) then implies that floors.json exists.
+    const Layout& layout = ref.pooled.samples.layout;
+    json floors = ReferenceFloors(graph, layout, ref.pooled.samples.samples, o.seed,
+                                  kReferenceMaxPoints, ReferenceC2stOptions());
+    floors["c2st_max_hidden_width"] = ReferenceC2stOptions().max_hidden_width;
+    WriteFileAtomicallyUnique(rdir + "/floors.json", floors.dump(2) + "\n");
+    json problem_json = {{"file", p.at("file")}, {"step", step},
+                         {"num_steps", plan.num_steps()}, {"dimension", graph.dimension()},
+                         {"num_variables", graph.num_variables()},
+                         {"num_factors", graph.num_factors()}, {"graph_sha256", sha},
+                         {"suite_problem", p.at("id")}, {"address", address}};
+    if (problem.metadata.contains("generator")) problem_json["generator"] = problem.metadata;
+    WriteReferenceDirectory(rdir, ref, problem_json, ReferenceAddressOptions(o));
+    std::cerr << "reference " << address << ": " << (ref.certified ? "certified" : "NOT CERTIFIED");
+    for (const std::string& c : ref.FailedChecks()) std::cerr << " " << c;
+    std::cerr << "\n";
+  } catch (const std::exception& e) {
+    WriteFileAtomicallyUnique(rdir + "/failure.json",
+                              json{{"status", kStatusFailed}, {"error", e.what()}}.dump(2) + "\n");
+    std::cerr << "reference " << address << ": failed (" << e.what() << ")\n";
+  }
+  return 0;
 }
 
 int RunBenchJob(const std::string& dir, const std::string& job_id, int threads) {
   const json suite = ReadJsonFile(dir + "/suite.json");
-  json record = BaseRecord(suite, job_id, threads);
+  json record = BaseRecord(dir, suite, job_id, threads);
   const json& job = FindJob(suite, job_id);
   const std::string jdir = dir + "/jobs/" + job_id;
   try {
@@ -322,19 +440,29 @@ int RunBenchJob(const std::string& dir, const std::string& job_id, int threads) 
     if (result.status == SolverStatus::kFailed) {
       record["status"] = kStatusFailed;
       record["error"] = result.message.empty() ? "the solver failed" : result.message;
+    } else if (IsBudgetStop(result.status)) {
+      // Never "ok": the numbers below describe an unfinished run.
+      record["status"] = kStatusUnconverged;
+      record["error"] = std::string("the solver stopped at a budget before converging (solver "
+                                    "status ") +
+                        ToString(result.status) + ")" +
+                        (result.message.empty() ? "" : ": " + result.message);
     } else {
       record["status"] = kStatusOk;
     }
     record["metrics"]["truth"] = TruthMetrics(result, problem.ground_truth);
-    const json& ref = job.at("reference_job");
-    if (ref.is_string() && result.samples.size() > 0) {
-      const std::string ref_id = ref.get<std::string>();
-      const std::string ref_record = RecordPath(dir, ref_id);
-      if (fs::exists(ref_record) && ReadJsonFile(ref_record).value("status", "") == kStatusOk) {
+    const json& ref = job.at("reference");
+    if (ref.is_string()) {
+      const std::string address = ref.get<std::string>();
+      const std::string rdir = ReferenceDir(dir, address);
+      const json status = ReferenceStatus(rdir, address);
+      record["metrics"]["reference_status"] = status;
+      if (status.at("certified").get<bool>() && result.samples.size() > 0) {
         const Layout& layout = result.samples.layout;
-        const Eigen::MatrixXd ref_rows = ReadReferenceSamples(dir, ref_id, layout);
-        record["metrics"]["reference"] =
-            ReferenceMetrics(graph, result.samples.samples, ref_rows, layout, o.seed, ref_id);
+        const Eigen::MatrixXd ref_rows = ReadReferenceSamples(rdir, layout);
+        const json floors = ReadJsonFile(rdir + "/floors.json");
+        record["metrics"]["reference"] = ReferenceMetrics(graph, result.samples.samples, ref_rows,
+                                                          floors, layout, o.seed, address);
       }
     }
   } catch (const std::exception& e) {
@@ -384,7 +512,8 @@ int RunBench(const BenchOptions& opt) {
     facts.push_back(FactsOf(problems.back()));
   }
   const std::vector<Job> jobs = ExpandJobs(suite, facts);
-  const json expanded = ExpandedSuiteJson(suite, facts, jobs);
+  const std::vector<SuiteReference> references = ExpandReferences(suite, facts);
+  const json expanded = ExpandedSuiteJson(suite, facts, jobs, references);
   std::vector<const Job*> mine;
   for (const Job& j : jobs)
     if (ShardOf(j.problem, num_shards) == shard) mine.push_back(&j);
@@ -396,7 +525,7 @@ int RunBench(const BenchOptions& opt) {
   // The directory: refuse before writing anything over good results.
   const std::string dir = opt.out;
   std::error_code ec;
-  for (const char* sub : {"", "/records", "/jobs", "/problems"}) {
+  for (const char* sub : {"", "/records", "/jobs", "/problems", "/references"}) {
     fs::create_directories(dir + sub, ec);
     if (ec) throw InputError(dir + sub + ": cannot create the suite directory: " + ec.message());
   }
@@ -438,27 +567,50 @@ int RunBench(const BenchOptions& opt) {
     if (!fs::exists(path) || ReadText(path) != fg.str()) WriteFileAtomicallyUnique(path, fg.str());
   }
 
-  // What to run.
-  std::vector<const Job*> todo;
-  int skipped = 0;
-  std::set<std::string> pending;
+  // What to run: the shard's references that are not complete (a complete
+  // one is never rebuilt: it is content-addressed), and the jobs that are
+  // not ok or whose reference is rebuilt. A reference runs before the jobs
+  // of its (problem, step), which wait for it.
+  struct Task {
+    std::string id;       // job id, or "reference <problem>.<step>"
+    std::string address;  // reference builds only
+    const Job* job = nullptr;
+    double limit = 0.0;
+  };
+  std::map<std::string, const SuiteReference*> to_build;  // address -> reference
+  for (const SuiteReference& r : references)
+    if (ShardOf(r.problem, num_shards) == shard && !ReferenceComplete(ReferenceDir(dir, r.address)))
+      to_build[r.address] = &r;
+  std::vector<Task> todo;
+  int skipped = 0, num_jobs_todo = 0;
+  std::set<std::string> pending, pending_references;
   for (const Job* j : mine) {
+    const bool rebuild = to_build.count(j->reference_address) > 0;
+    if (rebuild && !pending_references.count(j->reference_address)) {
+      const SuiteReference& r = *to_build.at(j->reference_address);
+      // The reference stops itself at its time limit (status time_limit,
+      // not certified); the kill is for a build that hangs after it.
+      todo.push_back({"reference " + suite.problems[r.problem].id + "." + std::to_string(r.step),
+                      r.address, nullptr, 1.2 * r.time_limit_seconds + 60.0});
+      pending_references.insert(r.address);
+    }
     auto it = status_before.find(j->id);
-    if (it != status_before.end() && it->second == kStatusOk) {
+    if (!rebuild && it != status_before.end() && it->second == kStatusOk) {
       ++skipped;
       continue;
     }
-    todo.push_back(j);
+    todo.push_back({j->id, "", j, j->time_limit_seconds});
     pending.insert(j->id);
+    ++num_jobs_todo;
   }
   const std::string exe = opt.executable.empty() ? "/proc/self/exe" : opt.executable;
   const int slots = std::max(1, opt.threads / opt.job_threads);
   const bool tty = !opt.quiet && isatty(fileno(stderr));
   if (!opt.quiet)
     std::fprintf(stderr, "nsfg bench %s: %zu job(s) in shard %d/%d (%zu in the suite), %d already ok, "
-                 "%zu to run, %d at a time -> %s\n",
+                 "%d to run, %zu reference(s) to build, %d at a time -> %s\n",
                  suite.name.c_str(), mine.size(), shard, num_shards, jobs.size(), skipped,
-                 todo.size(), slots, dir.c_str());
+                 num_jobs_todo, pending_references.size(), slots, dir.c_str());
 
   struct sigaction sa {};
   sa.sa_handler = OnSignal;
@@ -496,7 +648,43 @@ int RunBench(const BenchOptions& opt) {
     std::fflush(stderr);
   };
 
+  int num_records = 0;
+  auto finish_reference = [&](const Running& r, int wstatus) {
+    const double wall = SecondsSince(r.start);
+    const std::string rdir = ReferenceDir(dir, r.address);
+    if (!ReferenceComplete(rdir) &&
+        (r.killed || !WIFEXITED(wstatus) || WEXITSTATUS(wstatus) != 0 ||
+         !fs::is_regular_file(rdir + "/failure.json"))) {
+      std::string status = kStatusFailed, error;
+      char limit[64];
+      std::snprintf(limit, sizeof limit, "%g", r.limit);
+      if (r.killed)
+        status = kStatusTimeout, error = std::string("exceeded the time limit of ") + limit +
+                                         " s and was killed (SIGKILL)";
+      else if (WIFSIGNALED(wstatus))
+        error = std::string("killed by signal ") + std::to_string(WTERMSIG(wstatus)) + " (" +
+                strsignal(WTERMSIG(wstatus)) + "); last log line: " + LastLine(rdir + "/log.txt");
+      else
+        error = "exited with status " +
+                std::to_string(WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : -1) + ": " +
+                LastLine(rdir + "/log.txt");
+      WriteFileAtomicallyUnique(rdir + "/failure.json",
+                                json{{"status", status}, {"error", error}}.dump(2) + "\n");
+    }
+    for (const auto& e : fs::directory_iterator(rdir, ec))
+      if (e.path().extension() == ".tmp") fs::remove(e.path(), ec);
+    pending_references.erase(r.address);
+    ++done;
+    const json status = ReferenceStatus(rdir, r.address);
+    ++counts["reference " + status.at("status").get<std::string>()];
+    char buf[64];
+    std::snprintf(buf, sizeof buf, " %.1f s", wall);
+    progress(r.id + " " + status.at("status").get<std::string>() + buf);
+  };
+
   auto finish = [&](const Running& r, int wstatus) {
+    if (!r.address.empty()) return finish_reference(r, wstatus);
+    ++num_records;
     const double wall = SecondsSince(r.start);
     const std::string jdir = dir + "/jobs/" + r.id;
     json record;
@@ -510,7 +698,7 @@ int RunBench(const BenchOptions& opt) {
       }
     }
     if (!have) {
-      record = BaseRecord(expanded, r.id, opt.job_threads);
+      record = BaseRecord(dir, expanded, r.id, opt.job_threads);
       if (r.killed) {
         record["status"] = kStatusTimeout;
         char limit[64];
@@ -547,15 +735,18 @@ int RunBench(const BenchOptions& opt) {
     // Start ready jobs, in job order.
     for (std::size_t i = 0; i < todo.size() && static_cast<int>(running.size()) < slots; ++i) {
       if (started[i]) continue;
-      const Job& j = *todo[i];
-      if (!j.reference_job.empty() && pending.count(j.reference_job)) continue;
-      const std::string jdir = dir + "/jobs/" + j.id;
+      const Task& task = todo[i];
+      if (task.job && pending_references.count(task.job->reference_address)) continue;
+      const bool is_reference = !task.address.empty();
+      const std::string jdir =
+          is_reference ? ReferenceDir(dir, task.address) : dir + "/jobs/" + task.id;
       fs::remove_all(jdir, ec);
-      for (const auto& e : fs::directory_iterator(dir + "/records", ec)) {
-        const std::string n = e.path().filename().string();
-        if (n.rfind("." + j.id + ".json.", 0) == 0 && e.path().extension() == ".tmp")
-          fs::remove(e.path(), ec);
-      }
+      if (!is_reference)
+        for (const auto& e : fs::directory_iterator(dir + "/records", ec)) {
+          const std::string n = e.path().filename().string();
+          if (n.rfind("." + task.id + ".json.", 0) == 0 && e.path().extension() == ".tmp")
+            fs::remove(e.path(), ec);
+        }
       fs::create_directories(jdir, ec);
       if (ec) throw InputError(jdir + ": cannot create: " + ec.message());
       const std::string log = jdir + "/log.txt";
@@ -576,13 +767,17 @@ int RunBench(const BenchOptions& opt) {
           dup2(fd, 2);
           close(fd);
         }
-        execl(exe.c_str(), exe.c_str(), "bench-job", dir.c_str(), j.id.c_str(), "--threads",
-              threads.c_str(), static_cast<char*>(nullptr));
+        if (is_reference)
+          execl(exe.c_str(), exe.c_str(), "bench-reference", dir.c_str(), task.address.c_str(),
+                "--threads", threads.c_str(), static_cast<char*>(nullptr));
+        else
+          execl(exe.c_str(), exe.c_str(), "bench-job", dir.c_str(), task.id.c_str(), "--threads",
+                threads.c_str(), static_cast<char*>(nullptr));
         std::fprintf(stderr, "exec %s: %s\n", exe.c_str(), std::strerror(errno));
         _exit(127);
       }
       setpgid(pid, pid);
-      running.push_back({j.id, pid, Clock::now(), j.time_limit_seconds, false});
+      running.push_back({task.id, task.address, pid, Clock::now(), task.limit, false});
       started[i] = true;
       progress("");
     }
@@ -618,7 +813,8 @@ int RunBench(const BenchOptions& opt) {
     for (Running& r : running) kill(-r.pid, SIGKILL);
     for (Running& r : running) waitpid(r.pid, nullptr, 0);
     if (tty) std::fprintf(stderr, "\n");
-    std::fprintf(stderr, "nsfg bench: interrupted; %d job(s) recorded, run again with --resume\n", done);
+    std::fprintf(stderr, "nsfg bench: interrupted; %d job(s) recorded, run again with --resume\n",
+                 num_records);
     sigaction(SIGINT, &old_int, nullptr);
     sigaction(SIGTERM, &old_term, nullptr);
     return 130;
@@ -627,10 +823,16 @@ int RunBench(const BenchOptions& opt) {
   sigaction(SIGTERM, &old_term, nullptr);
   if (tty) std::fprintf(stderr, "\n");
   if (!opt.quiet)
-    std::fprintf(stderr, "nsfg bench %s: %d job(s) in %s: %d ok, %d failed, %d timeout; %d skipped\n",
-                 suite.name.c_str(), done, Hms(SecondsSince(t0)).c_str(), counts[kStatusOk],
-                 counts[kStatusFailed], counts[kStatusTimeout], skipped);
-  std::cout << "wrote " << dir << "/records (" << done << " new record(s))\n";
+    std::fprintf(stderr,
+                 "nsfg bench %s: %d job(s) in %s: %d ok, %d failed, %d timeout, %d unconverged; "
+                 "%d skipped; references: %d certified, %d not certified, %d unconverged, "
+                 "%d failed, %d timeout\n",
+                 suite.name.c_str(), num_records, Hms(SecondsSince(t0)).c_str(),
+                 counts[kStatusOk], counts[kStatusFailed], counts[kStatusTimeout],
+                 counts[kStatusUnconverged], skipped, counts["reference certified"],
+                 counts["reference not-certified"], counts["reference unconverged"],
+                 counts["reference failed"], counts["reference timeout"]);
+  std::cout << "wrote " << dir << "/records (" << num_records << " new record(s))\n";
   return 0;
 }
 

@@ -11,16 +11,33 @@
 // and writes records/<id>.json, always last and atomically. A job's stdout
 // and stderr go to jobs/<id>/log.txt.
 //
+// References. Each (problem, step) of a problem with a reference label
+// (bench/suite.h ExpandReferences) gets a certified reference
+// (bench/reference.h BuildReference), built in its own child process
+// `nsfg bench-reference DIR ADDRESS` (isolated like a job: killed after
+// 1.2 x its time limit + 60 s) into DIR/references/<address>/
+// (bench/reference_store.h layout, plus floors.json: the reference's noise
+// floors, sample_metrics.h ReferenceFloors, computed once; and log.txt).
+// A build that throws, crashes or is killed leaves failure.json
+// {"status": "failed" | "timeout", "error"} there instead of a certificate.
+// The jobs of that (problem, step) start once it is done and read the
+// samples and floors from there; only a certified reference gives them
+// reference metrics (metrics.reference), every one of them records
+// metrics.reference_status (RECORDS.md).
+//
 // Scheduling. `threads` cores are used as threads / job_threads concurrent
-// jobs of job_threads solver threads each (results do not depend on the
-// solver thread count). A job that has a reference job starts only once the
-// reference's record exists (the reference always runs first).
+// jobs (or reference builds) of job_threads solver threads each (results do
+// not depend on the solver thread count).
 //
 // Resume. Without --resume, a DIR that already holds records of the
 // selected jobs is refused (nothing is overwritten). With --resume, jobs
-// whose record says `ok` are skipped and the others re-run (their old job
-// folder is removed first, stale temporary files included). A DIR whose
-// suite.json differs from the suite's expansion is refused either way.
+// whose record says `ok` are skipped and the others (failed, timeout,
+// unconverged, missing) re-run (their old job folder is removed first,
+// stale temporary files included). A complete reference (its certificate
+// reads back, certified or not) is never rebuilt, with or without --resume
+// (it is content-addressed); an incomplete or failed one is rebuilt, and
+// then every job of its (problem, step) re-runs. A DIR whose suite.json
+// differs from the suite's expansion is refused either way.
 //
 // Sharding: --shard I/N, or SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT
 // (I = TASK_ID - SLURM_ARRAY_TASK_MIN + 1) when --shard is not given; see
@@ -50,7 +67,7 @@ struct BenchOptions {
 };
 
 // Runs the suite; returns the exit status (0 when every selected job has a
-// record, even a failed one; 130 when interrupted). Bad input (suite,
+// record, even a failed or unconverged one; 130 when interrupted). Bad input (suite,
 // shard, DIR) throws InputError before anything is written.
 int RunBench(const BenchOptions& options);
 
@@ -63,12 +80,20 @@ int RunBenchJob(const std::string& dir, const std::string& job_id, int threads);
 // number does not apply).
 nlohmann::json RecordStatistics(const SolverResult& result);
 
+// The child side of a reference build: builds the reference `address` of
+// DIR/suite.json ("references") with `threads` threads and writes
+// DIR/references/<address>/ (floors.json, then the reference directory,
+// certificate.json last), or failure.json when the build throws. Returns 0
+// in both cases.
+int RunBenchReference(const std::string& dir, const std::string& address, int threads);
+
 // The record's `metrics.reference` block: the candidate's equal-weight
-// samples against the reference job's, both over `layout`. The one place
-// to add reference metrics (c2st and association_weight_error are null
-// until they are wired).
-nlohmann::json ReferenceMetrics(const Eigen::MatrixXd& candidate, const Eigen::MatrixXd& reference,
+// samples against the certified reference's, both over `layout`, with the
+// reference's noise floors `floors` (floors.json) copied beside them. The
+// one place to add reference metrics.
+nlohmann::json ReferenceMetrics(const FactorGraph& graph, const Eigen::MatrixXd& candidate,
+                                const Eigen::MatrixXd& reference, const nlohmann::json& floors,
                                 const Layout& layout, std::uint64_t seed,
-                                const std::string& reference_job);
+                                const std::string& address);
 
 }  // namespace nsfg

@@ -48,6 +48,12 @@ json SmokeSuite() {
           {"description", "a few small jobs (under a minute): the tests' suite"},
           {"seed", 1},
           {"time_limit_seconds", 120},
+          // The references get more live points than the nsfg jobs: at nlive
+          // 100 the runs disagree in their marginal KS check. Measured: with
+          // these settings range-only-s01's reference is certified, the other
+          // two fail marginal_ks (pose-graph-s01 also at nsfg reference's
+          // defaults), so the smoke suite exercises both paths.
+          {"reference_options", {{"nlive", 400}, {"dlogz", 0.05}}},
           {"solvers",
            {{"nsfg", {{"options", {{"nlive", 100}, {"dlogz", 0.1}}}}},
             {"ns-uniform", {{"options", {{"nlive", 100}, {"dlogz", 0.1}}}}},

@@ -1,6 +1,6 @@
 // `nsfg bench [SUITE] --out DIR [--threads T] [--resume] [--shard I/N]`
-// (bench/bench_runner.h) and the hidden per-job verb `nsfg bench-job` that
-// the runner starts for every job.
+// (bench/bench_runner.h) and the hidden verbs `nsfg bench-job` and
+// `nsfg bench-reference` that the runner starts for every job and reference.
 #include "bench/cli_bench.h"
 
 #include <memory>
@@ -52,6 +52,18 @@ void AddBenchCommand(CLI::App& app) {
   child->add_option("--threads", *threads, "Solver threads");
   child->callback([dir, job, threads]() {
     const int code = RunBenchJob(*dir, *job, *threads);
+    if (code != 0) throw CLI::RuntimeError(code);
+  });
+
+  auto address = std::make_shared<std::string>();
+  CLI::App* ref = app.add_subcommand("bench-reference",
+                                     "Build one reference of a suite directory (internal)");
+  ref->group("");  // hidden: started by `nsfg bench`
+  ref->add_option("dir", *dir, "Suite directory")->required();
+  ref->add_option("address", *address, "Reference address (suite.json references)")->required();
+  ref->add_option("--threads", *threads, "Worker threads");
+  ref->callback([dir, address, threads]() {
+    const int code = RunBenchReference(*dir, *address, *threads);
     if (code != 0) throw CLI::RuntimeError(code);
   });
 }

@@ -13,6 +13,7 @@
 
 #include "bench/cli_common.h"
 #include "bench/estimate_io.h"
+#include "bench/reference_store.h"
 #include "bench/sample_metrics.h"
 #include "metrics/association.h"
 #include "metrics/c2st.h"
@@ -45,7 +46,34 @@ struct EvalCli {
   std::string landmarks;   // TUM candidate: CSV name,x,y of the R2 variables
   std::string tum_prefix;  // TUM candidate: pose-name prefix ("" = inferred)
   bool tum = false;        // read the candidate as TUM whatever its suffix
+  bool allow_uncertified = false;  // accept a reference directory that is not certified
 };
+
+// The reference's certificate status (README "nsfg eval"): a reference
+// directory (bench/reference_store.h) gives its certificate; anything else
+// is a single run, not certified. Refuses (InputError, exit 2) an
+// uncertified reference directory unless `allow_uncertified`.
+nlohmann::json ReferenceCertificateStatus(const std::string& path, bool allow_uncertified) {
+  if (!fs::is_directory(path) || !IsReferenceDirectory(path))
+    return {{"reference_directory", false},
+            {"certified", false},
+            {"failed_checks", nlohmann::json::array()},
+            {"note", "reference not certified (a single run)"}};
+  const nlohmann::json cert = ReadCertificate(path);
+  const bool certified = cert.at("certified").get<bool>();
+  const nlohmann::json failed = cert.value("failed_checks", nlohmann::json::array());
+  if (!certified && !allow_uncertified) {
+    std::string names;
+    for (const nlohmann::json& c : failed) names += (names.empty() ? "" : ", ") + c.get<std::string>();
+    throw InputError(path + "/certificate.json: the reference is not certified (failed checks: " +
+                     (names.empty() ? "none listed" : names) +
+                     "); pass --allow-uncertified to score against it anyway");
+  }
+  return {{"reference_directory", true},
+          {"certified", certified},
+          {"failed_checks", failed},
+          {"note", certified ? "certified reference" : "reference NOT certified (--allow-uncertified)"}};
+}
 
 // Samples from a Gaussian over (x, y, theta) coordinates: mean + L z with
 // headings wrapped (the estimate is taken to be Gaussian in these
@@ -94,6 +122,7 @@ int RunEval(const EvalCli& cli) {
     graph = StepGraph(problem.graph, plan, cli.step);
   }
   const Layout layout = graph.MakeLayout();
+  const nlohmann::json certificate = ReferenceCertificateStatus(cli.reference, cli.allow_uncertified);
   const Estimate ref = ReadEstimate(cli.reference, layout);
   if (!ref.samples) throw InputError(cli.reference + ": the reference must hold samples");
   const bool tum = cli.tum || fs::path(cli.candidate).extension() == ".tum";
@@ -117,7 +146,8 @@ int RunEval(const EvalCli& cli) {
                   {"step", cli.step >= 0 ? nlohmann::json(cli.step) : nlohmann::json(nullptr)},
                   {"dimension", layout.dimension()}};
   j["reference"] = {{"path", cli.reference}, {"num_samples", ref.samples->size()},
-                    {"rmse", RmseJson(Rmse(*ref.samples, problem.ground_truth))}};
+                    {"rmse", RmseJson(Rmse(*ref.samples, problem.ground_truth))},
+                    {"certificate", certificate}};
   j["candidate"] = {{"path", cli.candidate}, {"kind", cand.kind}};
   j["seed"] = cli.seed;
 
@@ -231,6 +261,13 @@ int Report(const EvalCli& cli, const nlohmann::json& j) {
     std::cout << j.dump(2) << "\n";
     return 0;
   }
+  const nlohmann::json& cert = j["reference"]["certificate"];
+  std::string failed;
+  for (const nlohmann::json& c : cert["failed_checks"])
+    failed += (failed.empty() ? "" : ", ") + c.get<std::string>();
+  std::printf("Reference %s: %s%s\n\n", j["reference"]["path"].get<std::string>().c_str(),
+              cert["note"].get<std::string>().c_str(),
+              failed.empty() ? "" : (" (failed checks: " + failed + ")").c_str());
   std::printf("| metric | candidate | reference / noise floor |\n| --- | --- | --- |\n");
   std::printf("| RMSE (translation) | %.4g | %.4g |\n", j["candidate"]["rmse"]["rmse"].get<double>(),
               j["reference"]["rmse"]["rmse"].get<double>());
@@ -293,8 +330,12 @@ void AddEvalCommand(CLI::App& app) {
       ->required();
   eval->add_option("--step", cli->step, "Time step K of the problem")->check(CLI::NonNegativeNumber);
   eval->add_option("--reference", cli->reference,
-                   "Reference samples: a result directory, .csv, or the authors' FILE + FILE_ordering")
+                   "Reference samples: a reference directory (`nsfg reference`, or a suite's "
+                   "references/<address>), a result directory, .csv, or the authors' FILE + "
+                   "FILE_ordering")
       ->required();
+  eval->add_flag("--allow-uncertified", cli->allow_uncertified,
+                 "Accept a reference directory whose certificate failed (refused otherwise)");
   eval->add_option("--candidate", cli->candidate,
                    "The estimate: a result directory, samples (.csv, authors' pair), a Gaussian "
                    ".json {variables, mean, covariance} or a TUM trajectory (.tum)")

@@ -1,5 +1,6 @@
 #include "bench/sample_metrics.h"
 
+#include <cmath>
 #include <exception>
 #include <string>
 
@@ -108,6 +109,98 @@ nlohmann::json KsdWithFloor(const FactorGraph& graph, const Layout& layout,
             {"reference_null_standard_error", floor.null_standard_error}};
   } catch (const std::exception& e) {
     return {{"error", std::string("kernel Stein discrepancy not defined: ") + e.what()}};
+  }
+}
+
+nlohmann::json ReferenceFloors(const FactorGraph& graph, const Layout& layout,
+                               const Eigen::MatrixXd& reference, std::uint64_t seed,
+                               int max_points, C2stOptions c2st) {
+  nlohmann::json f = {{"seed", seed},
+                      {"max_points", max_points},
+                      {"mmd2_floor", nullptr},
+                      {"c2st_floor", nullptr},
+                      {"c2st_floor_binomial_sd", nullptr},
+                      {"association_weight_error_floor", nullptr},
+                      {"ksd2_reference", nullptr},
+                      {"ksd_reference_null_standard_error", nullptr},
+                      {"ksd_length_scale", nullptr},
+                      {"num_samples", reference.rows()}};
+  if (reference.rows() < 4) return f;
+  auto number = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+  DistanceOptions o;
+  o.seed = seed;
+  o.max_points = max_points;
+  f["mmd2_floor"] = number(NoiseFloor(
+      reference,
+      [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) { return Mmd(a, b, layout, o).mmd2; },
+      seed));
+  c2st.seed = seed;
+  C2stResult floor;
+  NoiseFloor(
+      reference,
+      [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+        floor = C2st(a, b, layout, c2st);
+        return floor.accuracy;
+      },
+      seed);
+  f["c2st_floor"] = number(floor.accuracy);
+  f["c2st_floor_binomial_sd"] = number(floor.binomial_sd);
+  if (!AssociationWeightsOfRows(graph, layout, reference).empty())
+    f["association_weight_error_floor"] = number(NoiseFloor(
+        reference,
+        [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+          return CompareAssociationWeights(AssociationWeightsOfRows(graph, layout, a),
+                                           AssociationWeightsOfRows(graph, layout, b))
+              .max_total_variation;
+        },
+        seed));
+  const FlatEvaluator evaluator(graph, layout);
+  const ScoreFunction score = [&](const double* x, double* gradient) {
+    evaluator.LogPosteriorAndGradient(x, gradient);
+  };
+  SteinOptions so;
+  so.seed = seed;
+  so.max_points = max_points;
+  so.length_scale = 0.0;  // the median heuristic on the reference
+  try {
+    const KsdResult k = KernelSteinDiscrepancyOfScore(reference, score, layout, so);
+    f["ksd2_reference"] = number(k.ksd2_u);
+    f["ksd_reference_null_standard_error"] = number(k.null_standard_error);
+    f["ksd_length_scale"] = number(k.length_scale);
+  } catch (const std::exception& e) {
+    f["ksd_error"] = std::string("kernel Stein discrepancy not defined: ") + e.what();
+  }
+  return f;
+}
+
+nlohmann::json MaxAssociationTotalVariation(const FactorGraph& graph, const Layout& layout,
+                                           const Eigen::MatrixXd& candidate,
+                                           const Eigen::MatrixXd& reference) {
+  const std::vector<HypothesisWeights> ref = AssociationWeightsOfRows(graph, layout, reference);
+  if (ref.empty()) return nullptr;
+  const AssociationWeightError e =
+      CompareAssociationWeights(AssociationWeightsOfRows(graph, layout, candidate), ref);
+  return std::isfinite(e.max_total_variation) ? nlohmann::json(e.max_total_variation)
+                                              : nlohmann::json();
+}
+
+nlohmann::json KsdOfCandidate(const FactorGraph& graph, const Layout& layout,
+                              const Eigen::MatrixXd& candidate, double length_scale,
+                              std::uint64_t seed, int max_points) {
+  if (!(length_scale > 0.0)) return nullptr;
+  const FlatEvaluator evaluator(graph, layout);
+  const ScoreFunction score = [&](const double* x, double* gradient) {
+    evaluator.LogPosteriorAndGradient(x, gradient);
+  };
+  SteinOptions o;
+  o.seed = seed;
+  o.max_points = max_points;
+  o.length_scale = length_scale;
+  try {
+    const double k = KernelSteinDiscrepancyOfScore(candidate, score, layout, o).ksd2_u;
+    return std::isfinite(k) ? nlohmann::json(k) : nlohmann::json();
+  } catch (const std::exception&) {
+    return nullptr;  // a candidate sample outside the support
   }
 }
 

@@ -52,4 +52,28 @@ nlohmann::json KsdWithFloor(const FactorGraph& graph, const Layout& layout,
                             const Eigen::MatrixXd& candidate, const Eigen::MatrixXd& reference,
                             std::uint64_t seed, int max_points);
 
+// The reference-only halves of the metrics above and of `nsfg bench`'s
+// MMD², computed once per reference (DIR/references/<address>/floors.json)
+// and reused for every candidate:
+// {"seed", "max_points", "mmd2_floor", "c2st_floor",
+//  "c2st_floor_binomial_sd", "association_weight_error_floor" (null
+//  without data-association factors), "ksd2_reference",
+//  "ksd_reference_null_standard_error", "ksd_length_scale" (the median
+//  heuristic on the reference; null with "ksd_error" when the KSD is not
+//  defined)}. `max_points` rows per side of the O(n²) sums; the C2ST uses
+//  `c2st` (its seed is replaced by `seed`).
+nlohmann::json ReferenceFloors(const FactorGraph& graph, const Layout& layout,
+                               const Eigen::MatrixXd& reference, std::uint64_t seed,
+                               int max_points, C2stOptions c2st);
+
+// The candidate halves: the largest total variation of the hypothesis
+// weights (null without data-association factors) and the candidate's KSD²
+// (U-statistic) with a fixed IMQ length scale (null if not defined).
+nlohmann::json MaxAssociationTotalVariation(const FactorGraph& graph, const Layout& layout,
+                                           const Eigen::MatrixXd& candidate,
+                                           const Eigen::MatrixXd& reference);
+nlohmann::json KsdOfCandidate(const FactorGraph& graph, const Layout& layout,
+                              const Eigen::MatrixXd& candidate, double length_scale,
+                              std::uint64_t seed, int max_points);
+
 }  // namespace nsfg

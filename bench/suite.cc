@@ -6,6 +6,7 @@
 #include <fstream>
 #include <set>
 
+#include "bench/reference_store.h"
 #include "problems/fg_io.h"
 #include "problems/g2o_io.h"
 #include "problems/generators.h"
@@ -367,6 +368,10 @@ Suite ParseSuite(const json& j, const std::string& origin) {
   double time_limit = 600.0;
   top.Int("repetitions", &repetitions);
   top.Double("time_limit_seconds", &time_limit);
+  json reference_options = json::object();
+  if (top.Has("reference_options")) reference_options = top.Raw("reference_options");
+  if (!reference_options.is_object())
+    throw InputError(top.Where("reference_options") + ": expected an object of solver options");
   if (!top.Has("solvers")) throw InputError(top.Where("solvers") + ": missing");
   const json& solvers = top.Raw("solvers");
   if (!solvers.is_object() || solvers.empty())
@@ -482,9 +487,22 @@ Suite ParseSuite(const json& j, const std::string& origin) {
       if (!p.reference.empty() && !seen.count(p.reference))
         throw InputError(where + ".reference: \"" + p.reference + "\" is not among the problem's solvers");
     }
+    p.reference_options = reference_options;
+    if (f.Has("reference_options")) {
+      const json& ro = f.Raw("reference_options");
+      if (!ro.is_object())
+        throw InputError(f.Where("reference_options") + ": expected an object of solver options");
+      p.reference_options = Merge(p.reference_options, ro);
+    }
     f.Int("repetitions", &p.repetitions);
     f.Double("time_limit_seconds", &p.time_limit_seconds);
     f.Done();
+    if (!p.reference.empty()) {
+      const SuiteSolver& sv = s.solver(p.reference);
+      const json base = p.options.count(p.reference) ? Merge(sv.options, p.options[p.reference])
+                                                     : sv.options;
+      CheckOptions(sv.name, Merge(base, p.reference_options), where + ".reference_options");
+    }
     if (p.repetitions < 1) throw InputError(where + ".repetitions: must be >= 1");
     if (!(p.time_limit_seconds > 0)) throw InputError(where + ".time_limit_seconds: must be > 0");
     for (const std::string& l : p.solvers) {
@@ -534,7 +552,8 @@ ProblemFacts FactsOf(const Problem& problem) {
   f.num_steps = plan.num_steps();
   for (int k = 0; k < f.num_steps; ++k) {
     const FactorGraph g = StepGraph(problem.graph, plan, k);
-    f.steps.push_back({g.dimension(), g.num_variables(), g.num_factors()});
+    f.steps.push_back({g.dimension(), g.num_variables(), g.num_factors(),
+                       GraphSha256(g, problem.ground_truth)});
   }
   return f;
 }
@@ -568,33 +587,94 @@ std::pair<int, int> ParseShard(const std::string& text) {
   return {i, n};
 }
 
+namespace {
+
+// The steps of problem `p` (ascending, unique); throws for one out of range.
+std::vector<int> StepsOf(const SuiteProblem& p, int n) {
+  std::vector<int> steps;
+  if (p.all_steps) {
+    for (int k = 0; k < n; ++k) steps.push_back(k);
+  } else {
+    for (int k : p.steps) {
+      const int s = k < 0 ? n + k : k;
+      if (s < 0 || s >= n)
+        throw InputError("problem " + p.id + ": steps: step " + std::to_string(k) +
+                         " is out of range (the problem has " + std::to_string(n) + " step(s))");
+      steps.push_back(s);
+    }
+  }
+  std::sort(steps.begin(), steps.end());
+  steps.erase(std::unique(steps.begin(), steps.end()), steps.end());
+  return steps;
+}
+
+json LabelOptions(const Suite& suite, const SuiteProblem& p, const std::string& label) {
+  const SuiteSolver& sv = suite.solver(label);
+  auto it = p.options.find(label);
+  return it != p.options.end() ? Merge(sv.options, it->second) : sv.options;
+}
+
+}  // namespace
+
+ReferenceOptions SuiteReferenceOptions(const std::string& solver_name, const json& solver_options,
+                                       std::uint64_t seed, double time_limit_seconds,
+                                       const std::string& where) {
+  ReferenceOptions o;
+  o.solver = SolverOptionsFromJson(solver_name, solver_options, where);
+  o.seed = seed;
+  o.time_limit_seconds = time_limit_seconds;
+  return o;
+}
+
+json ReferenceAddressOptions(const ReferenceOptions& options) {
+  json j = options.ToJson();
+  j.erase("threads");
+  return j;
+}
+
+std::vector<SuiteReference> ExpandReferences(const Suite& suite,
+                                             const std::vector<ProblemFacts>& facts) {
+  std::vector<SuiteReference> out;
+  for (std::size_t pi = 0; pi < suite.problems.size(); ++pi) {
+    const SuiteProblem& p = suite.problems[pi];
+    if (p.reference.empty()) continue;
+    for (int step : StepsOf(p, facts.at(pi).num_steps)) {
+      SuiteReference r;
+      r.problem = static_cast<int>(pi);
+      r.step = step;
+      r.label = p.reference;
+      r.solver_name = suite.solver(p.reference).name;
+      r.solver_options = Merge(LabelOptions(suite, p, p.reference), p.reference_options);
+      const std::string name = p.id + "." + std::to_string(step) + ".reference";
+      r.seed = JobSeed(suite.seed, name);
+      const ReferenceOptions defaults;
+      r.time_limit_seconds = defaults.runs * p.time_limit_seconds;
+      r.graph_sha256 = facts.at(pi).steps.at(step).graph_sha256;
+      r.options = ReferenceAddressOptions(SuiteReferenceOptions(
+          r.solver_name, r.solver_options, r.seed, r.time_limit_seconds, name + ": options"));
+      r.address = ReferenceAddress(r.graph_sha256, r.options);
+      out.push_back(std::move(r));
+    }
+  }
+  return out;
+}
+
 std::vector<Job> ExpandJobs(const Suite& suite, const std::vector<ProblemFacts>& facts) {
+  const std::vector<SuiteReference> references = ExpandReferences(suite, facts);
   std::vector<Job> jobs;
   for (std::size_t pi = 0; pi < suite.problems.size(); ++pi) {
     const SuiteProblem& p = suite.problems[pi];
-    const int n = facts.at(pi).num_steps;
-    std::vector<int> steps;
-    if (p.all_steps) {
-      for (int k = 0; k < n; ++k) steps.push_back(k);
-    } else {
-      for (int k : p.steps) {
-        const int s = k < 0 ? n + k : k;
-        if (s < 0 || s >= n)
-          throw InputError("problem " + p.id + ": steps: step " + std::to_string(k) +
-                           " is out of range (the problem has " + std::to_string(n) + " step(s))");
-        steps.push_back(s);
-      }
-    }
-    std::sort(steps.begin(), steps.end());
-    steps.erase(std::unique(steps.begin(), steps.end()), steps.end());
+    const std::vector<int> steps = StepsOf(p, facts.at(pi).num_steps);
     std::vector<std::string> labels;
     if (!p.reference.empty()) labels.push_back(p.reference);
     for (const std::string& l : p.solvers)
       if (l != p.reference) labels.push_back(l);
     for (int step : steps) {
       const std::string prefix = p.id + "." + std::to_string(step) + ".";
+      std::string address;
+      for (const SuiteReference& ref : references)
+        if (ref.problem == static_cast<int>(pi) && ref.step == step) address = ref.address;
       for (const std::string& label : labels) {
-        const SuiteSolver& sv = suite.solver(label);
         for (int r = 0; r < p.repetitions; ++r) {
           Job j;
           j.index = static_cast<int>(jobs.size());
@@ -605,12 +685,8 @@ std::vector<Job> ExpandJobs(const Suite& suite, const std::vector<ProblemFacts>&
           j.repetition = r;
           j.seed = JobSeed(suite.seed, j.id);
           j.time_limit_seconds = p.time_limit_seconds;
-          if (!p.reference.empty()) {
-            const std::string ref = prefix + p.reference + ".r0";
-            if (ref != j.id) j.reference_job = ref;
-          }
-          auto it = p.options.find(label);
-          j.options = it != p.options.end() ? Merge(sv.options, it->second) : sv.options;
+          j.reference_address = address;
+          j.options = LabelOptions(suite, p, label);
           jobs.push_back(std::move(j));
         }
       }
@@ -620,7 +696,8 @@ std::vector<Job> ExpandJobs(const Suite& suite, const std::vector<ProblemFacts>&
 }
 
 json ExpandedSuiteJson(const Suite& suite, const std::vector<ProblemFacts>& facts,
-                       const std::vector<Job>& jobs) {
+                       const std::vector<Job>& jobs,
+                       const std::vector<SuiteReference>& references) {
   json problems = json::array();
   for (std::size_t i = 0; i < suite.problems.size(); ++i) {
     const SuiteProblem& p = suite.problems[i];
@@ -628,7 +705,8 @@ json ExpandedSuiteJson(const Suite& suite, const std::vector<ProblemFacts>& fact
     for (const StepFacts& s : facts[i].steps)
       steps.push_back({{"dimension", s.dimension},
                        {"num_variables", s.num_variables},
-                       {"num_factors", s.num_factors}});
+                       {"num_factors", s.num_factors},
+                       {"graph_sha256", s.graph_sha256}});
     json pj = {{"id", p.id},
                {"class", p.problem_class},
                {"source", p.source},
@@ -648,6 +726,18 @@ json ExpandedSuiteJson(const Suite& suite, const std::vector<ProblemFacts>& fact
   json solvers = json::object();
   for (const SuiteSolver& s : suite.solvers)
     solvers[s.label] = {{"name", s.name}, {"options", s.options}};
+  json refs = json::array();
+  for (const SuiteReference& r : references)
+    refs.push_back({{"problem", suite.problems[r.problem].id},
+                    {"step", r.step},
+                    {"label", r.label},
+                    {"solver", r.solver_name},
+                    {"solver_options", r.solver_options},
+                    {"seed", r.seed},
+                    {"time_limit_seconds", r.time_limit_seconds},
+                    {"graph_sha256", r.graph_sha256},
+                    {"options", r.options},
+                    {"address", r.address}});
   json js = json::array();
   for (const Job& j : jobs)
     js.push_back({{"index", j.index},
@@ -658,7 +748,7 @@ json ExpandedSuiteJson(const Suite& suite, const std::vector<ProblemFacts>& fact
                   {"repetition", j.repetition},
                   {"seed", j.seed},
                   {"time_limit_seconds", j.time_limit_seconds},
-                  {"reference_job", j.reference_job.empty() ? json(nullptr) : json(j.reference_job)},
+                  {"reference", j.reference_address.empty() ? json(nullptr) : json(j.reference_address)},
                   {"options", j.options}});
   return {{"schema", kSuiteSchema},
           {"name", suite.name},
@@ -668,6 +758,7 @@ json ExpandedSuiteJson(const Suite& suite, const std::vector<ProblemFacts>& fact
           {"definition", suite.definition},
           {"solvers", solvers},
           {"problems", problems},
+          {"references", refs},
           {"jobs", js}};
 }
 

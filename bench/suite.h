@@ -15,6 +15,9 @@
 //       "nsfg": {"name": "nsfg", "options": {"nlive": 500}},
 //       "smc":  {"options": {"smc": {"num_particles": 1000}}}   name = label
 //     },
+//     "reference_options": {"nlive": 500},     default per problem: solver options merged
+//                                              over the reference label's for the
+//                                              references only (not its jobs)
 //     "problems": [
 //       {"id": "range-only-s03",               optional: default <class>-s<seed, 2 digits>
 //        "class": "range-only",                default: the generator kind
@@ -23,9 +26,11 @@
 //                                              (negative = from the end)
 //        "solvers": ["nsfg", "smc"],           labels; default all of the suite's
 //        "options": {"smc": {"box": [-1, 2, -1, 2]}},   per-label overrides (merged)
-//        "reference": "nsfg",                  label whose r0 job is the reference
-//                                              ("" or null: none; default "nsfg"
-//                                              if that label is solved, else none)
+//        "reference": "nsfg",                  label whose solver options build the
+//                                              certified reference (bench/reference.h)
+//                                              of each step ("" or null: none; default
+//                                              "nsfg" if that label is solved, else none)
+//        "reference_options": {"max_calls": 100},   merged over the suite's
 //        "repetitions": 2, "time_limit_seconds": 60},
 //       {"id": "my-graph", "class": "file", "file": "graphs/my.g2o"}   relative to the suite file
 //     ]
@@ -42,10 +47,21 @@
 // (ascending), the reference label first and then the other labels in the
 // problem's order, repetitions 0..R-1:
 //   job_id = <problem_id>.<step>.<label>.r<repetition>
-// job_index = position in that list. A job's reference is
-// <problem_id>.<step>.<reference>.r0 (none for that job itself), so the
-// reference always runs before the jobs compared with it.
+// job_index = position in that list. The reference label's jobs are
+// ordinary jobs (rows of the table).
 // Seeds: JobSeed(suite seed, job_id) only (not the order or the shard).
+//
+// References (ExpandReferences). Every (problem, step) of a problem with a
+// reference label has one certified reference, built by BuildReference
+// with default ReferenceOptions except: `solver` = the label's merged
+// options for that problem with the problem's reference_options merged
+// over them (SolverOptionsFromJson), `seed` =
+// JobSeed(suite seed, "<problem_id>.<step>.reference"), `time_limit_seconds`
+// = runs x the problem's time_limit_seconds; `threads` is the runner's job
+// thread count and is not part of the address (results do not depend on
+// it). Its content address is ReferenceAddress(graph_sha256 of the step
+// graph, the options' ToJson() without "threads"); every job of that
+// (problem, step), the reference label's included, is compared with it.
 //
 // Sharding (ShardOf). Problems are dealt round-robin: problem p (0-based, in
 // suite order) belongs to shard (p mod N) + 1 of N. All jobs of a problem,
@@ -59,6 +75,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bench/reference.h"
 #include "problems/factor_graph.h"
 #include "solvers/solver.h"
 
@@ -84,6 +101,9 @@ struct SuiteProblem {
   std::vector<std::string> solvers;            // labels, in order
   std::map<std::string, nlohmann::json> options;  // per-label overrides
   std::string reference;       // label, or "" for none
+  // Solver options merged over the reference label's for the references
+  // (suite-level "reference_options", then the problem's).
+  nlohmann::json reference_options = nlohmann::json::object();
   int repetitions = 1;
   double time_limit_seconds = 600.0;
 };
@@ -104,6 +124,7 @@ struct StepFacts {
   int dimension = 0;
   int num_variables = 0;
   int num_factors = 0;
+  std::string graph_sha256;  // GraphSha256 of the step graph (bench/reference_store.h)
 };
 struct ProblemFacts {
   int num_steps = 0;
@@ -119,8 +140,22 @@ struct Job {
   int repetition = 0;
   std::uint64_t seed = 0;
   double time_limit_seconds = 600.0;
-  std::string reference_job;     // "" if none
+  std::string reference_address;  // the (problem, step)'s reference; "" if none
   nlohmann::json options;        // merged JSON options of the label for this problem
+};
+
+// The certified reference of one (problem, step); see the file comment.
+struct SuiteReference {
+  int problem = 0;               // index into Suite::problems
+  int step = 0;
+  std::string label;             // the reference label
+  std::string solver_name;       // its solver
+  nlohmann::json solver_options; // its merged JSON options for the problem
+  std::uint64_t seed = 0;
+  double time_limit_seconds = 0.0;  // ReferenceOptions::time_limit_seconds
+  std::string graph_sha256;
+  nlohmann::json options;        // ReferenceAddressOptions of the options
+  std::string address;           // ReferenceAddress(graph_sha256, options)
 };
 
 // Parses a suite; `origin` names it in errors ("suite.json: problems[2].steps:
@@ -143,6 +178,20 @@ ProblemFacts FactsOf(const Problem& problem);
 // The ordered job list (see the file comment). `facts` per problem.
 std::vector<Job> ExpandJobs(const Suite& suite, const std::vector<ProblemFacts>& facts);
 
+// The references of the suite, one per (problem, step) of problems with a
+// reference label, in job order (each before the first job of its step).
+// Throws InputError if a reference label's options do not parse.
+std::vector<SuiteReference> ExpandReferences(const Suite& suite,
+                                             const std::vector<ProblemFacts>& facts);
+// The ReferenceOptions of a suite reference (threads = 1; the runner sets
+// its job thread count). `where` names it in errors.
+ReferenceOptions SuiteReferenceOptions(const std::string& solver_name,
+                                       const nlohmann::json& solver_options, std::uint64_t seed,
+                                       double time_limit_seconds, const std::string& where);
+// options.ToJson() without "threads": what a suite reference's address
+// hashes.
+nlohmann::json ReferenceAddressOptions(const ReferenceOptions& options);
+
 // seed = SplitMix64 of (suite seed XOR FNV-1a 64 of job_id), masked to 53
 // bits so every JSON reader holds it exactly.
 std::uint64_t JobSeed(std::uint64_t suite_seed, const std::string& job_id);
@@ -155,8 +204,11 @@ std::pair<int, int> ParseShard(const std::string& text);
 
 // The expanded suite written as DIR/suite.json (identical for every shard
 // and machine: no paths other than the suite's own strings, no dates).
+// "references" lists `references` (problem, step, label, solver,
+// solver_options, seed, time_limit_seconds, graph_sha256, options, address).
 nlohmann::json ExpandedSuiteJson(const Suite& suite, const std::vector<ProblemFacts>& facts,
-                                 const std::vector<Job>& jobs);
+                                 const std::vector<Job>& jobs,
+                                 const std::vector<SuiteReference>& references);
 
 // The one mapping of suite JSON options onto SolverOptions. Keys:
 //  nested sampling (nsfg, ns-uniform): nlive, dlogz, max_iterations,

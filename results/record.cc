@@ -104,7 +104,7 @@ std::vector<std::string> RecordSchemaProblems(const nlohmann::json& record) {
       "/statistics/rhat_max", "/statistics/divergences",
       "/metrics/truth", "/metrics/reference", "/artifacts/job_dir"};
   static const char* const kTruth[] = {"/rmse", "/heading_error", "/per_variable", "/nees"};
-  static const char* const kReference[] = {"/job_id",  "/mmd2",      "/mmd2_floor",
+  static const char* const kReference[] = {"/address",  "/mmd2",      "/mmd2_floor",
                                            "/energy",  "/sliced_w2", "/ks_max",
                                            "/c2st",    "/association_weight_error"};
   std::vector<std::string> out;
@@ -123,8 +123,8 @@ std::vector<std::string> RecordSchemaProblems(const nlohmann::json& record) {
         out.push_back(std::string("/metrics/reference") + p);
   if (record.contains("status")) {
     const std::string s = record["status"].is_string() ? record["status"].get<std::string>() : "";
-    if (s != kStatusOk && s != kStatusFailed && s != kStatusTimeout)
-      out.push_back("/status (not ok, failed or timeout)");
+    if (s != kStatusOk && s != kStatusFailed && s != kStatusTimeout && s != kStatusUnconverged)
+      out.push_back("/status (not ok, failed, timeout or unconverged)");
   }
   FindNonFinite(record, "", &out);
   return out;

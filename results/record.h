@@ -22,8 +22,12 @@ namespace nsfg {
 inline constexpr const char* kRecordSchema = "nsfg.bench.record/1";
 inline constexpr const char* kSuiteSchema = "nsfg.bench.suite/1";
 
-// Record status values (RECORDS.md): ok, failed, timeout.
+// Record status values (RECORDS.md): ok, failed, timeout, unconverged (the
+// solver returned but a budget stopped it before its own stopping rule:
+// statistics and metrics are kept, tables count it apart and never average
+// it, --resume re-runs it).
 inline constexpr const char* kStatusOk = "ok";
+inline constexpr const char* kStatusUnconverged = "unconverged";
 inline constexpr const char* kStatusFailed = "failed";
 inline constexpr const char* kStatusTimeout = "timeout";
 

@@ -194,14 +194,35 @@ std::string ClassLabel(const TableRow& row) {
 }
 
 std::string StatusCounts(const SummaryTable& t) {
-  int ok = 0, failed = 0, timeout = 0;
+  int ok = 0, failed = 0, timeout = 0, unconverged = 0;
   for (const TableRow& r : t.rows) {
     ok += r.num_ok;
     failed += r.num_failed;
     timeout += r.num_timeout;
+    unconverged += r.num_unconverged;
   }
   return std::to_string(t.num_records) + " records: " + std::to_string(ok) + " ok, " +
-         std::to_string(failed) + " failed, " + std::to_string(timeout) + " timeout";
+         std::to_string(failed) + " failed, " + std::to_string(timeout) + " timeout, " +
+         std::to_string(unconverged) + " unconverged";
+}
+
+// "pose-graph-s00 step 9" / "my-graph" (whole graph).
+std::string ProblemStepLabel(const std::string& problem_id, int step) {
+  return step < 0 ? problem_id : problem_id + " step " + std::to_string(step);
+}
+
+// Why a reference has no metrics, from a record's metrics.reference_status.
+std::string MissingReferenceReason(const nlohmann::json& s) {
+  const std::string status = s.value("status", std::string("not-certified"));
+  std::string failed;
+  if (s.contains("failed_checks") && s["failed_checks"].is_array())
+    for (const nlohmann::json& c : s["failed_checks"])
+      if (c.is_string()) failed += (failed.empty() ? "" : ", ") + c.get<std::string>();
+  std::string reason = "the reference is " + (status == "not-certified" ? "not certified" : status);
+  if (!failed.empty()) reason += " (failed checks: " + failed + ")";
+  const std::string error = s.value("error", std::string());
+  if (!error.empty()) reason += ": " + error;
+  return reason;
 }
 
 }  // namespace
@@ -233,13 +254,20 @@ BenchRecord ParseBenchRecord(const nlohmann::json& j, const std::string& path,
   r.solver = RequiredString(j, "/solver/label", path);
   r.repetition = static_cast<int>(OptionalInteger(j, "/repetition", path, 0));
   r.status = RequiredString(j, "/status", path);
-  if (r.status != "ok" && r.status != "failed" && r.status != "timeout")
-    throw InputError(path + ": field /status: expected ok, failed or timeout, got \"" +
+  if (r.status != "ok" && r.status != "failed" && r.status != "timeout" &&
+      r.status != "unconverged")
+    throw InputError(path + ": field /status: expected ok, failed, timeout or unconverged, got \"" +
                      r.status + "\"");
   r.error = OptionalString(j, "/error", path);
   r.job_dir = OptionalString(j, "/artifacts/job_dir", path);
   if (const nlohmann::json* ref = Find(j, "/metrics/reference"); ref && ref->is_object())
     r.reference_job_id = OptionalString(j, "/metrics/reference/job_id", path);
+  if (const nlohmann::json* s = Find(j, "/metrics/reference_status"); s && !s->is_null()) {
+    if (!s->is_object())
+      throw InputError(path + ": field /metrics/reference_status: expected an object, got " +
+                       TypeOf(*s));
+    r.reference_status = *s;
+  }
   for (const TableMetric& m : TableMetrics())
     if (const auto v = OptionalNumber(j, m.pointer, path)) r.values[m.key] = *v;
   r.json = j;
@@ -419,8 +447,19 @@ SummaryTable Summarize(const std::vector<BenchRecord>& records) {
       ++g.row.num_ok;
       for (const auto& [key, v] : r.values) g.values[key].push_back(v);
     } else {
-      (r.status == "failed" ? g.row.num_failed : g.row.num_timeout) += 1;
+      (r.status == "failed"      ? g.row.num_failed
+       : r.status == "timeout"   ? g.row.num_timeout
+                                 : g.row.num_unconverged) += 1;
       table.not_ok.push_back({r.job_id, r.status, r.error});
+    }
+    if (r.reference_status.is_object() && !r.reference_status.value("certified", false)) {
+      const std::string address = r.reference_status.value("address", std::string());
+      bool seen = false;
+      for (const SummaryTable::MissingReference& m : table.missing_references)
+        seen |= m.problem_id == r.problem_id && m.step == r.step && m.address == address;
+      if (!seen)
+        table.missing_references.push_back(
+            {r.problem_id, r.step, address, MissingReferenceReason(r.reference_status)});
     }
   }
 
@@ -483,22 +522,32 @@ std::string FormatMarkdown(const SummaryTable& t) {
   out << "# Benchmark summary: suite `" << t.suite << "`\n\n"
       << StatusCounts(t) << ". Each cell is the mean ± the 95 % confidence half-width "
       << "(Student t) over a row's ok jobs; a number without ± comes from one job; "
-      << "[k]: only k of the ok jobs have the metric; failed and timed-out jobs are "
+      << "[k]: only k of the ok jobs have the metric; failed, timed-out and unconverged jobs are "
       << "counted, never averaged.\n\n";
-  out << "| class | step | solver | dim | ok | failed | timeout |";
+  out << "| class | step | solver | dim | ok | failed | timeout | unconverged |";
   for (const std::string& k : t.metric_keys) out << " " << MetricByKey(k).markdown << " |";
-  out << "\n|---|---|---|---|---|---|---|";
+  out << "\n|---|---|---|---|---|---|---|---|";
   for (std::size_t i = 0; i < t.metric_keys.size(); ++i) out << "---|";
   out << "\n";
   for (const TableRow& r : t.rows) {
     out << "| " << MarkdownCell(ClassLabel(r)) << " | " << StepLabel(r.step) << " | "
         << MarkdownCell(r.solver) << " | " << (r.dimension.empty() ? "-" : r.dimension) << " | "
-        << r.num_ok << " | " << r.num_failed << " | " << r.num_timeout << " |";
+        << r.num_ok << " | " << r.num_failed << " | " << r.num_timeout << " | "
+        << r.num_unconverged << " |";
     for (const std::string& k : t.metric_keys) out << " " << Cell(r, k, " ± ", "-", false) << " |";
     out << "\n";
   }
+  if (!t.missing_references.empty()) {
+    out << "\nReference metrics missing:\n\n";
+    for (std::size_t i = 0; i < t.missing_references.size(); ++i) {
+      const SummaryTable::MissingReference& m = t.missing_references[i];
+      out << "[" << i + 1 << "] " << MarkdownCell(ProblemStepLabel(m.problem_id, m.step)) << ": "
+          << MarkdownCell(OneLine(m.reason, 240))
+          << (m.address.empty() ? "" : " (references/" + m.address.substr(0, 12) + "...)") << "\n";
+    }
+  }
   if (!t.not_ok.empty()) {
-    out << "\n## Failed and timed-out jobs (" << t.not_ok.size() << ")\n\n"
+    out << "\n## Failed, timed-out and unconverged jobs (" << t.not_ok.size() << ")\n\n"
         << "| job | status | error |\n|---|---|---|\n";
     for (const SummaryTable::NotOk& r : t.not_ok)
       out << "| `" << r.job_id << "` | " << r.status << " | "
@@ -509,13 +558,14 @@ std::string FormatMarkdown(const SummaryTable& t) {
 
 std::string FormatCsv(const SummaryTable& t) {
   std::ostringstream out;
-  out << "suite,class,params,step,solver,dimension,num_ok,num_failed,num_timeout";
+  out << "suite,class,params,step,solver,dimension,num_ok,num_failed,num_timeout,num_unconverged";
   for (const std::string& k : t.metric_keys) out << "," << k << "_n," << k << "_mean," << k << "_ci95";
   out << "\n";
   for (const TableRow& r : t.rows) {
     out << CsvField(t.suite) << "," << CsvField(r.problem_class) << "," << CsvField(r.params)
         << "," << (r.step < 0 ? "" : std::to_string(r.step)) << "," << CsvField(r.solver) << ","
-        << r.dimension << "," << r.num_ok << "," << r.num_failed << "," << r.num_timeout;
+        << r.dimension << "," << r.num_ok << "," << r.num_failed << "," << r.num_timeout << ","
+        << r.num_unconverged;
     for (const std::string& k : t.metric_keys) {
       const auto it = r.metrics.find(k);
       if (it == r.metrics.end()) {
@@ -544,13 +594,16 @@ std::string FormatLatex(const SummaryTable& t) {
   for (const TableRow& r : t.rows) {
     out << LatexEscape(ClassLabel(r)) << " & " << StepLabel(r.step) << " & "
         << LatexEscape(r.solver) << " & " << (r.dimension.empty() ? "--" : r.dimension) << " & "
-        << r.num_ok << "/" << (r.num_ok + r.num_failed + r.num_timeout);
+        << r.num_ok << "/" << (r.num_ok + r.num_failed + r.num_timeout + r.num_unconverged);
     for (const std::string& k : t.metric_keys) out << " & " << Cell(r, k, " \\pm ", "--", true);
     out << " \\\\\n";
   }
   out << "\\bottomrule\n\\end{tabular}\n";
   for (const SummaryTable::NotOk& r : t.not_ok)
     out << "% " << r.status << ": " << r.job_id << ": " << OneLine(r.error, 160) << "\n";
+  for (const SummaryTable::MissingReference& m : t.missing_references)
+    out << "% reference metrics missing: " << ProblemStepLabel(m.problem_id, m.step) << ": "
+        << OneLine(m.reason, 240) << "\n";
   return out.str();
 }
 

@@ -20,8 +20,10 @@
 //    of the class, then the group's parameters, then the step, then by the
 //    smallest job_index of the solver label.
 //
-// Statistics. Jobs whose status is `failed` or `timeout` are counted and
-// listed, never averaged. Over the `ok` jobs of a row, every metric's
+// Statistics. Jobs whose status is `failed`, `timeout` or `unconverged` (a
+// budget stopped the solver: its numbers are in the record but describe no
+// converged answer) are counted, each status in its own column, and
+// listed with their message, never averaged. Over the `ok` jobs of a row, every metric's
 // non-null values x_1..x_n give the mean and, for n >= 2, the half-width
 // t_{0.975, n-1} s / sqrt(n) of the Student-t 95 % confidence interval (s
 // the sample standard deviation); n = 1 gives the mean without interval.
@@ -69,11 +71,14 @@ struct BenchRecord {
   std::string problem_file;  // relative to the suite directory
   std::string solver;        // solver.label
   int repetition = 0;
-  std::string status;        // ok | failed | timeout
+  std::string status;        // ok | failed | timeout | unconverged
   std::string error;
   std::string job_dir;       // artifacts.job_dir, relative to the suite directory
   std::string suite_dir;     // the directory the record was read from
   std::string reference_job_id;  // metrics.reference.job_id or ""
+  // metrics.reference_status (present when the problem's reference is not
+  // certified and the record therefore has no reference metrics), or null.
+  nlohmann::json reference_status;
   // Metric key (TableMetrics) -> value; absent when null or not applicable.
   std::map<std::string, double> values;
 };
@@ -103,7 +108,7 @@ struct TableRow {
   int step = -1;
   std::string dimension;  // "14", or "8-14" when the row spans several
   std::string solver;
-  int num_ok = 0, num_failed = 0, num_timeout = 0;
+  int num_ok = 0, num_failed = 0, num_timeout = 0, num_unconverged = 0;
   std::map<std::string, MetricSummary> metrics;  // only metrics with n >= 1
 };
 
@@ -112,11 +117,22 @@ struct SummaryTable {
   int num_records = 0;
   std::vector<TableRow> rows;
   std::vector<std::string> metric_keys;  // columns present, in TableMetrics order
-  // Failed and timed-out jobs, in record order.
+  // Failed, timed-out and unconverged jobs, in record order.
   struct NotOk {
     std::string job_id, status, error;
   };
   std::vector<NotOk> not_ok;
+  // One footnote per (problem, step) whose reference is not certified (its
+  // candidates' records carry metrics.reference_status instead of
+  // reference metrics), in record order: why the reference metrics are
+  // missing.
+  struct MissingReference {
+    std::string problem_id;
+    int step = -1;
+    std::string address;
+    std::string reason;  // e.g. "not certified: failed checks converged, insertion_index"
+  };
+  std::vector<MissingReference> missing_references;
 };
 
 // Per record (same order): its problem group's parameter label, as the

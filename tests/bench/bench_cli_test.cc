@@ -81,21 +81,38 @@ void ExpectSmokeRecordsValid(const std::string& dir) {
     EXPECT_TRUE(fs::exists(dir + "/" + r["problem"]["file"].get<std::string>()));
     const std::string label = r["solver"]["label"];
     if (label == "nsfg") {
-      EXPECT_TRUE(r["metrics"]["reference"].is_null());
       EXPECT_TRUE(r["statistics"]["log_evidence"].is_number());
       EXPECT_TRUE(r["statistics"]["ess"].is_number());
-    } else {
+    }
+    // Every job (the reference label's included) is compared with its
+    // step's reference under references/<address>/ and records its status.
+    const json& status = r["metrics"]["reference_status"];
+    ASSERT_TRUE(status.is_object()) << id;
+    const std::string address = status["address"];
+    const std::string rdir = dir + "/references/" + address;
+    ASSERT_TRUE(fs::is_regular_file(rdir + "/certificate.json")) << id;
+    ASSERT_TRUE(fs::is_regular_file(rdir + "/floors.json")) << id;
+    const json cert = ReadJsonFile(rdir + "/certificate.json");
+    EXPECT_EQ(status["certified"], cert["certified"]) << id;
+    EXPECT_EQ(status["failed_checks"], cert["failed_checks"]) << id;
+    if (cert["certified"].get<bool>()) {
       ASSERT_TRUE(r["metrics"]["reference"].is_object()) << id;
-      EXPECT_EQ(r["metrics"]["reference"]["job_id"], r["problem"]["id"].get<std::string>() + "." +
-                                                         std::to_string(r["problem"]["step"].get<int>()) +
-                                                         ".nsfg.r0");
+      EXPECT_EQ(r["metrics"]["reference"]["address"], address);
+      EXPECT_EQ(r["metrics"]["reference"]["certified"], true);
       for (const char* k : {"mmd2", "mmd2_floor", "energy", "sliced_w2", "ks_max", "c2st",
                             "c2st_floor", "ksd2", "ksd2_reference"})
         EXPECT_TRUE(r["metrics"]["reference"][k].is_number()) << id << " " << k;
+      // The floors are the reference's, computed once (floors.json).
+      const json floors = ReadJsonFile(rdir + "/floors.json");
+      EXPECT_EQ(r["metrics"]["reference"]["mmd2_floor"], floors["mmd2_floor"]);
+      EXPECT_EQ(r["metrics"]["reference"]["c2st_floor"], floors["c2st_floor"]);
       EXPECT_GE(r["metrics"]["reference"]["c2st"].get<double>(), 0.0);
       EXPECT_LE(r["metrics"]["reference"]["c2st"].get<double>(), 1.0);
       // No data-association factor in the smoke problems.
       EXPECT_TRUE(r["metrics"]["reference"]["association_weight_error"].is_null());
+    } else {
+      EXPECT_TRUE(r["metrics"]["reference"].is_null()) << id;
+      EXPECT_FALSE(status["failed_checks"].empty()) << id;
     }
     if (label == "map-laplace") {
       EXPECT_TRUE(r["metrics"]["truth"]["nees"].is_number()) << id;
@@ -105,6 +122,23 @@ void ExpectSmokeRecordsValid(const std::string& dir) {
     }
   }
   EXPECT_THAT(TmpFiles(dir), ::testing::IsEmpty());
+  // One reference per (problem, step), all complete.
+  const json suite = ReadJsonFile(dir + "/suite.json");
+  EXPECT_EQ(suite["references"].size(), 3u);
+  for (const json& ref : suite["references"])
+    EXPECT_TRUE(fs::is_regular_file(dir + "/references/" + ref["address"].get<std::string>() +
+                                    "/certificate.json"))
+        << ref["problem"];
+}
+
+// The reference directories of a suite directory by certificate outcome.
+std::vector<std::string> ReferenceDirs(const std::string& dir, bool certified) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir + "/references"))
+    if (ReadJsonFile(e.path().string() + "/certificate.json")["certified"] == certified)
+      out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
@@ -132,8 +166,142 @@ TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
   // --resume with everything ok runs nothing and rewrites nothing.
   const auto resumed = Nsfg("bench smoke --out " + dir + "/a --resume");
   EXPECT_EQ(resumed.status, 0) << resumed.out;
-  EXPECT_THAT(resumed.out, ::testing::HasSubstr("0 to run"));
+  EXPECT_THAT(resumed.out, ::testing::HasSubstr("0 to run, 0 reference(s) to build"));
   EXPECT_EQ(ReadFileText(dir + "/a/records/" + a.begin()->first + ".json"), before);
+
+  // The smoke suite exercises both outcomes (measured with its settings):
+  // a certified reference gives its jobs reference metrics; an uncertified
+  // one gives none, and the table says why.
+  const std::vector<std::string> certified = ReferenceDirs(dir + "/a", true);
+  const std::vector<std::string> uncertified = ReferenceDirs(dir + "/a", false);
+  ASSERT_FALSE(certified.empty());
+  ASSERT_FALSE(uncertified.empty());
+  const auto table = Nsfg("table " + dir + "/a");
+  ASSERT_EQ(table.status, 0) << table.out;
+  EXPECT_THAT(table.out, ::testing::HasSubstr("Reference metrics missing"));
+  EXPECT_THAT(table.out, ::testing::HasSubstr("the reference is not certified (failed checks: "));
+  for (const std::string& u : uncertified)
+    EXPECT_THAT(table.out, ::testing::HasSubstr(fs::path(u).filename().string().substr(0, 12)));
+  for (const std::string& c : certified)
+    EXPECT_THAT(table.out, ::testing::Not(::testing::HasSubstr(fs::path(c).filename().string().substr(0, 12))));
+
+  // --resume after deleting one job's record re-runs that job only and
+  // rebuilds no reference (complete references are kept: same mtime).
+  std::map<std::string, fs::file_time_type> ref_mtimes;
+  for (const auto& e : fs::directory_iterator(dir + "/a/references"))
+    ref_mtimes[e.path()] = fs::last_write_time(e.path().string() + "/certificate.json");
+  std::string victim;
+  for (const auto& [id, r] : a)
+    if (r["solver"]["label"] == "map-laplace") victim = id;
+  ASSERT_FALSE(victim.empty());
+  fs::remove(dir + "/a/records/" + victim + ".json");
+  const auto rerun = Nsfg("bench smoke --out " + dir + "/a --resume");
+  ASSERT_EQ(rerun.status, 0) << rerun.out;
+  EXPECT_THAT(rerun.out, ::testing::HasSubstr("1 to run, 0 reference(s) to build"));
+  for (const auto& [path, t] : ref_mtimes)
+    EXPECT_EQ(fs::last_write_time(path + "/certificate.json"), t) << path << " was rebuilt";
+  EXPECT_EQ(Deterministic(ReadJsonFile(dir + "/a/records/" + victim + ".json")),
+            Deterministic(a.at(victim)));
+
+  // nsfg eval: a reference directory's certificate status is shown; an
+  // uncertified one is refused unless --allow-uncertified; a plain solve
+  // directory is "a single run".
+  const json job = a.at(victim);
+  const std::string problem = dir + "/a/" + job["problem"]["file"].get<std::string>();
+  const std::string step = std::to_string(job["problem"]["step"].get<int>());
+  const std::string cand = dir + "/a/jobs/" + victim;
+  const std::string ref_dir =
+      dir + "/a/references/" + job["metrics"]["reference_status"]["address"].get<std::string>();
+  const std::string eval = "eval --problem " + problem + " --step " + step + " --candidate " + cand +
+                           " --no-c2st --max-points 300 --reference ";
+  const bool victim_certified = job["metrics"]["reference_status"]["certified"].get<bool>();
+  for (const std::string& u : uncertified) {
+    // The uncertified reference of another problem is refused before its
+    // layout is checked.
+    const auto refused = Nsfg(eval + u);
+    EXPECT_EQ(refused.status, 2) << refused.out;
+    EXPECT_THAT(refused.out, ::testing::HasSubstr("not certified (failed checks: "));
+    EXPECT_THAT(refused.out, ::testing::HasSubstr("--allow-uncertified"));
+  }
+  const auto own = Nsfg(eval + ref_dir + (victim_certified ? "" : " --allow-uncertified") + " --json");
+  ASSERT_EQ(own.status, 0) << own.out;
+  const json own_json = json::parse(own.out);
+  EXPECT_EQ(own_json["reference"]["certificate"]["reference_directory"], true);
+  EXPECT_EQ(own_json["reference"]["certificate"]["certified"], victim_certified);
+  const auto text = Nsfg(eval + ref_dir + (victim_certified ? "" : " --allow-uncertified"));
+  ASSERT_EQ(text.status, 0) << text.out;
+  EXPECT_THAT(text.out, ::testing::HasSubstr(victim_certified ? "certified reference"
+                                                              : "reference NOT certified"));
+  const std::string single = dir + "/a/jobs/" + a.begin()->first;
+  const auto plain = Nsfg("eval --problem " + dir + "/a/" + a.begin()->second["problem"]["file"].get<std::string>() +
+                          " --step " + std::to_string(a.begin()->second["problem"]["step"].get<int>()) +
+                          " --candidate " + single + " --no-c2st --max-points 300 --reference " + single);
+  ASSERT_EQ(plain.status, 0) << plain.out;
+  EXPECT_THAT(plain.out, ::testing::HasSubstr("reference not certified (a single run)"));
+}
+
+TEST(BenchCli, BudgetStoppedJobsAreUnconvergedAndStarvedReferencesGiveNoMetrics) {
+  const std::string dir = FreshTestDir("nsfg_bench");
+  // nsfg with 300 likelihood calls cannot reach dlogz; the reference of
+  // range-only-s02 is starved the same way (only its reference_options).
+  const json suite = json::parse(R"({
+    "name": "starved", "seed": 6,
+    "solvers": {"nsfg": {"options": {"nlive": 100}},
+                "starved": {"name": "nsfg", "options": {"nlive": 100, "max_calls": 300}},
+                "map-laplace": {"options": {"map_laplace": {"num_samples": 300}}}},
+    "problems": [
+      {"generator": {"kind": "range-only", "seed": 2, "params": {"num_poses": 3}},
+       "solvers": ["nsfg", "starved", "map-laplace"],
+       "reference_options": {"max_calls": 300}}]})");
+  WriteFileAtomically(dir + "/suite.json", suite.dump(2));
+  const std::string out = dir + "/out";
+  const auto run = Nsfg("bench " + dir + "/suite.json --out " + out + " --threads 2");
+  ASSERT_EQ(run.status, 0) << run.out;
+  const auto r = RecordsById(out);
+  ASSERT_EQ(r.size(), 3u) << run.out;
+  for (const auto& [id, rec] : r) EXPECT_THAT(RecordSchemaProblems(rec), ::testing::IsEmpty()) << id;
+  const json& starved = r.at("range-only-s02.2.starved.r0");
+  EXPECT_EQ(starved["status"], "unconverged");
+  EXPECT_EQ(starved["statistics"]["solver_status"], "max_calls");
+  EXPECT_THAT(starved["error"].get<std::string>(), ::testing::HasSubstr("max_calls"));
+  EXPECT_TRUE(starved["metrics"]["truth"]["rmse"].is_number());  // statistics kept
+  EXPECT_EQ(r.at("range-only-s02.2.nsfg.r0")["status"], "ok");
+  // The reference: complete but not certified (a run stopped by its budget).
+  const json& ml = r.at("range-only-s02.2.map-laplace.r0");
+  EXPECT_EQ(ml["status"], "ok");
+  EXPECT_TRUE(ml["metrics"]["reference"].is_null());
+  const json& status = ml["metrics"]["reference_status"];
+  EXPECT_EQ(status["certified"], false);
+  EXPECT_EQ(status["status"], "unconverged");
+  EXPECT_THAT(status["failed_checks"], ::testing::Contains("converged"));
+  const std::string rdir = out + "/references/" + status["address"].get<std::string>();
+  EXPECT_EQ(ReadJsonFile(rdir + "/certificate.json")["certified"], false);
+  // The table: an unconverged column and list, and the footnote.
+  const auto table = Nsfg("table " + out);
+  ASSERT_EQ(table.status, 0) << table.out;
+  EXPECT_THAT(table.out, ::testing::HasSubstr("| unconverged |"));
+  EXPECT_THAT(table.out, ::testing::HasSubstr("| `range-only-s02.2.starved.r0` | unconverged |"));
+  EXPECT_THAT(table.out, ::testing::HasSubstr("range-only-s02 step 2: the reference is unconverged "
+                                              "(failed checks: converged"));
+  EXPECT_THAT(table.out, ::testing::HasSubstr("1 unconverged"));
+  // --resume re-runs the unconverged job only; the reference is kept.
+  const auto mtime = fs::last_write_time(rdir + "/certificate.json");
+  const std::string ok_before = ReadFileText(out + "/records/range-only-s02.2.nsfg.r0.json");
+  const auto resumed = Nsfg("bench " + dir + "/suite.json --out " + out + " --resume");
+  ASSERT_EQ(resumed.status, 0) << resumed.out;
+  EXPECT_THAT(resumed.out, ::testing::HasSubstr("1 to run, 0 reference(s) to build"));
+  EXPECT_EQ(fs::last_write_time(rdir + "/certificate.json"), mtime);
+  EXPECT_EQ(ReadFileText(out + "/records/range-only-s02.2.nsfg.r0.json"), ok_before);
+  EXPECT_EQ(ReadJsonFile(out + "/records/range-only-s02.2.starved.r0.json")["status"], "unconverged");
+  // nsfg eval refuses that reference directory unless told otherwise.
+  const std::string eval = "eval --problem " + out + "/problems/range-only-s02.fg --step 2 --candidate " +
+                           out + "/jobs/range-only-s02.2.nsfg.r0 --no-c2st --max-points 300 --reference " + rdir;
+  const auto refused = Nsfg(eval);
+  EXPECT_EQ(refused.status, 2) << refused.out;
+  EXPECT_THAT(refused.out, ::testing::HasSubstr("not certified (failed checks: converged"));
+  const auto allowed = Nsfg(eval + " --allow-uncertified");
+  EXPECT_EQ(allowed.status, 0) << allowed.out;
+  EXPECT_THAT(allowed.out, ::testing::HasSubstr("reference NOT certified"));
 }
 
 TEST(BenchCli, KilledRunResumesWithoutLossOrDuplicates) {
@@ -239,7 +407,15 @@ TEST(BenchCli, FailuresAndTimeoutsAreRecordedAndTheSuiteGoesOn) {
   // The suite went on: the other jobs finished.
   EXPECT_EQ(r.at("range-only-s02.3.nsfg.r0")["status"], "ok");
   EXPECT_EQ(r.at("range-only-s02.3.map-laplace.r0")["status"], "ok");
-  EXPECT_TRUE(r.at("range-only-s02.3.map-laplace.r0")["metrics"]["reference"].is_object());
+  // Its reference was built (certified or not, the status says which).
+  const json& ml_status = r.at("range-only-s02.3.map-laplace.r0")["metrics"]["reference_status"];
+  EXPECT_TRUE(ml_status["status"] == "certified" || ml_status["status"] == "not-certified") << ml_status;
+  EXPECT_EQ(r.at("range-only-s02.3.map-laplace.r0")["metrics"]["reference"].is_object(),
+            ml_status["certified"].get<bool>());
+  // The problem without a prior: its reference build failed, and says so.
+  const json& np_status = r.at("no_prior.1.map-laplace.r0")["metrics"]["reference_status"];
+  EXPECT_EQ(np_status["status"], "failed");
+  EXPECT_THAT(np_status["error"].get<std::string>(), ::testing::HasSubstr("prior"));
   EXPECT_THAT(TmpFiles(dir + "/out"), ::testing::IsEmpty());
   // --resume re-runs exactly the failed and timed-out jobs.
   const std::string ok_before = ReadFileText(dir + "/out/records/range-only-s02.3.nsfg.r0.json");

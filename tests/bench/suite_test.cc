@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "bench/reference_store.h"
 #include "problems/core.h"
 #include "problems/fg_io.h"
 
@@ -61,15 +62,35 @@ TEST(Suite, ExpandsIdsInOrderWithReferenceFirst) {
     index[e.jobs[i].id] = static_cast<int>(i);
   }
   EXPECT_EQ(index.size(), e.jobs.size());  // unique ids
-  for (const Job& j : e.jobs) {
-    if (j.label == "nsfg" && j.repetition == 0) {
-      EXPECT_EQ(j.reference_job, "");
-    } else {
-      EXPECT_EQ(j.reference_job, "range-only-s03." + std::to_string(j.step) + ".nsfg.r0");
-      EXPECT_LT(index.at(j.reference_job), j.index);  // the reference runs first
-    }
+  // One reference per step, built with the reference label's options; every
+  // job of the step (the label's own included) points at it.
+  const std::vector<SuiteReference> refs = ExpandReferences(e.suite, e.facts);
+  ASSERT_EQ(refs.size(), 3u);
+  std::set<std::string> addresses;
+  for (const SuiteReference& r : refs) {
+    EXPECT_EQ(r.label, "nsfg");
+    EXPECT_EQ(r.graph_sha256, e.facts[0].steps[r.step].graph_sha256);
+    EXPECT_EQ(r.address, ReferenceAddress(r.graph_sha256, r.options));
+    EXPECT_FALSE(r.options.contains("threads"));
+    EXPECT_EQ(r.options["seed"], JobSeed(5, "range-only-s03." + std::to_string(r.step) + ".reference"));
+    addresses.insert(r.address);
   }
+  EXPECT_EQ(addresses.size(), 3u);
+  for (const Job& j : e.jobs) EXPECT_EQ(j.reference_address, refs[j.step].address) << j.id;
   EXPECT_EQ(e.jobs[2].options["smc"]["num_particles"], 50);
+  // reference_options change the references (not the jobs); no reference
+  // label, no references.
+  json k = Minimal();
+  k["reference_options"] = {{"nlive", 321}};
+  const Expanded g = Expand(k);
+  const std::vector<SuiteReference> grefs = ExpandReferences(g.suite, g.facts);
+  EXPECT_EQ(grefs[0].solver_options["nlive"], 321);
+  EXPECT_NE(grefs[0].address, refs[0].address);
+  EXPECT_EQ(g.jobs[0].options, e.jobs[0].options);
+  k["problems"][0]["reference"] = nullptr;
+  const Expanded none = Expand(k);
+  EXPECT_TRUE(ExpandReferences(none.suite, none.facts).empty());
+  for (const Job& j : none.jobs) EXPECT_EQ(j.reference_address, "");
 }
 
 TEST(Suite, SeedsDependOnSuiteSeedAndJobIdOnly) {
@@ -111,10 +132,10 @@ TEST(Suite, ShardsPartitionTheJobsByProblem) {
         }
     EXPECT_EQ(shard_of_job.size(), e.jobs.size()) << n << " shards";
     for (const auto& [p, s] : shards_of_problem) EXPECT_EQ(s.size(), 1u);
-    for (const Job& j : e.jobs)
-      if (!j.reference_job.empty()) {
-        EXPECT_EQ(shard_of_job.at(j.reference_job), shard_of_job.at(j.id));
-      }
+    // A reference is built in the shard of its problem, where its jobs run.
+    for (const SuiteReference& r : ExpandReferences(e.suite, e.facts))
+      for (const Job& j : e.jobs)
+        if (j.reference_address == r.address) EXPECT_EQ(ShardOf(r.problem, n), ShardOf(j.problem, n));
     // Round-robin: every shard gets a problem when n <= 22.
     std::set<int> used;
     for (const auto& [id, s] : shard_of_job) used.insert(s);

@@ -82,20 +82,27 @@ TEST(Summarize, MeanAndStudentIntervalOverOkJobsOnly) {
   // A failed job's number must not enter the mean.
   records.push_back(ParseBenchRecord(Record("j3", "range-only", "nsfg", "failed", 100.0, 3), "f.json", "."));
   records.push_back(ParseBenchRecord(Record("j4", "range-only", "smc", "ok", 5.0, 4), "s.json", "."));
+  // Nor an unconverged (budget-stopped) job's, though its record has one.
+  records.push_back(
+      ParseBenchRecord(Record("j5", "range-only", "nsfg", "unconverged", 50.0, 5), "u.json", "."));
   const SummaryTable t = Summarize(records);
   ASSERT_EQ(t.rows.size(), 2u);
   const TableRow& nsfg = t.rows[0];
   EXPECT_EQ(nsfg.solver, "nsfg");
   EXPECT_EQ(nsfg.num_ok, 3);
   EXPECT_EQ(nsfg.num_failed, 1);
+  EXPECT_EQ(nsfg.num_unconverged, 1);
+  EXPECT_EQ(nsfg.num_timeout, 0);
   const MetricSummary& m = nsfg.metrics.at("rmse");
   EXPECT_EQ(m.n, 3);
   EXPECT_DOUBLE_EQ(m.mean, 2.0);
   ASSERT_TRUE(m.ci95.has_value());
   EXPECT_NEAR(*m.ci95, 4.30265272975 / std::sqrt(3.0), 1e-9);  // s = 1
   EXPECT_FALSE(t.rows[1].metrics.at("rmse").ci95.has_value());  // n = 1: no interval
-  ASSERT_EQ(t.not_ok.size(), 1u);
+  ASSERT_EQ(t.not_ok.size(), 2u);
   EXPECT_EQ(t.not_ok[0].job_id, "j3");
+  EXPECT_EQ(t.not_ok[1].job_id, "j5");
+  EXPECT_EQ(t.not_ok[1].status, "unconverged");
   // Only metrics with a value get a column.
   EXPECT_EQ(t.metric_keys, (std::vector<std::string>{"rmse", "wall_seconds"}));
 }
@@ -123,12 +130,13 @@ TEST(Summarize, SplitsAClassByParametersOnlyWhenTheyDiffer) {
 }
 
 // The golden tables: several classes (one split by parameters and steps),
-// solvers, repetitions, a failed and a timed-out job, records of two shards
+// solvers, repetitions, a failed, a timed-out and an unconverged job, a
+// problem whose reference is not certified (the footnote), records of two shards
 // (hosts node-a and node-b) in one folder, and a *.tmp file to ignore.
 TEST(Table, MatchesGoldenFiles) {
   const std::string dir = testing::TestData("bench_records");
   const std::vector<BenchRecord> records = ReadBenchRecords({dir});
-  EXPECT_EQ(records.size(), 21u);
+  EXPECT_EQ(records.size(), 23u);
   const SummaryTable t = Summarize(records);
   const std::pair<std::string, std::string> outputs[] = {
       {"expected_summary.md", FormatMarkdown(t)},
@@ -210,7 +218,7 @@ TEST(Table, RefusesMalformedSuiteDirectories) {
   fs::create_directories(dir + "/fields/records");
   nlohmann::json c = Record("j0", "range-only", "nsfg", "done", 1.0, 0);
   WriteText(dir + "/fields/records/j0.json", c.dump());
-  EXPECT_THAT(message(dir + "/fields"), HasSubstr("j0.json: field /status: expected ok, failed or timeout"));
+  EXPECT_THAT(message(dir + "/fields"), HasSubstr("j0.json: field /status: expected ok, failed, timeout or unconverged"));
   c = Record("j0", "range-only", "nsfg", "ok", "0.5", 0);
   WriteText(dir + "/fields/records/j0.json", c.dump());
   EXPECT_THAT(message(dir + "/fields"),
