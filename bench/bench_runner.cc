@@ -98,11 +98,12 @@ json NullStatistics() {
           {"rhat_max", nullptr}, {"divergences", nullptr}};
 }
 
-// Everything known about a job before it runs, with the statistics and
-// metrics blocks present and null (RECORDS.md).
 json ReferenceStatus(const std::string& rdir, const std::string& address);
 std::string ReferenceDir(const std::string& dir, const std::string& address);
 
+// Everything known about a job before it runs, with the statistics and
+// metrics blocks present and null (RECORDS.md), and the job's reference
+// status as DIR holds it now (metrics.reference_status).
 json BaseRecord(const std::string& dir, const json& suite, const std::string& job_id, int threads) {
   const json& job = FindJob(suite, job_id);
   const json& p = FindProblem(suite, job.at("problem"));

@@ -122,6 +122,12 @@ json PaperSuite() {
            "ambiguous-association problem, final steps (range-only-s01: every step)"},
           {"seed", 2024},
           {"time_limit_seconds", 300},
+          // The certified references (4 runs each) with nlive 500 per run (a
+          // pooled 2000 live points), to keep the suite within 15 minutes on
+          // 2 cores: at the jobs' nlive 1000 one 30-D pose-graph reference
+          // took 120-155 s on one core (the slice runs need ~7x the calls of
+          // rwalk), 25 references about 25 CPU-minutes.
+          {"reference_options", {{"nlive", 500}}},
           {"solvers", PaperSolvers()},
           {"problems", problems}};
 }
