@@ -48,6 +48,12 @@ json SmokeSuite() {
           {"description", "a few small jobs (under a minute): the tests' suite"},
           {"seed", 1},
           {"time_limit_seconds", 120},
+          // The references get more live points than the nsfg jobs: at nlive
+          // 100 the runs disagree in their marginal KS check. Measured: with
+          // these settings range-only-s01's reference is certified, the other
+          // two fail marginal_ks (pose-graph-s01 also at nsfg reference's
+          // defaults), so the smoke suite exercises both paths.
+          {"reference_options", {{"nlive", 400}, {"dlogz", 0.05}}},
           {"solvers",
            {{"nsfg", {{"options", {{"nlive", 100}, {"dlogz", 0.1}}}}},
             {"ns-uniform", {{"options", {{"nlive", 100}, {"dlogz", 0.1}}}}},
@@ -116,6 +122,12 @@ json PaperSuite() {
            "ambiguous-association problem, final steps (range-only-s01: every step)"},
           {"seed", 2024},
           {"time_limit_seconds", 300},
+          // The certified references (4 runs each) with nlive 500 per run (a
+          // pooled 2000 live points), to keep the suite within 15 minutes on
+          // 2 cores: at the jobs' nlive 1000 one 30-D pose-graph reference
+          // took 120-155 s on one core (the slice runs need ~7x the calls of
+          // rwalk), 25 references about 25 CPU-minutes.
+          {"reference_options", {{"nlive", 500}}},
           {"solvers", PaperSolvers()},
           {"problems", problems}};
 }
