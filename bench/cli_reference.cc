@@ -154,10 +154,22 @@ void AddReferenceCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--dlogz", cli->options.solver.nested.dlogz, "Stopping criterion per run")
       ->capture_default_str();
-  sub->add_option("--walks", cli->options.solver.nested.walks, "rwalk: steps per new point")
+  sub->add_option("--walks", cli->options.solver.nested.walks, "rwalk: steps per new point (fixed) or their floor (adaptive)")
       ->capture_default_str();
   sub->add_option("--slices", cli->options.solver.nested.slices,
-                  "slice: slice moves per new point (0 = max(5, dim + 3))")
+                  "slice: moves per new point (fixed) or their floor (adaptive); 0 = max(5, dim + 3)")
+      ->capture_default_str();
+  sub->add_flag_callback("--fixed-work", [cli]() { cli->options.solver.nested.adaptive_work = false; },
+                  "Fixed work per point (exactly --walks / --slices moves) instead of the adaptive "
+                  "rule (moves from the measured decorrelation, --walks / --slices as the floor)");
+  sub->add_option("--work-factor", cli->options.solver.nested.work_factor,
+                  "Multiply the moves per new point (e.g. 2 to check that log Z is converged)")
+      ->capture_default_str();
+  sub->add_option("--target-correlation", cli->options.solver.nested.target_correlation,
+                  "Adaptive work: residual correlation of a new point with its start")
+      ->capture_default_str();
+  sub->add_option("--max-moves", cli->options.solver.nested.max_moves,
+                  "Adaptive work: cap on moves per new point (0 = max(floor, 10 (dim + 3)))")
       ->capture_default_str();
   sub->add_option("--max-calls", cli->options.solver.nested.max_calls,
                   "Likelihood-call budget per run (0 = no limit)")

@@ -116,10 +116,22 @@ void AddSolveCommand(CLI::App& app) {
   solve->add_option("--sampler", cli->options.sampler,
                     "LRPS: auto (rwalk up to 20 dimensions, slice above), rwalk or slice")
       ->capture_default_str();
-  solve->add_option("--walks", cli->options.nested.walks, "rwalk: evaluations per new point")
+  solve->add_option("--walks", cli->options.nested.walks, "rwalk: steps per new point (fixed) or their floor (adaptive)")
       ->capture_default_str();
   solve->add_option("--slices", cli->options.nested.slices,
-                    "slice: slice moves per new point (0 = max(5, dim + 3))")
+                    "slice: moves per new point (fixed) or their floor (adaptive); 0 = max(5, dim + 3)")
+      ->capture_default_str();
+  solve->add_flag_callback("--fixed-work", [cli]() { cli->options.nested.adaptive_work = false; },
+                    "Fixed work per point (exactly --walks / --slices moves) instead of the adaptive "
+                    "rule (moves from the measured decorrelation, --walks / --slices as the floor)");
+  solve->add_option("--work-factor", cli->options.nested.work_factor,
+                    "Multiply the moves per new point (e.g. 2 to check that log Z is converged)")
+      ->capture_default_str();
+  solve->add_option("--target-correlation", cli->options.nested.target_correlation,
+                    "Adaptive work: residual correlation of a new point with its start")
+      ->capture_default_str();
+  solve->add_option("--max-moves", cli->options.nested.max_moves,
+                    "Adaptive work: cap on moves per new point (0 = max(floor, 10 (dim + 3)))")
       ->capture_default_str();
   solve->add_option("--queue-size", cli->options.nested.queue_size,
                     "Proposals per batch (results depend on it, not on --threads)")

@@ -300,6 +300,10 @@ SolverOptions SolverOptionsFromJson(const std::string& name, const json& options
   f.String("sampler", &o.sampler);
   f.Int("walks", &n.walks);
   f.Int("slices", &n.slices);
+  f.Bool("adaptive_work", &n.adaptive_work);
+  f.Double("target_correlation", &n.target_correlation);
+  f.Int("max_moves", &n.max_moves);
+  f.Double("work_factor", &n.work_factor);
   f.Double("enlarge", &n.enlarge);
   f.Int("queue_size", &n.queue_size);
   f.Bool("add_live", &n.add_live);

@@ -21,6 +21,8 @@ add_library(nsfg::solvers ALIAS nsfg_solvers)
 target_include_directories(nsfg_solvers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(nsfg_solvers
   PUBLIC nsfg::problems Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE Ceres::ceres)
+  # metrics (which depends on problems only) for the insertion-index test
+  # in the nested-sampling diagnostics of solver.cc.
+  PRIVATE Ceres::ceres nsfg::metrics)
 target_compile_features(nsfg_solvers PUBLIC cxx_std_20)
 nsfg_warnings(nsfg_solvers)

@@ -130,21 +130,19 @@ class Sampler {
     max_iterations_ =
         options.max_iterations > 0 ? options.max_iterations : kUnlimited;
     max_calls_ = options.max_calls > 0 ? options.max_calls : kUnlimited;
-    double interval = options.update_interval;
-    if (interval <= 0.0) {
-      interval = options.method == LrpsMethod::kRwalk ? 0.15 * options.walks
-                                                      : 0.9 * slices_;
-    }
-    update_interval_calls_ =
-        std::max<std::int64_t>(1, std::llround(interval * n_));
+    floor_moves_ =
+        options.method == LrpsMethod::kRwalk ? options.walks : slices_;
+    cap_moves_ = options.max_moves > 0 ? options.max_moves
+                                       : std::max(floor_moves_, 10 * (d_ + 3));
+    cap_moves_ = std::max(cap_moves_, floor_moves_);
+    moves_ = ScaledMoves(floor_moves_);
+    UpdateIntervalCalls();
     dlv_ = std::log1p(1.0 / n_);
     log_half_dvol_ = std::log(0.5) + std::log(-std::expm1(-dlv_));
 
     internal::LrpsConfig config;
     config.dim = d_;
     config.method = options.method;
-    config.walks = options.walks;
-    config.slices = slices_;
     config.measure_time = options.measure_likelihood_time;
     config.problem = &problem_;
     config.periodic = problem.periodic;
@@ -169,6 +167,23 @@ class Sampler {
   void MaybeUpdateBound();
   void FitBound();
   void AdaptScale();
+  void AdaptWork();
+  // ceil(work_factor * base), at least 1.
+  int ScaledMoves(int base) const {
+    const double m = std::ceil(options_.work_factor * base - 1e-9);
+    return static_cast<int>(std::clamp(m, 1.0, 1e9));
+  }
+  // The bound-update interval in calls (update_interval, or the automatic
+  // rule for the current moves per point).
+  void UpdateIntervalCalls() {
+    double interval = options_.update_interval;
+    if (interval <= 0.0) {
+      interval = options_.method == LrpsMethod::kRwalk ? 0.15 * moves_
+                                                       : 0.9 * moves_;
+    }
+    update_interval_calls_ =
+        std::max<std::int64_t>(1, std::llround(interval * n_));
+  }
   void RecordDeath(int worst);
   void ReportProgress(double delta_logz);
   void Finalize(bool include_live);
@@ -207,6 +222,19 @@ class Sampler {
   const int d_;
   const int n_;
   int slices_ = 5;
+  // Moves per new point: the floor (walks or slices), the adaptive cap and
+  // the current value (work_factor included).
+  int floor_moves_ = 1;
+  int cap_moves_ = 1;
+  int moves_ = 1;
+  // Exponentially forgotten sums of the normalised squared jumps and of the
+  // moves of past batches (AdaptWork), and totals for the result.
+  double jump2_sum_ = 0.0;
+  double moves_sum_ = 0.0;
+  double lag1_correlation_ = 1.0;
+  std::int64_t bound_proposals_ = 0;
+  std::int64_t bound_moves_ = 0;
+  std::vector<double> spread2_;
   std::int64_t max_iterations_ = 0;
   std::int64_t max_calls_ = 0;
   std::int64_t update_interval_calls_ = 1;
@@ -416,6 +444,31 @@ void Sampler::FitBound() {
   if (log_enlarge != 0.0) {
     for (Ellipsoid& e : ellipsoids_) e.ScaleLogVolume(log_enlarge);
   }
+  // Spread of the live points inside each (enlarged) ellipsoid in its
+  // whitened coordinates: with D2(u) = |A^-1 (u - c)|^2, the mean over the
+  // m contained points of D2(u_i) - D2(mean) is the trace of their whitened
+  // covariance (times (m - 1) / m), and two independent points are on
+  // average 2 tr(Cov) apart (squared).
+  spread2_.assign(ellipsoids_.size(), 0.0);
+  for (std::size_t k = 0; k < ellipsoids_.size(); ++k) {
+    const Eigen::VectorXd dist2 = ellipsoids_[k].Distances2(points);
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(d_);
+    double sum_d2 = 0.0;
+    int m = 0;
+    for (int i = 0; i < n_; ++i) {
+      if (dist2[i] <= 1.0) {
+        mean += points.col(i);
+        sum_d2 += dist2[i];
+        ++m;
+      }
+    }
+    if (m >= 2) {
+      mean /= m;
+      const double tr = (sum_d2 / m - ellipsoids_[k].Distance2(mean.data())) *
+                        m / (m - 1.0);
+      spread2_[k] = 2.0 * tr;
+    }
+  }
   since_update_ = 0;
   ++num_bound_updates_;
 }
@@ -428,6 +481,7 @@ bool Sampler::GenerateBatch(double logl_star) {
   context.live_logl = live_logl_.data();
   context.logl_star = logl_star;
   context.scale = scale_;
+  context.moves = moves_;
   if (!context.uniform) {
     eligible_.clear();
     for (int i = 0; i < n_; ++i) {
@@ -448,6 +502,7 @@ bool Sampler::GenerateBatch(double logl_star) {
     context.eligible = eligible_.data();
     context.num_eligible = static_cast<int>(eligible_.size());
     context.ellipsoids = &ellipsoids_;
+    context.spread2 = &spread2_;
   }
   const int q = options_.queue_size;
   const std::uint64_t base = proposal_counter_;
@@ -479,6 +534,7 @@ bool Sampler::GenerateBatch(double logl_star) {
     }
   }
   if (!context.uniform) {
+    AdaptWork();
     AdaptScale();
     if (!(scale_ >= kMinScale)) {
       Fail("proposal scale collapsed to " + FormatLogL(scale_) +
@@ -524,6 +580,40 @@ void Sampler::AdaptScale() {
   }
 }
 
+// Work per point (see "Work per point" in nested_sampler.h). The batch's
+// statistics only set the moves of later batches.
+void Sampler::AdaptWork() {
+  constexpr double kForget = 0.9;  // per batch: ~10 batches of memory
+  double jump2 = 0.0, moves = 0.0;
+  for (int j = 0; j < batch_size_; ++j) {
+    bound_moves_ += batch_[j].moves;
+    ++bound_proposals_;
+    // A walk that gave up is discarded; its (zero) jumps say nothing about
+    // the mixing of the walks that are used.
+    if (batch_[j].outcome != ProposalOutcome::kOk) continue;
+    jump2 += batch_[j].jump2;
+    moves += static_cast<double>(batch_[j].moves);
+  }
+  jump2_sum_ = kForget * jump2_sum_ + jump2;
+  moves_sum_ = kForget * moves_sum_ + moves;
+  if (!(moves_sum_ > 0.0)) return;
+  // rho = 1 - E|dz|^2 / (2 tr Cov z): the lag-1 autocorrelation of an AR(1)
+  // chain with the live points' spread.
+  const double one_minus_rho = std::clamp(jump2_sum_ / moves_sum_, 1e-12, 1.0);
+  lag1_correlation_ = 1.0 - one_minus_rho;
+  if (!options_.adaptive_work) return;
+  // Smallest T with rho^T <= target_correlation.
+  double needed = 1.0;
+  if (lag1_correlation_ > options_.target_correlation) {
+    needed = std::ceil(std::log(options_.target_correlation) /
+                       std::log1p(-one_minus_rho));
+  }
+  const double clamped = std::clamp(needed, static_cast<double>(floor_moves_),
+                                    static_cast<double>(cap_moves_));
+  moves_ = ScaledMoves(static_cast<int>(clamped));
+  UpdateIntervalCalls();
+}
+
 void Sampler::RecordDeath(int worst) {
   const double logl = live_logl_[worst];
   const double l_eff = EffectiveLogL(logl);
@@ -564,6 +654,11 @@ void Sampler::Finalize(bool include_live) {
   res.num_bound_updates = num_bound_updates_;
   res.num_ellipsoids = static_cast<int>(ellipsoids_.size());
   res.final_scale = scale_;
+  res.final_moves = moves_;
+  res.mean_moves = bound_proposals_ > 0
+                       ? static_cast<double>(bound_moves_) / bound_proposals_
+                       : 0.0;
+  res.lag1_correlation = bound_proposals_ > 0 ? lag1_correlation_ : 0.0;
 
   // Assemble the points: dead, then live by increasing logl.
   const int num_dead = static_cast<int>(niter_);
@@ -760,6 +855,16 @@ void NestedSamplerOptions::Validate() const {
   if (walks < 1) InvalidOption("walks", "must be >= 1" + Got(walks));
   if (slices < 0)
     InvalidOption("slices", "must be >= 0 (0 = auto)" + Got(slices));
+  if (!(target_correlation > 0.0 && target_correlation < 1.0)) {
+    InvalidOption("target_correlation",
+                  "must be in (0, 1)" + Got(target_correlation));
+  }
+  if (max_moves < 0) {
+    InvalidOption("max_moves", "must be >= 0 (0 = auto)" + Got(max_moves));
+  }
+  if (!(work_factor > 0.0 && work_factor <= 1000.0)) {
+    InvalidOption("work_factor", "must be in (0, 1000]" + Got(work_factor));
+  }
   if (!(enlarge >= 1.0) || !std::isfinite(enlarge)) {
     InvalidOption("enlarge", "must be finite and >= 1" + Got(enlarge));
   }

@@ -57,11 +57,13 @@
 //    a proposal is accepted if it is inside (0,1)^dim and L(T(u')) > L*;
 //    proposals outside the cube are Metropolis rejections without a
 //    likelihood call (dynesty redraws them instead, which biases the walk
-//    away from the faces of the cube); the walk runs for `walks` steps and
-//    until at least one acceptance. After each batch the scale is adapted to
+//    away from the faces of the cube); the walk runs for T steps (`walks`
+//    in the fixed mode, else see "Work per point") and until at least one
+//    acceptance. After each batch the scale is adapted to
 //    a 50 % acceptance: scale *= exp((f_acc - 0.5) / (0.5 dim)), capped at
 //    sqrt(dim), f_acc pooled over the batch.
-//  * kSlice (dynesty `sample_rslice`): `slices` slice-sampling moves along
+//  * kSlice (dynesty `sample_rslice`): T slice-sampling moves (`slices` in
+//    the fixed mode, else see "Work per point") along
 //    random directions n (uniform on the sphere in the ellipsoid's whitened
 //    coordinates, i.e. the u-space direction scale A n), each with
 //    stepping-out and shrinkage (Neal 2003, Ann. Stat. 31(3), figs. 3 and 5)
@@ -70,6 +72,41 @@
 //    batch, scale *= n_expand / (2 n_contract) (dynesty's rslice rule: a
 //    window of about the slice's width needs ~2 expansions per contraction;
 //    factor clamped to [1/5, 5], scale capped at 100).
+//
+// Work per point (adaptive_work, the default; not in dynesty). A walk of T
+// moves that preserves the constrained prior returns a point that is still
+// correlated with its start, a live point; the correlated live set shrinks
+// more slowly than the Beta(nlive, 1) law nested sampling assumes and log Z
+// is biased, increasingly with dimension at a fixed T (issue 16: 7.7 sigma
+// at 90-D with dim + 3 slice moves). T is therefore set from the measured
+// mixing of the walks:
+//  * in the whitened coordinates z = A^-1 (u - c) of the ellipsoid a walk
+//    uses, every move's squared jump |z_(t+1) - z_t|^2 (0 for a rejected
+//    rwalk step; (t scale)^2 for a slice move to t along a unit whitened
+//    direction) is summed and divided by S = 2 tr Cov(z), the mean squared
+//    distance between two independent live points (computed from the live
+//    points inside the ellipsoid at every bound fit): the expected squared
+//    jump distance (Pasarica & Gelman 2010, Statistica Sinica 20, 343)
+//    relative to that of independent draws;
+//  * for an AR(1) chain with stationary covariance Cov(z) and lag-1
+//    autocorrelation rho, E|z_(t+1) - z_t|^2 = (1 - rho) S, so rho = 1 -
+//    ESJD / S; then Corr(z_0, z_T) = rho^T, and for a Gaussian AR(1) chain
+//    rho^T is also the maximal correlation of z_0 and z_T over all functions
+//    (Lancaster 1957, Biometrika 44, 289), in particular of log L and the
+//    insertion rank. The walk length is the smallest T with rho^T <=
+//    target_correlation (0.05), i.e. T ~ 3 / (1 - rho); for a random-
+//    direction slice walk 1 - rho ~ 1 / dim, so T ~ 3 dim, three times
+//    dynesty 2's dim + 3;
+//  * T is clamped to [floor, max_moves] (floor = walks or slices, the fixed
+//    defaults) and multiplied by work_factor. The sums are pooled over
+//    batches with a forgetting factor of 0.9 per batch; walks that gave up
+//    are left out. The first batch with a bound uses the floor.
+// T is decided after a batch, from whole batches in the past, and is the
+// same for every walk of the next batch, so each walk is still a fixed-length
+// chain of kernels that preserve the constrained prior (no dependence on its
+// own path), and the result does not depend on the thread count. The
+// insertion-index test (metrics/insertion_index.h; Fowlie, Handley & Su
+// 2020) checks the outcome independently.
 //
 // Parallelism and determinism. Proposals are generated in batches of
 // `queue_size` from a snapshot of the state (live points, threshold L*,
@@ -141,25 +178,48 @@ struct NestedSamplerOptions {
   double time_limit_seconds = 0.0;
   // LRPS once the bound is active (see the file comment).
   LrpsMethod method = LrpsMethod::kRwalk;
-  // rwalk: number of random-walk steps per new point (dynesty default 25);
-  // each step inside the cube costs one likelihood call. A walk without any
-  // acceptance after 50 * walks steps fails (the proposal is discarded, its
-  // calls counted). 25 is short above ~15 dimensions: for a 20-D Gaussian
-  // (nlive 300) log Z is biased by about +0.9 sigma with 25 walks and
-  // +0.45 sigma with 50; slice sampling (whose cost grows with dim) is
-  // unbiased there.
+  // Work per new point (see "Work per point" in the file comment).
+  // adaptive_work = true (default): the number of moves (rwalk steps or
+  // slice moves) is chosen between batches from the measured decorrelation
+  // of the walks, with `walks` / `slices` as the floor and `max_moves` as the
+  // cap. false: the fixed rule (exactly `walks` / `slices` moves, as dynesty).
+  bool adaptive_work = true;
+  // Adaptive mode: the residual correlation eps the walk aims at; moves T =
+  // min T with rho^T <= eps (rho the measured lag-1 autocorrelation). 0.05
+  // (T ~ 3 / (1 - rho)) is the smallest value at which doubling the work
+  // moved no closed-form log Z by more than its error in tests/solvers
+  // (20-D, 40-D correlated Gaussians); smaller values cost ~log(1/eps).
+  double target_correlation = 0.05;
+  // Adaptive mode: largest number of moves per point; 0 means
+  // max(floor, 10 (dim + 3)) (about 3x what an AR(1) random-direction slice
+  // walk needs for eps = 0.05). A walk at the cap is reported in
+  // `NestedSamplerResult::final_moves`.
+  int max_moves = 0;
+  // Multiplies the moves per point in both modes (after the floor and cap):
+  // ceil(work_factor * moves). For convergence checks: log Z at work_factor
+  // 2 should agree with 1 within its error.
+  double work_factor = 1.0;
+  // rwalk: random-walk steps per new point (fixed mode; dynesty default 25)
+  // or the floor (adaptive mode); each step inside the cube costs one
+  // likelihood call. A walk without any acceptance after 50 * moves steps
+  // fails (the proposal is discarded, its calls counted). Fixed 25 is short
+  // above ~15 dimensions: for a 20-D Gaussian (nlive 300) log Z is biased by
+  // about +0.9 sigma with 25 walks and +0.45 sigma with 50.
   int walks = 25;
-  // slice: random-direction slice moves per new point; 0 means
-  // max(5, dim + 3) (dynesty 2's rslice default; dynesty 1.1's fixed 5 mixes
-  // too slowly above ~10 dimensions). Each move costs about 4-6 calls, so
-  // calls per point grow as O(dim).
+  // slice: random-direction slice moves per new point (fixed mode) or the
+  // floor (adaptive mode); 0 means max(5, dim + 3) (dynesty 2's rslice
+  // default; dynesty 1.1's fixed 5 mixes too slowly above ~10 dimensions).
+  // Each move costs about 4-6 calls. Fixed dim + 3 is short at ~90-D (a
+  // 90-D pose graph's log Z moved by 3 nats, 7.7 sigma, from dim + 3 to
+  // 300 moves; issue 16).
   int slices = 0;
   // Volume enlargement of every bounding ellipsoid (dynesty 1.25).
   double enlarge = 1.25;
   // Refit the bound after this many likelihood calls, in units of nlive;
-  // 0 means dynesty's default 0.15 * walks (rwalk) or 0.9 * slices (slice;
+  // 0 means dynesty's default 0.15 * moves (rwalk) or 0.9 * moves (slice;
   // dynesty's 0.9 * dim * slices with its per-dimension slices), i.e. about
-  // every 0.15-0.2 nlive iterations.
+  // every 0.15-0.2 nlive iterations; `moves` is the current number of moves
+  // per point (recomputed after every batch in adaptive mode).
   double update_interval = 0.0;
   // The first bound update (end of uniform sampling from the cube) happens
   // when the calls exceed first_update_calls * nlive and the efficiency
@@ -280,6 +340,14 @@ struct NestedSamplerResult {
   int num_bound_updates = 0;
   int num_ellipsoids = 0;  // in the last bound (0 if never fitted)
   double final_scale = 1.0;
+  // Work per point: the moves (rwalk steps or slice moves) of the last batch,
+  // their mean over all proposals made with the bound (0 if none), and the
+  // last estimate of the walks' lag-1 autocorrelation rho in whitened
+  // coordinates (0 if the bound was never used). rho^final_moves is the
+  // predicted residual correlation of a new point with its start.
+  int final_moves = 0;
+  double mean_moves = 0.0;
+  double lag1_correlation = 0.0;
 
   // Points: the num_iterations dead points in death order, followed (if
   // add_live) by the final live points in increasing likelihood order.

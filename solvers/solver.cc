@@ -8,6 +8,7 @@
 #include "problems/factors.h"
 #include "problems/math.h"
 #include "problems/random.h"
+#include "metrics/insertion_index.h"
 
 namespace nsfg {
 namespace {
@@ -89,7 +90,28 @@ SolverResult RunNested(const Model& model, const SolverOptions& options) {
       {"num_ellipsoids", ns.num_ellipsoids},
       {"final_scale", ns.final_scale},
       {"effective_sample_size", ns.effective_sample_size},
+      {"adaptive_work", nested.adaptive_work},
+      {"work_factor", nested.work_factor},
+      {"final_moves", ns.final_moves},
+      {"mean_moves", ns.mean_moves},
+      {"lag1_correlation", ns.lag1_correlation},
+      {"calls_per_iteration",
+       ns.num_iterations > 0 ? static_cast<double>(ns.num_calls) / ns.num_iterations : 0.0},
   };
+  // Insertion-index test of the run (Fowlie, Handley & Su 2020): p > 0.01 is
+  // expected of a sampler that decorrelates (metrics/insertion_index.h).
+  if (ns.nlive >= 2 && !ns.insertion_index.empty()) {
+    const InsertionIndexTest t = TestInsertionIndices(ns.insertion_index, ns.nlive);
+    r.diagnostics["nested_sampling"]["insertion_index"] = {
+        {"num_indices", t.num_indices},
+        {"ks_statistic", t.ks_statistic},
+        {"p_value", t.p_value},
+        {"window", t.window},
+        {"num_windows", t.num_windows},
+        {"window_p_value", t.window_p_value},
+        {"mean_relative_index", t.mean_relative_index},
+    };
+  }
   return r;
 }
 
@@ -371,6 +393,10 @@ nlohmann::json SolverOptions::ToJson() const {
       {"sampler", sampler},
       {"walks", nested.walks},
       {"slices", nested.slices},
+      {"adaptive_work", nested.adaptive_work},
+      {"target_correlation", nested.target_correlation},
+      {"max_moves", nested.max_moves},
+      {"work_factor", nested.work_factor},
       {"enlarge", nested.enlarge},
       {"queue_size", nested.queue_size},
       {"add_live", nested.add_live},

@@ -35,6 +35,7 @@ nsfg_test(problems_test
 nsfg_test(solvers_test
   SOURCES
     solvers/nested_sampler_test.cc
+    solvers/work_per_point_test.cc
     solvers/tree_split_test.cc
     solvers/nsfg_test.cc
     solvers/solve_cli_test.cc

@@ -64,6 +64,20 @@ inline void ScaledMatVec(int d, double s, const double* a, double* z,
       Eigen::Map<const Eigen::MatrixXd>(a, d, d) * zv;
 }
 
+// The spread2 of the ellipsoid `ell` of the context (see BatchContext);
+// falls back to 2 d / (d + 2), the value for points uniform in the unit
+// ball, if none is given.
+double Spread2(const BatchContext& context, const Ellipsoid& ell) {
+  const int d = ell.dim();
+  const double ball = 2.0 * d / (d + 2.0);
+  if (context.spread2 == nullptr || context.ellipsoids == nullptr) return ball;
+  const std::ptrdiff_t k = &ell - context.ellipsoids->data();
+  NSFG_CHECK(k >= 0 && k < static_cast<std::ptrdiff_t>(context.spread2->size()))
+      << "ellipsoid without spread2";
+  const double v = (*context.spread2)[k];
+  return v > 0.0 && std::isfinite(v) ? v : ball;
+}
+
 }  // namespace
 
 AlignedArray::AlignedArray(std::size_t n)
@@ -226,7 +240,8 @@ void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out,
   const double* axes = ell.axes().data();
   const double logl_star = context.logl_star;
   const double scale = context.scale;
-  const std::int64_t walks = config_.walks;
+  const double inv_spread2 = 1.0 / Spread2(context, ell);
+  const std::int64_t walks = context.moves;
   const std::int64_t max_steps = kMaxWalkFactor * walks;
   std::int64_t steps = 0, accept = 0, reject = 0;
   bool stuck = false;
@@ -236,7 +251,12 @@ void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out,
       break;
     }
     ++steps;
+    ++result->moves;
     RandomInBall(d, rng, dir_.data());
+    // The whitened step is scale * r (the ball point, before ScaledMatVec
+    // scales it in place).
+    double r2 = 0.0;
+    for (int k = 0; k < d; ++k) r2 += dir_[k] * dir_[k];
     ScaledMatVec(d, scale, axes, dir_.data(), step_.data());
     Axpy(d, 1.0, step_.data(), u_cur_.data(), u_eval_.data());
     if (!WrapAndCheck(u_eval_.data(), d, config_.periodic)) {
@@ -258,6 +278,7 @@ void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out,
       std::swap(x_cur_, x_eval_);
       logl = logl_prop;
       ++accept;
+      result->jump2 += scale * scale * r2 * inv_spread2;
     } else {
       ++reject;
     }
@@ -281,6 +302,7 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
   const double* axes = ell.axes().data();
   const double logl_star = context.logl_star;
   const double scale = context.scale;
+  const double inv_spread2 = 1.0 / Spread2(context, ell);
 
   // Log-likelihood at u_cur + t * step (into u_eval_/x_eval_); -inf outside
   // the cube without a call. Returns false on a non-finite value.
@@ -299,7 +321,8 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
     }
   };
 
-  for (int s = 0; s < config_.slices; ++s) {
+  for (int s = 0; s < context.moves; ++s) {
+    ++result->moves;
     RandomOnSphere(d, rng, dir_.data());
     ScaledMatVec(d, scale, axes, dir_.data(), step_.data());
     const double r = rng->Uniform();
@@ -343,6 +366,9 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
         std::swap(u_cur_, u_eval_);
         std::swap(x_cur_, x_eval_);
         logl = l_prop;
+        // The direction is a unit vector in whitened coordinates, so the
+        // whitened jump is |t| * scale.
+        result->jump2 += t * t * scale * scale * inv_spread2;
         break;
       }
       if (t < 0.0) {

@@ -45,8 +45,6 @@ class AlignedArray {
 struct LrpsConfig {
   int dim = 0;
   LrpsMethod method = LrpsMethod::kRwalk;
-  int walks = 25;
-  int slices = 5;
   bool measure_time = false;
   const NestedSamplerProblem* problem = nullptr;
   // Sorted, unique periodic coordinates (wrapped into [0, 1)).
@@ -64,6 +62,14 @@ struct BatchContext {
   const std::vector<Ellipsoid>* ellipsoids = nullptr;
   double logl_star = kNegInf;
   double scale = 1.0;
+  // Moves per new point for this batch: rwalk steps or slice moves (>= 1).
+  // Chosen by the sampler before the batch, never from the batch itself.
+  int moves = 1;
+  // Per ellipsoid: the mean squared distance between two independent live
+  // points in that ellipsoid's whitened (unit-ball) coordinates, 2 tr(Cov(z))
+  // with z = A^-1 (u - c); normalises the measured jumps (see
+  // ProposalResult::jump2).
+  const std::vector<double>* spread2 = nullptr;
 };
 
 enum class ProposalOutcome {
@@ -85,6 +91,13 @@ struct ProposalResult {
   std::int64_t reject = 0;
   std::int64_t nexpand = 0;
   std::int64_t ncontract = 0;
+  // Moves made (rwalk steps, including rejected ones and those outside the
+  // cube; slice moves) and the sum over them of the squared whitened jump
+  // |z_(t+1) - z_t|^2 divided by the ellipsoid's spread2 (0 for a rejected
+  // step). jump2 / moves estimates 1 - rho, rho the lag-1 autocorrelation of
+  // the walk in whitened coordinates (see nested_sampler.h, work per point).
+  std::int64_t moves = 0;
+  double jump2 = 0.0;
   double likelihood_seconds = 0.0;
   double bad_logl = 0.0;
   std::exception_ptr error;

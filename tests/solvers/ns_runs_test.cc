@@ -172,6 +172,7 @@ TEST(InsertionIndex, GoodSamplerPassesAndOneStepWalkFails) {
   bad.nlive = 200;
   bad.seed = 23;
   bad.walks = 1;
+  bad.adaptive_work = false;  // the fixed rule: exactly 1 step
   bad.method = LrpsMethod::kRwalk;
   const NestedSamplerResult r = RunNestedSampler(Gaussian(5, 0.3), bad);
   const InsertionIndexTest t = TestInsertionIndices(r.insertion_index, bad.nlive);

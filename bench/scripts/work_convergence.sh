@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# Convergence of nested sampling in the work per new point (issue 16 item 3):
+# log Z of NSFG at 1x, 2x and 4x the default (adaptive) work per point, and
+# the old fixed rule (dynesty's walks 25 / slices dim + 3), on the project's
+# generators and Plaza1. Per run: log Z +- reported error, wall time, calls
+# per iteration, mean moves per point, the walks' measured lag-1
+# autocorrelation rho, and the insertion-index KS p-value (Fowlie et al.
+# 2020) that `nsfg solve` puts in result.json's diagnostics.
+# Usage: bench/scripts/work_convergence.sh [BUILD_DIR] [DATA_DIR] > table.md
+# Environment: NSFG_THREADS (2), NLIVE (500), DLOGZ (0.1), SEED (1),
+#   FACTORS ("1 2 4"), CASES ("ro14 pg30 mr54 pg90 plaza95"),
+#   BIG_FACTORS (factors for pg90/plaza95, default "1 2").
+set -euo pipefail
+build="${1:-build}"
+data="${2:-../shared/data}"
+nsfg="$build/bench/nsfg"
+threads="${NSFG_THREADS:-2}"
+nlive="${NLIVE:-500}"
+dlogz="${DLOGZ:-0.1}"
+seed="${SEED:-1}"
+factors="${FACTORS:-1 2 4}"
+big_factors="${BIG_FACTORS:-1 2}"
+cases="${CASES:-ro14 pg30 mr54 pg90 plaza95}"
+out="${OUT:-$(mktemp -d)}"
+mkdir -p "$out"
+
+"$nsfg" generate range-only --seed 1 --out "$out/ro14.fg" >/dev/null
+"$nsfg" generate pose-graph --seed 3 --out "$out/pg30.fg" >/dev/null
+"$nsfg" generate multi-robot-range --seed 1 --out "$out/mr54.fg" >/dev/null
+"$nsfg" generate pose-graph --num-poses 30 --grid-size 4 --seed 3 --out "$out/pg90.fg" >/dev/null
+plaza="$data/Plaza1/Plaza1EFG/factor_graph_trim.fg"
+
+graph_of() {
+  case "$1" in
+    plaza95) echo "$plaza" ;;
+    *) echo "$out/$1.fg" ;;
+  esac
+}
+
+row() {  # case label dir
+  python3 - "$@" <<'PY'
+import json, sys
+case, label, d = sys.argv[1:4]
+r = json.load(open(d + "/result.json"))
+s = r["statistics"]
+ns = r["diagnostics"]["nested_sampling"]
+ii = ns.get("insertion_index", {})
+it, calls = s["num_iterations"], s["num_calls"]
+print(f"| {case} | {s['dimension']} | {ns['sampler']} | {label} | {s['status']} | "
+      f"{s['log_evidence']:.3f} +- {s['log_evidence_error']:.3f} | {s['wall_seconds']:.1f} | "
+      f"{calls / max(it, 1):.0f} | {ns['mean_moves']:.0f} | {ns['lag1_correlation']:.4f} | "
+      f"{ii.get('p_value', float('nan')):.3g} | {ii.get('window_p_value', float('nan')):.3g} |")
+PY
+}
+
+echo "nsfg solve --nlive $nlive --dlogz $dlogz --seed $seed --threads $threads (sampler auto);"
+echo "$(nproc) cores, $(date -u +%Y-%m-%dT%H:%M:%SZ), $(git -C "$(dirname "$0")" rev-parse --short HEAD 2>/dev/null || echo unknown)"
+echo
+echo "| problem | dim | sampler | work | status | log Z | wall s | calls/iter | moves/point | rho | II p | II window p |"
+echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+for c in $cases; do
+  g="$(graph_of "$c")"
+  fs="$factors"
+  case "$c" in pg90|plaza95) fs="$big_factors" ;; esac
+  d="$out/${c}_fixed"
+  "$nsfg" solve "$g" --nlive "$nlive" --dlogz "$dlogz" --seed "$seed" --threads "$threads" \
+    --fixed-work --quiet --out "$d" >/dev/null || true
+  row "$c" "fixed (old rule)" "$d"
+  for f in $fs; do
+    d="$out/${c}_x$f"
+    "$nsfg" solve "$g" --nlive "$nlive" --dlogz "$dlogz" --seed "$seed" --threads "$threads" \
+      --work-factor "$f" --quiet --out "$d" >/dev/null || true
+    row "$c" "adaptive ${f}x" "$d"
+  done
+done
