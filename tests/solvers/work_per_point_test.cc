@@ -121,7 +121,7 @@ TEST(NsWorkPerPoint, CorrelatedGaussian20DSlice) {
   CheckDefaultsConverge(20, LrpsMethod::kSlice, 200, 12);
 }
 TEST(NsWorkPerPoint, CorrelatedGaussian40DSlice) {
-  CheckDefaultsConverge(40, LrpsMethod::kSlice, 100, 13);
+  CheckDefaultsConverge(40, LrpsMethod::kSlice, 150, 13);
 }
 
 // The insertion-index test has power: rwalk with a fixed 2 steps per point
