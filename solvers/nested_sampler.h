@@ -94,9 +94,15 @@
 //    rho^T is also the maximal correlation of z_0 and z_T over all functions
 //    (Lancaster 1957, Biometrika 44, 289), in particular of log L and the
 //    insertion rank. The walk length is the smallest T with rho^T <=
-//    target_correlation (0.05), i.e. T ~ 3 / (1 - rho); for a random-
-//    direction slice walk 1 - rho ~ 1 / dim, so T ~ 3 dim, three times
-//    dynesty 2's dim + 3;
+//    target_correlation (0.05), i.e. T ~ 3 / (1 - rho). Measured: 1 - rho
+//    ~ 1 / (2.5 dim) for slice moves on Gaussians (20-D: 66 moves, 40-D:
+//    155), i.e. ~4x dynesty 2's dim + 3; on curved SLAM posteriors the
+//    whitened chords are shorter still (30-D pose graph: 1 - rho = 0.004),
+//    and the cap binds. Why not the insertion-index test itself: it needs
+//    thousands of iterations to detect a bias that already matters (on the
+//    30-D pose graph the fixed rule passes it, p = 0.5, while its log Z is
+//    0.6 nats, 3 sigma, above the adaptive and the bridge-sampling value),
+//    so it serves as the independent check, not as the controller;
 //  * T is clamped to [floor, max_moves] (floor = walks or slices, the fixed
 //    defaults) and multiplied by work_factor. The sums are pooled over
 //    batches with a forgetting factor of 0.9 per batch; walks that gave up
@@ -185,15 +191,17 @@ struct NestedSamplerOptions {
   // cap. false: the fixed rule (exactly `walks` / `slices` moves, as dynesty).
   bool adaptive_work = true;
   // Adaptive mode: the residual correlation eps the walk aims at; moves T =
-  // min T with rho^T <= eps (rho the measured lag-1 autocorrelation). 0.05
-  // (T ~ 3 / (1 - rho)) is the smallest value at which doubling the work
-  // moved no closed-form log Z by more than its error in tests/solvers
-  // (20-D, 40-D correlated Gaussians); smaller values cost ~log(1/eps).
+  // min T with rho^T <= eps (rho the measured lag-1 autocorrelation), i.e.
+  // T ~ 3 / (1 - rho) for 0.05. With it, the closed-form 20-D and 40-D
+  // correlated Gaussians of tests/solvers/work_per_point_test.cc are within
+  // 3 errors and doubling the work moves log Z by less than 3 combined
+  // errors. Not tuned further: smaller values cost ~log(1 / eps).
   double target_correlation = 0.05;
   // Adaptive mode: largest number of moves per point; 0 means
-  // max(floor, 10 (dim + 3)) (about 3x what an AR(1) random-direction slice
-  // walk needs for eps = 0.05). A walk at the cap is reported in
-  // `NestedSamplerResult::final_moves`.
+  // max(floor, 10 (dim + 3)). The cap binds on curved constrained priors
+  // whose whitened chords are short (the generated 30-D pose graph: rho =
+  // 0.996, which would ask for ~800 slice moves; the cap gives 330), so
+  // there the result is still to be checked with work_factor 2.
   int max_moves = 0;
   // Multiplies the moves per point in both modes (after the floor and cap):
   // ceil(work_factor * moves). For convergence checks: log Z at work_factor
