@@ -64,8 +64,8 @@ json SmokeSuite() {
 
 // The paper's solver settings scaled to the budget (README lists them).
 json PaperSolvers() {
-  return {{"nsfg", {{"options", {{"nlive", 1000}, {"dlogz", 0.05}}}}},
-          {"ns-uniform", {{"options", {{"nlive", 250}, {"dlogz", 0.1}}}}},
+  return {{"nsfg", {{"options", {{"nlive", 1000}, {"dlogz", 0.05}, {"adaptive_work", false}}}}},
+          {"ns-uniform", {{"options", {{"nlive", 250}, {"dlogz", 0.1}, {"adaptive_work", false}}}}},
           {"map-laplace", {{"options", {{"map_laplace", {{"num_samples", 5000}}}}}}},
           {"nuts",
            {{"options",
@@ -126,8 +126,12 @@ json PaperSuite() {
           // pooled 2000 live points), to keep the suite within 15 minutes on
           // 2 cores: at the jobs' nlive 1000 one 30-D pose-graph reference
           // took 120-155 s on one core (the slice runs need ~7x the calls of
-          // rwalk), 25 references about 25 CPU-minutes.
-          {"reference_options", {{"nlive", 500}}},
+          // rwalk), 25 references about 25 CPU-minutes. The fixed work per
+          // point (dynesty's rule, `adaptive_work: false`) keeps it there:
+          // the adaptive default costs ~10x on the 30-D pose graphs (68 s
+          // per nlive-500 run), so their references are reported as not
+          // certified instead (the table says which check failed).
+          {"reference_options", {{"nlive", 500}, {"adaptive_work", false}}},
           {"solvers", PaperSolvers()},
           {"problems", problems}};
 }

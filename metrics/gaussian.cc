@@ -64,36 +64,9 @@ double ChiSquaredPdf(double x, double dof) {
 double RegularizedGammaP(double a, double x) {
   if (!(a > 0.0) || !(x >= 0.0))
     throw std::invalid_argument("RegularizedGammaP: a > 0, x >= 0");
-  if (x == 0.0) return 0.0;
-  if (std::isinf(x)) return 1.0;
-  const double log_prefactor = -x + a * std::log(x) - std::lgamma(a);
-  if (x < a + 1.0) {
-    // P = e^-x x^a / Gamma(a) * sum_n x^n / (a (a+1) ... (a+n)).
-    double term = 1.0 / a, sum = term, ap = a;
-    for (int n = 0; n < 100000; ++n) {
-      ap += 1.0;
-      term *= x / ap;
-      sum += term;
-      if (std::abs(term) < std::abs(sum) * 1e-16) break;
-    }
-    return std::min(1.0, sum * std::exp(log_prefactor));
-  }
-  // Q = e^-x x^a / Gamma(a) * 1/(x+1-a- 1(1-a)/(x+3-a- ...)), modified Lentz.
-  const double tiny = 1e-300;
-  double b = x + 1.0 - a, c = 1.0 / tiny, d = 1.0 / b, h = d;
-  for (int i = 1; i < 100000; ++i) {
-    const double an = -i * (i - a);
-    b += 2.0;
-    d = an * d + b;
-    if (std::abs(d) < tiny) d = tiny;
-    c = b + an / c;
-    if (std::abs(c) < tiny) c = tiny;
-    d = 1.0 / d;
-    const double delta = d * c;
-    h *= delta;
-    if (std::abs(delta - 1.0) < 1e-16) break;
-  }
-  return std::max(0.0, 1.0 - std::exp(log_prefactor) * h);
+  double p, q;
+  RegularizedGamma(a, x, &p, &q);
+  return p;
 }
 
 double ChiSquaredCdf(double x, double dof) {

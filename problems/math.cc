@@ -52,25 +52,37 @@ double NormalQuantile(double p) {
   return q < 0.0 ? -value : value;
 }
 
-double RegularizedGammaQ(double a, double x) {
-  NSFG_CHECK(a > 0.0 && x >= 0.0) << "RegularizedGammaQ(" << a << ", " << x << ")";
-  if (x == 0.0) return 1.0;
+void RegularizedGamma(double a, double x, double* p, double* q) {
+  NSFG_CHECK(a > 0.0 && x >= 0.0) << "RegularizedGamma(" << a << ", " << x << ")";
+  if (x == 0.0) {
+    *p = 0.0;
+    *q = 1.0;
+    return;
+  }
+  if (std::isinf(x)) {
+    *p = 1.0;
+    *q = 0.0;
+    return;
+  }
   const double log_prefactor = -x + a * std::log(x) - std::lgamma(a);
   if (x < a + 1.0) {
     // P(a, x) = e^-x x^a / Gamma(a + 1) sum_n x^n / ((a + 1) ... (a + n)).
     double term = 1.0 / a, sum = term, ap = a;
-    for (int n = 0; n < 1000; ++n) {
+    for (int n = 0; n < 100000; ++n) {
       ap += 1.0;
       term *= x / ap;
       sum += term;
       if (std::abs(term) < std::abs(sum) * 1e-16) break;
     }
-    return std::clamp(1.0 - sum * std::exp(log_prefactor), 0.0, 1.0);
+    *p = std::clamp(sum * std::exp(log_prefactor), 0.0, 1.0);
+    *q = 1.0 - *p;
+    return;
   }
-  // Q(a, x) = e^-x x^a / Gamma(a) * 1 / (x + 1 - a - 1 (1 - a) / (x + 3 - a - ...)).
+  // Q(a, x) = e^-x x^a / Gamma(a) * 1 / (x + 1 - a - 1 (1 - a) / (x + 3 - a - ...)),
+  // modified Lentz.
   constexpr double kTiny = 1e-300;
   double b = x + 1.0 - a, c = 1.0 / kTiny, d = 1.0 / b, h = d;
-  for (int i = 1; i < 1000; ++i) {
+  for (int i = 1; i < 100000; ++i) {
     const double an = -i * (i - a);
     b += 2.0;
     d = an * d + b;
@@ -82,7 +94,8 @@ double RegularizedGammaQ(double a, double x) {
     h *= delta;
     if (std::abs(delta - 1.0) < 1e-16) break;
   }
-  return std::clamp(std::exp(log_prefactor) * h, 0.0, 1.0);
+  *q = std::clamp(std::exp(log_prefactor) * h, 0.0, 1.0);
+  *p = 1.0 - *q;
 }
 
 }  // namespace nsfg

@@ -48,10 +48,16 @@ T WrapAngle(const T& angle) {
 // at 1; NaN input gives NaN.
 double NormalQuantile(double p);
 
-// Regularised upper incomplete gamma function Q(a, x) = Gamma(a, x) /
-// Gamma(a) for a > 0, x >= 0 (series for x < a + 1, Lentz continued
-// fraction otherwise; Numerical Recipes §6.2), relative accuracy ~1e-14.
-double RegularizedGammaQ(double a, double x);
+// Regularised incomplete gamma functions P(a, x) = gamma(a, x) / Gamma(a)
+// and Q(a, x) = 1 - P for a > 0, x >= 0 (series for x < a + 1, where P is
+// accurate; Lentz continued fraction otherwise, where Q is; Numerical
+// Recipes §6.2), relative accuracy ~1e-14 for the accurate one.
+void RegularizedGamma(double a, double x, double* p, double* q);
+inline double RegularizedGammaQ(double a, double x) {
+  double p, q;
+  RegularizedGamma(a, x, &p, &q);
+  return q;
+}
 
 // P(chi^2_k > x): the chi-square survival function, Q(k / 2, x / 2).
 inline double ChiSquareSurvival(double x, double k) {
