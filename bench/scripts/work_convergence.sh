@@ -10,6 +10,9 @@
 # Environment: NSFG_THREADS (2), NLIVE (500), DLOGZ (0.1), SEED (1),
 #   FACTORS ("1 2 4"), CASES ("ro14 pg30 mr54 pg90 plaza95"),
 #   BIG_FACTORS (factors for pg90/plaza95, default "1 2").
+# The README table: the defaults for ro14 and pg30; NLIVE=250 CASES=pg90
+# BIG_FACTORS=1 and NLIVE=250 CASES=mr54 FACTORS=1 for the larger ones (the
+# 2x/4x runs there take 0.5-1 h each on 2 cores and were not run).
 set -euo pipefail
 build="${1:-build}"
 data="${2:-../shared/data}"
@@ -40,7 +43,11 @@ graph_of() {
 row() {  # case label dir
   python3 - "$@" <<'PY'
 import json, sys
+import os
 case, label, d = sys.argv[1:4]
+if not os.path.exists(d + "/result.json"):
+    print(f"| {case} | | | {label} | no result (failed or interrupted) | | | | | | | |")
+    sys.exit(0)
 r = json.load(open(d + "/result.json"))
 s = r["statistics"]
 ns = r["diagnostics"]["nested_sampling"]
