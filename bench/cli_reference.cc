@@ -49,7 +49,22 @@ int OneReference(ReferenceCli& cli, const Problem& problem, const FactorGraph& g
                        "that box prior");
     o.solver.solver = "ns-uniform";
   }
-  const Reference ref = BuildReference(graph, o);
+  Reference ref;
+  try {
+    ref = BuildReference(graph, o);
+  } catch (const InputError& e) {
+    // A variable the spanning tree cannot generate (e.g. a sensor with only
+    // "unobserved" relations): NS(UnifPr) on the box if one is given.
+    if (o.solver.solver != "nsfg") throw;
+    if (cli.box.empty())
+      throw InputError(std::string(e.what()) +
+                       "; give --box xmin,xmax,ymin,ymax to build the reference with NS(UnifPr) "
+                       "on that box prior instead");
+    if (!cli.quiet)
+      std::cerr << "nsfg reference: " << e.what() << "; using NS(UnifPr) on the --box prior\n";
+    o.solver.solver = "ns-uniform";
+    ref = BuildReference(graph, o);
+  }
 
   nlohmann::json problem_json = {
       {"file", cli.path},
