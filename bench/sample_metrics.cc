@@ -85,9 +85,12 @@ nlohmann::json AssociationWeightErrorWithFloor(const FactorGraph& graph, const L
           {"candidate", weights_json(cand)}};
 }
 
-nlohmann::json KsdWithFloor(const FactorGraph& graph, const Layout& layout,
-                            const Eigen::MatrixXd& candidate, const Eigen::MatrixXd& reference,
-                            std::uint64_t seed, int max_points) {
+namespace {
+
+// KSD of `rows` against the graph's own score (AD gradients); length scale
+// 0 = the median heuristic on `rows`. Throws where the score is not finite.
+KsdResult GraphKsd(const FactorGraph& graph, const Layout& layout, const Eigen::MatrixXd& rows,
+                   double length_scale, std::uint64_t seed, int max_points) {
   const FlatEvaluator evaluator(graph, layout);
   const ScoreFunction score = [&](const double* x, double* gradient) {
     evaluator.LogPosteriorAndGradient(x, gradient);
@@ -95,11 +98,19 @@ nlohmann::json KsdWithFloor(const FactorGraph& graph, const Layout& layout,
   SteinOptions o;
   o.seed = seed;
   o.max_points = max_points;
-  o.length_scale = 0.0;  // median heuristic on the reference ...
+  o.length_scale = length_scale;
+  return KernelSteinDiscrepancyOfScore(rows, score, layout, o);
+}
+
+}  // namespace
+
+nlohmann::json KsdWithFloor(const FactorGraph& graph, const Layout& layout,
+                            const Eigen::MatrixXd& candidate, const Eigen::MatrixXd& reference,
+                            std::uint64_t seed, int max_points) {
   try {
-    const KsdResult floor = KernelSteinDiscrepancyOfScore(reference, score, layout, o);
-    o.length_scale = floor.length_scale;  // ... then fixed for the candidate
-    const KsdResult c = KernelSteinDiscrepancyOfScore(candidate, score, layout, o);
+    // Median heuristic on the reference, then fixed for the candidate.
+    const KsdResult floor = GraphKsd(graph, layout, reference, 0.0, seed, max_points);
+    const KsdResult c = GraphKsd(graph, layout, candidate, floor.length_scale, seed, max_points);
     return {{"ksd2_u", c.ksd2_u},
             {"ksd2_v", c.ksd2_v},
             {"null_standard_error", c.null_standard_error},
@@ -154,16 +165,9 @@ nlohmann::json ReferenceFloors(const FactorGraph& graph, const Layout& layout,
               .max_total_variation;
         },
         seed));
-  const FlatEvaluator evaluator(graph, layout);
-  const ScoreFunction score = [&](const double* x, double* gradient) {
-    evaluator.LogPosteriorAndGradient(x, gradient);
-  };
-  SteinOptions so;
-  so.seed = seed;
-  so.max_points = max_points;
-  so.length_scale = 0.0;  // the median heuristic on the reference
   try {
-    const KsdResult k = KernelSteinDiscrepancyOfScore(reference, score, layout, so);
+    // The median heuristic on the reference.
+    const KsdResult k = GraphKsd(graph, layout, reference, 0.0, seed, max_points);
     f["ksd2_reference"] = number(k.ksd2_u);
     f["ksd_reference_null_standard_error"] = number(k.null_standard_error);
     f["ksd_length_scale"] = number(k.length_scale);
@@ -188,16 +192,8 @@ nlohmann::json KsdOfCandidate(const FactorGraph& graph, const Layout& layout,
                               const Eigen::MatrixXd& candidate, double length_scale,
                               std::uint64_t seed, int max_points) {
   if (!(length_scale > 0.0)) return nullptr;
-  const FlatEvaluator evaluator(graph, layout);
-  const ScoreFunction score = [&](const double* x, double* gradient) {
-    evaluator.LogPosteriorAndGradient(x, gradient);
-  };
-  SteinOptions o;
-  o.seed = seed;
-  o.max_points = max_points;
-  o.length_scale = length_scale;
   try {
-    const double k = KernelSteinDiscrepancyOfScore(candidate, score, layout, o).ksd2_u;
+    const double k = GraphKsd(graph, layout, candidate, length_scale, seed, max_points).ksd2_u;
     return std::isfinite(k) ? nlohmann::json(k) : nlohmann::json();
   } catch (const std::exception&) {
     return nullptr;  // a candidate sample outside the support
