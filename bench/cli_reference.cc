@@ -28,6 +28,7 @@ struct ReferenceCli {
   std::vector<std::string> samplers = {"rwalk", "slice"};
   bool no_c2st = false;
   bool quiet = false;
+  std::string space = LrpsSpaceName(NestedSamplerOptions{}.space);
   ReferenceOptions options;
 };
 
@@ -101,6 +102,7 @@ int OneReference(ReferenceCli& cli, const Problem& problem, const FactorGraph& g
 
 int RunReference(ReferenceCli& cli) {
   ReferenceOptions& o = cli.options;
+  o.solver.nested.space = ParseLrpsSpace(cli.space);
   if (cli.target == "exact") o.solver.target = NsfgTarget::kExact;
   else if (cli.target == "authors") o.solver.target = NsfgTarget::kAuthors;
   else throw std::invalid_argument("--target: expected exact or authors, got \"" + cli.target + "\"");
@@ -168,6 +170,11 @@ void AddReferenceCommand(CLI::App& app) {
   sub->add_option("--nlive", cli->options.solver.nested.nlive, "Live points per run")
       ->capture_default_str();
   sub->add_option("--dlogz", cli->options.solver.nested.dlogz, "Stopping criterion per run")
+      ->capture_default_str();
+  sub->add_option("--space", cli->space,
+                  "LRPS coordinates: gaussian (z = Phi^-1(u), prior N(0, I); the default) or cube "
+                  "(the unit hypercube, as dynesty)")
+      ->check(CLI::IsMember({"cube", "gaussian"}))
       ->capture_default_str();
   sub->add_option("--walks", cli->options.solver.nested.walks, "rwalk: steps per new point (fixed) or their floor (adaptive)")
       ->capture_default_str();

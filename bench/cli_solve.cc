@@ -24,10 +24,12 @@ struct SolveCli {
   std::vector<double> box;
   std::string init;  // map-laplace / nuts initialisation ("" = the solver's default)
   bool quiet = false;
+  std::string space = LrpsSpaceName(NestedSamplerOptions{}.space);
   SolverOptions options;
 };
 
 int RunSolve(SolveCli& cli) {
+  cli.options.nested.space = ParseLrpsSpace(cli.space);
   SolverOptions& o = cli.options;
   if (cli.target == "exact") o.target = NsfgTarget::kExact;
   else if (cli.target == "authors") o.target = NsfgTarget::kAuthors;
@@ -115,6 +117,11 @@ void AddSolveCommand(CLI::App& app) {
       ->capture_default_str();
   solve->add_option("--sampler", cli->options.sampler,
                     "LRPS: auto (rwalk up to 20 dimensions, slice above), rwalk or slice")
+      ->capture_default_str();
+  solve->add_option("--space", cli->space,
+                    "LRPS coordinates: gaussian (z = Phi^-1(u), prior N(0, I); the default) or cube "
+                    "(the unit hypercube, as dynesty)")
+      ->check(CLI::IsMember({"cube", "gaussian"}))
       ->capture_default_str();
   solve->add_option("--walks", cli->options.nested.walks, "rwalk: steps per new point (fixed) or their floor (adaptive)")
       ->capture_default_str();

@@ -318,6 +318,13 @@ SolverOptions SolverOptionsFromJson(const std::string& name, const json& options
   f.Int64("max_iterations", &n.max_iterations);
   f.Int64("max_calls", &n.max_calls);
   f.String("sampler", &o.sampler);
+  if (options.is_object() && options.contains("space")) {
+    std::string space;
+    f.String("space", &space);
+    if (space == "cube") n.space = LrpsSpace::kCube;
+    else if (space == "gaussian") n.space = LrpsSpace::kGaussian;
+    else throw InputError(f.Where("space") + ": expected cube or gaussian, got \"" + space + "\"");
+  }
   f.Int("walks", &n.walks);
   f.Int("slices", &n.slices);
   f.Bool("adaptive_work", &n.adaptive_work);

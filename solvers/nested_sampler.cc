@@ -14,6 +14,7 @@
 #include <utility>
 
 #include "problems/core.h"
+#include "problems/math.h"
 #include "solvers/internal/ellipsoid.h"
 #include "solvers/internal/lrps.h"
 #include "solvers/internal/worker_pool.h"
@@ -147,6 +148,15 @@ class Sampler {
     config.problem = &problem_;
     config.periodic = problem.periodic;
     std::sort(config.periodic.begin(), config.periodic.end());
+    config.gaussian = options.space == LrpsSpace::kGaussian;
+    if (config.gaussian) {
+      for (int k = 0; k < d_; ++k) {
+        if (!std::binary_search(config.periodic.begin(), config.periodic.end(), k)) {
+          config.gaussian_coords.push_back(k);
+        }
+      }
+    }
+    gaussian_coords_ = config.gaussian_coords;
     for (int w = 0; w < pool_.num_threads(); ++w) {
       workers_.push_back(std::make_unique<internal::ProposalWorker>(config));
     }
@@ -252,6 +262,9 @@ class Sampler {
   PointStore dead_;
   std::vector<int> dead_thread_;
   std::vector<int> insertion_index_;
+  // LrpsSpace::kGaussian: the latent coordinates (live_u_ and dead_ hold z
+  // there; the result holds u = Phi(z)).
+  std::vector<int> gaussian_coords_;
 
   bool bound_active_ = false;
   std::vector<Ellipsoid> ellipsoids_;
@@ -352,6 +365,12 @@ bool Sampler::InitLivePoints() {
   live_logl_.resize(n_);
   Rng rng(options_.seed, kNestedSamplerInitStream);
   for (double& u : live_u_) u = rng.UniformOpen();
+  for (int i = 0; i < n_; ++i) {
+    for (int k : gaussian_coords_) {
+      double& v = live_u_[static_cast<std::size_t>(i) * d_ + k];
+      v = NormalQuantile(v);
+    }
+  }
   std::vector<ProposalResult> results(n_);
   pool_.ParallelFor(n_, [&](int i, int w) {
     workers_[w]->EvaluatePoint(&live_u_[static_cast<std::size_t>(i) * d_],
@@ -436,8 +455,12 @@ void Sampler::FitBound() {
   mo.vol_dec = options_.vol_dec;
   mo.vol_check = options_.vol_check;
   mo.shrink_correlations = options_.shrink_bound_correlations;
-  // dynesty's pointvol = X / nlive.
-  mo.log_point_volume = log_volume_ - std::log(static_cast<double>(n_));
+  // dynesty's pointvol = X / nlive: the prior volume is the Lebesgue volume
+  // only in the cube; in the Gaussian space the split rule runs without this
+  // floor.
+  mo.log_point_volume = options_.space == LrpsSpace::kCube
+                            ? log_volume_ - std::log(static_cast<double>(n_))
+                            : kNegInf;
   const Eigen::Map<const Eigen::MatrixXd> points(live_u_.data(), d_, n_);
   ellipsoids_ = internal::BoundingEllipsoids(points, mo);
   const double log_enlarge = std::log(options_.enlarge);
@@ -698,6 +721,10 @@ void Sampler::Finalize(bool include_live) {
         log_x_final + std::log1p(-static_cast<double>(k + 1) / (n_ + 1));
     divisor[i] = n_ - k;
   }
+  // The result is in the unit cube whatever the LRPS space.
+  for (int k : gaussian_coords_) {
+    for (int i = 0; i < total; ++i) res.u(i, k) = internal::NormalCdf(res.u(i, k));
+  }
   res.thread = dead_thread_;
   res.thread.insert(res.thread.end(), live_order.begin(), live_order.end());
   res.insertion_index = std::move(insertion_index_);
@@ -832,6 +859,17 @@ void Sampler::SimulateShrinkage(const std::vector<double>& logl,
 
 }  // namespace
 
+const char* LrpsSpaceName(LrpsSpace space) {
+  return space == LrpsSpace::kGaussian ? "gaussian" : "cube";
+}
+
+LrpsSpace ParseLrpsSpace(const std::string& name) {
+  if (name == "cube") return LrpsSpace::kCube;
+  if (name == "gaussian") return LrpsSpace::kGaussian;
+  throw std::invalid_argument("unknown LRPS space \"" + name +
+                              "\" (expected cube or gaussian)");
+}
+
 void NestedSamplerOptions::Validate() const {
   if (nlive < 2) InvalidOption("nlive", "must be >= 2" + Got(nlive));
   if (!(dlogz > 0.0) || !std::isfinite(dlogz)) {
@@ -851,6 +889,9 @@ void NestedSamplerOptions::Validate() const {
   }
   if (method != LrpsMethod::kRwalk && method != LrpsMethod::kSlice) {
     InvalidOption("method", "is not a valid LrpsMethod");
+  }
+  if (space != LrpsSpace::kCube && space != LrpsSpace::kGaussian) {
+    InvalidOption("space", "is not a valid LrpsSpace");
   }
   if (walks < 1) InvalidOption("walks", "must be >= 1" + Got(walks));
   if (slices < 0)

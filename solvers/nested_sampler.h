@@ -148,6 +148,15 @@ namespace nsfg {
 // Likelihood-restricted prior sampler used once the bound is active.
 enum class LrpsMethod { kRwalk, kSlice };
 
+// The coordinates the LRPS moves in (see NestedSamplerOptions::space).
+enum class LrpsSpace {
+  kCube,      // u in (0, 1)^d, the prior uniform (dynesty)
+  kGaussian,  // z = Phi^-1(u) for the non-periodic coordinates, prior N(0, I)
+};
+const char* LrpsSpaceName(LrpsSpace space);  // "cube", "gaussian"
+// "cube" / "gaussian"; throws std::invalid_argument otherwise.
+LrpsSpace ParseLrpsSpace(const std::string& name);
+
 // Snapshot passed to `NestedSamplerOptions::progress`.
 struct NestedSamplerProgress {
   std::int64_t iteration = 0;       // dead points so far
@@ -184,6 +193,18 @@ struct NestedSamplerOptions {
   double time_limit_seconds = 0.0;
   // LRPS once the bound is active (see the file comment).
   LrpsMethod method = LrpsMethod::kRwalk;
+  // The space the LRPS works in. kCube: the unit hypercube, in which the
+  // prior is uniform and the constrained prior {L > L*} is whatever the
+  // prior transform makes of it; for a spanning-tree prior built from
+  // Gaussian quantiles a linear constraint becomes a curved, thin shell
+  // (u_k = Phi(z_k)), so whitened chords are short and the walks need
+  // ~1 / (1 - rho) moves with rho -> 1 as the dimension grows (rho = 0.9991
+  // on a 90-D pose graph). kGaussian: every non-periodic coordinate is
+  // moved as z = Phi^-1(u) under its prior N(0, 1) (Metropolis or slice on
+  // the latent prior times the constraint; u = Phi(z) is handed to
+  // prior_transform), where a linear-Gaussian graph's constrained prior is
+  // an ellipsoid cut from N(0, I). Periodic coordinates stay in [0, 1).
+  LrpsSpace space = LrpsSpace::kGaussian;
   // Work per new point (see "Work per point" in the file comment).
   // adaptive_work = true (default): the number of moves (rwalk steps or
   // slice moves) is chosen between batches from the measured decorrelation

@@ -86,6 +86,7 @@ SolverResult RunNested(const Model& model, const SolverOptions& options) {
   r.diagnostics["nested_sampling"] = {
       {"nlive", ns.nlive},
       {"sampler", nested.method == LrpsMethod::kRwalk ? "rwalk" : "slice"},
+      {"space", LrpsSpaceName(nested.space)},
       {"num_bound_updates", ns.num_bound_updates},
       {"num_ellipsoids", ns.num_ellipsoids},
       {"final_scale", ns.final_scale},
@@ -391,6 +392,7 @@ nlohmann::json SolverOptions::ToJson() const {
       {"max_calls", nested.max_calls},
       {"time_limit_seconds", nested.time_limit_seconds},
       {"sampler", sampler},
+      {"space", LrpsSpaceName(nested.space)},
       {"walks", nested.walks},
       {"slices", nested.slices},
       {"adaptive_work", nested.adaptive_work},

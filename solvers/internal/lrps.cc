@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "problems/core.h"
+#include "problems/math.h"
 #include "solvers/internal/ziggurat.h"
 
 namespace nsfg::internal {
@@ -86,6 +87,8 @@ AlignedArray::AlignedArray(std::size_t n)
   for (std::size_t i = 0; i < n; ++i) data_[i] = 0.0;
 }
 
+double NormalCdf(double z) { return 0.5 * std::erfc(-z * 0.70710678118654752440); }
+
 void RandomOnSphere(int dim, Rng* rng, double* out) {
   double norm2 = 0.0;
   do {
@@ -113,13 +116,41 @@ ProposalWorker::ProposalWorker(const LrpsConfig& config)
       u_eval_(config.dim),
       x_eval_(config.dim),
       dir_(config.dim),
-      step_(config.dim) {
+      step_(config.dim),
+      cube_(config.gaussian ? config.dim : 0) {
   NSFG_CHECK(config.dim >= 1 && config.problem != nullptr) << "bad config";
+}
+
+bool ProposalWorker::InSupport(double* v) const {
+  if (!config_.gaussian) return WrapAndCheck(v, config_.dim, config_.periodic);
+  for (int k : config_.periodic) {
+    if (!std::isfinite(v[k])) return false;
+    v[k] -= std::floor(v[k]);
+    if (v[k] >= 1.0) v[k] = 0.0;
+  }
+  // Phi(z) rounds to 0 below z ~ -38 and to 1 above z ~ 8.2; the prior
+  // mass lost there (< 1e-16 per coordinate) is below any reported error.
+  for (int k : config_.gaussian_coords) {
+    if (!(std::abs(v[k]) < 8.0)) return false;
+  }
+  return true;
+}
+
+double ProposalWorker::LatentNorm2(const double* v) const {
+  double s = 0.0;
+  for (int k : config_.gaussian_coords) s += v[k] * v[k];
+  return s;
 }
 
 bool ProposalWorker::Evaluate(double* logl, ProposalResult* result) {
   const NestedSamplerProblem& p = *config_.problem;
-  p.prior_transform(u_eval_.data(), x_eval_.data());
+  if (config_.gaussian) {
+    for (int k = 0; k < config_.dim; ++k) cube_[k] = u_eval_[k];
+    for (int k : config_.gaussian_coords) cube_[k] = NormalCdf(u_eval_[k]);
+    p.prior_transform(cube_.data(), x_eval_.data());
+  } else {
+    p.prior_transform(u_eval_.data(), x_eval_.data());
+  }
   double value;
   if (config_.measure_time) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -185,6 +216,7 @@ void ProposalWorker::Uniform(const BatchContext& /*context*/, Rng* rng,
                              ProposalResult* result) {
   const int d = config_.dim;
   for (int k = 0; k < d; ++k) u_eval_[k] = rng->UniformOpen();
+  for (int k : config_.gaussian_coords) u_eval_[k] = NormalQuantile(u_eval_[k]);
   double logl = kNegInf;
   const bool ok = Evaluate(&logl, result);
   for (int k = 0; k < d; ++k) {
@@ -259,9 +291,19 @@ void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out,
     for (int k = 0; k < d; ++k) r2 += dir_[k] * dir_[k];
     ScaledMatVec(d, scale, axes, dir_.data(), step_.data());
     Axpy(d, 1.0, step_.data(), u_cur_.data(), u_eval_.data());
-    if (!WrapAndCheck(u_eval_.data(), d, config_.periodic)) {
+    if (!InSupport(u_eval_.data())) {
       ++reject;
       continue;
+    }
+    // kGaussian: Metropolis on the latent prior N(0, I) first, the
+    // likelihood constraint only if the prior accepts (no call otherwise).
+    if (config_.gaussian) {
+      const double log_ratio =
+          0.5 * (LatentNorm2(u_cur_.data()) - LatentNorm2(u_eval_.data()));
+      if (log_ratio < 0.0 && -ZigguratExponential(rng) > log_ratio) {
+        ++reject;
+        continue;
+      }
     }
     double logl_prop = kNegInf;
     if (!Evaluate(&logl_prop, result)) {
@@ -306,9 +348,14 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
 
   // Log-likelihood at u_cur + t * step (into u_eval_/x_eval_); -inf outside
   // the cube without a call. Returns false on a non-finite value.
+  // kGaussian: the slice of the latent prior N(0, I) at the level drawn for
+  // the move, |z|^2 < norm2_max, intersected with L > L*; points outside
+  // it cost no call.
+  double norm2_max = std::numeric_limits<double>::infinity();
   auto eval_at = [&](double t, double* value) -> bool {
     Axpy(d, t, step_.data(), u_cur_.data(), u_eval_.data());
-    if (!WrapAndCheck(u_eval_.data(), d, config_.periodic)) {
+    if (!InSupport(u_eval_.data()) ||
+        (config_.gaussian && !(LatentNorm2(u_eval_.data()) < norm2_max))) {
       *value = kNegInf;
       return true;
     }
@@ -325,6 +372,9 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
     ++result->moves;
     RandomOnSphere(d, rng, dir_.data());
     ScaledMatVec(d, scale, axes, dir_.data(), step_.data());
+    if (config_.gaussian) {
+      norm2_max = LatentNorm2(u_cur_.data()) + 2.0 * ZigguratExponential(rng);
+    }
     const double r = rng->Uniform();
     double t_left = -r;
     double t_right = 1.0 - r;

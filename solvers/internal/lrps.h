@@ -49,6 +49,11 @@ struct LrpsConfig {
   const NestedSamplerProblem* problem = nullptr;
   // Sorted, unique periodic coordinates (wrapped into [0, 1)).
   std::vector<int> periodic;
+  // LrpsSpace::kGaussian: every non-periodic coordinate is a standard-normal
+  // latent z with u = Phi(z) (see NestedSamplerOptions::space); the periodic
+  // ones stay in [0, 1). Sorted.
+  bool gaussian = false;
+  std::vector<int> gaussian_coords;
 };
 
 // The read-only snapshot a batch of proposals is generated from.
@@ -120,6 +125,13 @@ class ProposalWorker {
  private:
   // Evaluates at u_eval_ into x_eval_; false if the value is NaN or +inf.
   bool Evaluate(double* logl, ProposalResult* result);
+  // Whether the state v (u_eval_ layout) lies in the prior's support after
+  // wrapping its periodic coordinates in place: the open cube for
+  // LrpsSpace::kCube; for kGaussian, the periodic coordinates in [0, 1) and
+  // every latent with 0 < Phi(z) < 1 in double precision (|z| < ~8.2).
+  bool InSupport(double* v) const;
+  // Sum of z^2 over the Gaussian latents of v (0 for kCube).
+  double LatentNorm2(const double* v) const;
   void Uniform(const BatchContext& context, Rng* rng, double* u_out,
                double* x_out, ProposalResult* result);
   void Rwalk(const BatchContext& context, Rng* rng, double* u_out,
@@ -136,6 +148,7 @@ class ProposalWorker {
   AlignedArray u_eval_, x_eval_;  // point being evaluated
   AlignedArray dir_;              // random direction / ball point
   AlignedArray step_;             // u-space step vector
+  AlignedArray cube_;             // kGaussian: Phi(z) handed to the prior
 };
 
 // Fills out[0..dim) with a point uniform in the unit ball: dir / |dir| with
@@ -143,5 +156,7 @@ class ProposalWorker {
 void RandomInBall(int dim, Rng* rng, double* out);
 // Fills out[0..dim) with a point uniform on the unit sphere.
 void RandomOnSphere(int dim, Rng* rng, double* out);
+// The standard normal CDF Phi(z) = erfc(-z / sqrt 2) / 2.
+double NormalCdf(double z);
 
 }  // namespace nsfg::internal
