@@ -196,14 +196,17 @@ struct NestedSamplerOptions {
   // The space the LRPS works in. kCube: the unit hypercube, in which the
   // prior is uniform and the constrained prior {L > L*} is whatever the
   // prior transform makes of it; for a spanning-tree prior built from
-  // Gaussian quantiles a linear constraint becomes a curved, thin shell
-  // (u_k = Phi(z_k)), so whitened chords are short and the walks need
-  // ~1 / (1 - rho) moves with rho -> 1 as the dimension grows (rho = 0.9991
-  // on a 90-D pose graph). kGaussian: every non-periodic coordinate is
-  // moved as z = Phi^-1(u) under its prior N(0, 1) (Metropolis or slice on
-  // the latent prior times the constraint; u = Phi(z) is handed to
-  // prior_transform), where a linear-Gaussian graph's constrained prior is
-  // an ellipsoid cut from N(0, I). Periodic coordinates stay in [0, 1).
+  // Gaussian quantiles (u_k = Phi(z_k)) a linear constraint becomes a
+  // curved shell whose whitened chords are short. kGaussian (default): every
+  // non-periodic coordinate is moved as z = Phi^-1(u) under its prior
+  // N(0, 1) (Metropolis, or slice sampling of the latent prior times the
+  // constraint; u = Phi(z) is handed to prior_transform), where a
+  // linear-Gaussian graph's constrained prior is N(0, I) cut by an
+  // ellipsoid. Periodic coordinates stay in [0, 1). Measured on the 90-D
+  // linear-Gaussian graph (exact log Z -167.36, nlive 200, fixed work):
+  // 93 slice moves per point give -159.6 in the cube and -165.1 here, 300
+  // moves -161.5 and -167.0 (errors +-0.5); the cube's bias is what issue
+  // 16 saw on the 90-D pose graph.
   LrpsSpace space = LrpsSpace::kGaussian;
   // Work per new point (see "Work per point" in the file comment).
   // adaptive_work = true (default): the number of moves (rwalk steps or

@@ -114,12 +114,14 @@ void WeightedMoments(const SampleSet& s, Eigen::VectorXd* mean,
 //    importance weights (diagnostics nested_sampling.effective_sample_size).
 // Prints the deviations in sigmas.
 void ExpectNsfgMatchesTheClosedForm(int num_poses, std::uint64_t seed,
-                                    bool evidence, bool moments) {
+                                    bool evidence, bool moments,
+                                    int nlive = 0) {
   const Problem p = R2Graph(num_poses, 1);
   const GaussianTruth t = ExactLinearGaussianPosterior(p.graph);
   SolverOptions o;
   o.seed = seed;
   o.threads = 2;
+  if (nlive > 0) o.nested.nlive = nlive;
   const SolverResult r = Solve(p.graph, o);
   const double sigma =
       std::max(r.log_evidence_error, r.log_evidence_error_simulated);
@@ -185,18 +187,15 @@ TEST(ClosedForm, DISABLED_NsfgDefaultsPosteriorMomentsAt30Dimensions) {
   ExpectNsfgMatchesTheClosedForm(15, 301, /*evidence=*/true, /*moments=*/true);
 }
 
-// 90-D (the size of issue 16's pose graph). DISABLED: fails at the
-// defaults. Measured (graph seed 1, 2 cores): at the defaults the run stops at
-// max_calls = 10000 nlive = 1e7 calls (status max_calls, 73-83 s) before the
-// posterior bulk: seeds 901 / 902 give log Z -175.93 +- 0.59 / -173.22 +- 0.48
-// against the exact -172.20 (-6.3 / -2.1 sigma) with a Kish ESS of 3 / 5.
-// With --max-calls 2e9 (as in issue 16) seed 1 converges at -168.73 +- 0.23
-// (+15.0 sigma, +3.5 nats; 25.5 M calls, 220 s): the slice sampler's upward
-// bias. Seed 901 itself, converged with
-// --max-calls 2e9: -168.99 +- 0.25 (+12.8 sigma, +3.2 nats; 25.7 M calls,
-// 144 s).
-TEST(ClosedForm, DISABLED_NsfgDefaultsAt90Dimensions) {
-  ExpectNsfgMatchesTheClosedForm(45, 901, /*evidence=*/true, /*moments=*/true);
+// 90-D (the size of issue 16's pose graph), at the defaults except nlive
+// 200 (test time; the error grows to ~0.5 nats). History: with the LRPS in
+// the unit cube (before LrpsSpace::kGaussian) the converged runs were
+// +3.2 to +3.5 nats high (+13 to +15 sigma) at dim + 3 slice moves and
+// still +6 nats at 300 moves on the generator's seed 5; in the Gaussian
+// space the bias is gone (see bench/scripts/closed_form_scaling.sh).
+TEST(ClosedForm, NsfgDefaultsEvidenceAt90Dimensions) {
+  ExpectNsfgMatchesTheClosedForm(45, 901, /*evidence=*/true, /*moments=*/false,
+                                 /*nlive=*/200);
 }
 
 }  // namespace
