@@ -1,7 +1,8 @@
 # nsfg::bench — the `nsfg` command line and the micro-benchmarks.
 add_executable(nsfg nsfg_main.cc cli_info.cc cli_generate.cc cli_solve.cc
                     cli_eval.cc cli_evidence.cc estimate_io.cc
-                    cli_table.cc cli_plot.cc plots.cc cli_reference.cc)
+                    cli_table.cc cli_plot.cc plots.cc cli_reference.cc
+                    cli_report.cc)
 target_include_directories(nsfg PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(nsfg PRIVATE nsfg::problems nsfg::solvers nsfg::metrics
                                    nsfg::results CLI11::CLI11)

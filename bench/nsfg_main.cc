@@ -18,6 +18,7 @@
 #include "bench/cli_info.h"
 #include "bench/cli_plot.h"
 #include "bench/cli_reference.h"
+#include "bench/cli_report.h"
 #include "bench/cli_solve.h"
 #include "bench/cli_table.h"
 #include "problems/core.h"
@@ -37,6 +38,7 @@ int main(int argc, char** argv) {
   nsfg::cli::AddBenchCommand(app);
   nsfg::cli::AddTableCommand(app);
   nsfg::cli::AddPlotCommand(app);
+  nsfg::cli::AddReportCommand(app);
   try {
     app.parse(argc, argv);
     if (app.get_subcommands().empty()) {

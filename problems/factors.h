@@ -434,6 +434,9 @@ class R2RangePriorFactor : public FactorImpl<R2RangePriorFactor> {
   bool HasTreeCorrection() const override { return true; }
   std::string FgFields() const override;
 
+  const Eigen::Vector2d& center() const { return center_; }
+  double range() const { return range_; }
+
  private:
   Eigen::Vector2d center_;
   double range_;
@@ -493,6 +496,8 @@ class SensorRangeFactor : public FactorImpl<SensorRangeFactor> {
 
   bool observed() const { return observed_; }
   bool unary() const { return unary_; }
+  double measured_range() const { return y_; }                 // y
+  const Eigen::Vector2d& anchor() const { return anchor_; }    // unary form only
 
  private:
   // Validates the fields and derives s and m.

@@ -3,6 +3,7 @@ add_library(nsfg_results
   context.cc
   npy.cc
   table.cc
+  report.cc
   record.cc
 )
 add_library(nsfg::results ALIAS nsfg_results)
