@@ -36,7 +36,8 @@ void AddPlotCommand(CLI::App& app) {
   CLI::App* plot = app.add_subcommand(
       "plot",
       "Draw PNG plots of a benchmark suite directory with gnuplot: posterior samples over the "
-      "ground truth, runtime vs dimension, RMSE/runtime bars, nested-sampling runs");
+      "ground truth, corner plots, association weights, runtime vs dimension, RMSE/runtime "
+      "bars, nested-sampling runs");
   plot->add_option("dir", o.suite_dir, "Suite directory written by `nsfg bench --out`")
       ->required();
   plot->add_option("--out", o.out_dir, "Folder for the PNGs, scripts, data and index.md "
@@ -50,6 +51,14 @@ void AddPlotCommand(CLI::App& app) {
                    "At most this many posterior-sample plots (default 40)");
   plot->add_option("--max-steps", o.max_steps,
                    "Sample plots per problem solved at several steps (default 6, evenly spaced)");
+  plot->add_option("--corner-variables", o.corner_variables,
+                   "Variables of the corner plots, e.g. L0,X3 (default: the two with the widest "
+                   "reference posterior)")
+      ->delimiter(',');
+  plot->add_option("--anchors", o.anchors_file,
+                   "JSON file of anchor lines for runtime_vs_dimension.png: {\"anchors\": "
+                   "[{\"label\": ..., \"class\": ... (optional), \"points\": [[dimension, "
+                   "seconds], ...]}]}");
   plot->add_option("--seed", o.seed, "Seed of the sample thinning (default 0)");
   plot->add_option("--gnuplot", o.gnuplot, "The gnuplot program (default: gnuplot on PATH)");
   plot->callback([cli]() {

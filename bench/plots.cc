@@ -172,10 +172,11 @@ struct Runner {
   }
 };
 
-std::string Header(const PlotOptions& o, const std::string& name) {
+// `height` overrides o.height (the sample plots trim theirs to the panels).
+std::string Header(const PlotOptions& o, const std::string& name, int height = 0) {
   std::ostringstream s;
   s << "# Written by `nsfg plot`; run `gnuplot " << name << ".gp` in this folder to redraw.\n"
-    << "set terminal pngcairo size " << o.width << "," << o.height
+    << "set terminal pngcairo size " << o.width << "," << (height > 0 ? height : o.height)
     << " noenhanced font 'sans,10'\n"
     << "set output " << Q(name + ".png.tmp") << "\n"
     << "set datafile missing 'NaN'\n";
@@ -304,7 +305,7 @@ const char* kEdgeStyle[kNumEdgeKinds] = {
     "lc rgb 'black' lw 1.5",          "lc rgb '#1F4FD0' lw 1.2",
     "lc rgb '#D62728' lw 1",          "lc rgb '#7B2FA8' lw 1.6 dt 2",
     "lc rgb '#7B2FA8' lw 1.2 dt 3",   "lc rgb '#999999' lw 1"};
-const char* kEdgeTitle[kNumEdgeKinds] = {"odometry", "loop closure", "range (circle of the measured radius)",
+const char* kEdgeTitle[kNumEdgeKinds] = {"odometry", "loop closure", "range: circle of the measured radius",
                                          "ambiguous range", "candidate association", "other factor"};
 
 // A circle of `radius` around `center`, or (arc) +-40 degrees of it around
@@ -448,7 +449,10 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
 
   // The panels' samples; one shared range: the truth and the central 99 %
   // of every panel's samples (a few far outliers would otherwise shrink
-  // everything to a dot).
+  // everything to a dot), but at most 1.5 truth extents beyond the truth's
+  // bounding box, so that one diverging solver (an improper Laplace
+  // direction) does not shrink the others' panels; its title then says how
+  // many of its samples lie outside.
   std::vector<Panel> panels;
   Eigen::Vector2d plo = lo, phi = hi;
   for (std::size_t p = 0; p < jobs.size(); ++p) {
@@ -484,72 +488,114 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
     panels.push_back(std::move(panel));
   }
   if (!std::isfinite(plo[0])) plo = Eigen::Vector2d(-1, -1), phi = Eigen::Vector2d(1, 1);
+  if (have_truth) {
+    plo = plo.cwiseMax(lo - Eigen::Vector2d::Constant(1.5 * extent));
+    phi = phi.cwiseMin(hi + Eigen::Vector2d::Constant(1.5 * extent));
+  }
   const Eigen::Vector2d pad =
       ((phi - plo) * 0.05).cwiseMax(Eigen::Vector2d::Constant(0.08 * extent));
   plo -= pad;
   phi += pad;
-
-  const int n = static_cast<int>(panels.size());
-  const int cols = n <= 3 ? n : (n == 4 ? 2 : 3);
-  const int rows = (n + cols - 1) / cols;
-  const bool key = vars.size() <= 12;  // else the legend would crowd the panels
-  // Tick step: the drawn width of an equal-aspect panel (pixels, less the
-  // margins and the legend below), at least ~75 px per tick label.
-  const double panel_w = std::max(60.0, o.width / double(cols) - 90.0);
-  const double panel_h = std::max(60.0, (o.height - 30.0) / rows - (key ? 130.0 : 70.0));
   const Eigen::Vector2d range = phi - plo;
-  const double scale = std::min(panel_w / range[0], panel_h / range[1]);
-  const double step = NiceStep(std::max(range[0], range[1]),
-                               std::max(2, static_cast<int>(std::max(range[0], range[1]) * scale / 75.0)));
+
+  // Layout: the columns that give equal-aspect panels the largest scale;
+  // one legend under all panels (the same for every panel).
+  const int n = static_cast<int>(panels.size());
+  const bool per_variable_key = vars.size() <= 12;  // else the legend would crowd
+  const double title_h = 0.05, legend_h = per_variable_key ? 0.10 : 0.07;
+  const double area_h = 1.0 - title_h - legend_h;
+  int cols = 1;
+  double best_scale = 0;
+  for (int c = 1; c <= n; ++c) {
+    const int r = (n + c - 1) / c;
+    const double pw = o.width / double(c) - 85.0, ph = o.height * area_h / r - 60.0;
+    const double scale = std::min(pw / range[0], ph / range[1]);
+    if (scale > best_scale * 1.0001) best_scale = scale, cols = c;
+  }
+  const int rows = (n + cols - 1) / cols;
+  // The panels' height as drawn (equal aspect): the legend goes right below.
+  double used_h = std::min(area_h, rows * (range[1] * best_scale + 60.0) / o.height + 0.01);
+  // The canvas is trimmed to title, panels and legend (at most o.height);
+  // the fractions below are of the trimmed canvas.
+  const int canvas_h = std::min(
+      o.height, std::max(100, static_cast<int>(std::lround(o.height * (title_h + used_h + legend_h)))));
+  const double stretch = double(o.height) / canvas_h;
+  const double t_h = title_h * stretch, l_h = legend_h * stretch;
+  used_h = 1.0 - t_h - l_h;
+  // Ticks at least ~75 px apart on x and ~45 px on y at the drawn size.
+  const double x_step = NiceStep(range[0], std::max(3, static_cast<int>(range[0] * best_scale / 75.0)));
+  const double y_step = NiceStep(range[1], std::max(3, static_cast<int>(range[1] * best_scale / 45.0)));
   std::ostringstream gp;
-  gp << Header(o, name) << "set multiplot layout " << rows << "," << cols << " title "
-     << Q(title) << "\n"
-     << "set size ratio -1\nset grid lc rgb '#DDDDDD'\n"
-     << "set xtics " << N(step) << " format '%g'\nset ytics " << N(step) << " format '%g'\n"
+  gp << Header(o, name, canvas_h) << "set multiplot title " << Q(title) << "\n"
+     << "set grid lc rgb '#DDDDDD'\nunset key\n"
+     << "set xtics " << N(x_step) << " format '%g'\nset ytics " << N(y_step) << " format '%g'\n"
      << "set xrange [" << N(plo[0]) << ":" << N(phi[0]) << "]\n"
      << "set yrange [" << N(plo[1]) << ":" << N(phi[1]) << "]\n"
      << "set xlabel 'x'\nset ylabel 'y'\n";
-  // The same legend under every panel keeps the panels the same size.
-  if (key)
-    gp << "set key outside bottom center horizontal maxrows 3 samplen 1.5 font ',7'\n";
-  else
-    gp << "unset key\n";
+  bool any_landmark = false;
+  for (const Variable* v : vars) any_landmark |= v->space == Space::kR2 && v->kind == VariableKind::kLandmark;
+  const std::string point_title = any_landmark ? "true landmark" : "true position";
   std::string shown;
-  for (const Panel& panel : panels) {
+  for (int p = 0; p < n; ++p) {
+    const Panel& panel = panels[p];
     const BenchRecord& r = *panel.record;
-    gp << "set title " << Q(r.solver + " (" + std::to_string(panel.kept) + " of " +
-                            std::to_string(panel.total) + " samples)")
-       << "\nplot ";
+    int outside = 0;
+    for (std::size_t i = 0; i < panel.xs.size(); ++i)
+      outside += panel.xs[i] < plo[0] || panel.xs[i] > phi[0] || panel.ys[i] < plo[1] || panel.ys[i] > phi[1];
+    std::string panel_title = r.solver + ": " + std::to_string(panel.kept) + " of " +
+                              std::to_string(panel.total) + " samples";
+    if (outside > 0) panel_title += ", " + std::to_string(outside) + " off the axes";
+    const int col = p % cols, row = p / cols;
+    gp << "set title " << Q(panel_title) << " font ',9'\nset origin " << N(double(col) / cols) << ","
+       << N(1.0 - t_h - used_h * (row + 1) / rows) << "\nset size ratio -1 "
+       << N(1.0 / cols) << "," << N(used_h / rows) << "\nplot ";
     std::string sep;
     for (int e = 0; e < kNumEdgeKinds; ++e) {
       if (edge_index[e] < 0) continue;
-      gp << sep << Q(edges_file) << " index " << edge_index[e] << " with lines " << kEdgeStyle[e]
-         << " title " << Q(kEdgeTitle[e]);
+      gp << sep << Q(edges_file) << " index " << edge_index[e] << " with lines " << kEdgeStyle[e];
       sep = ", \\\n     ";
     }
     for (std::size_t b = 0; b < panel.blocks.size(); ++b) {
       gp << sep << Q(panel.file) << " index " << b << " with points pt 7 ps 0.35 lc rgb "
-         << Q(Translucent(panel.blocks[b].first)) << " title " << Q(panel.blocks[b].second->key);
+         << Q(Translucent(panel.blocks[b].first));
       sep = ", \\\n     ";
     }
     if (!poses.str().empty()) {
       gp << sep << Q(truth_poses)
-         << " using 1:2:3:4 with vectors head filled size screen 0.008,25 lw 2 lc rgb 'red' "
-            "title 'true pose', \\\n     "
-         << Q(truth_poses) << " using 1:2:5 with labels offset 0.8,0.8 font ',8' notitle";
+         << " using 1:2:3:4 with vectors head filled size screen 0.008,25 lw 2 lc rgb 'red', \\\n     "
+         << Q(truth_poses) << " using 1:2:5 with labels offset 0.8,0.8 font ',8'";
       sep = ", \\\n     ";
     }
     if (!landmarks.str().empty()) {
       gp << sep << Q(truth_landmarks)
-         << " using 1:2 with points pt 13 ps 1.6 lc rgb 'black' title 'true landmark', \\\n     "
-         << Q(truth_landmarks) << " using 1:2:3 with labels offset 0.8,0.8 font ',8' notitle";
+         << " using 1:2 with points pt 13 ps 1.6 lc rgb 'black', \\\n     "
+         << Q(truth_landmarks) << " using 1:2:3 with labels offset 0.8,0.8 font ',8'";
       sep = ", \\\n     ";
     }
-    if (sep.empty()) gp << "NaN notitle";
+    if (sep.empty()) gp << "NaN";
     gp << "\n";
     shown += (shown.empty() ? "" : ", ") + r.solver;
   }
-  gp << "unset multiplot\n";
+  // The legend: an invisible plot across the bottom strip.
+  gp << "unset title\nunset border\nunset tics\nunset xlabel\nunset ylabel\nunset grid\n"
+     << "set origin 0,0\nset size noratio 1," << N(l_h) << "\nset xrange [0:1]\nset yrange [0:1]\n"
+     << "set key inside center center horizontal maxrows 2 samplen 2 width 1 font ',9'\nplot ";
+  std::string sep;
+  for (int e = 0; e < kNumEdgeKinds; ++e) {
+    if (edge_index[e] < 0) continue;
+    gp << sep << "NaN with lines " << kEdgeStyle[e] << " title " << Q(kEdgeTitle[e]);
+    sep = ", \\\n     ";
+  }
+  if (!poses.str().empty())
+    gp << sep << "NaN with lines lw 2 lc rgb 'red' title 'true pose (arrow: heading)'", sep = ", \\\n     ";
+  if (!landmarks.str().empty())
+    gp << sep << "NaN with points pt 13 ps 1.6 lc rgb 'black' title " << Q(point_title), sep = ", \\\n     ";
+  if (per_variable_key && !panels.empty())
+    for (const auto& [vi, v] : panels.front().blocks)
+      gp << sep << "NaN with points pt 7 ps 1 lc rgb " << Q(Colour(vi)) << " title " << Q(v->key),
+          sep = ", \\\n     ";
+  if (sep.empty()) gp << "NaN notitle";
+  gp << "\nunset multiplot\n";
   runner.Run(name, gp.str(), "", "samples");
   return shown;
 }
@@ -614,14 +660,23 @@ void CornerPlot(const PlotOptions& o, const std::string& name, const std::string
                 const std::vector<std::string>& coord_names, const std::vector<CornerSet>& sets,
                 Runner& runner, const std::string& caption, const std::string& problem_id, int step) {
   const int k = static_cast<int>(coord_names.size());
-  // Ranges: the central 98 % of every set, padded.
-  std::vector<double> lo(k, std::numeric_limits<double>::infinity()), hi(k, -lo[0]);
-  for (const CornerSet& s : sets)
-    for (int c = 0; c < k; ++c) {
-      std::vector<double> v(s.coords.col(c).data(), s.coords.col(c).data() + s.coords.rows());
-      lo[c] = std::min(lo[c], Quantile(v, 0.01));
-      hi[c] = std::max(hi[c], Quantile(v, 0.99));
+  // Ranges: the central 98 % of every set, but at most one reference span
+  // beyond the reference's (a diverging solver must not squash the
+  // reference to a line), padded.
+  std::vector<double> lo(k), hi(k);
+  for (int c = 0; c < k; ++c) {
+    const Eigen::VectorXd& r = sets.front().coords.col(c);
+    const std::vector<double> v(r.data(), r.data() + r.size());
+    const double ref_lo = Quantile(v, 0.01), ref_hi = Quantile(v, 0.99);
+    const double span = std::max(ref_hi - ref_lo, 1e-9);
+    lo[c] = ref_lo;
+    hi[c] = ref_hi;
+    for (const CornerSet& s : sets) {
+      const std::vector<double> w(s.coords.col(c).data(), s.coords.col(c).data() + s.coords.rows());
+      lo[c] = std::min(lo[c], std::max(Quantile(w, 0.01), ref_lo - span));
+      hi[c] = std::max(hi[c], std::min(Quantile(w, 0.99), ref_hi + span));
     }
+  }
   for (int c = 0; c < k; ++c) {
     const double pad = std::max(0.08 * (hi[c] - lo[c]), 1e-6);
     lo[c] -= pad;
@@ -649,7 +704,9 @@ void CornerPlot(const PlotOptions& o, const std::string& name, const std::string
       data << N(lo[c] + (b + 0.5) * bin) << " " << N(counts[b] / (ref.coords.rows() * bin)) << "\n";
     for (const CornerSet& s : sets) {
       std::vector<double> v(s.coords.col(c).data(), s.coords.col(c).data() + s.coords.rows());
-      const double bw = Bandwidth(v, 0.2);
+      // Silverman's rule oversmooths multimodal marginals (its spread spans
+      // the modes): at most one histogram bin.
+      const double bw = std::min(Bandwidth(v, 0.2), bin);
       data << "\n\n# KDE of " << s.label << " (bandwidth " << N(bw) << ")\n";
       for (int g = 0; g <= kCurve; ++g) {
         const double x = lo[c] + (hi[c] - lo[c]) * g / kCurve;
@@ -685,7 +742,9 @@ void CornerPlot(const PlotOptions& o, const std::string& name, const std::string
         const CornerSet& set = sets[s];
         std::vector<double> vx(set.coords.col(c).data(), set.coords.col(c).data() + set.coords.rows());
         std::vector<double> vy(set.coords.col(r).data(), set.coords.col(r).data() + set.coords.rows());
-        const double bx = Bandwidth(vx, 1.0 / 6.0), by = Bandwidth(vy, 1.0 / 6.0);
+        // Scott's rule, capped as on the diagonal (one of 30 bins).
+        const double bx = std::min(Bandwidth(vx, 1.0 / 6.0), (hi[c] - lo[c]) / 30);
+        const double by = std::min(Bandwidth(vy, 1.0 / 6.0), (hi[r] - lo[r]) / 30);
         Eigen::MatrixXd grid = Eigen::MatrixXd::Zero(kGrid, kGrid);
         for (std::size_t i = 0; i < vx.size(); ++i) {
           // Only cells within 4 bandwidths contribute.
@@ -707,7 +766,9 @@ void CornerPlot(const PlotOptions& o, const std::string& name, const std::string
         double total = 0;
         for (double v : cells) total += v;
         if (s > 0) lines << "\n\n";
-        lines << "# " << set.label << ": 50 % and 90 % highest-density contours\n";
+        // A NaN row first: gnuplot does not count an index without data, so
+        // a set without contours here would shift the others' colours.
+        lines << "# " << set.label << ": 50 % and 90 % highest-density contours\nNaN NaN\n";
         for (double mass : {0.5, 0.9}) {
           double cumulative = 0, level = cells.front();
           for (double v : cells) {
@@ -750,9 +811,12 @@ void CornerPlot(const PlotOptions& o, const std::string& name, const std::string
            << " nohead lw 2.5 lc rgb " << Q(sets[s].colour) << "\n"
            << "set label " << Q(sets[s].label) << " at screen 0.75," << N(y) << " left font ',10'\n";
   }
-  legend << "set label " << Q("diagonal: KDEs (grey bars: reference histogram); below: reference "
-                              "samples (grey), 50 % and 90 % HPD contours")
-         << " at screen 0.70," << N(top - 0.035 * (sets.size() + 1)) << " left font ',8'\n"
+  const char* notes[] = {"diagonal: KDE of each set,", "grey bars: reference histogram;",
+                         "below: reference samples (grey dots),", "50 % and 90 % highest-density contours"};
+  for (int i = 0; i < 4; ++i)
+    legend << "set label " << Q(notes[i]) << " at screen 0.70," << N(top - 0.035 * (sets.size() + 1) - 0.025 * i)
+           << " left font ',9'\n";
+  legend
          << "plot NaN notitle\nunset multiplot\n";
   runner.Run(name, gp.str() + legend.str(), caption, "corner", problem_id, step);
 }
@@ -1286,8 +1350,10 @@ void NsRunPlots(const PlotOptions& o, const std::vector<BenchRecord>& records, R
     const double x_left = x_start + margin, x_right = x_end - margin;
     std::size_t shown_from = 0;
     while (shown_from + 1 < order.size() && w(order[shown_from], d + 2) > x_left) ++shown_from;
+    // log L: from its value where the informative part starts (the points
+    // left of that run off the bottom) to its maximum.
     double l_lo = std::numeric_limits<double>::infinity(), l_hi = -l_lo;
-    for (std::size_t k = shown_from; k < order.size(); ++k) {
+    for (std::size_t k = first; k < order.size(); ++k) {
       l_lo = std::min(l_lo, w(order[k], d + 1));
       l_hi = std::max(l_hi, w(order[k], d + 1));
     }

@@ -71,6 +71,14 @@ std::string Num(double v, int digits = 3) {
   return std::isfinite(v) ? FormatSignificant(v, digits) : "–";
 }
 
+// Counts (runs, samples, calls) as integers.
+std::string Int(double v) {
+  if (!std::isfinite(v)) return "–";
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.0f", v);
+  return buffer;
+}
+
 // data-v attribute for sorting: the number, or empty for text sorting.
 std::string SortValue(double v) {
   if (!std::isfinite(v)) return " data-v=\"\"";
@@ -487,8 +495,8 @@ class Page {
             if (f.is_string()) failed_checks.push_back(f.get<std::string>());
         out_ << "<p>log Z = " << Num(NumberAt(c, "/log_evidence"), 5) << " ± "
              << Num(NumberAt(c, "/log_evidence_error"), 2) << "; "
-             << Num(NumberAt(c, "/num_runs")) << " runs, " << Num(NumberAt(c, "/num_samples"), 6)
-             << " samples, " << Num(NumberAt(c, "/num_calls"), 6) << " likelihood calls, "
+             << Int(NumberAt(c, "/num_runs")) << " runs, " << Int(NumberAt(c, "/num_samples"))
+             << " samples, " << Int(NumberAt(c, "/num_calls")) << " likelihood calls, "
              << Num(NumberAt(c, "/wall_seconds")) << " s";
         if (!failed_checks.empty()) {
           out_ << "; failed checks: ";
@@ -527,7 +535,7 @@ class Page {
                  << HtmlEscape(run.value("status", std::string())) << "</td><td class=\"num\">"
                  << Num(NumberAt(run, "/log_evidence"), 5) << "</td><td class=\"num\">"
                  << Num(NumberAt(run, "/log_evidence_error_bootstrap"), 2) << "</td><td class=\"num\">"
-                 << Num(NumberAt(run, "/num_calls"), 6) << "</td><td class=\"num\">"
+                 << Int(NumberAt(run, "/num_calls")) << "</td><td class=\"num\">"
                  << Num(NumberAt(run, "/wall_seconds")) << "</td><td class=\"num\">"
                  << Num(NumberAt(run, "/insertion_p_value")) << "</td></tr>\n";
           }
