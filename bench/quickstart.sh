@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # nsfg quick start: install what is missing, build in Release, then
 #   bench/quickstart.sh        run the main job: the paper suite into results/runs/paper,
-#                              then its tables and plots
+#                              then its tables, plots and HTML report
 #   bench/quickstart.sh test   run the whole test suite
 # Works as root on a fresh Debian 12 machine (apt-get is quiet when all is
 # present). Environment: NSFG_BUILD_DIR (default build), NSFG_JOBS (nproc).
@@ -15,9 +15,12 @@ jobs="${NSFG_JOBS:-$(nproc)}"
 packages=(build-essential cmake git libeigen3-dev libceres-dev nlohmann-json3-dev
           libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev
           gnuplot-nox fonts-dejavu-core)
-# The Slurm job-array test (tests/slurm) starts a one-node Slurm cluster.
+# The Slurm job-array test (tests/slurm) starts a one-node Slurm cluster;
+# the report test (tests/bench/report_cli_test.cc) opens the HTML report in
+# headless Chromium.
 if [[ "$mode" == test ]]; then
   packages+=(slurmctld slurmd slurm-client munge python3)
+  packages+=(chromium)
 fi
 missing=()
 for p in "${packages[@]}"; do
@@ -53,6 +56,10 @@ case "$mode" in
     "$nsfg" table "$runs/paper" --format all
     "$nsfg" table "$runs/paper"
     "$nsfg" plot "$runs/paper"
+    # One offline HTML page: tables, certificates, failed jobs and figures
+    # (results/runs/paper/report/index.html, its figures in report/figures).
+    "$nsfg" report "$runs/paper"
+    echo "nsfg: the report is $runs/paper/report/index.html"
     ;;
   *)
     echo "usage: bench/quickstart.sh [main|test]" >&2

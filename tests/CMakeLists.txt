@@ -69,10 +69,12 @@ nsfg_test(metrics_test
 nsfg_test(results_test
   SOURCES
     results/table_test.cc
+    results/report_test.cc
   LIBS nsfg::results)
 
-# nsfg bench (suites library, the runner end to end), nsfg table and nsfg
-# plot through the nsfg program.
+# nsfg bench (suites library, the runner end to end), nsfg table, nsfg
+# plot and nsfg report (in headless Chromium when installed) through the
+# nsfg program.
 find_package(ZLIB REQUIRED)  # tests/common/png.h decodes the rendered plots
 nsfg_test(bench_test
   SOURCES
@@ -80,6 +82,7 @@ nsfg_test(bench_test
     bench/bench_cli_test.cc
     bench/table_cli_test.cc
     bench/plot_cli_test.cc
+    bench/report_cli_test.cc
     bench/reference_test.cc
   LIBS nsfg::bench ZLIB::ZLIB)
 add_dependencies(bench_test nsfg)

@@ -8,7 +8,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
+#include <map>
 #include <sstream>
+
+#include <Eigen/Core>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -105,13 +109,19 @@ void MakeSuite(const std::string& dir) {
   Job(dir, "pose-graph-s01", "pose-graph", -1, "map-laplace", "", index++, 0.25);
 }
 
+// Sample plots trim their height to the panels (at most `height`).
 void ExpectRealPng(const std::string& path, int width, int height) {
   SCOPED_TRACE(path);
   ASSERT_TRUE(fs::is_regular_file(path));
   const testing::PngImage png = testing::ReadPng(path);
   ASSERT_EQ(png.error, "");
   EXPECT_EQ(png.width, width);
-  EXPECT_EQ(png.height, height);
+  if (fs::path(path).filename().string().rfind("samples_", 0) == 0) {
+    EXPECT_LE(png.height, height);
+    EXPECT_GE(png.height, 100);
+  } else {
+    EXPECT_EQ(png.height, height);
+  }
   // Text, axes, anti-aliased lines and coloured series give hundreds of
   // colours; a blank or single-colour image has 1 or 2.
   EXPECT_GT(png.DistinctColours(), 20);
@@ -179,17 +189,66 @@ TEST(PlotCli, DrawsEveryPlotOfASolvedSuite) {
   EXPECT_TRUE(fs::exists(dir + "/capped/samples_range-only-s01_s3.png"));
   EXPECT_FALSE(fs::exists(dir + "/capped/samples_range-only-s01_s2.png"));
   EXPECT_FALSE(fs::exists(dir + "/capped/samples_pose-graph-s01_sall.png"));
-  // The range-only measurement lines are drawn (ranges: 4 poses to L0 at step 3).
-  // 3 odometry edges and 4 ranges (one per pose) at step 3, two end points each.
-  const std::string edges = ReadFileText(dir + "/plots/samples_range-only-s01_s3_edges.dat");
-  int points = 0;
-  for (std::istringstream in(edges); !in.eof();) {
-    std::string line;
-    std::getline(in, line);
-    if (!line.empty()) ++points;
+  // The measurements on the ground truth at step 3: 3 odometry lines (two
+  // points each) and 4 ranges (one per pose to L0) as full circles (72
+  // segments, closed) of one radius each.
+  std::map<std::string, std::vector<std::vector<Eigen::Vector2d>>> drawn;
+  {
+    std::istringstream in(ReadFileText(dir + "/plots/samples_range-only-s01_s3_edges.dat"));
+    std::string section;
+    std::vector<Eigen::Vector2d> line;
+    for (std::string text; std::getline(in, text);) {
+      if (text.rfind("# ", 0) == 0) {
+        section = text.substr(2);
+      } else if (text.empty()) {
+        if (!line.empty()) drawn[section].push_back(line);
+        line.clear();
+      } else {
+        double x, y;
+        std::istringstream(text) >> x >> y;
+        line.emplace_back(x, y);
+      }
+    }
+    if (!line.empty()) drawn[section].push_back(line);
   }
-  EXPECT_EQ(points, 2 * (3 + 4));
-  EXPECT_THAT(ReadFileText(dir + "/plots/samples_range-only-s01_s3.gp"), HasSubstr("title 'range'"));
+  ASSERT_EQ(drawn["odometry"].size(), 3u);
+  for (const auto& l : drawn["odometry"]) EXPECT_EQ(l.size(), 2u);
+  const auto& circles = drawn["range: circle of the measured radius"];
+  ASSERT_EQ(circles.size(), 4u);
+  for (const auto& c : circles) {
+    ASSERT_EQ(c.size(), 73u);
+    EXPECT_NEAR((c.front() - c.back()).norm(), 0.0, 1e-9);
+    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+    for (int i = 0; i < 72; ++i) centre += c[i] / 72.0;
+    const double radius = (c[0] - centre).norm();
+    EXPECT_GT(radius, 1.0);
+    for (const auto& p : c) EXPECT_NEAR((p - centre).norm(), radius, 1e-6 * radius);
+  }
+  EXPECT_THAT(ReadFileText(dir + "/plots/samples_range-only-s01_s3.gp"),
+              HasSubstr("title 'range: circle of the measured radius'"));
+  // Every panel of a sample plot shares one x and y range.
+  const std::string gp = ReadFileText(dir + "/plots/samples_range-only-s01_s3.gp");
+  std::size_t xranges = 0;
+  for (std::size_t p = gp.find("set xrange"); p != std::string::npos; p = gp.find("set xrange", p + 1)) ++xranges;
+  EXPECT_EQ(xranges, 2u);  // once for the panels, once for the legend strip
+}
+
+// `nsfg plot` removes the plots of an older run (by name: only its own
+// kinds) and keeps other files.
+TEST(PlotCli, RemovesThePlotsItNoLongerWrites) {
+  REQUIRE_GNUPLOT();
+  const std::string dir = FreshTestDir("nsfg_plot_cli");
+  fs::create_directories(dir + "/p");
+  for (const char* stale : {"samples_gone_s3.png", "samples_gone_s3.gp", "nsrun_gone.dat", "bars_old.dat"})
+    std::ofstream(dir + "/p/" + stale) << "stale";
+  std::ofstream(dir + "/p/my_notes.png") << "keep";
+  const CliRun r = Nsfg("plot " + testing::TestData("bench_records") + " --size 640,480 --out " + dir + "/p");
+  ASSERT_EQ(r.status, 0) << r.out;
+  for (const char* stale : {"samples_gone_s3.png", "samples_gone_s3.gp", "nsrun_gone.dat", "bars_old.dat"})
+    EXPECT_FALSE(fs::exists(dir + "/p/" + stale)) << stale;
+  EXPECT_TRUE(fs::exists(dir + "/p/my_notes.png"));
+  EXPECT_TRUE(fs::exists(dir + "/p/bars.png"));
+  EXPECT_TRUE(fs::exists(dir + "/p/bars_rmse.dat"));
 }
 
 // Records alone (no job folders): the summary plots are still drawn, the
