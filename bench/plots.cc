@@ -336,13 +336,26 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
                        const Values& truth, const std::vector<const BenchRecord*>& jobs,
                        int plot_index, Runner& runner, const std::string& title) {
   // Variables with a position, their ground truth, and the pose order.
+  // Poses are ordered by name (prefix, then the trailing number: X2 < X10),
+  // not by the step graph's variable order, to tell odometry (consecutive
+  // poses) from loop closures.
   std::vector<const Variable*> vars;
-  std::map<Key, int> pose_order;
+  std::vector<Key> pose_keys;
   for (const Variable& v : graph.variables()) {
     if (v.space != Space::kSE2 && v.space != Space::kR2) continue;
-    if (v.kind == VariableKind::kPose) pose_order[v.key] = static_cast<int>(pose_order.size());
+    if (v.kind == VariableKind::kPose) pose_keys.push_back(v.key);
     vars.push_back(&v);
   }
+  auto natural = [](const Key& k) {
+    std::size_t i = k.size();
+    while (i > 0 && std::isdigit(static_cast<unsigned char>(k[i - 1]))) --i;
+    const long long number = i < k.size() && k.size() - i < 18 ? std::stoll(k.substr(i)) : -1;
+    return std::make_pair(k.substr(0, i), number);
+  };
+  std::stable_sort(pose_keys.begin(), pose_keys.end(),
+                   [&](const Key& a, const Key& b) { return natural(a) < natural(b); });
+  std::map<Key, int> pose_order;
+  for (const Key& k : pose_keys) pose_order[k] = static_cast<int>(pose_order.size());
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector2d hi = -lo;
   for (const Variable* v : vars)
@@ -550,7 +563,8 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
        << N(1.0 - t_h - used_h * (row + 1) / rows) << "\nset size ratio -1 "
        << N(1.0 / cols) << "," << N(used_h / rows) << "\nplot ";
     std::string sep;
-    for (int e = 0; e < kNumEdgeKinds; ++e) {
+    // Odometry last, on top of the loop closures that span several poses.
+    for (int e : {kLoop, kOther, kRange, kAmbiguous, kAmbiguousLink, kOdometry}) {
       if (edge_index[e] < 0) continue;
       gp << sep << Q(edges_file) << " index " << edge_index[e] << " with lines " << kEdgeStyle[e];
       sep = ", \\\n     ";

@@ -187,6 +187,7 @@ table { border-collapse: collapse; margin: 6px 0 12px; font-size: 13px; }
 th, td { border: 1px solid var(--line); padding: 3px 7px; vertical-align: top; }
 th { background: #f3f3f3; text-align: left; }
 table.sortable th { cursor: pointer; user-select: none; }
+table.results, table.jobs { display: block; overflow-x: auto; max-width: 100%; }
 table.sortable th.sorted-asc::after { content: " \25B2"; font-size: 10px; }
 table.sortable th.sorted-desc::after { content: " \25BC"; font-size: 10px; }
 td.num, th.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }

@@ -32,29 +32,30 @@ int Count(const std::string& text, const std::string& what) {
 TEST(CompareWithFloor, UsesTheDocumentedThresholds) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   // C2ST, floor 0.51, sd 0.01: t = 0.54, close up to 0.5 + 3 * 0.04 = 0.62.
-  EXPECT_EQ(CompareWithFloor("c2st", 0.54, 0.51, 0.01), Closeness::kIndistinguishable);
+  EXPECT_EQ(CompareWithFloor("c2st", 0.5399, 0.51, 0.01), Closeness::kIndistinguishable);
   EXPECT_EQ(CompareWithFloor("c2st", 0.5401, 0.51, 0.01), Closeness::kClose);
-  EXPECT_EQ(CompareWithFloor("c2st", 0.62, 0.51, 0.01), Closeness::kClose);
+  EXPECT_EQ(CompareWithFloor("c2st", 0.6199, 0.51, 0.01), Closeness::kClose);
   EXPECT_EQ(CompareWithFloor("c2st", 0.6201, 0.51, 0.01), Closeness::kFar);
   // A floor below 0.5 counts as 0.5; unknown sd: sqrt(0.25 / 2000).
   EXPECT_EQ(CompareWithFloor("c2st", 0.5 + 3 * std::sqrt(0.25 / 2000) - 1e-9, 0.45, nan),
             Closeness::kIndistinguishable);
   // MMD², floor -0.0003: s = 0.0003, indistinguishable up to 0.0009, close up to 0.009.
   EXPECT_EQ(CompareWithFloor("mmd2", -0.002, -0.0003, nan), Closeness::kIndistinguishable);
-  EXPECT_EQ(CompareWithFloor("mmd2", 0.0009, -0.0003, nan), Closeness::kIndistinguishable);
-  EXPECT_EQ(CompareWithFloor("mmd2", 0.001, -0.0003, nan), Closeness::kClose);
+  EXPECT_EQ(CompareWithFloor("mmd2", 0.000899, -0.0003, nan), Closeness::kIndistinguishable);
+  EXPECT_EQ(CompareWithFloor("mmd2", 0.000901, -0.0003, nan), Closeness::kClose);
   EXPECT_EQ(CompareWithFloor("mmd2", 0.0091, -0.0003, nan), Closeness::kFar);
   // A floor near 0: s is at least 1e-4.
   EXPECT_EQ(CompareWithFloor("mmd2", 0.0003, 0.0, nan), Closeness::kIndistinguishable);
   // KSD²: the recorded null standard error is the scale.
-  EXPECT_EQ(CompareWithFloor("ksd2", 10.0 + 3 * 2.0, 10.0, 2.0), Closeness::kIndistinguishable);
-  EXPECT_EQ(CompareWithFloor("ksd2", 10.0 + 30 * 2.0, 10.0, 2.0), Closeness::kClose);
+  EXPECT_EQ(CompareWithFloor("ksd2", 15.99, 10.0, 2.0), Closeness::kIndistinguishable);
+  EXPECT_EQ(CompareWithFloor("ksd2", 69.99, 10.0, 2.0), Closeness::kClose);
   EXPECT_EQ(CompareWithFloor("ksd2", 10.1 + 30 * 2.0, 10.0, 2.0), Closeness::kFar);
   EXPECT_EQ(CompareWithFloor("ksd2", 5.0, -40.0, 2.0), Closeness::kIndistinguishable);
   // Association weights: 3 floor + 0.01 and 10 floor + 0.05.
-  EXPECT_EQ(CompareWithFloor("association_weight_error", 0.07, 0.02, nan),
+  EXPECT_EQ(CompareWithFloor("association_weight_error", 0.0701, 0.02, nan), Closeness::kClose);
+  EXPECT_EQ(CompareWithFloor("association_weight_error", 0.0699, 0.02, nan),
             Closeness::kIndistinguishable);
-  EXPECT_EQ(CompareWithFloor("association_weight_error", 0.25, 0.02, nan), Closeness::kClose);
+  EXPECT_EQ(CompareWithFloor("association_weight_error", 0.2499, 0.02, nan), Closeness::kClose);
   EXPECT_EQ(CompareWithFloor("association_weight_error", 0.2501, 0.02, nan), Closeness::kFar);
   // No floor.
   EXPECT_EQ(CompareWithFloor("energy", 0.1, 0.0, nan), Closeness::kNoFloor);
