@@ -9,7 +9,7 @@
 // did not write (plots of an older run) are removed from the folder, so it
 // holds exactly the plots of index.md. Every plot is deterministic: the same
 // records, samples and options give the same data files and scripts. Plots
-// (all of size width x height):
+// (width x height pixels; a sample plot trims its height to its panels):
 //  * samples_<problem>_s<step>.png: the paper's Fig. 3-5. One panel per
 //    solver (its lowest ok repetition): equal-weight posterior samples of
 //    every variable's x, y (at most max_points per panel, a seeded random
@@ -74,7 +74,7 @@ namespace nsfg {
 struct PlotOptions {
   std::string suite_dir;    // the `nsfg bench --out` directory
   std::string out_dir;      // default suite_dir/plots
-  int width = 1200;         // pixels of every PNG
+  int width = 1200;         // pixels of every PNG (sample plots: at most `height` tall)
   int height = 800;
   int max_points = 2000;    // samples drawn per panel
   int max_sample_plots = 40;
