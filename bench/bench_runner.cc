@@ -95,7 +95,7 @@ json NullStatistics() {
   return {{"solver_status", nullptr}, {"solve_seconds", nullptr}, {"log_evidence", nullptr},
           {"log_evidence_error", nullptr}, {"num_samples", nullptr}, {"num_calls", nullptr},
           {"num_iterations", nullptr}, {"efficiency", nullptr}, {"ess", nullptr},
-          {"rhat_max", nullptr}, {"divergences", nullptr}};
+          {"rhat_max", nullptr}, {"divergences", nullptr}, {"hybrid_prior", nullptr}};
 }
 
 json ReferenceStatus(const std::string& rdir, const std::string& address);
@@ -316,6 +316,11 @@ json RecordStatistics(const SolverResult& r) {
                              {"nuts", "convergence", "min_bulk_ess"}, {"ess_min"}, {"ess"}});
   s["rhat_max"] = FirstNumber(d, {{"nuts", "convergence", "max_split_rhat"}, {"rhat_max"}});
   s["divergences"] = FirstNumber(d, {{"nuts", "divergences"}, {"divergences"}});
+  // Hybrid NSFG: the variables the spanning tree cannot reach and their prior
+  // (null otherwise; nsfg table prints a footnote).
+  if (d.contains("prior") && d["prior"].value("hybrid", false))
+    s["hybrid_prior"] = {{"unreached_variables", d["prior"]["unreached_variables"]},
+                         {"unreached_prior", d["prior"]["unreached_prior"]}};
   return s;
 }
 

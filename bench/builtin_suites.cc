@@ -94,16 +94,22 @@ json PaperSuite() {
   }
   // Sensor network (Tak et al.'s layout, 8-D), solved by the authors with
   // NS(UnifPr) on the box [-1.2, 1.8]^2, nlive 1000, dlogz 0.01
-  // (REFERENCE.md §7.1): that is its reference. Its anchors are not
-  // variables, so no prior roots an NSFG spanning tree: nsfg is recorded as
-  // failed, and map-laplace (10 starts) starts from uniform draws in the
-  // box. nuts is not run: its target (all factors, flat prior, §13.2) is
-  // improper here, as a sensor with only "unobserved" relations can drift
-  // away for ever (measured: RMSE 5e10); the box is a prior only for
-  // ns-uniform and smc.
+  // (REFERENCE.md §7.1); ns-uniform runs at those settings. Its reference is
+  // the hybrid NSFG (solvers/tree_split.h UnreachedPrior): the anchors'
+  // detected ranges root the spanning tree, and a sensor it cannot reach
+  // (seed 0: sensor "1" has only "unobserved" w = 0 relations, which cannot
+  // generate it) gets the uniform prior on the same box, so its evidence
+  // plus the box's log volume over the unreached sensors is NS(UnifPr)'s
+  // log Z plus its box_log_volume (README "Hybrid NSFG"). map-laplace (10
+  // starts) starts from uniform draws in the box. nuts is not run: its
+  // target (all factors, flat prior, §13.2) is improper here, as a sensor
+  // with only "unobserved" relations can drift away for ever (measured:
+  // RMSE 5e10); the box is a prior for nsfg's unreached sensors, ns-uniform
+  // and smc only.
   json snl = Generated("sensor-network", "sensor-network", 0);
-  snl["reference"] = "ns-uniform";
-  snl["options"] = {{"ns-uniform", {{"box", {-1.2, 1.8, -1.2, 1.8}}, {"nlive", 1000}, {"dlogz", 0.01}}},
+  snl["reference"] = "nsfg";
+  snl["options"] = {{"nsfg", {{"box", {-1.2, 1.8, -1.2, 1.8}}, {"unreached_prior", "box"}}},
+                    {"ns-uniform", {{"box", {-1.2, 1.8, -1.2, 1.8}}, {"nlive", 1000}, {"dlogz", 0.01}}},
                     {"smc", {{"box", {-1.2, 1.8, -1.2, 1.8}}}},
                     {"map-laplace",
                      {{"box", {-1.2, 1.8, -1.2, 1.8}},

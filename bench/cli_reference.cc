@@ -25,6 +25,7 @@ struct ReferenceCli {
   bool all_steps = false;
   std::string target = "exact";
   std::vector<double> box;
+  std::vector<double> unreached_mean;
   std::vector<std::string> samplers = {"rwalk", "slice"};
   bool no_c2st = false;
   bool quiet = false;
@@ -38,33 +39,24 @@ int OneReference(ReferenceCli& cli, const Problem& problem, const FactorGraph& g
   if (!cli.quiet) {
     o.progress = [](const std::string& message) { std::cerr << "nsfg reference: " << message << "\n"; };
   }
-  // Graphs without a prior that roots a spanning tree: NS(UnifPr) on the box.
-  const Connectivity c = graph.AnalyzeConnectivity();
-  if (o.solver.solver == "nsfg" && (!c.has_prior || !c.unanchored.empty())) {
-    if (cli.box.empty())
-      throw InputError(cli.path + (step >= 0 ? " step " + std::to_string(step) : std::string()) +
-                       ": no prior roots an NSFG spanning tree for " +
-                       std::to_string(c.unanchored.size()) +
-                       " variable(s); give --box xmin,xmax,ymin,ymax to use NS(UnifPr) with "
-                       "that box prior");
-    o.solver.solver = "ns-uniform";
-  }
+  // Variables the spanning tree cannot reach (e.g. a sensor with only
+  // "unobserved" relations) get the hybrid NSFG prior (--unreached-prior,
+  // default the --box); a graph with no root prior at all needs --box (or a
+  // Gaussian) and is refused with the reason otherwise.
   Reference ref;
   try {
     ref = BuildReference(graph, o);
   } catch (const InputError& e) {
-    // A variable the spanning tree cannot generate (e.g. a sensor with only
-    // "unobserved" relations): NS(UnifPr) on the box if one is given.
-    if (o.solver.solver != "nsfg") throw;
-    if (cli.box.empty())
-      throw InputError(std::string(e.what()) +
-                       "; give --box xmin,xmax,ymin,ymax to build the reference with NS(UnifPr) "
-                       "on that box prior instead");
-    if (!cli.quiet)
-      std::cerr << "nsfg reference: " << e.what() << "; using NS(UnifPr) on the --box prior\n";
-    o.solver.solver = "ns-uniform";
-    ref = BuildReference(graph, o);
+    throw InputError(cli.path + (step >= 0 ? " step " + std::to_string(step) : std::string()) +
+                     ": " + e.what());
   }
+  if (!cli.quiet && !ref.runs.empty() && ref.pooled.diagnostics.contains("prior") &&
+      ref.pooled.diagnostics["prior"].value("hybrid", false))
+    std::cerr << "nsfg reference: hybrid prior: "
+              << ref.pooled.diagnostics["prior"]["unreached_variables"].dump()
+              << " cannot be reached by the spanning tree and get the "
+              << ref.pooled.diagnostics["prior"]["unreached_prior"]["kind"].get<std::string>()
+              << " prior\n";
 
   nlohmann::json problem_json = {
       {"file", cli.path},
@@ -107,6 +99,12 @@ int RunReference(ReferenceCli& cli) {
   if (!cli.box.empty()) {
     if (cli.box.size() != 4) throw std::invalid_argument("--box: expected xmin,xmax,ymin,ymax");
     o.solver.box = UniformBox{cli.box[0], cli.box[1], cli.box[2], cli.box[3]};
+    o.solver.box_given = true;
+  }
+  if (!cli.unreached_mean.empty()) {
+    if (cli.unreached_mean.size() != 2) throw std::invalid_argument("--unreached-mean: expected x,y");
+    o.solver.unreached_mean_x = cli.unreached_mean[0];
+    o.solver.unreached_mean_y = cli.unreached_mean[1];
   }
   o.samplers = cli.samplers;
   o.c2st = !cli.no_c2st;
@@ -190,11 +188,24 @@ void AddReferenceCommand(CLI::App& app) {
                   "Likelihood-call budget per run (0 = no limit)")
       ->capture_default_str();
   sub->add_option("--solver", cli->options.solver.solver,
-                  "nsfg, or ns-uniform (box prior; chosen automatically with --box for graphs "
-                  "without a root prior)")
+                  "nsfg (variables the spanning tree cannot reach get --unreached-prior) or "
+                  "ns-uniform (the --box prior on every variable)")
       ->capture_default_str();
   sub->add_option("--target", cli->target, "NSFG target: exact or authors")->capture_default_str();
-  sub->add_option("--box", cli->box, "NS(UnifPr) box xmin,xmax,ymin,ymax")->delimiter(',');
+  sub->add_option("--box", cli->box,
+                  "Box xmin,xmax,ymin,ymax: NS(UnifPr)'s prior, and nsfg's prior of variables the "
+                  "spanning tree cannot reach (needed for a graph with no root prior)")
+      ->delimiter(',');
+  sub->add_option("--unreached-prior", cli->options.solver.unreached_prior,
+                  "nsfg: prior of the variables the spanning tree cannot reach: box, gaussian or "
+                  "none (refuse)")
+      ->capture_default_str();
+  sub->add_option("--unreached-mean", cli->unreached_mean,
+                  "nsfg, --unreached-prior gaussian: mean x,y (default 0,0)")
+      ->delimiter(',');
+  sub->add_option("--unreached-sigma", cli->options.solver.unreached_sigma,
+                  "nsfg, --unreached-prior gaussian: standard deviation (> 0)")
+      ->capture_default_str();
   sub->add_option("--num-samples", cli->options.num_samples,
                   "Equal-weight samples written (at least; more if the pooled ESS is larger)")
       ->capture_default_str();

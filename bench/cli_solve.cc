@@ -22,6 +22,7 @@ struct SolveCli {
   std::string target = "exact";
   std::string association = "mixture";
   std::vector<double> box;
+  std::vector<double> unreached_mean;
   std::string init;  // map-laplace / nuts initialisation ("" = the solver's default)
   bool quiet = false;
   SolverOptions options;
@@ -40,6 +41,12 @@ int RunSolve(SolveCli& cli) {
   if (!cli.box.empty()) {
     if (cli.box.size() != 4) throw std::invalid_argument("--box: expected xmin,xmax,ymin,ymax");
     o.box = UniformBox{cli.box[0], cli.box[1], cli.box[2], cli.box[3]};
+    o.box_given = true;
+  }
+  if (!cli.unreached_mean.empty()) {
+    if (cli.unreached_mean.size() != 2) throw std::invalid_argument("--unreached-mean: expected x,y");
+    o.unreached_mean_x = cli.unreached_mean[0];
+    o.unreached_mean_y = cli.unreached_mean[1];
   }
   if (!cli.init.empty()) {
     o.map_laplace.init = cli.init;
@@ -70,6 +77,23 @@ int RunSolve(SolveCli& cli) {
   }
   const SolverResult result = Solve(graph, o);
   if (!cli.quiet && tty) std::fprintf(stderr, "\n");
+  if (!cli.quiet && result.diagnostics.contains("prior") && result.diagnostics["prior"]["hybrid"]) {
+    // Hybrid NSFG: say which variables left the tree prior and what log Z means.
+    const nlohmann::json& prior = result.diagnostics["prior"];
+    const nlohmann::json& unreached = prior["unreached_variables"];
+    std::string names;
+    for (std::size_t k = 0; k < unreached.size() && k < 10; ++k)
+      names += (k ? ", " : "") + unreached[k].get<std::string>();
+    if (unreached.size() > 10) names += ", ...";
+    std::cerr << "nsfg: hybrid prior: " << unreached.size()
+              << " variable(s) the spanning tree cannot reach (" << names << ") get the "
+              << prior["unreached_prior"]["kind"].get<std::string>() << " prior "
+              << (prior["unreached_prior"]["kind"] == "box"
+                      ? prior["unreached_prior"]["box"].dump()
+                      : "mean " + prior["unreached_prior"]["mean"].dump() + " sigma " +
+                            prior["unreached_prior"]["sigma"].dump())
+              << "; log Z includes that prior (result.json diagnostics.prior)\n";
+  }
 
   nlohmann::json problem_json = {
       {"file", cli.path},
@@ -157,8 +181,21 @@ void AddSolveCommand(CLI::App& app) {
   solve->add_option("--max-combinations", cli->options.max_association_combinations,
                     "Evidence route: refuse above this many combinations")
       ->capture_default_str();
-  solve->add_option("--box", cli->box, "ns-uniform / smc / --init box: box xmin,xmax,ymin,ymax (default -100,250,-100,250)")
+  solve->add_option("--box", cli->box,
+                    "ns-uniform / smc / --init box / nsfg's prior of variables the spanning tree "
+                    "cannot reach: box xmin,xmax,ymin,ymax (default -100,250,-100,250)")
       ->delimiter(',');
+  // Hybrid NSFG (solvers/tree_split.h UnreachedPrior).
+  solve->add_option("--unreached-prior", cli->options.unreached_prior,
+                    "nsfg: prior of the variables the spanning tree cannot reach: box (uniform in "
+                    "--box), gaussian (--unreached-mean, --unreached-sigma) or none (refuse)")
+      ->capture_default_str();
+  solve->add_option("--unreached-mean", cli->unreached_mean,
+                    "nsfg, --unreached-prior gaussian: mean x,y of every unreached position (default 0,0)")
+      ->delimiter(',');
+  solve->add_option("--unreached-sigma", cli->options.unreached_sigma,
+                    "nsfg, --unreached-prior gaussian: standard deviation of x and y (> 0)")
+      ->capture_default_str();
   // map-laplace (solvers/map_laplace.h).
   solve->add_option("--init", cli->init,
                     "map-laplace / nuts: initialisation, dead-reckoning, tree-prior or box (uniform in --box) "

@@ -472,6 +472,17 @@ void SamplePlots(const PlotOptions& o, const std::vector<BenchRecord>& records, 
                                     std::to_string(graph.dimension()) +
                                     "-D) over the ground truth and the measurements; panels: " +
                                     shown + ".";
+      // Hybrid NSFG (statistics.hybrid_prior): say which variables were not
+      // on the tree prior, since their samples follow the box/Gaussian.
+      for (const BenchRecord* j : jobs)
+        if (j->json.contains("statistics") && j->json["statistics"].contains("hybrid_prior") &&
+            j->json["statistics"]["hybrid_prior"].is_object())
+          runner.files.back().caption +=
+              " " + j->solver + ": hybrid prior, variable(s) " +
+              j->json["statistics"]["hybrid_prior"].value("unreached_variables", nlohmann::json()).dump() +
+              " not reached by the spanning tree are on the " +
+              j->json["statistics"]["hybrid_prior"]["unreached_prior"].value("kind", std::string("?")) +
+              " prior.";
       ++made;
     }
   }

@@ -33,7 +33,13 @@ if ((${#missing[@]})); then
 fi
 
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build "$build" -j "$jobs"
+# The main job builds only what it runs (the nsfg program); the test mode
+# builds everything (the test programs too).
+if [[ "$mode" == test ]]; then
+  cmake --build "$build" -j "$jobs"
+else
+  cmake --build "$build" -j "$jobs" --target nsfg
+fi
 
 case "$mode" in
   test)

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
@@ -684,7 +685,13 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
           return evaluator.LogPosterior(x) - log_volume;
         };
       } else {
-        log_density = [&evaluator](const double* x) { return evaluator.LogPosterior(x); };
+        // NSFG: the factors times the hybrid prior of the variables the
+        // spanning tree cannot reach (none: 0).
+        const auto model = std::make_shared<NsfgModel>(graph, options.solver.target,
+                                                       UnreachedPriorOf(options.solver));
+        log_density = [&evaluator, model](const double* x) {
+          return evaluator.LogPosterior(x) + model->LogUnreachedPrior(x);
+        };
       }
       BridgeSamplingOptions bo;
       bo.seed = Rng(options.seed, kC2stStream + 1000)();

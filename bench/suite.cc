@@ -340,7 +340,18 @@ SolverOptions SolverOptionsFromJson(const std::string& name, const json& options
                      association + "\"");
   f.Int("direct_samples", &o.direct_samples);
   f.Int("max_association_combinations", &o.max_association_combinations);
+  o.box_given = f.Has("box");
   f.Box("box", &o.box);
+  // Hybrid NSFG: the prior of the variables the spanning tree cannot reach.
+  f.String("unreached_prior", &o.unreached_prior);
+  if (f.Has("unreached_mean")) {
+    const json& v = f.Raw("unreached_mean");
+    if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
+      throw InputError(f.Where("unreached_mean") + ": expected 2 numbers [x, y], got " + Dump(v));
+    o.unreached_mean_x = v[0].get<double>();
+    o.unreached_mean_y = v[1].get<double>();
+  }
+  f.Double("unreached_sigma", &o.unreached_sigma);
   if (f.Has("map_laplace")) {
     Fields m(f.Raw("map_laplace"), f.Where("map_laplace"));
     m.String("init", &o.map_laplace.init);

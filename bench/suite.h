@@ -214,8 +214,11 @@ nlohmann::json ExpandedSuiteJson(const Suite& suite, const std::vector<ProblemFa
 //  nested sampling (nsfg, ns-uniform): nlive, dlogz, max_iterations,
 //    max_calls, sampler, walks, slices, enlarge, queue_size, add_live;
 //  nsfg: target ("exact"|"authors"), association ("mixture"|"evidence"),
-//    direct_samples, max_association_combinations;
-//  ns-uniform, smc: box [x_min, x_max, y_min, y_max];
+//    direct_samples, max_association_combinations; unreached_prior
+//    ("box"|"gaussian"|"none"), unreached_mean [x, y], unreached_sigma
+//    (the hybrid prior of variables the spanning tree cannot reach, on
+//    `box`; a graph with no root prior needs "box" given);
+//  ns-uniform, smc (and nsfg, above): box [x_min, x_max, y_min, y_max];
 //  "map_laplace": {init, num_starts, num_samples, max_iterations};
 //  "smc": {num_particles, ess_fraction, min_steps, max_steps,
 //    correlation_threshold, target_acceptance, max_stages};

@@ -225,6 +225,38 @@ std::string MissingReferenceReason(const nlohmann::json& s) {
   return reason;
 }
 
+// "1 variable(s) (1) on the box [-1.2, 1.8] x [-1.2, 1.8]" from a record's
+// statistics.hybrid_prior.
+std::string HybridPriorDescription(const nlohmann::json& h) {
+  std::string names;
+  std::size_t n = 0;
+  if (h.contains("unreached_variables") && h["unreached_variables"].is_array()) {
+    n = h["unreached_variables"].size();
+    for (std::size_t k = 0; k < n && k < 10; ++k)
+      if (h["unreached_variables"][k].is_string())
+        names += (k ? ", " : "") + h["unreached_variables"][k].get<std::string>();
+    if (n > 10) names += ", ...";
+  }
+  std::string prior = "their prior";
+  const nlohmann::json p = h.value("unreached_prior", nlohmann::json::object());
+  auto num = [](const nlohmann::json& v) {
+    std::ostringstream o;
+    o << (v.is_number() ? v.get<double>() : std::nan(""));
+    return o.str();
+  };
+  if (p.value("kind", std::string()) == "box" && p.contains("box")) {
+    const nlohmann::json& b = p["box"];
+    prior = "the uniform box [" + num(b.value("x_min", nlohmann::json())) + ", " +
+            num(b.value("x_max", nlohmann::json())) + "] x [" + num(b.value("y_min", nlohmann::json())) +
+            ", " + num(b.value("y_max", nlohmann::json())) + "]";
+  } else if (p.value("kind", std::string()) == "gaussian") {
+    prior = "the Gaussian with mean " + p.value("mean", nlohmann::json()).dump() + " and sigma " +
+            num(p.value("sigma", nlohmann::json()));
+  }
+  return std::to_string(n) + " variable(s) the spanning tree cannot reach (" + names + ") on " +
+         prior;
+}
+
 }  // namespace
 
 BenchRecord ParseBenchRecord(const nlohmann::json& j, const std::string& path,
@@ -452,6 +484,13 @@ SummaryTable Summarize(const std::vector<BenchRecord>& records) {
                                  : g.row.num_unconverged) += 1;
       table.not_ok.push_back({r.job_id, r.status, r.error});
     }
+    if (const nlohmann::json* h = Find(r.json, "/statistics/hybrid_prior"); h && h->is_object()) {
+      bool seen = false;
+      for (const SummaryTable::HybridPrior& m : table.hybrid_priors)
+        seen |= m.problem_id == r.problem_id && m.step == r.step && m.solver == r.solver;
+      if (!seen)
+        table.hybrid_priors.push_back({r.problem_id, r.step, r.solver, HybridPriorDescription(*h)});
+    }
     if (r.reference_status.is_object() && !r.reference_status.value("certified", false)) {
       const std::string address = r.reference_status.value("address", std::string());
       bool seen = false;
@@ -545,6 +584,13 @@ std::string FormatMarkdown(const SummaryTable& t) {
           << MarkdownCell(OneLine(m.reason, 240))
           << (m.address.empty() ? "" : " (references/" + m.address.substr(0, 12) + "...)") << "\n";
     }
+  }
+  if (!t.hybrid_priors.empty()) {
+    out << "\nHybrid NSFG prior (log Z includes it; a reference built with the label uses the "
+           "same prior):\n\n";
+    for (const SummaryTable::HybridPrior& h : t.hybrid_priors)
+      out << "- " << MarkdownCell(ProblemStepLabel(h.problem_id, h.step)) << ", "
+          << MarkdownCell(h.solver) << ": " << MarkdownCell(h.description) << "\n";
   }
   if (!t.not_ok.empty()) {
     out << "\n## Failed, timed-out and unconverged jobs (" << t.not_ok.size() << ")\n\n"

@@ -133,6 +133,16 @@ struct SummaryTable {
     std::string reason;  // e.g. "not certified: failed checks converged, insertion_index"
   };
   std::vector<MissingReference> missing_references;
+  // One footnote per (problem, step, solver label) whose records used the
+  // hybrid NSFG prior (statistics.hybrid_prior): which variables the
+  // spanning tree could not reach and the prior they got.
+  struct HybridPrior {
+    std::string problem_id;
+    int step = -1;
+    std::string solver;
+    std::string description;  // e.g. "1 variable(s) (1) on the box [-1.2, 1.8] x [-1.2, 1.8]"
+  };
+  std::vector<HybridPrior> hybrid_priors;
 };
 
 // Per record (same order): its problem group's parameter label, as the

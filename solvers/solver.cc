@@ -1,5 +1,6 @@
 #include "solvers/solver.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -134,9 +135,46 @@ nlohmann::json SplitJson(const FactorGraph& graph, const TreeSplit& split) {
   return {{"roots", roots}, {"edges", edges}, {"likelihood", likelihood}};
 }
 
+nlohmann::json BoxJson(const UniformBox& box) {
+  return {{"x_min", box.x_min}, {"x_max", box.x_max}, {"y_min", box.y_min}, {"y_max", box.y_max}};
+}
+
+// Which variables got which prior (result.json diagnostics["prior"]).
+nlohmann::json PriorJson(const FactorGraph& graph, const NsfgModel& model) {
+  const TreeSplit& split = model.split();
+  std::vector<Key> tree;
+  for (const Variable& v : graph.variables())
+    if (std::find(split.unreached.begin(), split.unreached.end(), v.key) == split.unreached.end())
+      tree.push_back(v.key);
+  nlohmann::json j = {{"hybrid", model.IsHybrid()},
+                      {"tree_variables", tree},
+                      {"unreached_variables", split.unreached}};
+  if (!model.IsHybrid()) return j;
+  const UnreachedPrior& p = model.unreached_prior();
+  nlohmann::json prior = {{"kind", UnreachedPriorKindName(p.kind)}};
+  if (p.kind == UnreachedPrior::Kind::kBox) {
+    prior["box"] = BoxJson(p.box);
+    prior["log_volume"] = model.UnreachedLogVolume();
+  } else {
+    prior["mean"] = {p.mean_x, p.mean_y};
+    prior["sigma"] = p.sigma;
+  }
+  prior["headings"] = "uniform on [-pi, pi)";
+  j["unreached_prior"] = prior;
+  j["evidence"] =
+      p.kind == UnreachedPrior::Kind::kBox
+          ? "log Z = log of the integral of prod_f f(x) p(x_U) dx, p = the uniform box on the "
+            "unreached variables x_U; log Z + log_volume = log of the integral of prod_f f over "
+            "x_U in the box, NS(UnifPr)'s log Z + box_log_volume for the same box when the "
+            "reached variables' posterior lies inside it"
+          : "log Z = log of the integral of prod_f f(x) p(x_U) dx, p = the Gaussian on the "
+            "unreached variables x_U; comparable only with evidences under the same prior on x_U";
+  return j;
+}
+
 SolverResult SolveNsfgMixture(const FactorGraph& graph, const SolverOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  const NsfgModel model(graph, options.target);
+  const NsfgModel model(graph, options.target, UnreachedPriorOf(options));
   SolverResult r;
   if (!model.HasLikelihood()) {
     // The tree prior is the posterior: i.i.d. ancestral samples, log Z = 0.
@@ -164,6 +202,7 @@ SolverResult SolveNsfgMixture(const FactorGraph& graph, const SolverOptions& opt
   r.wall_seconds = Seconds(start);
   r.diagnostics["target"] = NsfgTargetName(options.target);
   r.diagnostics["tree"] = SplitJson(graph, model.split());
+  r.diagnostics["prior"] = PriorJson(graph, model);
   return r;
 }
 
@@ -261,6 +300,7 @@ SolverResult SolveNsfgEvidence(const FactorGraph& graph, const SolverOptions& op
                                {"log_prior", log_prior},
                                {"log_evidence", r.log_evidence},
                                {"log_evidence_error", r.log_evidence_error},
+                               {"unreached_variables", r.diagnostics["prior"]["unreached_variables"]},
                                {"seed", sub.seed}});
     runs.push_back(std::move(r));
   }
@@ -361,7 +401,20 @@ void SolverOptions::Validate() const {
     if (!(std::isfinite(box.y_min) && std::isfinite(box.y_max) && box.y_min < box.y_max))
       throw std::invalid_argument("box: need finite y bounds with y_min < y_max");
   }
+  if (solver == "nsfg") UnreachedPriorOf(*this).Validate();
   NestedOptions(*this).Validate();
+}
+
+UnreachedPrior UnreachedPriorOf(const SolverOptions& options) {
+  UnreachedPrior p;
+  p.kind = ParseUnreachedPriorKind(options.unreached_prior);
+  p.box = options.box;
+  p.mean_x = options.unreached_mean_x;
+  p.mean_y = options.unreached_mean_y;
+  p.sigma = options.unreached_sigma;
+  p.allow_no_tree = (p.kind == UnreachedPrior::Kind::kBox && options.box_given) ||
+                    p.kind == UnreachedPrior::Kind::kGaussian;
+  return p;
 }
 
 nlohmann::json SolverOptions::ToJson() const {
@@ -407,6 +460,12 @@ nlohmann::json SolverOptions::ToJson() const {
     j["direct_samples"] = direct_samples;
     if (association == AssociationMode::kEvidence)
       j["max_association_combinations"] = max_association_combinations;
+    j["unreached_prior"] = unreached_prior;
+    if (unreached_prior == "box") j["box"] = box_json();
+    if (unreached_prior == "gaussian") {
+      j["unreached_mean"] = {unreached_mean_x, unreached_mean_y};
+      j["unreached_sigma"] = unreached_sigma;
+    }
   } else {
     j["box"] = box_json();
   }

@@ -1,6 +1,11 @@
 // One interface for every solver (Ceres' Solver::Options / Summary style):
 //
 //   SolverResult Solve(const FactorGraph& graph, const SolverOptions& options);
+
+// The hybrid prior nsfg uses for these options (kind, box or Gaussian, and
+// whether a graph with no root prior may be solved: box_given or the
+// Gaussian chosen).
+UnreachedPrior UnreachedPriorOf(const SolverOptions& options);
 //
 // `SolverOptions` has in-class defaults and `Validate()`, which throws
 // std::invalid_argument naming the field before any work is done. Solvers
@@ -12,7 +17,10 @@
 //  * "nsfg" — nested sampling for factor graphs (paper Algorithm 1): the
 //    spanning tree of solvers/tree_split.h as the prior, the remaining
 //    factors as the likelihood. Target `exact` (default, prod_f f) or
-//    `authors` (REFERENCE.md §14.1).
+//    `authors` (REFERENCE.md §14.1). Variables the tree cannot reach get
+//    the hybrid prior `unreached_prior` (default: the uniform `box`;
+//    solvers/tree_split.h UnreachedPrior); diagnostics["prior"] lists which
+//    variables got which prior.
 //  * "ns-uniform" — NS(UnifPr): every factor in the likelihood, a uniform box
 //    prior over every coordinate (REFERENCE.md §5).
 //  * "map-laplace" — MAP by Levenberg-Marquardt plus a Laplace approximation
@@ -80,8 +88,23 @@ struct SolverOptions {
   // (no likelihood factors; REFERENCE.md §4.9). 0 means nested.nlive.
   int direct_samples = 0;
 
-  // NS(UnifPr) and smc box (REFERENCE.md §5; the range-only default [-100, 250]^2).
+  // NS(UnifPr) and smc box (REFERENCE.md §5; the range-only default [-100, 250]^2),
+  // also the hybrid NSFG prior of unreached variables (below).
   UniformBox box;
+  // True when the box was given (`--box`, a suite's "box"), not the default:
+  // only then does nsfg solve a graph with no root prior at all (every
+  // variable on the box, i.e. NS(UnifPr)).
+  bool box_given = false;
+
+  // Hybrid NSFG (nsfg only): the prior of the variables the spanning tree
+  // cannot reach (solvers/tree_split.h UnreachedPrior). "box" (default):
+  // uniform on `box`; "gaussian": x ~ N(unreached_mean_x, unreached_sigma^2),
+  // y ~ N(unreached_mean_y, unreached_sigma^2), for graphs where a box makes
+  // no sense; "none": refuse such graphs (plain Algorithm 1). Headings of
+  // unreached SE2 variables are uniform on [-pi, pi).
+  std::string unreached_prior = "box";
+  double unreached_mean_x = 0.0, unreached_mean_y = 0.0;
+  double unreached_sigma = 1.0;  // > 0
 
   // Data association (NSFG only).
   AssociationMode association = AssociationMode::kMixture;
@@ -155,6 +178,11 @@ struct SolverResult {
 };
 
 SolverResult Solve(const FactorGraph& graph, const SolverOptions& options);
+
+// The hybrid prior nsfg uses for these options (kind, box or Gaussian, and
+// whether a graph with no root prior may be solved: box_given or the
+// Gaussian chosen).
+UnreachedPrior UnreachedPriorOf(const SolverOptions& options);
 
 // For every data-association factor of `graph`, the posterior weight of
 // each hypothesis: the mean over `points` (weighted) of the responsibilities

@@ -1,6 +1,8 @@
 #include "solvers/tree_split.h"
 
+#include <cmath>
 #include <deque>
+#include <stdexcept>
 #include <unordered_set>
 
 #include "problems/math.h"
@@ -11,7 +13,7 @@ const char* NsfgTargetName(NsfgTarget target) {
   return target == NsfgTarget::kExact ? "exact" : "authors";
 }
 
-TreeSplit SplitSpanningTree(const FactorGraph& graph) {
+TreeSplit SplitSpanningTree(const FactorGraph& graph, bool allow_unreached) {
   const std::string prefix = "cannot build the NSFG spanning tree: ";
   std::vector<int> unary, null_hypo, mixture, binary;
   for (int i = 0; i < graph.num_factors(); ++i) {
@@ -33,7 +35,7 @@ TreeSplit SplitSpanningTree(const FactorGraph& graph) {
       split.likelihood.push_back(i);
     }
   }
-  if (split.roots.empty())
+  if (split.roots.empty() && !allow_unreached)
     throw InputError(prefix + "the graph has no prior factor that can root it" +
                      (unary.empty() ? "" : " (its unary factors cannot generate a variable)"));
 
@@ -86,7 +88,9 @@ TreeSplit SplitSpanningTree(const FactorGraph& graph) {
   std::vector<Key> unreached;
   for (const Variable& v : graph.variables())
     if (!sampled.count(v.key)) unreached.push_back(v.key);
-  if (!unreached.empty()) {
+  if (!unreached.empty() && allow_unreached) {
+    split.unreached = unreached;
+  } else if (!unreached.empty()) {
     std::string names;
     for (std::size_t k = 0; k < unreached.size() && k < 10; ++k)
       names += (k ? ", " : "") + unreached[k];
@@ -103,8 +107,64 @@ TreeSplit SplitSpanningTree(const FactorGraph& graph) {
   return split;
 }
 
-NsfgModel::NsfgModel(const FactorGraph& graph, NsfgTarget target)
-    : graph_(&graph), target_(target), layout_(graph.MakeLayout()), split_(SplitSpanningTree(graph)) {
+const char* UnreachedPriorKindName(UnreachedPrior::Kind kind) {
+  switch (kind) {
+    case UnreachedPrior::Kind::kNone: return "none";
+    case UnreachedPrior::Kind::kBox: return "box";
+    case UnreachedPrior::Kind::kGaussian: return "gaussian";
+  }
+  return "?";
+}
+
+UnreachedPrior::Kind ParseUnreachedPriorKind(const std::string& name) {
+  if (name == "none") return UnreachedPrior::Kind::kNone;
+  if (name == "box") return UnreachedPrior::Kind::kBox;
+  if (name == "gaussian") return UnreachedPrior::Kind::kGaussian;
+  throw std::invalid_argument("unreached_prior: expected box, gaussian or none, got \"" + name +
+                              "\"");
+}
+
+void UnreachedPrior::Validate() const {
+  if (kind == Kind::kBox) {
+    if (!(std::isfinite(box.x_min) && std::isfinite(box.x_max) && box.x_min < box.x_max))
+      throw std::invalid_argument("box: need finite x bounds with x_min < x_max, got [" +
+                                  std::to_string(box.x_min) + ", " + std::to_string(box.x_max) +
+                                  "]");
+    if (!(std::isfinite(box.y_min) && std::isfinite(box.y_max) && box.y_min < box.y_max))
+      throw std::invalid_argument("box: need finite y bounds with y_min < y_max, got [" +
+                                  std::to_string(box.y_min) + ", " + std::to_string(box.y_max) +
+                                  "]");
+  }
+  if (kind == Kind::kGaussian) {
+    if (!(std::isfinite(sigma) && sigma > 0.0))
+      throw std::invalid_argument("unreached_sigma: the Gaussian prior needs a finite sigma > 0, got " +
+                                  std::to_string(sigma));
+    if (!(std::isfinite(mean_x) && std::isfinite(mean_y)))
+      throw std::invalid_argument("unreached_mean: the Gaussian prior needs a finite mean");
+  }
+}
+
+NsfgModel::NsfgModel(const FactorGraph& graph, NsfgTarget target, const UnreachedPrior& unreached)
+    : graph_(&graph),
+      target_(target),
+      layout_(graph.MakeLayout()),
+      split_(SplitSpanningTree(graph, unreached.kind != UnreachedPrior::Kind::kNone)),
+      unreached_prior_(unreached) {
+  unreached.Validate();
+  if (split_.roots.empty() && !unreached.allow_no_tree)
+    throw InputError(
+        "cannot build the NSFG spanning tree: the graph has no prior factor that can root it; give "
+        "a box (--box xmin,xmax,ymin,ymax) or a Gaussian prior (--unreached-prior gaussian) to put "
+        "every variable on that prior (with a box this is NS(UnifPr))");
+  for (const Key& key : split_.unreached) {
+    const Variable& v = graph.variable(key);
+    const int offset = layout_.OffsetOf(key);
+    const std::vector<std::string> coords = CoordinateNames(v.space);
+    for (std::size_t j = 0; j < coords.size(); ++j) {
+      const int kind = coords[j] == "theta" ? 2 : coords[j] == "y" ? 1 : 0;
+      unreached_coords_.emplace_back(offset + static_cast<int>(j), kind);
+    }
+  }
   auto make = [&](int factor, int child) {
     Step s;
     s.factor = graph.factors()[factor];
@@ -125,6 +185,54 @@ void NsfgModel::PriorTransform(const double* u, double* x) const {
     const int off = s.offsets[s.child];
     s.factor->Generate(s.child, u + off, pointers, x + off);
   }
+  const UnreachedPrior& p = unreached_prior_;
+  for (const auto& [i, kind] : unreached_coords_) {
+    if (kind == 2) {
+      x[i] = -kPi + kTwoPi * u[i];
+    } else if (p.kind == UnreachedPrior::Kind::kBox) {
+      x[i] = kind == 1 ? p.box.y_min + (p.box.y_max - p.box.y_min) * u[i]
+                       : p.box.x_min + (p.box.x_max - p.box.x_min) * u[i];
+    } else {
+      x[i] = (kind == 1 ? p.mean_y : p.mean_x) + p.sigma * NormalQuantile(u[i]);
+    }
+  }
+}
+
+double NsfgModel::LogUnreachedPrior(const double* x) const {
+  const UnreachedPrior& p = unreached_prior_;
+  double sum = 0.0;
+  for (const auto& [i, kind] : unreached_coords_) {
+    if (kind == 2) {
+      sum -= std::log(kTwoPi);
+    } else if (p.kind == UnreachedPrior::Kind::kBox) {
+      const double lo = kind == 1 ? p.box.y_min : p.box.x_min;
+      const double hi = kind == 1 ? p.box.y_max : p.box.x_max;
+      if (!(x[i] >= lo && x[i] <= hi)) return kNegInf;
+      sum -= std::log(hi - lo);
+    } else {
+      // N1(x - mean; sigma) = -0.5 z^2 - 0.5 log(2 pi) - log sigma.
+      const double z = (x[i] - (kind == 1 ? p.mean_y : p.mean_x)) / p.sigma;
+      sum += -0.5 * z * z - 0.5 * std::log(kTwoPi) - std::log(p.sigma);
+    }
+  }
+  return sum;
+}
+
+double NsfgModel::UnreachedLogVolume() const {
+  if (unreached_prior_.kind != UnreachedPrior::Kind::kBox) return 0.0;
+  const UniformBox& b = unreached_prior_.box;
+  double log_volume = 0.0;
+  for (const auto& [i, kind] : unreached_coords_)
+    log_volume += kind == 2 ? std::log(kTwoPi)
+                            : kind == 1 ? std::log(b.y_max - b.y_min) : std::log(b.x_max - b.x_min);
+  return log_volume;
+}
+
+std::vector<int> NsfgModel::PeriodicCoordinates() const {
+  std::vector<int> periodic;
+  for (const auto& [i, kind] : unreached_coords_)
+    if (kind == 2) periodic.push_back(i);
+  return periodic;
 }
 
 double NsfgModel::Evaluate(const Step& s, const double* x) const {

@@ -35,13 +35,68 @@ struct TreeSplit {
   std::vector<int> roots;       // unary factors generating their variable
   std::vector<TreeEdge> edges;  // in acceptance (topological) order
   std::vector<int> likelihood;  // factor indices, in summation order (§4.8)
+  // Hybrid NSFG only (SplitSpanningTree with allow_unreached): the variables
+  // the tree cannot reach, in graph order. Every factor on them is in
+  // `likelihood`; NsfgModel gives them the UnreachedPrior.
+  std::vector<Key> unreached;
   int num_tree_factors() const { return static_cast<int>(roots.size() + edges.size()); }
 };
 
 // Throws InputError("cannot build the NSFG spanning tree: <reason>") when the
 // graph has no prior factor, or some variables cannot be reached from one
 // (disconnected, or only through factors that cannot generate them).
-TreeSplit SplitSpanningTree(const FactorGraph& graph);
+// With allow_unreached it throws nothing: such variables (all of them when
+// no prior roots the tree) are listed in TreeSplit::unreached instead.
+TreeSplit SplitSpanningTree(const FactorGraph& graph, bool allow_unreached = false);
+
+// The uniform-box prior of NS(UnifPr) (REFERENCE.md §5): every x and y
+// coordinate uniform on [lo, hi], every heading on [-pi, pi).
+struct UniformBox {
+  double x_min = -100.0, x_max = 250.0;
+  double y_min = -100.0, y_max = 250.0;
+  // log of the box volume for a layout.
+  double LogVolume(const Layout& layout) const;
+};
+
+// Hybrid NSFG: the proper prior of the variables the spanning tree cannot
+// reach (TreeSplit::unreached; e.g. a sensor whose only relations are
+// "unobserved" w = 0 factors, which cannot generate it, REFERENCE.md §3.8).
+// The reached variables keep the tree prior, the unreached ones get this
+// prior independently, and every factor not in the tree is in the
+// likelihood. The evidence is then
+//   Z = integral of prod_f f(x) * p(x_U) dx   (exact target),
+// the graph's evidence under this prior on the unreached variables x_U.
+// For the box, log Z + LogVolume(unreached) = log of the integral of
+// prod_f f over x_U in the box, which is NS(UnifPr)'s log Z + its
+// box_log_volume on the same box when the reached variables' posterior lies
+// inside the box; evidences under different unreached priors (boxes,
+// Gaussians) are evidences of different models and differ by that choice.
+struct UnreachedPrior {
+  enum class Kind {
+    kNone,      // refuse graphs with unreached variables (plain Algorithm 1)
+    kBox,       // uniform on `box` (NS(UnifPr)'s prior, REFERENCE.md §5)
+    kGaussian,  // x ~ N(mean_x, sigma^2), y ~ N(mean_y, sigma^2)
+  };
+  // Headings (SE2 theta, bearings) are uniform on [-pi, pi) for both kinds;
+  // an R1 variable uses the x bounds / mean.
+  Kind kind = Kind::kNone;
+  UniformBox box;
+  double mean_x = 0.0, mean_y = 0.0;
+  double sigma = 1.0;  // > 0
+  // A graph with no prior that roots the tree at all is solved with every
+  // variable on this prior (NS(UnifPr) for the box) only when this is set:
+  // when the user chose the prior (gave the box or the Gaussian). Otherwise
+  // it is refused with the reason.
+  bool allow_no_tree = false;
+
+  // Throws std::invalid_argument naming the field (an empty or non-finite
+  // box, a non-positive sigma).
+  void Validate() const;
+};
+// "none", "box", "gaussian" (both ways; Parse throws std::invalid_argument).
+const char* UnreachedPriorKindName(UnreachedPrior::Kind kind);
+UnreachedPrior::Kind ParseUnreachedPriorKind(const std::string& name);
+
 
 // What NSFG targets (REFERENCE.md §14.1).
 enum class NsfgTarget {
@@ -59,15 +114,29 @@ const char* NsfgTargetName(NsfgTarget target);  // "exact", "authors"
 // (the graph's variable order). Both are const and thread-safe.
 class NsfgModel {
  public:
-  NsfgModel(const FactorGraph& graph, NsfgTarget target);
+  // The default UnreachedPrior (kNone) refuses variables the tree cannot
+  // reach, as Algorithm 1 does; see UnreachedPrior for the hybrid prior.
+  NsfgModel(const FactorGraph& graph, NsfgTarget target,
+            const UnreachedPrior& unreached = UnreachedPrior());
 
   int dimension() const { return layout_.dimension(); }
   const Layout& layout() const { return layout_; }
   const TreeSplit& split() const { return split_; }
   NsfgTarget target() const { return target_; }
 
-  // x = T(u): roots, then edges in order (ptform, REFERENCE.md §4.7).
+  const UnreachedPrior& unreached_prior() const { return unreached_prior_; }
+  bool IsHybrid() const { return !split_.unreached.empty(); }
+
+  // x = T(u): roots, then edges in order (ptform, REFERENCE.md §4.7), then
+  // the unreached variables from their own prior.
   void PriorTransform(const double* u, double* x) const;
+  // log p(x_U) of the unreached prior (0 without unreached variables; -inf
+  // outside the box). The log density of the exact target's posterior is
+  // the graph's log posterior plus this (bench/reference.cc's bridge check).
+  double LogUnreachedPrior(const double* x) const;
+  // The box's log volume over the unreached variables (0 without them or
+  // for the Gaussian).
+  double UnreachedLogVolume() const;
   // Sum of the likelihood factors (+ tree corrections for kExact).
   double LogLikelihood(const double* x) const;
   // False when the likelihood is identically zero (no likelihood factors and,
@@ -75,9 +144,10 @@ class NsfgModel {
   // the tree prior is the posterior and is sampled directly (REFERENCE.md
   // §4.9), with log Z = 0.
   bool HasLikelihood() const;
-  // Hypercube coordinates that wrap around: none (the tree transform maps
+  // Hypercube coordinates that wrap around: the headings of unreached
+  // variables (uniform on [-pi, pi)); none of the tree (its transform maps
   // the cube to R^n and wraps headings itself).
-  std::vector<int> PeriodicCoordinates() const { return {}; }
+  std::vector<int> PeriodicCoordinates() const;
 
  private:
   struct Step {
@@ -93,6 +163,10 @@ class NsfgModel {
   TreeSplit split_;
   std::vector<Step> tree_;        // roots then edges
   std::vector<Step> likelihood_;
+  UnreachedPrior unreached_prior_;
+  // Per coordinate of the unreached variables: offset and kind (0 = x-like,
+  // 1 = y, 2 = heading).
+  std::vector<std::pair<int, int>> unreached_coords_;
 };
 
 // Starting points from the spanning tree, shared by map-laplace and nuts
@@ -106,15 +180,6 @@ class NsfgModel {
 //    REFERENCE.md §13.1, around the dead-reckoned pose).
 std::vector<double> TreePriorPoint(const NsfgModel& model, Rng* rng);
 std::vector<double> DeadReckoningPoint(const NsfgModel& model, const FactorGraph& graph, Rng* rng);
-
-// The uniform-box prior of NS(UnifPr) (REFERENCE.md §5): every x and y
-// coordinate uniform on [lo, hi], every heading on [-pi, pi).
-struct UniformBox {
-  double x_min = -100.0, x_max = 250.0;
-  double y_min = -100.0, y_max = 250.0;
-  // log of the box volume for a layout.
-  double LogVolume(const Layout& layout) const;
-};
 
 class UniformPriorModel {
  public:

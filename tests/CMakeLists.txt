@@ -38,6 +38,7 @@ nsfg_test(solvers_test
     solvers/nested_sampler_test.cc
     solvers/work_per_point_test.cc
     solvers/tree_split_test.cc
+    solvers/hybrid_prior_test.cc
     solvers/nsfg_test.cc
     solvers/solve_cli_test.cc
     solvers/eval_cli_test.cc

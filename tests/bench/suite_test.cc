@@ -114,6 +114,24 @@ TEST(Suite, SeedsDependOnSuiteSeedAndJobIdOnly) {
   for (const Job& k : e.jobs) EXPECT_EQ(by_id.at(k.id), k.seed);
 }
 
+// Issue 15: the sensor network's reference is the hybrid NSFG on the
+// authors' box (its unreached sensor on the box), not NS(UnifPr).
+TEST(Suite, PaperSensorNetworkReferenceIsTheHybridNsfg) {
+  const Expanded e = Expand(BuiltinSuiteJson("paper"));
+  bool found = false;
+  for (const SuiteProblem& p : e.suite.problems) {
+    if (p.id != "sensor-network-s00") continue;
+    found = true;
+    EXPECT_EQ(p.reference, "nsfg");
+    const SolverOptions o = SolverOptionsFromJson("nsfg", p.options.at("nsfg"), "test");
+    EXPECT_EQ(o.unreached_prior, "box");
+    EXPECT_TRUE(o.box_given);
+    EXPECT_EQ(o.box.x_min, -1.2);
+    EXPECT_EQ(o.box.y_max, 1.8);
+  }
+  EXPECT_TRUE(found);
+}
+
 TEST(Suite, ShardsPartitionTheJobsByProblem) {
   const Expanded e = Expand(BuiltinSuiteJson("paper"));
   // Fig. 6: 10 + 10 problems, range-only-s01 at 4 steps, sensor network,

@@ -73,6 +73,30 @@ TEST(FormatMeanCi, RoundsTheHalfWidthToTwoSignificantDigits) {
   EXPECT_EQ(FormatSignificant(0.0, 4), "0");
 }
 
+TEST(Summarize, HybridPriorGetsOneFootnotePerProblemStepAndSolver) {
+  std::vector<BenchRecord> records;
+  for (int i = 0; i < 2; ++i) {
+    nlohmann::json r = Record("h" + std::to_string(i), "sensor-network", "nsfg", "ok", 0.1, i);
+    r["statistics"]["hybrid_prior"] = {
+        {"unreached_variables", {"1"}},
+        {"unreached_prior",
+         {{"kind", "box"}, {"box", {{"x_min", -1.2}, {"x_max", 1.8}, {"y_min", -1.2}, {"y_max", 1.8}}}}}};
+    records.push_back(ParseBenchRecord(r, "h.json", "."));
+  }
+  records.push_back(ParseBenchRecord(Record("n", "sensor-network", "ns-uniform", "ok", 0.1, 2), "n.json", "."));
+  const SummaryTable t = Summarize(records);
+  ASSERT_EQ(t.hybrid_priors.size(), 1u);
+  EXPECT_EQ(t.hybrid_priors[0].solver, "nsfg");
+  EXPECT_THAT(FormatMarkdown(t),
+              HasSubstr("- sensor-network-s00 step 3, nsfg: 1 variable(s) the spanning tree cannot "
+                        "reach (1) on the uniform box [-1.2, 1.8] x [-1.2, 1.8]\n"));
+  // Records without the field (every other solver, older records): no footnote.
+  records.pop_back();
+  records.erase(records.begin(), records.begin() + 2);
+  records.push_back(ParseBenchRecord(Record("m", "range-only", "nsfg", "ok", 0.1, 3), "m.json", "."));
+  EXPECT_THAT(FormatMarkdown(Summarize(records)), ::testing::Not(HasSubstr("Hybrid NSFG prior")));
+}
+
 TEST(Summarize, MeanAndStudentIntervalOverOkJobsOnly) {
   std::vector<BenchRecord> records;
   const double rmse[] = {1.0, 2.0, 3.0};

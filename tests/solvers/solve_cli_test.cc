@@ -114,7 +114,13 @@ TEST_F(SolveCli, GraphsWithoutARootAreRefusedWithTheReason) {
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.out,
             "nsfg: cannot build the NSFG spanning tree: the graph has no prior factor that can "
-            "root it\n");
+            "root it; give a box (--box xmin,xmax,ymin,ymax) or a Gaussian prior "
+            "(--unreached-prior gaussian) to put every variable on that prior (with a box this is "
+            "NS(UnifPr))\n");
+  // With the box given, both poses are on it (hybrid NSFG with no tree).
+  const CliRun boxed = Nsfg("solve " + file + " --quiet --box -10,40,-20,20 --nlive 100 --dlogz 0.5 --out " +
+                            *dir_ + "/boxed");
+  EXPECT_EQ(boxed.status, 0) << boxed.out;
 }
 
 TEST_F(SolveCli, EverySolverWritesTheSameFiles) {
