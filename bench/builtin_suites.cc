@@ -97,7 +97,7 @@ json PaperSuite() {
   // (REFERENCE.md §7.1); ns-uniform runs at those settings. Its reference is
   // the hybrid NSFG (solvers/tree_split.h UnreachedPrior): the anchors'
   // detected ranges root the spanning tree, and a sensor it cannot reach
-  // (seed 0: sensor "1" has only "unobserved" w = 0 relations, which cannot
+  // (seed 0: sensor "3" has only "unobserved" w = 0 relations, which cannot
   // generate it) gets the uniform prior on the same box, so its evidence
   // plus the box's log volume over the unreached sensors is NS(UnifPr)'s
   // log Z plus its box_log_volume (README "Hybrid NSFG"). map-laplace (10

@@ -1,11 +1,6 @@
 // One interface for every solver (Ceres' Solver::Options / Summary style):
 //
 //   SolverResult Solve(const FactorGraph& graph, const SolverOptions& options);
-
-// The hybrid prior nsfg uses for these options (kind, box or Gaussian, and
-// whether a graph with no root prior may be solved: box_given or the
-// Gaussian chosen).
-UnreachedPrior UnreachedPriorOf(const SolverOptions& options);
 //
 // `SolverOptions` has in-class defaults and `Validate()`, which throws
 // std::invalid_argument naming the field before any work is done. Solvers
