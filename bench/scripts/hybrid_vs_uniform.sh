@@ -7,7 +7,8 @@
 # both the log of the integral of prod_f f over the box on the unreached
 # variables, their difference in combined sigmas, and the C2ST of the hybrid
 # samples against the NS(UnifPr) samples (nsfg eval, 1000 rows per class)
-# beside eval's noise floor. The unit test (tests/solvers/hybrid_prior_test.cc)
+# beside eval's noise floor (two halves of the NS(UnifPr) samples, which
+# share its run's mode weights, so it is lower than a floor between runs). The unit test (tests/solvers/hybrid_prior_test.cc)
 # checks the same at nlive 300.
 # Usage: bench/scripts/hybrid_vs_uniform.sh [BUILD_DIR] [DATA_DIR] > table.md
 set -euo pipefail
@@ -41,16 +42,17 @@ def err(s):
     return max(s["log_evidence_error"], s.get("log_evidence_error_simulated") or 0.0)
 zh, eh = h["statistics"]["log_evidence"] + vh, err(h["statistics"])
 zu, eu = u["statistics"]["log_evidence"] + vu, err(u["statistics"])
-def find(j, key):
+def find(j):  # eval's {"c2st": {"accuracy", "noise_floor", ...}}
     if isinstance(j, dict):
-        if key in j and isinstance(j[key], (int, float)):
-            return j[key]
+        if isinstance(j.get("c2st"), dict) and "accuracy" in j["c2st"]:
+            return j["c2st"]
         for v in j.values():
-            r = find(v, key)
+            r = find(v)
             if r is not None:
                 return r
     return None
-c2st, floor = find(e, "c2st"), find(e, "c2st_floor")
+c = find(e) or {}
+c2st, floor = c.get("accuracy"), c.get("noise_floor")
 unreached = ", ".join(prior["unreached_variables"]) or "-"
 c = f"{c2st:.3f} ({floor:.3f})" if c2st is not None and floor is not None else "-"
 print(f"| {label} | {unreached} | {zh:.3f} +- {eh:.3f} | {zu:.3f} +- {eu:.3f} | "
