@@ -76,7 +76,7 @@ TEST(FormatMeanCi, RoundsTheHalfWidthToTwoSignificantDigits) {
 TEST(Summarize, HybridPriorGetsOneFootnotePerProblemStepAndSolver) {
   std::vector<BenchRecord> records;
   for (int i = 0; i < 2; ++i) {
-    nlohmann::json r = Record("h" + std::to_string(i), "sensor-network", "nsfg", "ok", 0.1, i);
+    nlohmann::json r = Record(std::string("h").append(std::to_string(i)), "sensor-network", "nsfg", "ok", 0.1, i);
     r["statistics"]["hybrid_prior"] = {
         {"unreached_variables", {"1"}},
         {"unreached_prior",
