@@ -1065,6 +1065,17 @@ void SamplePlots(const PlotOptions& o, const std::vector<BenchRecord>& records, 
                      " over the ground truth and the measurements (shared axes); panels: " + shown + ".";
       file.problem_id = pid;
       file.step = step;
+      // Hybrid NSFG (statistics.hybrid_prior): say which variables were not
+      // on the tree prior, since their samples follow the box/Gaussian.
+      for (const BenchRecord* j : jobs)
+        if (j->json.contains("statistics") && j->json["statistics"].contains("hybrid_prior") &&
+            j->json["statistics"]["hybrid_prior"].is_object())
+          file.caption +=
+              " " + j->solver + ": hybrid prior, variable(s) " +
+              j->json["statistics"]["hybrid_prior"].value("unreached_variables", nlohmann::json()).dump() +
+              " not reached by the spanning tree are on the " +
+              j->json["statistics"]["hybrid_prior"]["unreached_prior"].value("kind", std::string("?")) +
+              " prior.";
       std::string rdir;
       for (const BenchRecord* r : jobs)
         if (rdir.empty()) rdir = ReferenceDirOf(*r);
