@@ -4,11 +4,33 @@ project(nsfg VERSION 0.1.0 LANGUAGES CXX)
 option(NSFG_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(NSFG_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
 option(NSFG_WERROR "Treat compiler warnings as errors" OFF)
+# Hardening builds (README "Sanitizers and fuzzing"): ASan + UBSan on every
+# target, and the libFuzzer targets of tests/fuzz (clang only; implies the
+# sanitizers, and adds -fsanitize=fuzzer-no-link coverage everywhere).
+option(NSFG_SANITIZE "Build everything with ASan + UBSan (-fno-sanitize-recover=all)" OFF)
+option(NSFG_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (clang; implies NSFG_SANITIZE)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NSFG_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "NSFG_BUILD_FUZZERS needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(NSFG_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(NSFG_SANITIZE)
+  # Applied to every target (libraries, tests, the nsfg program), so a
+  # sanitized test also runs a sanitized `nsfg`. Any report aborts the
+  # process (no recovery), so a test that trips one fails.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+  add_compile_definitions(NSFG_SANITIZE=1)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)

@@ -364,6 +364,9 @@ json ReferenceMetrics(const FactorGraph& graph, const Eigen::MatrixXd& candidate
 }
 
 int RunBenchReference(const std::string& dir, const std::string& address, int threads) {
+  if (address.size() != 64 ||
+      address.find_first_not_of("0123456789abcdef") != std::string::npos)
+    throw InputError("reference address \"" + address + "\" is not 64 hex digits");
   const json suite = ReadJsonFile(dir + "/suite.json");
   const json& entry = FindReference(suite, address);
   const std::string rdir = ReferenceDir(dir, address);
@@ -415,6 +418,9 @@ int RunBenchReference(const std::string& dir, const std::string& address, int th
 }
 
 int RunBenchJob(const std::string& dir, const std::string& job_id, int threads) {
+  // The id becomes DIR/jobs/<id>/ and DIR/records/<id>.json.
+  if (!IsSafePathComponent(job_id, kMaxJobIdLength))
+    throw InputError("job id \"" + job_id + "\" is not a safe path component");
   const json suite = ReadJsonFile(dir + "/suite.json");
   json record = BaseRecord(dir, suite, job_id, threads);
   const json& job = FindJob(suite, job_id);

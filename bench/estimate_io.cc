@@ -70,6 +70,15 @@ std::vector<std::string> ColumnsOfVariables(const std::vector<std::string>& vari
   return columns;
 }
 
+// Samples must be finite (a NaN would reach every metric).
+void ExpectFinite(const Eigen::MatrixXd& m, const std::string& path) {
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c)
+      if (!std::isfinite(m(r, c)))
+        throw InputError(path + ": row " + std::to_string(r) + ", column " + std::to_string(c) +
+                         " is not finite");
+}
+
 Eigen::MatrixXd ReadWhitespaceMatrix(const std::string& path, char separator = ' ') {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open the file");
@@ -197,21 +206,14 @@ GaussianEstimate GaussianFromJson(const nlohmann::json& j, const Layout& layout,
   return GaussianFromColumns(columns, j["mean"].get<std::vector<double>>(), cov, layout, path);
 }
 
-Estimate ReadResultDir(const std::string& dir, const Layout& layout) {
-  const std::string json_path = dir + "/result.json";
-  std::ifstream in(json_path);
-  if (!in) throw InputError(dir + ": not a result directory (no result.json)");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(json_path + ": not valid JSON: " + e.what());
-  }
+Estimate ReadResultDirJson(const std::string& dir, const Layout& layout, const nlohmann::json& j,
+                            const std::string& json_path) {
   Estimate e{dir, "samples", std::nullopt, std::nullopt, std::nullopt};
   const std::vector<std::string> columns = j.at("columns").get<std::vector<std::string>>();
   const std::string npy = dir + "/samples.npy";
   if (fs::exists(npy)) {
     const Eigen::MatrixXd raw = ReadNpy(npy);
+    ExpectFinite(raw, npy);
     if (raw.cols() != static_cast<long>(columns.size()))
       throw InputError(npy + ": has " + std::to_string(raw.cols()) + " columns, result.json names " +
                        std::to_string(columns.size()));
@@ -231,6 +233,25 @@ Estimate ReadResultDir(const std::string& dir, const Layout& layout) {
   }
   if (!e.samples && !e.gaussian) throw InputError(dir + ": the result holds no samples");
   return e;
+}
+
+Estimate ReadResultDir(const std::string& dir, const Layout& layout) {
+  const std::string json_path = dir + "/result.json";
+  std::ifstream in(json_path);
+  if (!in) throw InputError(dir + ": not a result directory (no result.json)");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(json_path + ": not valid JSON: " + e.what());
+  }
+  // A field of the wrong type or a missing one ("columns") is bad input,
+  // named by the file, not a nlohmann exception.
+  try {
+    return ReadResultDirJson(dir, layout, j, json_path);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(json_path + ": unexpected content: " + e.what());
+  }
 }
 
 
@@ -404,7 +425,12 @@ Estimate ReadEstimate(const std::string& path, const Layout& layout) {
     } catch (const nlohmann::json::exception& e) {
       throw InputError(path + ": not valid JSON: " + e.what());
     }
-    return Estimate{path, "gaussian", std::nullopt, GaussianFromJson(j, layout, path), std::nullopt};
+    try {
+      return Estimate{path, "gaussian", std::nullopt, GaussianFromJson(j, layout, path),
+                      std::nullopt};
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(path + ": unexpected content: " + e.what());
+    }
   }
   if (ext == ".npy") {
     const std::string dir = fs::path(path).parent_path().string();

@@ -71,7 +71,7 @@ nlohmann::json ReadCertificate(const std::string& dir) {
     throw InputError(cert_path + ": field \"checks\": expected an array");
   const nlohmann::json result = read(dir + "/result.json");
   const nlohmann::json a = cert.value("log_evidence", nlohmann::json());
-  const nlohmann::json b = result.contains("statistics")
+  const nlohmann::json b = result.contains("statistics") && result["statistics"].is_object()
                                ? result["statistics"].value("log_evidence", nlohmann::json())
                                : nlohmann::json();
   if (a != b)

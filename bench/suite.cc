@@ -111,10 +111,9 @@ class Fields {
   std::set<std::string> used_;
 };
 
-bool ValidId(const std::string& s) {
-  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
-  });
+// A name for messages: JSON-quoted, so control characters show escaped.
+std::string Quoted(const std::string& s) {
+  return json(s).dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
 // Rethrows an Options::Validate error with the suite position.
@@ -301,6 +300,13 @@ void CheckOptions(const std::string& name, const json& options, const std::strin
 
 }  // namespace
 
+bool IsSafePathComponent(const std::string& name, std::size_t max_length) {
+  return !name.empty() && name.size() <= max_length && name[0] != '.' &&
+         std::all_of(name.begin(), name.end(), [](char c) {
+           return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
+         });
+}
+
 const SuiteSolver& Suite::solver(const std::string& label) const {
   for (const SuiteSolver& s : solvers)
     if (s.label == label) return s;
@@ -383,8 +389,9 @@ Suite ParseSuite(const json& j, const std::string& origin) {
   if (schema != kSuiteSchema)
     throw InputError(top.Where("schema") + ": expected \"" + kSuiteSchema + "\", got \"" + schema + "\"");
   top.String("name", &s.name);
-  if (!ValidId(s.name))
-    throw InputError(top.Where("name") + ": needs a non-empty name of [A-Za-z0-9._-]");
+  if (!IsSafePathComponent(s.name))
+    throw InputError(top.Where("name") + ": " + Quoted(s.name) + " needs a non-empty name of " +
+                     kSafeNameRule);
   top.String("description", &s.description);
   top.U64("seed", &s.seed);
   int repetitions = 1;
@@ -400,8 +407,10 @@ Suite ParseSuite(const json& j, const std::string& origin) {
   if (!solvers.is_object() || solvers.empty())
     throw InputError(top.Where("solvers") + ": expected a non-empty object of labels");
   for (const auto& [label, def] : solvers.items()) {
+    if (!IsSafePathComponent(label))
+      throw InputError(top.Where("solvers") + ": label " + Quoted(label) + " needs " +
+                       kSafeNameRule);
     const std::string where = top.Where("solvers") + "." + label;
-    if (!ValidId(label)) throw InputError(where + ": a label needs [A-Za-z0-9._-]");
     SuiteSolver sv{label, label, json::object()};
     Fields f(def, where);
     f.String("name", &sv.name);
@@ -458,7 +467,8 @@ Suite ParseSuite(const json& j, const std::string& origin) {
     } else {
       throw InputError(where + ": needs a generator or a file");
     }
-    if (!ValidId(p.id)) throw InputError(where + ".id: \"" + p.id + "\" needs [A-Za-z0-9._-]");
+    if (!IsSafePathComponent(p.id))
+      throw InputError(where + ".id: " + Quoted(p.id) + " needs " + kSafeNameRule);
     if (!ids.insert(p.id).second) throw InputError(where + ".id: duplicate problem id \"" + p.id + "\"");
     if (f.Has("steps")) {
       const json& st = f.Raw("steps");

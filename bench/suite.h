@@ -158,6 +158,21 @@ struct SuiteReference {
   std::string address;           // ReferenceAddress(graph_sha256, options)
 };
 
+// Names that become paths below a suite directory (the suite name, problem
+// ids, solver labels, hence job ids "<id>.<step>.<label>.r<rep>") must each
+// be one safe path component, so that no suite writes outside --out: 1 to
+// kMaxNameLength characters of [A-Za-z0-9._-], not starting with '.' (which
+// also rules out "." and ".." and hidden files, which the record readers
+// skip). '/', '\\', control characters and any non-ASCII byte are refused.
+// ParseSuite enforces it (InputError naming the field); the runner checks
+// job ids again before using one as a path.
+inline constexpr std::size_t kMaxNameLength = 100;  // job ids (two names + step + rep) stay below NAME_MAX 255
+inline constexpr const char* kSafeNameRule =
+    "1 to 100 characters of [A-Za-z0-9._-], not starting with '.'";
+// Job ids are checked with max_length kMaxJobIdLength.
+inline constexpr std::size_t kMaxJobIdLength = 230;
+bool IsSafePathComponent(const std::string& name, std::size_t max_length = kMaxNameLength);
+
 // Parses a suite; `origin` names it in errors ("suite.json: problems[2].steps:
 // ...") and its folder anchors relative problem files. Throws InputError.
 Suite ParseSuite(const nlohmann::json& j, const std::string& origin);

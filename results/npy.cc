@@ -34,25 +34,36 @@ std::string NpyBytes(const Eigen::MatrixXd& matrix) {
 Eigen::MatrixXd ReadNpy(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open the file");
+  in.seekg(0, std::ios::end);
+  const std::streamoff file_size = in.tellg();
+  in.seekg(0, std::ios::beg);
   char magic[8];
   if (!in.read(magic, 8) || std::memcmp(magic, "\x93NUMPY", 6) != 0)
     throw InputError(path + ": not a .npy file");
+  // Versions 1.0 (2-byte header length) and 2.0 / 3.0 (4 bytes).
+  if (magic[6] < 1 || magic[6] > 3)
+    throw InputError(path + ": unsupported .npy format version " +
+                     std::to_string(static_cast<unsigned char>(magic[6])));
   std::size_t header_len = 0;
   if (magic[6] == 1) {
     unsigned char b[2];
-    in.read(reinterpret_cast<char*>(b), 2);
+    if (!in.read(reinterpret_cast<char*>(b), 2)) throw InputError(path + ": truncated .npy header");
     header_len = b[0] | (b[1] << 8);
   } else {
     unsigned char b[4];
-    in.read(reinterpret_cast<char*>(b), 4);
+    if (!in.read(reinterpret_cast<char*>(b), 4)) throw InputError(path + ": truncated .npy header");
     header_len = b[0] | (b[1] << 8) | (b[2] << 16) | (static_cast<std::size_t>(b[3]) << 24);
   }
+  // Never allocate more than the file holds (a corrupt length or shape).
+  const std::size_t prefix = magic[6] == 1 ? 10 : 12;
+  if (static_cast<std::streamoff>(prefix + header_len) > file_size)
+    throw InputError(path + ": truncated .npy header");
   std::string header(header_len, '\0');
   if (!in.read(header.data(), header_len)) throw InputError(path + ": truncated .npy header");
   if (header.find("'<f8'") == std::string::npos)
     throw InputError(path + ": only little-endian float64 (<f8) .npy files are supported");
   const bool fortran = header.find("'fortran_order': True") != std::string::npos;
-  const std::size_t open = header.find('('), close = header.find(')');
+  const std::size_t open = header.find('('), close = header.find(')', open == std::string::npos ? 0 : open);
   if (open == std::string::npos || close == std::string::npos)
     throw InputError(path + ": .npy header has no shape");
   std::string shape = header.substr(open + 1, close - open - 1);
@@ -61,9 +72,18 @@ Eigen::MatrixXd ReadNpy(const std::string& path) {
   std::istringstream s(shape);
   std::vector<long> dims;
   long d;
-  while (s >> d) dims.push_back(d);
+  while (s >> d) {
+    if (d < 0) throw InputError(path + ": .npy shape has a negative dimension");
+    dims.push_back(d);
+  }
+  if (!s.eof()) throw InputError(path + ": .npy shape is not a tuple of integers");
   if (dims.empty() || dims.size() > 2) throw InputError(path + ": .npy array must be 1-D or 2-D");
   const long rows = dims[0], cols = dims.size() == 2 ? dims[1] : 1;
+  const std::size_t available =
+      static_cast<std::size_t>(file_size - static_cast<std::streamoff>(prefix + header_len)) /
+      sizeof(double);
+  if (cols != 0 && static_cast<std::size_t>(rows) > available / static_cast<std::size_t>(cols))
+    throw InputError(path + ": truncated .npy data (the shape needs more numbers than the file holds)");
   Eigen::MatrixXd m(rows, cols);
   std::vector<double> data(static_cast<std::size_t>(rows * cols));
   if (!in.read(reinterpret_cast<char*>(data.data()), sizeof(double) * data.size()))

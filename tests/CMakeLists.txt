@@ -13,7 +13,9 @@ function(nsfg_test name)
     NSFG_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
     NSFG_BINARY="$<TARGET_FILE:nsfg>")
   nsfg_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  # Labelled by program, so that a build holding only some of them (the
+  # sanitizer subset, tests/harden.sh) can select what it built.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
 endfunction()
 
 nsfg_test(problems_test
@@ -31,6 +33,7 @@ nsfg_test(problems_test
     problems/gradient_test.cc
     problems/sha256_test.cc
     problems/linear_gaussian_test.cc
+    problems/numeric_safety_test.cc
   LIBS nsfg::problems)
 
 nsfg_test(solvers_test
@@ -81,6 +84,7 @@ nsfg_test(bench_test
     bench/table_cli_test.cc
     bench/plot_cli_test.cc
     bench/reference_test.cc
+    bench/suite_names_test.cc
   LIBS nsfg::bench ZLIB::ZLIB)
 add_dependencies(bench_test nsfg)
 
@@ -90,3 +94,7 @@ add_test(NAME slurm_array_test
          COMMAND ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_array_test.sh $<TARGET_FILE:nsfg>
                  ${PROJECT_SOURCE_DIR}/bench/slurm/nsfg_bench_array.sbatch)
 set_tests_properties(slurm_array_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+
+# Fuzz targets (libFuzzer, NSFG_BUILD_FUZZERS) and, in every build, the
+# replay of their committed regression inputs and seeds (tests/fuzz).
+add_subdirectory(fuzz)

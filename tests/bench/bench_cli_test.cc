@@ -20,6 +20,7 @@
 
 #include "problems/fg_io.h"
 #include "results/record.h"
+#include "tests/common/no_non_finite.h"
 #include "tests/common/run_nsfg.h"
 #include "tests/common/test_files.h"
 
@@ -146,6 +147,13 @@ TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
   const auto run = Nsfg("bench smoke --out " + dir + "/a --threads 2 --quiet");
   ASSERT_EQ(run.status, 0) << run.out;
   ExpectSmokeRecordsValid(dir + "/a");
+  // No NaN or infinity reaches a record or a table (issue 12).
+  EXPECT_EQ(testing::ExpectNoNonFiniteRecords(dir + "/a"), ListJobs("smoke").size());
+  for (const char* format : {"md", "csv", "latex"}) {
+    const auto t = Nsfg("table " + dir + "/a --format " + format);
+    EXPECT_EQ(t.status, 0) << t.out;
+    testing::ExpectNoNonFiniteText(t.out, std::string("the smoke table (") + format + ")");
+  }
   const json suite = ReadJsonFile(dir + "/a/suite.json");
   EXPECT_EQ(suite["name"], "smoke");
   EXPECT_EQ(suite["jobs"].size(), ListJobs("smoke").size());

@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "problems/core.h"
+#include "tests/common/no_non_finite.h"
 #include "tests/common/test_data.h"
 #include "tests/common/test_files.h"
 
@@ -133,6 +134,17 @@ TEST(Summarize, SplitsAClassByParametersOnlyWhenTheyDiffer) {
 // solvers, repetitions, a failed, a timed-out and an unconverged job, a
 // problem whose reference is not certified (the footnote), records of two shards
 // (hosts node-a and node-b) in one folder, and a *.tmp file to ignore.
+// Issue 12: the committed test records and their tables hold no NaN or
+// infinity.
+TEST(Table, TestRecordsAndTablesHaveNoNonFiniteNumbers) {
+  const std::string dir = testing::TestData("bench_records");
+  EXPECT_EQ(testing::ExpectNoNonFiniteRecords(dir), 23);
+  const SummaryTable t = Summarize(ReadBenchRecords({dir}));
+  testing::ExpectNoNonFiniteText(FormatMarkdown(t), "md table");
+  testing::ExpectNoNonFiniteText(FormatCsv(t), "csv table");
+  testing::ExpectNoNonFiniteText(FormatLatex(t), "latex table");
+}
+
 TEST(Table, MatchesGoldenFiles) {
   const std::string dir = testing::TestData("bench_records");
   const std::vector<BenchRecord> records = ReadBenchRecords({dir});

@@ -1,0 +1,93 @@
+#include <unistd.h>
+
+#include <cctype>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+
+#include "tests/fuzz/fuzz_target.h"
+
+namespace nsfg::fuzz {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::map<std::string, Body>& Registry() {
+  static std::map<std::string, Body> registry;
+  return registry;
+}
+
+void RemoveScratch() {
+  std::error_code ec;
+  fs::remove_all(ScratchDir(), ec);
+}
+
+}  // namespace
+
+bool Register(const char* name, Body body) {
+  Registry()[name] = body;
+  return true;
+}
+
+Body Find(const std::string& name) {
+  auto it = Registry().find(name);
+  return it == Registry().end() ? nullptr : it->second;
+}
+
+void Fail(const std::string& what, const std::string& detail) {
+  std::cerr << "fuzz finding: " << what << (detail.empty() ? "" : ": ") << detail << std::endl;
+  std::abort();
+}
+
+const std::string& ScratchDir() {
+  static const std::string dir = [] {
+    const char* tmp = std::getenv("TMPDIR");
+    const std::string d = std::string(tmp && *tmp ? tmp : "/tmp") + "/nsfg_fuzz_" +
+                          std::to_string(getpid());
+    fs::create_directories(d);
+    std::atexit(RemoveScratch);
+    return d;
+  }();
+  return dir;
+}
+
+std::string WriteScratch(const std::string& name, std::string_view bytes) {
+  const std::string path = ScratchDir() + "/" + name;
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  out.close();
+  if (!out) Fail("cannot write the scratch file " + path);
+  return path;
+}
+
+std::string FreshScratchDir(const std::string& name) {
+  const std::string dir = ScratchDir() + "/" + name;
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  fs::create_directories(dir);
+  return dir;
+}
+
+void ExpectNoNonFiniteText(const std::string& what, const std::string& text) {
+  std::string word;
+  auto check = [&] {
+    std::string w;
+    for (char c : word) w += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (w == "nan" || w == "-nan" || w == "inf" || w == "-inf" || w == "+inf")
+      Fail(what + " contains the non-finite number \"" + word + "\"", text.substr(0, 2000));
+    word.clear();
+  };
+  for (char c : text) {
+    if (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '+') {
+      word += c;
+    } else {
+      check();
+    }
+  }
+  check();
+}
+
+}  // namespace nsfg::fuzz
