@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -291,7 +292,33 @@ struct Running {
   Clock::time_point start;
   double limit = 0;
   bool killed = false;
+  int lock_fd = -1;       // the task's lock (TryLockTask), released when finished
 };
+
+// Per-task lock files DIR/locks/<job id>.lock and
+// DIR/locks/reference-<address>.lock, held (flock, exclusive) by the runner
+// that runs the task from before it clears the task's folder until its
+// record or reference is complete. Two runners on the same DIR (a
+// re-submitted Slurm array, a second --resume by hand) therefore never run
+// one task at the same time. flock locks belong to the open file, so the
+// kernel releases them when the runner dies, however it dies: a lock file
+// left by a crashed or killed runner does not block anyone. O_CLOEXEC keeps
+// the lock out of the child processes (a task's child is killed with its
+// runner anyway, PR_SET_PDEATHSIG). Returns the locked descriptor, or -1 if
+// another process holds the lock. Throws InputError if the lock file cannot
+// be created.
+int TryLockTask(const std::string& dir, const std::string& name) {
+  const std::string path = dir + "/locks/" + name + ".lock";
+  const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw InputError(path + ": cannot create the lock file: " + std::strerror(errno));
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    close(fd);
+    if (err == EWOULDBLOCK) return -1;
+    throw InputError(path + ": cannot lock: " + std::strerror(err));
+  }
+  return fd;
+}
 
 }  // namespace
 
@@ -532,7 +559,7 @@ int RunBench(const BenchOptions& opt) {
   // The directory: refuse before writing anything over good results.
   const std::string dir = opt.out;
   std::error_code ec;
-  for (const char* sub : {"", "/records", "/jobs", "/problems", "/references"}) {
+  for (const char* sub : {"", "/records", "/jobs", "/problems", "/references", "/locks"}) {
     fs::create_directories(dir + sub, ec);
     if (ec) throw InputError(dir + sub + ": cannot create the suite directory: " + ec.message());
   }
@@ -552,9 +579,11 @@ int RunBench(const BenchOptions& opt) {
                        "\"); use another --out, or remove the directory to start over");
   }
   std::map<std::string, std::string> status_before;  // job id -> record status
+  std::map<std::string, fs::file_time_type> mtime_before;  // job id -> its record's mtime
   for (const Job* j : mine) {
     const std::string path = RecordPath(dir, j->id);
     if (!fs::exists(path)) continue;
+    mtime_before[j->id] = fs::last_write_time(path, ec);
     try {
       status_before[j->id] = ReadJsonFile(path).value("status", std::string("?"));
     } catch (const InputError&) {
@@ -656,6 +685,7 @@ int RunBench(const BenchOptions& opt) {
   };
 
   int num_records = 0;
+  int elsewhere = 0;  // tasks another runner on DIR completed while we waited
   auto finish_reference = [&](const Running& r, int wstatus) {
     const double wall = SecondsSince(r.start);
     const std::string rdir = ReferenceDir(dir, r.address);
@@ -681,6 +711,7 @@ int RunBench(const BenchOptions& opt) {
     for (const auto& e : fs::directory_iterator(rdir, ec))
       if (e.path().extension() == ".tmp") fs::remove(e.path(), ec);
     pending_references.erase(r.address);
+    if (r.lock_fd >= 0) close(r.lock_fd);
     ++done;
     const json status = ReferenceStatus(rdir, r.address);
     ++counts["reference " + status.at("status").get<std::string>()];
@@ -728,6 +759,7 @@ int RunBench(const BenchOptions& opt) {
     for (const auto& e : fs::directory_iterator(jdir, ec))
       if (e.path().extension() == ".tmp") fs::remove(e.path(), ec);
     WriteFileAtomicallyUnique(RecordPath(dir, r.id), record.dump(2) + "\n");
+    if (r.lock_fd >= 0) close(r.lock_fd);
     pending.erase(r.id);
     ++done;
     const std::string status = record["status"];
@@ -747,6 +779,33 @@ int RunBench(const BenchOptions& opt) {
       const bool is_reference = !task.address.empty();
       const std::string jdir =
           is_reference ? ReferenceDir(dir, task.address) : dir + "/jobs/" + task.id;
+      // Another runner on DIR holds the task: try again later. Once we hold
+      // it, a task that runner completed meanwhile is done (not re-run).
+      const int lock_fd =
+          TryLockTask(dir, is_reference ? "reference-" + task.address : task.id);
+      if (lock_fd < 0) continue;
+      bool done_elsewhere = false;
+      if (is_reference) {
+        done_elsewhere = ReferenceComplete(jdir);
+      } else {
+        const std::string path = RecordPath(dir, task.id);
+        const auto before = mtime_before.find(task.id);
+        done_elsewhere = fs::exists(path) && (before == mtime_before.end() ||
+                                              fs::last_write_time(path, ec) != before->second);
+      }
+      if (done_elsewhere) {
+        close(lock_fd);
+        started[i] = true;
+        ++done;
+        ++elsewhere;
+        if (is_reference) {
+          pending_references.erase(task.address);
+        } else {
+          pending.erase(task.id);
+        }
+        progress(task.id + " done by another runner");
+        continue;
+      }
       fs::remove_all(jdir, ec);
       if (!is_reference)
         for (const auto& e : fs::directory_iterator(dir + "/records", ec)) {
@@ -784,7 +843,7 @@ int RunBench(const BenchOptions& opt) {
         _exit(127);
       }
       setpgid(pid, pid);
-      running.push_back({task.id, task.address, pid, Clock::now(), task.limit, false});
+      running.push_back({task.id, task.address, pid, Clock::now(), task.limit, false, lock_fd});
       started[i] = true;
       progress("");
     }
@@ -832,11 +891,11 @@ int RunBench(const BenchOptions& opt) {
   if (!opt.quiet)
     std::fprintf(stderr,
                  "nsfg bench %s: %d job(s) in %s: %d ok, %d failed, %d timeout, %d unconverged; "
-                 "%d skipped; references: %d certified, %d not certified, %d unconverged, "
-                 "%d failed, %d timeout\n",
+                 "%d skipped, %d done by another runner; references: %d certified, %d not "
+                 "certified, %d unconverged, %d failed, %d timeout\n",
                  suite.name.c_str(), num_records, Hms(SecondsSince(t0)).c_str(),
                  counts[kStatusOk], counts[kStatusFailed], counts[kStatusTimeout],
-                 counts[kStatusUnconverged], skipped, counts["reference certified"],
+                 counts[kStatusUnconverged], skipped, elsewhere, counts["reference certified"],
                  counts["reference not-certified"], counts["reference unconverged"],
                  counts["reference failed"], counts["reference timeout"]);
   std::cout << "wrote " << dir << "/records (" << num_records << " new record(s))\n";

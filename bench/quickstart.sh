@@ -15,9 +15,12 @@ jobs="${NSFG_JOBS:-$(nproc)}"
 packages=(build-essential cmake git libeigen3-dev libceres-dev nlohmann-json3-dev
           libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev
           gnuplot-nox fonts-dejavu-core)
-# The Slurm job-array test (tests/slurm) starts a one-node Slurm cluster.
+# The Slurm job-array test (tests/slurm) starts a one-node Slurm cluster;
+# clang and libclang-rt-14-dev (libFuzzer and the sanitizer runtimes, only a
+# Recommends of clang) build the fuzzers and the
+# sanitizer test subset (tests/harden.sh).
 if [[ "$mode" == test ]]; then
-  packages+=(slurmctld slurmd slurm-client munge python3)
+  packages+=(slurmctld slurmd slurm-client munge python3 clang libclang-rt-14-dev)
 fi
 missing=()
 for p in "${packages[@]}"; do
@@ -38,6 +41,8 @@ cmake --build "$build" -j "$jobs"
 case "$mode" in
   test)
     ctest --test-dir "$build" --output-on-failure -j "$jobs"
+    # Fuzzers and ASan + UBSan tests (README "Sanitizers and fuzzing").
+    bash "$root/tests/harden.sh" "$build"
     ;;
   main)
     # The paper's benchmark suite (Fig. 6 and the sensor-network and

@@ -4,7 +4,7 @@ set(NSFG_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder with the authors' data sets (tests that need it skip without it)")
 
 function(nsfg_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "PREFIX" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
@@ -15,7 +15,8 @@ function(nsfg_test name)
   nsfg_warnings(${name})
   # Labelled by program, so that a build holding only some of them (the
   # sanitizer subset, tests/harden.sh) can select what it built.
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${ARG_PREFIX}"
+                       PROPERTIES LABELS ${name})
 endfunction()
 
 nsfg_test(problems_test
@@ -54,6 +55,26 @@ nsfg_test(solvers_test
     solvers/closed_form_test.cc
   LIBS nsfg::solvers nsfg::results nsfg::metrics)
 
+# The sanitizer build (NSFG_SANITIZE, tests/harden.sh) runs the solvers only
+# on small problems: this program holds the solvers tests of that subset
+# (the spanning-tree split, merged runs, MCMC diagnostics and the nsfg
+# solve / eval command line on 3-8 dimensional graphs), so CI compiles 6
+# test files instead of 14 under the sanitizers. Its tests are named
+# small.<Suite>.<Test>.
+if(NSFG_SANITIZE)
+  nsfg_test(solvers_small_test
+    SOURCES
+      solvers/tree_split_test.cc
+      solvers/solve_cli_test.cc
+      solvers/eval_cli_test.cc
+      solvers/eval_tum_test.cc
+      solvers/mcmc_diagnostics_test.cc
+      solvers/ns_runs_test.cc
+    LIBS nsfg::solvers nsfg::results nsfg::metrics
+    PREFIX small.)
+  add_dependencies(solvers_small_test nsfg)
+endif()
+
 # The CLI tests run the nsfg program.
 add_dependencies(problems_test nsfg)
 add_dependencies(solvers_test nsfg)
@@ -85,6 +106,7 @@ nsfg_test(bench_test
     bench/plot_cli_test.cc
     bench/reference_test.cc
     bench/suite_names_test.cc
+    bench/bench_faults_test.cc
   LIBS nsfg::bench ZLIB::ZLIB)
 add_dependencies(bench_test nsfg)
 

@@ -18,8 +18,9 @@
 #     left in build-asan/fuzz/findings/<target>/ to be committed to
 #     tests/fuzz/regressions/<target>/;
 #  4. ctest in build-asan on the subset (README "Sanitizers and fuzzing"):
-#     every test of problems_test, metrics_test and results_test, the fuzz
-#     replay tests, and the solvers tests selected by NSFG_ASAN_SOLVER_TESTS.
+#     every test of problems_test, metrics_test, results_test,
+#     solvers_small_test (tests/CMakeLists.txt: the solvers tests on small
+#     problems and the solve / eval CLI) and the fuzz replay tests.
 # Environment: NSFG_ASAN_BUILD_DIR (default <root>/build-asan), NSFG_JOBS,
 # NSFG_FUZZ_SECONDS, NSFG_SHARED_DATA (default <root>/../shared/data).
 set -euo pipefail
@@ -31,11 +32,6 @@ jobs="${NSFG_JOBS:-$(nproc)}"
 seconds="${NSFG_FUZZ_SECONDS:-20}"
 shared="${NSFG_SHARED_DATA:-$root/../shared/data}"
 targets=(fg g2o toro tum csv npy gaussian_json suite bench_records reference_store)
-# The solvers tests that run under the sanitizers: small problems and the
-# CLI (nsfg solve / eval on 3-8 dimensional graphs), a few seconds each in
-# the sanitized build. The rest (closed-form evidence checks, NUTS/SMC
-# posteriors, bridge sampling) run in the Release ctest only.
-solver_tests="${NSFG_ASAN_SOLVER_TESTS:-^(TreeSplit|SolveCli|EvalCli|EvalTum|McmcDiagnostics|NsRuns)\.}"
 
 if ! command -v clang++ >/dev/null; then
   echo "harden: clang++ not found, skipping the fuzzers and the sanitizer tests" >&2
@@ -52,7 +48,7 @@ cmake -S "$root" -B "$asan" -DCMAKE_CXX_COMPILER=clang++ -DNSFG_BUILD_FUZZERS=ON
 fuzzers=()
 for t in "${targets[@]}"; do fuzzers+=("fuzz_$t"); done
 cmake --build "$asan" -j "$jobs" --target "${fuzzers[@]}" nsfg_fuzz_replay nsfg \
-  problems_test metrics_test results_test solvers_test
+  problems_test metrics_test results_test solvers_small_test
 stamp "sanitized build done"
 
 # --- corpora ---
@@ -130,6 +126,5 @@ stamp "fuzzing done (${seconds} s per target)"
 
 # --- the sanitizer subset of the tests ---
 ctest --test-dir "$asan" --output-on-failure -j "$jobs" \
-  -L '^(problems_test|metrics_test|results_test|fuzz)$'
-ctest --test-dir "$asan" --output-on-failure -j "$jobs" -L '^solvers_test$' -R "$solver_tests"
+  -L '^(problems_test|metrics_test|results_test|solvers_small_test|fuzz)$'
 stamp "sanitizer tests done"

@@ -15,8 +15,9 @@ struct CliRun {
   std::string out;  // stdout and stderr, merged
 };
 
-inline CliRun Nsfg(const std::string& args) {
-  const std::string command = std::string(NSFG_BINARY) + " " + args + " 2>&1";
+// Runs `command` with /bin/sh (stderr merged into the output).
+inline CliRun RunShell(const std::string& shell_command) {
+  const std::string command = shell_command + " 2>&1";
   CliRun run;
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return run;
@@ -27,5 +28,7 @@ inline CliRun Nsfg(const std::string& args) {
   run.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return run;
 }
+
+inline CliRun Nsfg(const std::string& args) { return RunShell(std::string(NSFG_BINARY) + " " + args); }
 
 }  // namespace nsfg::testing

@@ -25,6 +25,9 @@ endforeach()
 add_executable(nsfg_fuzz_replay replay_main.cc ${sources})
 target_link_libraries(nsfg_fuzz_replay PRIVATE nsfg_fuzz_support)
 nsfg_warnings(nsfg_fuzz_replay)
+# One translation unit for all targets (they only define uniquely named
+# statics): the replay costs one compile in the Release build of CI.
+set_target_properties(nsfg_fuzz_replay PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
 
 foreach(t ${NSFG_FUZZ_TARGETS})
   set(inputs)
