@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "bench/cli_common.h"
+#include "bench/solve_memory.h"
 #include "bench/solve_output.h"
 #include "problems/steps.h"
 #include "solvers/solver.h"
@@ -58,6 +59,7 @@ int RunSolve(SolveCli& cli) {
     graph = StepGraph(problem.graph, plan, cli.step);
   }
 
+  CheckSolveMemory(o, graph.dimension());  // before any allocation or output
   const bool tty = isatty(fileno(stderr));
   if (!cli.quiet) {
     o.nested.progress = [tty](const NestedSamplerProgress& p) {

@@ -44,6 +44,12 @@ enum class FactorRole {
   kMixture,      // ambiguous data association: always likelihood
 };
 
+// The most keys one factor may have: evaluators pass a factor's coordinate
+// pointers in fixed stack arrays of this size (FactorImpl's gradient,
+// FlatEvaluator, the NSFG model). Readers refuse larger factors (a
+// data-association factor observing more than kMaxFactorKeys - 1 variables).
+inline constexpr int kMaxFactorKeys = 32;
+
 class Factor {
  public:
   explicit Factor(std::vector<Key> keys) : keys_(std::move(keys)) {}

@@ -92,6 +92,9 @@ MixtureFields ParseMixture(const Line& line, bool null_hypo) {
   auto [v0, v1] = span(1);
   for (int i = v0; i < v1; ++i) m.observed.push_back(line[i]);
   if (m.observed.empty()) line.Fail("Observed needs at least 1 variable");
+  if (m.observed.size() + 1 > static_cast<std::size_t>(kMaxFactorKeys))
+    line.Fail("Observed has " + std::to_string(m.observed.size()) + " variables, at most " +
+              std::to_string(kMaxFactorKeys - 1) + " are supported");
   if (null_hypo && m.observed.size() != 1)
     line.Fail("Observed of BinaryFactorWithNullHypo needs exactly 1 variable, got " +
               std::to_string(m.observed.size()));

@@ -53,6 +53,7 @@ nsfg_test(solvers_test
     solvers/ns_runs_test.cc
     solvers/bridge_sampling_test.cc
     solvers/closed_form_test.cc
+    solvers/solve_memory_test.cc
   LIBS nsfg::solvers nsfg::results nsfg::metrics)
 
 # The sanitizer build (NSFG_SANITIZE, tests/harden.sh) runs the solvers only
@@ -70,6 +71,7 @@ if(NSFG_SANITIZE)
       solvers/eval_tum_test.cc
       solvers/mcmc_diagnostics_test.cc
       solvers/ns_runs_test.cc
+      solvers/solve_memory_test.cc
     LIBS nsfg::solvers nsfg::results nsfg::metrics
     PREFIX small.)
   add_dependencies(solvers_small_test nsfg)
