@@ -53,10 +53,11 @@ TEST(SuiteNames, UnsafeIdsLabelsAndNamesAreRefusedNamingTheField) {
   ASSERT_EQ(ErrorOf(Suite1("p", "l", "s")), "");
   for (const std::string& bad : kUnsafe) {
     const std::string quoted = json(bad).dump(-1, ' ', false, json::error_handler_t::replace);
-    if (!bad.empty())  // an empty id means "the default id" (<class>-s<seed>)
+    if (!bad.empty()) {  // an empty id means "the default id" (<class>-s<seed>)
       EXPECT_THAT(ErrorOf(Suite1(bad, "l", "s")),
                   ::testing::StartsWith("names.json.problems[0].id: " + quoted + " needs"))
           << quoted;
+    }
     EXPECT_THAT(ErrorOf(Suite1("p", bad, "s")),
                 ::testing::StartsWith("names.json.solvers: label " + quoted + " needs"))
         << quoted;

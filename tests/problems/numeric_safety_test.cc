@@ -230,7 +230,9 @@ TEST(NumericSafety, EveryFactorIsFiniteOrMinusInfNeverNan) {
           f.Residual(ptrs.data(), r.data());
           for (double v : r) {
             ASSERT_FALSE(std::isnan(v)) << where.str() << ": residual";
-            if (std::isinf(v)) ASSERT_EQ(l, kNegInf) << where.str() << ": infinite residual";
+            if (std::isinf(v)) {
+              ASSERT_EQ(l, kNegInf) << where.str() << ": infinite residual";
+            }
           }
         }
         ++evaluated;
