@@ -328,6 +328,7 @@ std::vector<Space> SensorRangeFactor::KeySpaces() const {
 void SensorRangeFactor::Residual(const double* const* x, double* r) const {
   NSFG_CHECK(observed_) << "an unobserved sensor pair has no least-squares residual";
   ResidualT(x, r);
+  FinishResidual(x, r);
 }
 
 bool SensorRangeFactor::CanGenerate(int child) const {

@@ -148,6 +148,17 @@ class FactorImpl : public Factor {
     return value;
   }
 
+ protected:
+  // Residual entries that overflowed to NaN at finite inputs (inf - inf or
+  // 0 * inf, |x| ~ 1e308) become +inf: the log-likelihood there is -inf,
+  // and |r| = inf says the same. NaN inputs give NaN, as LogLikelihood.
+  void FinishResidual(const double* const* x, double* r) const {
+    const int n = this->ResidualDimension();
+    for (int i = 0; i < n; ++i)
+      if (std::isnan(r[i]) && !HasNaNInput(x)) r[i] = std::numeric_limits<double>::infinity();
+  }
+
+ private:
   bool HasNaNInput(const double* const* x) const {
     const std::vector<Space> spaces = this->KeySpaces();
     for (std::size_t i = 0; i < spaces.size(); ++i)
@@ -202,7 +213,10 @@ class SE2PriorFactor : public FactorImpl<SE2PriorFactor> {
   }
 
   int ResidualDimension() const override { return 3; }
-  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  void Residual(const double* const* x, double* r) const override {
+    ResidualT(x, r);
+    FinishResidual(x, r);
+  }
   double LogNormalizer() const override { return noise_.log_normalizer(); }
   bool CanGenerate(int child) const override { return child == 0; }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
@@ -251,7 +265,10 @@ class SE2BetweenFactor : public FactorImpl<SE2BetweenFactor> {
   }
 
   int ResidualDimension() const override { return 3; }
-  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  void Residual(const double* const* x, double* r) const override {
+    ResidualT(x, r);
+    FinishResidual(x, r);
+  }
   double LogNormalizer() const override { return noise_.log_normalizer(); }
   bool CanGenerate(int child) const override { return child == 0 || child == 1; }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
@@ -302,7 +319,10 @@ class RangeFactor : public FactorImpl<RangeFactor> {
   }
 
   int ResidualDimension() const override { return 1; }
-  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  void Residual(const double* const* x, double* r) const override {
+    ResidualT(x, r);
+    FinishResidual(x, r);
+  }
   double LogNormalizer() const override { return -0.5 * kLogTwoPi - std::log(sigma_); }
   bool CanGenerate(int child) const override;
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
@@ -347,7 +367,10 @@ class R2BetweenFactor : public FactorImpl<R2BetweenFactor> {
   }
 
   int ResidualDimension() const override { return 2; }
-  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  void Residual(const double* const* x, double* r) const override {
+    ResidualT(x, r);
+    FinishResidual(x, r);
+  }
   double LogNormalizer() const override { return noise_.log_normalizer(); }
   bool CanGenerate(int child) const override { return child == 0 || child == 1; }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
@@ -387,7 +410,10 @@ class R2PriorFactor : public FactorImpl<R2PriorFactor> {
   }
 
   int ResidualDimension() const override { return 2; }
-  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  void Residual(const double* const* x, double* r) const override {
+    ResidualT(x, r);
+    FinishResidual(x, r);
+  }
   double LogNormalizer() const override { return noise_.log_normalizer(); }
   bool CanGenerate(int child) const override { return child == 0; }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
@@ -426,7 +452,10 @@ class R2RangePriorFactor : public FactorImpl<R2RangePriorFactor> {
   void ResidualT(const T* const* x, T* r) const { r[0] = (Distance(x) - range_) / sigma_; }
 
   int ResidualDimension() const override { return 1; }
-  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  void Residual(const double* const* x, double* r) const override {
+    ResidualT(x, r);
+    FinishResidual(x, r);
+  }
   double LogNormalizer() const override { return -0.5 * kLogTwoPi - std::log(sigma_); }
   bool CanGenerate(int child) const override { return child == 0; }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
@@ -662,7 +691,10 @@ class SE2BearingFactor : public FactorImpl<SE2BearingFactor> {
     r[0] = (x[1][2] - x[0][2] - bearing_) / sigma_;
   }
   int ResidualDimension() const override { return 1; }
-  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  void Residual(const double* const* x, double* r) const override {
+    ResidualT(x, r);
+    FinishResidual(x, r);
+  }
   double LogNormalizer() const override { return -0.5 * kLogTwoPi - std::log(sigma_); }
   std::string FgFields() const override;
 

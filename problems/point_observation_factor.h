@@ -76,7 +76,10 @@ class SE2PointObservationFactor : public FactorImpl<SE2PointObservationFactor> {
   }
 
   int ResidualDimension() const override { return 2; }
-  void Residual(const double* const* x, double* r) const override { ResidualT(x, r); }
+  void Residual(const double* const* x, double* r) const override {
+    ResidualT(x, r);
+    FinishResidual(x, r);
+  }
   double LogNormalizer() const override { return noise_.log_normalizer(); }
   bool CanGenerate(int child) const override { return child == 1; }
   // L = t + R(theta) (z + S w), w = Phi^-1(u).
