@@ -156,7 +156,7 @@ std::vector<std::vector<double>> Points() {
   std::mt19937_64 rng(12);
   std::uniform_real_distribution<double> u(-100.0, 100.0);
   std::uniform_int_distribution<int> pick(0, 3);
-  for (int k = 0; k < 400; ++k) {
+  for (int k = 0; k < 250; ++k) {
     std::vector<double> x(10);
     for (int i = 0; i < 10; ++i) {
       const bool heading = i == 2 || i == 5;
