@@ -112,7 +112,7 @@ for t in "${targets[@]}"; do
 done
 for i in "${!pids[@]}"; do wait "${pids[$i]}" || failed+=("${names[$i]}"); done
 for t in "${targets[@]}"; do
-  stats=$(grep -E "^stat::number_of_executed_units|^#[0-9]+.*(DONE|cov:)" "$work/$t.log" | tail -1 || true)
+  stats=$(grep -E "^#[0-9]+.*(DONE|cov:)" "$work/$t.log" | tail -1 || true)
   echo "harden: fuzz_$t: $stats" >&2
 done
 if ((${#failed[@]})); then

@@ -15,7 +15,10 @@ set(NSFG_FUZZ_TARGETS ${NSFG_FUZZ_TARGETS} PARENT_SCOPE)
 add_library(nsfg_fuzz_support STATIC fuzz_support.cc
             ${PROJECT_SOURCE_DIR}/bench/estimate_io.cc)
 target_include_directories(nsfg_fuzz_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(nsfg_fuzz_support PUBLIC nsfg::bench nsfg::results)
+target_link_libraries(nsfg_fuzz_support PUBLIC nsfg::problems nsfg::results)
+# The suite and reference-store readers live in nsfg::bench (and so pull in
+# the solvers); the other targets need only problems and results.
+set(NSFG_FUZZ_NEED_BENCH suite reference_store)
 nsfg_warnings(nsfg_fuzz_support)
 
 set(sources)
@@ -23,7 +26,7 @@ foreach(t ${NSFG_FUZZ_TARGETS})
   list(APPEND sources ${t}_fuzz.cc)
 endforeach()
 add_executable(nsfg_fuzz_replay replay_main.cc ${sources})
-target_link_libraries(nsfg_fuzz_replay PRIVATE nsfg_fuzz_support)
+target_link_libraries(nsfg_fuzz_replay PRIVATE nsfg_fuzz_support nsfg::bench)
 nsfg_warnings(nsfg_fuzz_replay)
 # One translation unit for all targets (they only define uniquely named
 # statics): the replay costs one compile in the Release build of CI.
@@ -48,6 +51,9 @@ if(NSFG_BUILD_FUZZERS)
     add_executable(fuzz_${t} ${t}_fuzz.cc)
     target_compile_definitions(fuzz_${t} PRIVATE NSFG_LIBFUZZER=1)
     target_link_libraries(fuzz_${t} PRIVATE nsfg_fuzz_support)
+    if(t IN_LIST NSFG_FUZZ_NEED_BENCH)
+      target_link_libraries(fuzz_${t} PRIVATE nsfg::bench)
+    endif()
     target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
     nsfg_warnings(fuzz_${t})
   endforeach()
