@@ -43,15 +43,17 @@ void Fail(const std::string& what, const std::string& detail) {
 }
 
 const std::string& ScratchDir() {
-  static const std::string dir = [] {
+  // Never destroyed: the atexit handler that removes the folder runs after
+  // the destructors of statics initialised before it was registered.
+  static const std::string* const dir = [] {
     const char* tmp = std::getenv("TMPDIR");
-    const std::string d = std::string(tmp && *tmp ? tmp : "/tmp") + "/nsfg_fuzz_" +
-                          std::to_string(getpid());
-    fs::create_directories(d);
+    auto* d = new std::string(std::string(tmp && *tmp ? tmp : "/tmp") + "/nsfg_fuzz_" +
+                              std::to_string(getpid()));
+    fs::create_directories(*d);
     std::atexit(RemoveScratch);
     return d;
   }();
-  return dir;
+  return *dir;
 }
 
 std::string WriteScratch(const std::string& name, std::string_view bytes) {

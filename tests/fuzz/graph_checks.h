@@ -30,7 +30,7 @@ inline void ExpectSameProblem(const Problem& a, const Problem& b, const std::str
     const Eigen::VectorXd& ta = a.ground_truth.At(va.key);
     const Eigen::VectorXd& tb = b.ground_truth.At(vb.key);
     if (ta.size() != tb.size() ||
-        std::memcmp(ta.data(), tb.data(), sizeof(double) * ta.size()) != 0)
+        (ta.size() > 0 && std::memcmp(ta.data(), tb.data(), sizeof(double) * ta.size()) != 0))
       Fail(what + ": ground truth of " + va.key + " changed (not bit for bit)");
   }
   for (int i = 0; i < a.graph.num_factors(); ++i) {

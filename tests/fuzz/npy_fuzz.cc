@@ -22,6 +22,6 @@ NSFG_FUZZ_TARGET(npy) {
     fuzz::Fail("NpyBytes output does not read back", e.what());
   }
   if (back.rows() != m.rows() || back.cols() != m.cols() ||
-      std::memcmp(back.data(), m.data(), sizeof(double) * m.size()) != 0)
+      (m.size() > 0 && std::memcmp(back.data(), m.data(), sizeof(double) * m.size()) != 0))
     fuzz::Fail(".npy round trip is not bit for bit");
 }
