@@ -437,6 +437,7 @@ Suite ParseSuite(const json& j, const std::string& origin) {
     const std::string where = origin + ".problems[" + std::to_string(i) + "]";
     Fields f(problems[i], where);
     SuiteProblem p;
+    p.where = where;
     p.repetitions = repetitions;
     p.time_limit_seconds = time_limit;
     f.String("id", &p.id);
@@ -631,8 +632,8 @@ std::vector<int> StepsOf(const SuiteProblem& p, int n) {
     for (int k : p.steps) {
       const int s = k < 0 ? n + k : k;
       if (s < 0 || s >= n)
-        throw InputError("problem " + p.id + ": steps: step " + std::to_string(k) +
-                         " is out of range (the problem has " + std::to_string(n) + " step(s))");
+        throw InputError(p.where + ".steps: step " + std::to_string(k) + " is out of range (problem " +
+                         p.id + " has " + std::to_string(n) + " step(s))");
       steps.push_back(s);
     }
   }

@@ -89,6 +89,7 @@ struct SuiteSolver {
 
 struct SuiteProblem {
   std::string id;
+  std::string where;           // its place in the suite, for errors: "<origin>.problems[i]"
   std::string problem_class;
   std::string source;          // "generated" or "file"
   std::string kind;            // generator kind (generated)
