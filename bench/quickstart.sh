@@ -17,10 +17,12 @@ packages=(build-essential cmake git libeigen3-dev libceres-dev nlohmann-json3-de
           gnuplot-nox fonts-dejavu-core)
 # The Slurm job-array test (tests/slurm) starts a one-node Slurm cluster;
 # the report test (tests/bench/report_cli_test.cc) opens the HTML report in
-# headless Chromium.
+# headless Chromium; clang and libclang-rt-14-dev (libFuzzer and the
+# sanitizer runtimes, only a Recommends of clang) build the fuzzers and the
+# sanitizer test subset (tests/harden.sh).
 if [[ "$mode" == test ]]; then
-  packages+=(slurmctld slurmd slurm-client munge python3)
-  packages+=(chromium)
+  packages+=(slurmctld slurmd slurm-client munge python3 chromium)
+  packages+=(clang libclang-rt-14-dev)
 fi
 missing=()
 for p in "${packages[@]}"; do
@@ -47,6 +49,8 @@ fi
 case "$mode" in
   test)
     ctest --test-dir "$build" --output-on-failure -j "$jobs"
+    # Fuzzers and ASan + UBSan tests (README "Sanitizers and fuzzing").
+    bash "$root/tests/harden.sh" "$build"
     ;;
   main)
     # The paper's benchmark suite (Fig. 6 and the sensor-network and

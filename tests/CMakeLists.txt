@@ -4,7 +4,7 @@ set(NSFG_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder with the authors' data sets (tests that need it skip without it)")
 
 function(nsfg_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "PREFIX" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
@@ -13,7 +13,10 @@ function(nsfg_test name)
     NSFG_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
     NSFG_BINARY="$<TARGET_FILE:nsfg>")
   nsfg_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  # Labelled by program, so that a build holding only some of them (the
+  # sanitizer subset, tests/harden.sh) can select what it built.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${ARG_PREFIX}"
+                       PROPERTIES LABELS ${name})
 endfunction()
 
 nsfg_test(problems_test
@@ -31,6 +34,7 @@ nsfg_test(problems_test
     problems/gradient_test.cc
     problems/sha256_test.cc
     problems/linear_gaussian_test.cc
+    problems/numeric_safety_test.cc
   LIBS nsfg::problems)
 
 nsfg_test(solvers_test
@@ -50,7 +54,29 @@ nsfg_test(solvers_test
     solvers/ns_runs_test.cc
     solvers/bridge_sampling_test.cc
     solvers/closed_form_test.cc
+    solvers/solve_memory_test.cc
   LIBS nsfg::solvers nsfg::results nsfg::metrics)
+
+# The sanitizer build (NSFG_SANITIZE, tests/harden.sh) runs the solvers only
+# on small problems: this program holds the solvers tests of that subset
+# (the spanning-tree split, merged runs, MCMC diagnostics and the nsfg
+# solve / eval command line on 3-8 dimensional graphs), so CI compiles 6
+# test files instead of 14 under the sanitizers. Its tests are named
+# small.<Suite>.<Test>.
+if(NSFG_SANITIZE)
+  nsfg_test(solvers_small_test
+    SOURCES
+      solvers/tree_split_test.cc
+      solvers/solve_cli_test.cc
+      solvers/eval_cli_test.cc
+      solvers/eval_tum_test.cc
+      solvers/mcmc_diagnostics_test.cc
+      solvers/ns_runs_test.cc
+      solvers/solve_memory_test.cc
+    LIBS nsfg::solvers nsfg::results nsfg::metrics
+    PREFIX small.)
+  add_dependencies(solvers_small_test nsfg)
+endif()
 
 # The CLI tests run the nsfg program.
 add_dependencies(problems_test nsfg)
@@ -85,6 +111,8 @@ nsfg_test(bench_test
     bench/plot_cli_test.cc
     bench/report_cli_test.cc
     bench/reference_test.cc
+    bench/suite_names_test.cc
+    bench/bench_faults_test.cc
   LIBS nsfg::bench ZLIB::ZLIB)
 add_dependencies(bench_test nsfg)
 
@@ -94,3 +122,7 @@ add_test(NAME slurm_array_test
          COMMAND ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_array_test.sh $<TARGET_FILE:nsfg>
                  ${PROJECT_SOURCE_DIR}/bench/slurm/nsfg_bench_array.sbatch)
 set_tests_properties(slurm_array_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+
+# Fuzz targets (libFuzzer, NSFG_BUILD_FUZZERS) and, in every build, the
+# replay of their committed regression inputs and seeds (tests/fuzz).
+add_subdirectory(fuzz)
