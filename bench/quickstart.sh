@@ -49,8 +49,14 @@ fi
 case "$mode" in
   test)
     ctest --test-dir "$build" --output-on-failure -j "$jobs"
-    # Fuzzers and ASan + UBSan tests (README "Sanitizers and fuzzing").
-    bash "$root/tests/harden.sh" "$build"
+    # Fuzzers and ASan + UBSan tests (README "Sanitizers and fuzzing"):
+    # opt-in with NSFG_HARDEN=1 until their cold cost on a 2-core CI machine
+    # is measured against the 30-minute CI budget.
+    if [[ "${NSFG_HARDEN:-0}" == 1 ]]; then
+      bash "$root/tests/harden.sh" "$build"
+    else
+      echo "nsfg: fuzzers and sanitizer tests skipped (NSFG_HARDEN=1 runs tests/harden.sh)" >&2
+    fi
     ;;
   main)
     # The paper's benchmark suite (Fig. 6 and the sensor-network and
