@@ -145,9 +145,9 @@ void AddSolveCommand(CLI::App& app) {
                     "LRPS: auto (rwalk up to 20 dimensions, slice above), rwalk or slice")
       ->capture_default_str();
   solve->add_option("--space", cli->space,
-                    "LRPS coordinates: gaussian (z = Phi^-1(u), prior N(0, I); the default) or cube "
-                    "(the unit hypercube, as dynesty)")
-      ->check(CLI::IsMember({"cube", "gaussian"}))
+                    "LRPS coordinates: auto (cube up to 20 dimensions, gaussian above), gaussian "
+                    "(z = Phi^-1(u), prior N(0, I)) or cube (the unit hypercube, as dynesty)")
+      ->check(CLI::IsMember({"auto", "cube", "gaussian"}))
       ->capture_default_str();
   solve->add_option("--walks", cli->options.nested.walks, "rwalk: steps per new point (fixed) or their floor (adaptive)")
       ->capture_default_str();

@@ -555,11 +555,14 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
     int outside = 0;
     for (std::size_t i = 0; i < panel.xs.size(); ++i)
       outside += panel.xs[i] < plo[0] || panel.xs[i] > phi[0] || panel.ys[i] < plo[1] || panel.ys[i] > phi[1];
-    std::string panel_title = r.solver + ": " + std::to_string(panel.kept) + " of " +
+    // Two lines (solver, then counts) so that narrow panels' titles do not
+    // run into each other; a double-quoted gnuplot string for the "\n" (the
+    // label is a safe path component: no quotes or backslashes).
+    std::string panel_title = r.solver + "\\n" + std::to_string(panel.kept) + " of " +
                               std::to_string(panel.total) + " samples";
     if (outside > 0) panel_title += ", " + std::to_string(outside) + " off the axes";
     const int col = p % cols, row = p / cols;
-    gp << "set title " << Q(panel_title) << " font ',9'\nset origin " << N(double(col) / cols) << ","
+    gp << "set title \"" << panel_title << "\" font ',9'\nset origin " << N(double(col) / cols) << ","
        << N(1.0 - t_h - used_h * (row + 1) / rows) << "\nset size ratio -1 "
        << N(1.0 / cols) << "," << N(used_h / rows) << "\nplot ";
     std::string sep;

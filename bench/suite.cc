@@ -327,9 +327,10 @@ SolverOptions SolverOptionsFromJson(const std::string& name, const json& options
   if (options.is_object() && options.contains("space")) {
     std::string space;
     f.String("space", &space);
-    if (space == "cube") n.space = LrpsSpace::kCube;
+    if (space == "auto") n.space = LrpsSpace::kAuto;
+    else if (space == "cube") n.space = LrpsSpace::kCube;
     else if (space == "gaussian") n.space = LrpsSpace::kGaussian;
-    else throw InputError(f.Where("space") + ": expected cube or gaussian, got \"" + space + "\"");
+    else throw InputError(f.Where("space") + ": expected auto, cube or gaussian, got \"" + space + "\"");
   }
   f.Int("walks", &n.walks);
   f.Int("slices", &n.slices);

@@ -148,7 +148,8 @@ class Sampler {
     config.problem = &problem_;
     config.periodic = problem.periodic;
     std::sort(config.periodic.begin(), config.periodic.end());
-    config.gaussian = options.space == LrpsSpace::kGaussian;
+    config.gaussian = options.space == LrpsSpace::kGaussian ||
+                      (options.space == LrpsSpace::kAuto && d_ > 20);
     if (config.gaussian) {
       for (int k = 0; k < d_; ++k) {
         if (!std::binary_search(config.periodic.begin(), config.periodic.end(), k)) {
@@ -458,7 +459,7 @@ void Sampler::FitBound() {
   // dynesty's pointvol = X / nlive: the prior volume is the Lebesgue volume
   // only in the cube; in the Gaussian space the split rule runs without this
   // floor.
-  mo.log_point_volume = options_.space == LrpsSpace::kCube
+  mo.log_point_volume = gaussian_coords_.empty()
                             ? log_volume_ - std::log(static_cast<double>(n_))
                             : kNegInf;
   const Eigen::Map<const Eigen::MatrixXd> points(live_u_.data(), d_, n_);
@@ -860,14 +861,19 @@ void Sampler::SimulateShrinkage(const std::vector<double>& logl,
 }  // namespace
 
 const char* LrpsSpaceName(LrpsSpace space) {
-  return space == LrpsSpace::kGaussian ? "gaussian" : "cube";
+  switch (space) {
+    case LrpsSpace::kCube: return "cube";
+    case LrpsSpace::kGaussian: return "gaussian";
+    default: return "auto";
+  }
 }
 
 LrpsSpace ParseLrpsSpace(const std::string& name) {
+  if (name == "auto") return LrpsSpace::kAuto;
   if (name == "cube") return LrpsSpace::kCube;
   if (name == "gaussian") return LrpsSpace::kGaussian;
   throw std::invalid_argument("unknown LRPS space \"" + name +
-                              "\" (expected cube or gaussian)");
+                              "\ (expected auto, cube or gaussian)");
 }
 
 void NestedSamplerOptions::Validate() const {
@@ -890,7 +896,8 @@ void NestedSamplerOptions::Validate() const {
   if (method != LrpsMethod::kRwalk && method != LrpsMethod::kSlice) {
     InvalidOption("method", "is not a valid LrpsMethod");
   }
-  if (space != LrpsSpace::kCube && space != LrpsSpace::kGaussian) {
+  if (space != LrpsSpace::kAuto && space != LrpsSpace::kCube &&
+      space != LrpsSpace::kGaussian) {
     InvalidOption("space", "is not a valid LrpsSpace");
   }
   if (walks < 1) InvalidOption("walks", "must be >= 1" + Got(walks));

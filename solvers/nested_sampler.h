@@ -150,11 +150,12 @@ enum class LrpsMethod { kRwalk, kSlice };
 
 // The coordinates the LRPS moves in (see NestedSamplerOptions::space).
 enum class LrpsSpace {
+  kAuto,      // kCube up to 20 dimensions, kGaussian above
   kCube,      // u in (0, 1)^d, the prior uniform (dynesty)
   kGaussian,  // z = Phi^-1(u) for the non-periodic coordinates, prior N(0, I)
 };
-const char* LrpsSpaceName(LrpsSpace space);  // "cube", "gaussian"
-// "cube" / "gaussian"; throws std::invalid_argument otherwise.
+const char* LrpsSpaceName(LrpsSpace space);  // "auto", "cube", "gaussian"
+// "auto" / "cube" / "gaussian"; throws std::invalid_argument otherwise.
 LrpsSpace ParseLrpsSpace(const std::string& name);
 
 // Snapshot passed to `NestedSamplerOptions::progress`.
@@ -197,7 +198,7 @@ struct NestedSamplerOptions {
   // prior is uniform and the constrained prior {L > L*} is whatever the
   // prior transform makes of it; for a spanning-tree prior built from
   // Gaussian quantiles (u_k = Phi(z_k)) a linear constraint becomes a
-  // curved shell whose whitened chords are short. kGaussian (default): every
+  // curved shell whose whitened chords are short. kGaussian: every
   // non-periodic coordinate is moved as z = Phi^-1(u) under its prior
   // N(0, 1) (Metropolis, or slice sampling of the latent prior times the
   // constraint; u = Phi(z) is handed to prior_transform), where a
@@ -206,8 +207,13 @@ struct NestedSamplerOptions {
   // linear-Gaussian graph (exact log Z -167.36, nlive 200, fixed work):
   // 93 slice moves per point give -159.6 in the cube and -165.1 here, 300
   // moves -161.5 and -167.0 (errors +-0.5); the cube's bias is what issue
-  // 16 saw on the 90-D pose graph.
-  LrpsSpace space = LrpsSpace::kGaussian;
+  // 16 saw on the 90-D pose graph. kAuto (default): the cube up to 20
+  // dimensions, where every calibration test of this project was made with
+  // it, and the Gaussian space above. Not yet understood: on a 10-D
+  // linear-Gaussian graph (nlive 400, rwalk) one Gaussian-space run failed
+  // the windowed insertion-index test (p = 4.5e-4 against 1.25e-3) where the
+  // cube passes, so the Gaussian space is not the default there.
+  LrpsSpace space = LrpsSpace::kAuto;
   // Work per new point (see "Work per point" in the file comment).
   // adaptive_work = true (default): the number of moves (rwalk steps or
   // slice moves) is chosen between batches from the measured decorrelation

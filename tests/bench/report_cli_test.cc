@@ -1,6 +1,6 @@
 // `nsfg report` end to end, in a real browser: a tiny suite (range-only,
 // an ambiguous-association problem, and a sensor network whose nsfg job
-// fails) is run with `nsfg bench`, reported with the real gnuplot, and the
+// is starved of calls (max_calls 300: unconverged)) is run with `nsfg bench`, reported with the real gnuplot, and the
 // page is opened in headless Chromium (Debian's `chromium`): the dumped DOM
 // must hold the tables, every figure and every certificate, the page's
 // script must have run and found every image decoded and no resource
@@ -41,7 +41,7 @@ const char* kSuite = R"({
     {"class": "ambiguous-association",
      "generator": {"kind": "ambiguous-range", "seed": 0, "params": {"num_poses": 3}}},
     {"class": "sensor-network", "generator": {"kind": "sensor-network", "seed": 0, "params": {}},
-     "reference": "", "solvers": ["nsfg"]}
+     "reference": "", "solvers": ["nsfg"], "options": {"nsfg": {"max_calls": 300}}}
   ]})";
 
 // The full path of `program` on PATH, or "".
@@ -172,7 +172,7 @@ TEST(ReportCli, RendersTheSuiteInABrowser) {
   const std::size_t not_ok = dom.find("id=\"not-ok-table\"");
   ASSERT_NE(not_ok, std::string::npos);
   EXPECT_THAT(Element(dom, not_ok, "table"), HasSubstr("sensor-network-s00.0.nsfg.r0"));
-  EXPECT_THAT(Element(dom, not_ok, "table"), HasSubstr("spanning tree"));
+  EXPECT_THAT(Element(dom, not_ok, "table"), HasSubstr("max_calls"));
   // Every figure, as an <img> with its caption.
   for (const std::string& png : pngs) EXPECT_THAT(dom, HasSubstr("src=\"figures/" + png + "\"")) << png;
   // Every certificate with every one of its checks.

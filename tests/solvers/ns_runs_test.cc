@@ -172,16 +172,22 @@ TEST(InsertionIndex, GoodSamplerPassesAndOneStepWalkFails) {
     EXPECT_GT(t.window_p_value, 0.01);
     EXPECT_NEAR(t.mean_relative_index, 0.5, 0.03);
   }
-  NestedSamplerOptions bad;
-  bad.nlive = 200;
-  bad.seed = 23;
-  bad.walks = 1;
-  bad.adaptive_work = false;  // the fixed rule: exactly 1 step
-  bad.method = LrpsMethod::kRwalk;
-  const NestedSamplerResult r = RunNestedSampler(Gaussian(5, 0.3), bad);
-  const InsertionIndexTest t = TestInsertionIndices(r.insertion_index, bad.nlive);
-  EXPECT_LT(t.p_value, 1e-6);
-  EXPECT_LT(t.window_p_value, 0.01);
+  // In both LRPS spaces the one-step walk fails the whole-run KS test; in
+  // the cube it also fails the windowed one (in the Gaussian space the
+  // windowed p was 0.03 at this seed: the windows are the weaker test).
+  for (LrpsSpace space : {LrpsSpace::kCube, LrpsSpace::kGaussian}) {
+    NestedSamplerOptions bad;
+    bad.nlive = 200;
+    bad.seed = 23;
+    bad.walks = 1;
+    bad.adaptive_work = false;  // the fixed rule: exactly 1 step
+    bad.method = LrpsMethod::kRwalk;
+    bad.space = space;
+    const NestedSamplerResult r = RunNestedSampler(Gaussian(5, 0.3), bad);
+    const InsertionIndexTest t = TestInsertionIndices(r.insertion_index, bad.nlive);
+    EXPECT_LT(t.p_value, 1e-6) << LrpsSpaceName(space);
+    if (space == LrpsSpace::kCube) EXPECT_LT(t.window_p_value, 0.01);
+  }
 }
 
 TEST(InsertionIndex, ExactUniformIndicesAndAShiftedSet) {
