@@ -13,6 +13,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/common/non_finite_word.h"
+
 namespace nsfg::testing {
 
 inline void ExpectFiniteNumbers(const nlohmann::json& j, const std::string& where) {
@@ -43,22 +45,8 @@ inline int ExpectNoNonFiniteRecords(const std::string& suite_dir) {
 }
 
 inline void ExpectNoNonFiniteText(const std::string& text, const std::string& what) {
-  std::string word;
-  auto check = [&] {
-    std::string w;
-    for (char c : word) w += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    EXPECT_TRUE(w != "nan" && w != "-nan" && w != "inf" && w != "-inf" && w != "+inf")
-        << what << " contains \"" << word << "\"";
-    word.clear();
-  };
-  for (char c : text) {
-    if (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '+') {
-      word += c;
-    } else {
-      check();
-    }
-  }
-  check();
+  const std::string word = FirstNonFiniteWord(text);
+  EXPECT_TRUE(word.empty()) << what << " contains \"" << word << "\"";
 }
 
 }  // namespace nsfg::testing

@@ -8,6 +8,7 @@
 #include <iostream>
 #include <map>
 
+#include "tests/common/non_finite_word.h"
 #include "tests/fuzz/fuzz_target.h"
 
 namespace nsfg::fuzz {
@@ -74,22 +75,9 @@ std::string FreshScratchDir(const std::string& name) {
 }
 
 void ExpectNoNonFiniteText(const std::string& what, const std::string& text) {
-  std::string word;
-  auto check = [&] {
-    std::string w;
-    for (char c : word) w += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    if (w == "nan" || w == "-nan" || w == "inf" || w == "-inf" || w == "+inf")
-      Fail(what + " contains the non-finite number \"" + word + "\"", text.substr(0, 2000));
-    word.clear();
-  };
-  for (char c : text) {
-    if (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '+') {
-      word += c;
-    } else {
-      check();
-    }
-  }
-  check();
+  const std::string word = testing::FirstNonFiniteWord(text);
+  if (!word.empty())
+    Fail(what + " contains the non-finite number \"" + word + "\"", text.substr(0, 2000));
 }
 
 }  // namespace nsfg::fuzz
