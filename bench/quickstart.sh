@@ -22,7 +22,8 @@ packages=(build-essential cmake git libeigen3-dev libceres-dev nlohmann-json3-de
 # sanitizer test subset (tests/harden.sh).
 if [[ "$mode" == test ]]; then
   packages+=(slurmctld slurmd slurm-client munge python3 chromium)
-  packages+=(clang libclang-rt-14-dev)
+  # Only with NSFG_HARDEN=1 (see below): a large download otherwise unused.
+  if [[ "${NSFG_HARDEN:-0}" == 1 ]]; then packages+=(clang libclang-rt-14-dev); fi
 fi
 missing=()
 for p in "${packages[@]}"; do
