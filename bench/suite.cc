@@ -324,13 +324,12 @@ SolverOptions SolverOptionsFromJson(const std::string& name, const json& options
   f.Int64("max_iterations", &n.max_iterations);
   f.Int64("max_calls", &n.max_calls);
   f.String("sampler", &o.sampler);
-  if (options.is_object() && options.contains("space")) {
-    std::string space;
-    f.String("space", &space);
-    if (space == "auto") n.space = LrpsSpace::kAuto;
-    else if (space == "cube") n.space = LrpsSpace::kCube;
-    else if (space == "gaussian") n.space = LrpsSpace::kGaussian;
-    else throw InputError(f.Where("space") + ": expected auto, cube or gaussian, got \"" + space + "\"");
+  std::string space = LrpsSpaceName(n.space);
+  f.String("space", &space);
+  try {
+    n.space = ParseLrpsSpace(space);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(f.Where("space") + ": " + e.what());
   }
   f.Int("walks", &n.walks);
   f.Int("slices", &n.slices);

@@ -148,8 +148,7 @@ class Sampler {
     config.problem = &problem_;
     config.periodic = problem.periodic;
     std::sort(config.periodic.begin(), config.periodic.end());
-    config.gaussian = options.space == LrpsSpace::kGaussian ||
-                      (options.space == LrpsSpace::kAuto && d_ > 20);
+    config.gaussian = ResolveLrpsSpace(options.space, d_) == LrpsSpace::kGaussian;
     if (config.gaussian) {
       for (int k = 0; k < d_; ++k) {
         if (!std::binary_search(config.periodic.begin(), config.periodic.end(), k)) {
@@ -873,7 +872,12 @@ LrpsSpace ParseLrpsSpace(const std::string& name) {
   if (name == "cube") return LrpsSpace::kCube;
   if (name == "gaussian") return LrpsSpace::kGaussian;
   throw std::invalid_argument("unknown LRPS space \"" + name +
-                              "\ (expected auto, cube or gaussian)");
+                              "\" (expected auto, cube or gaussian)");
+}
+
+LrpsSpace ResolveLrpsSpace(LrpsSpace space, int dim) {
+  if (space != LrpsSpace::kAuto) return space;
+  return dim > 20 ? LrpsSpace::kGaussian : LrpsSpace::kCube;
 }
 
 void NestedSamplerOptions::Validate() const {

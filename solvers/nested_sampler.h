@@ -157,6 +157,9 @@ enum class LrpsSpace {
 const char* LrpsSpaceName(LrpsSpace space);  // "auto", "cube", "gaussian"
 // "auto" / "cube" / "gaussian"; throws std::invalid_argument otherwise.
 LrpsSpace ParseLrpsSpace(const std::string& name);
+// The space a run of dimension `dim` uses: kAuto resolved (kCube up to 20
+// dimensions, kGaussian above); the others unchanged.
+LrpsSpace ResolveLrpsSpace(LrpsSpace space, int dim);
 
 // Snapshot passed to `NestedSamplerOptions::progress`.
 struct NestedSamplerProgress {

@@ -87,10 +87,7 @@ SolverResult RunNested(const Model& model, const SolverOptions& options) {
   r.diagnostics["nested_sampling"] = {
       {"nlive", ns.nlive},
       {"sampler", nested.method == LrpsMethod::kRwalk ? "rwalk" : "slice"},
-      // The space used (auto resolved: cube up to 20 dimensions).
-      {"space", nested.space != LrpsSpace::kAuto
-                    ? LrpsSpaceName(nested.space)
-                    : (model.dimension() > 20 ? "gaussian" : "cube")},
+      {"space", LrpsSpaceName(ResolveLrpsSpace(nested.space, model.dimension()))},
       {"num_bound_updates", ns.num_bound_updates},
       {"num_ellipsoids", ns.num_ellipsoids},
       {"final_scale", ns.final_scale},

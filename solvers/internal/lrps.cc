@@ -29,14 +29,21 @@ inline bool InCube(const double* u, int d) {
   return true;
 }
 
-// Wraps the periodic coordinates of u into [0, 1) and checks that the
-// others are inside (0, 1).
-inline bool WrapAndCheck(double* u, int d, const std::vector<int>& periodic) {
+// Wraps the periodic coordinates of u into [0, 1); false if one is not
+// finite.
+inline bool WrapPeriodic(double* u, const std::vector<int>& periodic) {
   for (int k : periodic) {
     if (!std::isfinite(u[k])) return false;
     u[k] -= std::floor(u[k]);
     if (u[k] >= 1.0) u[k] = 0.0;  // rounding of negative tiny values
   }
+  return true;
+}
+
+// Wraps the periodic coordinates of u into [0, 1) and checks that the
+// others are inside (0, 1).
+inline bool WrapAndCheck(double* u, int d, const std::vector<int>& periodic) {
+  if (!WrapPeriodic(u, periodic)) return false;
   if (periodic.empty()) return InCube(u, d);
   for (int k = 0; k < d; ++k) {
     if (!(u[k] >= 0.0 && u[k] < 1.0)) return false;
@@ -123,13 +130,10 @@ ProposalWorker::ProposalWorker(const LrpsConfig& config)
 
 bool ProposalWorker::InSupport(double* v) const {
   if (!config_.gaussian) return WrapAndCheck(v, config_.dim, config_.periodic);
-  for (int k : config_.periodic) {
-    if (!std::isfinite(v[k])) return false;
-    v[k] -= std::floor(v[k]);
-    if (v[k] >= 1.0) v[k] = 0.0;
-  }
-  // Phi(z) rounds to 0 below z ~ -38 and to 1 above z ~ 8.2; the prior
-  // mass lost there (< 1e-16 per coordinate) is below any reported error.
+  if (!WrapPeriodic(v, config_.periodic)) return false;
+  // The support is |z| < 8, inside the range where 0 < Phi(z) < 1 in
+  // double precision (Phi rounds to 1 above z ~ 8.2); the prior mass cut
+  // (~1e-15 per coordinate) is below any reported error.
   for (int k : config_.gaussian_coords) {
     if (!(std::abs(v[k]) < 8.0)) return false;
   }

@@ -128,7 +128,7 @@ class ProposalWorker {
   // Whether the state v (u_eval_ layout) lies in the prior's support after
   // wrapping its periodic coordinates in place: the open cube for
   // LrpsSpace::kCube; for kGaussian, the periodic coordinates in [0, 1) and
-  // every latent with 0 < Phi(z) < 1 in double precision (|z| < ~8.2).
+  // every latent with 0 < Phi(z) < 1 in double precision (|z| < 8).
   bool InSupport(double* v) const;
   // Sum of z^2 over the Gaussian latents of v (0 for kCube).
   double LatentNorm2(const double* v) const;

@@ -186,7 +186,9 @@ TEST(InsertionIndex, GoodSamplerPassesAndOneStepWalkFails) {
     const NestedSamplerResult r = RunNestedSampler(Gaussian(5, 0.3), bad);
     const InsertionIndexTest t = TestInsertionIndices(r.insertion_index, bad.nlive);
     EXPECT_LT(t.p_value, 1e-6) << LrpsSpaceName(space);
-    if (space == LrpsSpace::kCube) EXPECT_LT(t.window_p_value, 0.01);
+    if (space == LrpsSpace::kCube) {
+      EXPECT_LT(t.window_p_value, 0.01);
+    }
   }
 }
 
