@@ -108,29 +108,39 @@ std::vector<double> CdfEffectiveSizes(const NsThreadedRun& run, const SampleSet&
   const Eigen::VectorXd w = points.NormalizedWeights();
   const double kish = points.EffectiveSampleSize();
   const int d = static_cast<int>(points.samples.cols());
+  const int nq = static_cast<int>(cuts.rows());
+  const int n = points.size();
+  const int nb = static_cast<int>(boot.size());
+  // below(i, c nq + q) = [x_ic <= cut_qc]; the replicates' CDF values at
+  // every cut are the product F = B below (B: replicates x points), summed
+  // over chunks of points to bound the memory.
+  constexpr int kChunk = 2048;
+  Eigen::MatrixXd f_boot = Eigen::MatrixXd::Zero(nb, d * nq);
+  Eigen::RowVectorXd f = Eigen::RowVectorXd::Zero(d * nq);
+  Eigen::MatrixXd below(kChunk, d * nq), b(nb, kChunk);
+  for (int start = 0; start < n; start += kChunk) {
+    const int m = std::min(kChunk, n - start);
+    for (int c = 0; c < d; ++c) {
+      const bool circular = points.layout.IsCircularCoordinate(c);
+      for (int i = 0; i < m; ++i) {
+        const double x = points.samples(start + i, c);
+        const double v = circular ? WrapAngle(x) : x;
+        for (int q = 0; q < nq; ++q) below(i, c * nq + q) = v <= cuts(q, c) ? 1.0 : 0.0;
+      }
+    }
+    for (int r = 0; r < nb; ++r)
+      b.row(r).head(m) = Eigen::Map<const Eigen::RowVectorXd>(boot[r].data() + start, m);
+    f_boot.noalias() += b.leftCols(m) * below.topRows(m);
+    f.noalias() += w.segment(start, m).transpose() * below.topRows(m);
+  }
   std::vector<double> out(d, kish);
   for (int c = 0; c < d; ++c) {
-    const bool circular = points.layout.IsCircularCoordinate(c);
-    for (int q = 0; q < cuts.rows(); ++q) {
-      const double cut = cuts(q, c);
-      std::vector<char> below(points.size());
-      double f = 0.0;
-      for (int i = 0; i < points.size(); ++i) {
-        const double v = circular ? WrapAngle(points.samples(i, c)) : points.samples(i, c);
-        below[i] = v <= cut;
-        if (below[i]) f += w[i];
-      }
-      double mean = 0.0, sq = 0.0;
-      for (const std::vector<double>& b : boot) {
-        double fb = 0.0;
-        for (int i = 0; i < points.size(); ++i)
-          if (below[i]) fb += b[i];
-        mean += fb;
-        sq += fb * fb;
-      }
-      const double n = static_cast<double>(boot.size());
-      const double var = std::max((sq - mean * mean / n) / (n - 1), 1e-300);
-      const double fq = std::clamp(f, 1e-6, 1 - 1e-6);
+    for (int q = 0; q < nq; ++q) {
+      const int k = c * nq + q;
+      const double mean = f_boot.col(k).mean();
+      const double var = std::max(
+          (f_boot.col(k).array() - mean).square().sum() / std::max(nb - 1, 1), 1e-300);
+      const double fq = std::clamp(f[k], 1e-6, 1 - 1e-6);
       out[c] = std::min(out[c], fq * (1 - fq) / var);
     }
   }

@@ -242,9 +242,16 @@ class Sampler {
   double jump2_sum_ = 0.0;
   double moves_sum_ = 0.0;
   double lag1_correlation_ = 1.0;
+  // Slice: pooled sums of the live-ranks of log L at the ends of consecutive
+  // sweeps (see AdaptWork) and their last correlation (-2: none yet).
+  std::vector<double> sorted_logl_;
+  double rank_n_ = 0.0, rank_a_ = 0.0, rank_b_ = 0.0, rank_aa_ = 0.0,
+         rank_bb_ = 0.0, rank_ab_ = 0.0;
+  double sweep_logl_correlation_ = -2.0;
   std::int64_t bound_proposals_ = 0;
   std::int64_t bound_moves_ = 0;
   std::vector<double> spread2_;
+  std::vector<double> loo_factor_;  // see BatchContext::loo_factor
   std::int64_t max_iterations_ = 0;
   std::int64_t max_calls_ = 0;
   std::int64_t update_interval_calls_ = 1;
@@ -454,7 +461,12 @@ void Sampler::FitBound() {
   internal::MultiEllipsoidOptions mo;
   mo.vol_dec = options_.vol_dec;
   mo.vol_check = options_.vol_check;
-  mo.shrink_correlations = options_.shrink_bound_correlations;
+  // The shrinkage removes a bias of rwalk in the cube (see
+  // shrink_bound_correlations); in the Gaussian space it only mis-whitens
+  // the walks (30-D pose graph: slice 1 - rho 0.49 / dim with, 0.75 / dim
+  // without it).
+  mo.shrink_correlations =
+      options_.shrink_bound_correlations && gaussian_coords_.empty();
   // dynesty's pointvol = X / nlive: the prior volume is the Lebesgue volume
   // only in the cube; in the Gaussian space the split rule runs without this
   // floor.
@@ -468,28 +480,16 @@ void Sampler::FitBound() {
     for (Ellipsoid& e : ellipsoids_) e.ScaleLogVolume(log_enlarge);
   }
   // Spread of the live points inside each (enlarged) ellipsoid in its
-  // whitened coordinates: with D2(u) = |A^-1 (u - c)|^2, the mean over the
-  // m contained points of D2(u_i) - D2(mean) is the trace of their whitened
-  // covariance (times (m - 1) / m), and two independent points are on
-  // average 2 tr(Cov) apart (squared).
+  // whitened coordinates, and the leave-one-out factor of its walks (exact
+  // only when the shape is the points' scaled covariance, i.e. without
+  // correlation shrinkage).
   spread2_.assign(ellipsoids_.size(), 0.0);
+  loo_factor_.assign(ellipsoids_.size(), 0.0);
   for (std::size_t k = 0; k < ellipsoids_.size(); ++k) {
-    const Eigen::VectorXd dist2 = ellipsoids_[k].Distances2(points);
-    Eigen::VectorXd mean = Eigen::VectorXd::Zero(d_);
-    double sum_d2 = 0.0;
-    int m = 0;
-    for (int i = 0; i < n_; ++i) {
-      if (dist2[i] <= 1.0) {
-        mean += points.col(i);
-        sum_d2 += dist2[i];
-        ++m;
-      }
-    }
-    if (m >= 2) {
-      mean /= m;
-      const double tr = (sum_d2 / m - ellipsoids_[k].Distance2(mean.data())) *
-                        m / (m - 1.0);
-      spread2_[k] = 2.0 * tr;
+    double loo = 0.0;
+    internal::WhitenedSpread(ellipsoids_[k], points, &spread2_[k], &loo);
+    if (options_.leave_one_out_whitening && !mo.shrink_correlations) {
+      loo_factor_[k] = loo;
     }
   }
   since_update_ = 0;
@@ -526,6 +526,13 @@ bool Sampler::GenerateBatch(double logl_star) {
     context.num_eligible = static_cast<int>(eligible_.size());
     context.ellipsoids = &ellipsoids_;
     context.spread2 = &spread2_;
+    context.loo_factor = &loo_factor_;
+    if (options_.method == LrpsMethod::kSlice) {
+      sorted_logl_.assign(live_logl_.begin(), live_logl_.end());
+      std::sort(sorted_logl_.begin(), sorted_logl_.end());
+      context.sorted_logl = sorted_logl_.data();
+      context.num_sorted = n_;
+    }
   }
   const int q = options_.queue_size;
   const std::uint64_t base = proposal_counter_;
@@ -605,8 +612,18 @@ void Sampler::AdaptScale() {
 
 // Work per point (see "Work per point" in nested_sampler.h). The batch's
 // statistics only set the moves of later batches.
+constexpr double kMinRankPairs = 200.0;
 void Sampler::AdaptWork() {
   constexpr double kForget = 0.9;  // per batch: ~10 batches of memory
+  // The log-L rank correlation needs more pairs for a stable estimate (its
+  // sd is ~1 / sqrt(pairs)): ~100 batches of memory, at least 200 pairs.
+  constexpr double kRankForget = 0.99;
+  rank_n_ *= kRankForget;
+  rank_a_ *= kRankForget;
+  rank_b_ *= kRankForget;
+  rank_aa_ *= kRankForget;
+  rank_bb_ *= kRankForget;
+  rank_ab_ *= kRankForget;
   double jump2 = 0.0, moves = 0.0;
   for (int j = 0; j < batch_size_; ++j) {
     bound_moves_ += batch_[j].moves;
@@ -616,6 +633,12 @@ void Sampler::AdaptWork() {
     if (batch_[j].outcome != ProposalOutcome::kOk) continue;
     jump2 += batch_[j].jump2;
     moves += static_cast<double>(batch_[j].moves);
+    rank_n_ += static_cast<double>(batch_[j].rank_pairs);
+    rank_a_ += batch_[j].rank_a;
+    rank_b_ += batch_[j].rank_b;
+    rank_aa_ += batch_[j].rank_aa;
+    rank_bb_ += batch_[j].rank_bb;
+    rank_ab_ += batch_[j].rank_ab;
   }
   jump2_sum_ = kForget * jump2_sum_ + jump2;
   moves_sum_ = kForget * moves_sum_ + moves;
@@ -625,11 +648,56 @@ void Sampler::AdaptWork() {
   const double one_minus_rho = std::clamp(jump2_sum_ / moves_sum_, 1e-12, 1.0);
   lag1_correlation_ = 1.0 - one_minus_rho;
   if (!options_.adaptive_work) return;
-  // Smallest T with rho^T <= target_correlation.
+  const double target = options_.target_correlation;
   double needed = 1.0;
-  if (lag1_correlation_ > options_.target_correlation) {
-    needed = std::ceil(std::log(options_.target_correlation) /
-                       std::log1p(-one_minus_rho));
+  const bool sweep_model = options_.method == LrpsMethod::kSlice &&
+                           !loo_factor_.empty() && loo_factor_[0] > 0.0;
+  if (sweep_model) {
+    // Slice moves come in sweeps of d orthonormal whitened directions, so a
+    // sweep's squared whitened jump is the sum of its moves' and 1 - rho_sweep
+    // = d (1 - rho). Smallest T = S d + k with rho_sweep^S (1 - k c / d) <=
+    // target, c = d (1 - rho) (the decorrelation within a sweep is linear in
+    // its moves), and at least two sweeps. Used only with the leave-one-out
+    // metric (the Gaussian space): in the cube, with the bound's shrunk
+    // metric, one sweep left a 20-D Gaussian's log Z 2.2 sigma high, so
+    // there the per-move rule below stays (it asks for ~3 sweeps).
+    const double c = std::min(1.0, d_ * one_minus_rho);
+    const double rho_sweep = 1.0 - c;
+    double sweeps = 0.0, residual = 1.0;
+    if (rho_sweep > target) {
+      sweeps = std::floor(std::log(target) / std::log(rho_sweep));
+      residual = std::pow(rho_sweep, sweeps);
+    } else {
+      residual = 1.0;
+    }
+    needed = sweeps * d_;
+    if (residual > target) {
+      needed += std::ceil(d_ * (1.0 - target / residual) / c);
+    }
+    needed = std::max(needed, 2.0 * d_);
+  } else if (lag1_correlation_ > target) {
+    // Smallest T with rho^T <= target_correlation.
+    needed = std::ceil(std::log(target) / std::log1p(-one_minus_rho));
+  }
+  if (options_.method == LrpsMethod::kSlice) {
+    // The coordinates' average decorrelation can be complete while log L,
+    // the statistic whose rank nested sampling relies on, is not. So the
+    // sweeps are at least those that bring the measured sweep-to-sweep
+    // correlation r of log L's live-rank below the target: r^S <= target.
+    if (rank_n_ >= kMinRankPairs) {
+      const double ma = rank_a_ / rank_n_, mb = rank_b_ / rank_n_;
+      const double va = rank_aa_ / rank_n_ - ma * ma;
+      const double vb = rank_bb_ / rank_n_ - mb * mb;
+      const double cov = rank_ab_ / rank_n_ - ma * mb;
+      if (va > 0.0 && vb > 0.0) {
+        const double r = std::clamp(cov / std::sqrt(va * vb), 0.0, 0.9999);
+        sweep_logl_correlation_ = r;
+        if (r > target) {
+          needed = std::max(needed,
+                            std::ceil(d_ * std::log(target) / std::log(r)));
+        }
+      }
+    }
   }
   const double clamped = std::clamp(needed, static_cast<double>(floor_moves_),
                                     static_cast<double>(cap_moves_));
@@ -682,6 +750,9 @@ void Sampler::Finalize(bool include_live) {
                        ? static_cast<double>(bound_moves_) / bound_proposals_
                        : 0.0;
   res.lag1_correlation = bound_proposals_ > 0 ? lag1_correlation_ : 0.0;
+  res.sweep_logl_correlation =
+      sweep_logl_correlation_ >= -1.0 ? sweep_logl_correlation_
+                                      : std::numeric_limits<double>::quiet_NaN();
 
   // Assemble the points: dead, then live by increasing logl.
   const int num_dead = static_cast<int>(niter_);

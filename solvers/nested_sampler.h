@@ -62,16 +62,24 @@
 //    acceptance. After each batch the scale is adapted to
 //    a 50 % acceptance: scale *= exp((f_acc - 0.5) / (0.5 dim)), capped at
 //    sqrt(dim), f_acc pooled over the batch.
-//  * kSlice (dynesty `sample_rslice`): T slice-sampling moves (`slices` in
-//    the fixed mode, else see "Work per point") along
-//    random directions n (uniform on the sphere in the ellipsoid's whitened
-//    coordinates, i.e. the u-space direction scale A n), each with
+//  * kSlice (dynesty `sample_rslice`, with sweeps): T slice-sampling moves
+//    (`slices` in the fixed mode, else see "Work per point") along
+//    directions n in the ellipsoid's whitened coordinates (the u-space
+//    direction scale A n) that come in sweeps: every dim consecutive
+//    directions are a random orthonormal basis (PolyChord's choice; a sweep
+//    is a Gibbs scan in a random rotation), each uniform on the sphere, each
+//    move with
 //    stepping-out and shrinkage (Neal 2003, Ann. Stat. 31(3), figs. 3 and 5)
 //    and an initial window of length |scale A n| at a random offset. Points
 //    outside the cube are outside the slice (no likelihood call). After each
 //    batch, scale *= n_expand / (2 n_contract) (dynesty's rslice rule: a
 //    window of about the slice's width needs ~2 expansions per contraction;
 //    factor clamped to [1/5, 5], scale capped at 100).
+//
+//  * In the Gaussian space both walks use the leave-one-out metric: the
+//    bound's shape without the start point's own contribution (a rank-one
+//    downdate; internal/lrps.h, LeaveOneOut), so that the kernel does not
+//    depend on where it starts (`leave_one_out_whitening`).
 //
 // Work per point (adaptive_work, the default; not in dynesty). A walk of T
 // moves that preserves the constrained prior returns a point that is still
@@ -103,6 +111,18 @@
 //    30-D pose graph the fixed rule passes it, p = 0.5, while its log Z is
 //    0.6 nats, 3 sigma, above the adaptive and the bridge-sampling value),
 //    so it serves as the independent check, not as the controller;
+//  * slice with the leave-one-out metric: the moves of a sweep are
+//    orthogonal, so a sweep's squared jump is the sum of its moves' and
+//    1 - rho_sweep = dim (1 - rho); T is the smallest number of moves with
+//    rho_sweep^S (1 - k c / dim) <= target_correlation (S full sweeps plus
+//    k moves, c = dim (1 - rho)), and at least two sweeps. Measured on the
+//    90-D linear-Gaussian graph (nlive 200): one sweep left log Z 0.8 nats
+//    high over 7 seeds with the bound's metric; with the leave-one-out
+//    metric the rule asks for ~2 sweeps and doubling it moves log Z by
+//    -0.2 +- 0.35 (4 seeds). Any slice walk also records the live-rank of
+//    log L at every sweep end, and T is at least the sweeps that bring
+//    their measured sweep-to-sweep correlation r below the target (r^S <=
+//    target; result `sweep_logl_correlation`);
 //  * T is clamped to [floor, max_moves] (floor = walks or slices, the fixed
 //    defaults) and multiplied by work_factor. The sums are pooled over
 //    batches with a forgetting factor of 0.9 per batch; walks that gave up
@@ -279,6 +299,12 @@ struct NestedSamplerOptions {
   // sigma without, +0.15 sigma with; see internal/ellipsoid.h). false
   // reproduces dynesty's bounds.
   bool shrink_bound_correlations = true;
+  // Walks from a live point use the shape of the other live points (rank-one
+  // downdate of the bound's metric; internal/lrps.h, LeaveOneOut) wherever
+  // the bound's shape is the points' covariance, i.e. in the Gaussian space
+  // (no correlation shrinkage there). false (for tests) uses the bound as it
+  // is, which biases log Z upwards at high dim / nlive.
+  bool leave_one_out_whitening = true;
   // Proposals generated per batch from one snapshot. Results depend on it
   // (not on `threads`); use queue_size >= threads for parallel speed-up.
   // Larger values waste more stale proposals (fraction ~ queue_size / (2
@@ -389,6 +415,9 @@ struct NestedSamplerResult {
   int final_moves = 0;
   double mean_moves = 0.0;
   double lag1_correlation = 0.0;
+  // Slice: the last estimate of the correlation of log L's live-rank between
+  // the ends of consecutive sweeps (NaN if never measured).
+  double sweep_logl_correlation = 0.0;
 
   // Points: the num_iterations dead points in death order, followed (if
   // add_live) by the final live points in increasing likelihood order.

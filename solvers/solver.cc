@@ -97,6 +97,9 @@ SolverResult RunNested(const Model& model, const SolverOptions& options) {
       {"final_moves", ns.final_moves},
       {"mean_moves", ns.mean_moves},
       {"lag1_correlation", ns.lag1_correlation},
+      {"sweep_logl_correlation", std::isfinite(ns.sweep_logl_correlation)
+                                     ? nlohmann::json(ns.sweep_logl_correlation)
+                                     : nlohmann::json(nullptr)},
       {"calls_per_iteration",
        ns.num_iterations > 0 ? static_cast<double>(ns.num_calls) / ns.num_iterations : 0.0},
   };

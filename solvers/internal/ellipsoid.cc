@@ -116,6 +116,18 @@ double Ellipsoid::Distance2(const double* x) const {
   return r2;
 }
 
+void Ellipsoid::Whiten(const double* x, double* z) const {
+  const int d = dim();
+  const double* c = center_.data();
+  const double* w = inv_axes_t_.data();
+  for (int i = 0; i < d; ++i) {
+    const double* wi = w + static_cast<std::ptrdiff_t>(i) * d;
+    double zi = 0.0;
+    for (int j = 0; j <= i; ++j) zi += wi[j] * (x[j] - c[j]);
+    z[i] = zi;
+  }
+}
+
 Eigen::VectorXd Ellipsoid::Distances2(
     const Eigen::Ref<const Eigen::MatrixXd>& points) const {
   NSFG_CHECK(points.rows() == dim())

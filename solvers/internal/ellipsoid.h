@@ -51,6 +51,8 @@ class Ellipsoid {
   // (dim doubles). Allocation-free. 1 on the boundary.
   double Distance2(const double* x) const;
   bool Contains(const double* x) const { return Distance2(x) <= 1.0; }
+  // z = A^-1 (x - c) (dim doubles each); Distance2(x) = |z|^2.
+  void Whiten(const double* x, double* z) const;
   // Distance2 of every column of `points` (dim x n), vectorised.
   Eigen::VectorXd Distances2(
       const Eigen::Ref<const Eigen::MatrixXd>& points) const;

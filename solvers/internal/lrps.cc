@@ -86,6 +86,16 @@ double Spread2(const BatchContext& context, const Ellipsoid& ell) {
   return v > 0.0 && std::isfinite(v) ? v : ball;
 }
 
+// The live-rank (#sorted values below v, ties counted half) / n of v.
+double LiveRank(const BatchContext& context, double v) {
+  const double* first = context.sorted_logl;
+  const double* last = first + context.num_sorted;
+  const double* lo = std::lower_bound(first, last, v);
+  const double* hi = std::upper_bound(lo, last, v);
+  return (static_cast<double>(lo - first) + 0.5 * static_cast<double>(hi - lo)) /
+         context.num_sorted;
+}
+
 }  // namespace
 
 AlignedArray::AlignedArray(std::size_t n)
@@ -124,7 +134,11 @@ ProposalWorker::ProposalWorker(const LrpsConfig& config)
       x_eval_(config.dim),
       dir_(config.dim),
       step_(config.dim),
-      cube_(config.gaussian ? config.dim : 0) {
+      cube_(config.gaussian ? config.dim : 0),
+      basis_(config.method == LrpsMethod::kSlice
+                 ? static_cast<std::size_t>(config.dim) * config.dim
+                 : 0),
+      loo_(config.dim) {
   NSFG_CHECK(config.dim >= 1 && config.problem != nullptr) << "bad config";
 }
 
@@ -273,6 +287,12 @@ void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out,
   const int d = config_.dim;
   double logl = kNegInf;
   const Ellipsoid& ell = Start(context, rng, &logl);
+  const LeaveOneOut loo = LeaveOneOut::Make(
+      ell, u_cur_.data(),
+      context.loo_factor != nullptr
+          ? (*context.loo_factor)[&ell - context.ellipsoids->data()]
+          : 0.0,
+      loo_.data());
   const double* axes = ell.axes().data();
   const double logl_star = context.logl_star;
   const double scale = context.scale;
@@ -290,9 +310,11 @@ void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out,
     ++result->moves;
     RandomInBall(d, rng, dir_.data());
     // The whitened step is scale * r (the ball point, before ScaledMatVec
-    // scales it in place).
+    // scales it in place), with the start's own direction damped (see
+    // LeaveOneOut).
     double r2 = 0.0;
     for (int k = 0; k < d; ++k) r2 += dir_[k] * dir_[k];
+    r2 *= loo.Apply(loo_.data(), d, dir_.data(), r2);
     ScaledMatVec(d, scale, axes, dir_.data(), step_.data());
     Axpy(d, 1.0, step_.data(), u_cur_.data(), u_eval_.data());
     if (!InSupport(u_eval_.data())) {
@@ -339,6 +361,85 @@ void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out,
   result->logl = logl;
 }
 
+LeaveOneOut LeaveOneOut::Make(const Ellipsoid& ell, const double* x0,
+                              double factor, double* e) {
+  LeaveOneOut loo;
+  if (!(factor > 0.0)) return loo;
+  const int d = ell.dim();
+  ell.Whiten(x0, e);
+  double z2 = 0.0;
+  for (int i = 0; i < d; ++i) z2 += e[i] * e[i];
+  if (!(z2 <= 1.0 && z2 > 0.0)) return loo;  // not among the points
+  loo.w2 = std::min(factor * z2, 0.99);
+  loo.g = 1.0 - std::sqrt(1.0 - loo.w2);
+  const double inv = 1.0 / std::sqrt(z2);
+  for (int i = 0; i < d; ++i) e[i] *= inv;
+  return loo;
+}
+
+void WhitenedSpread(const Ellipsoid& ell,
+                    const Eigen::Ref<const Eigen::MatrixXd>& points,
+                    double* spread2, double* loo_factor) {
+  // With D2(u) = |A^-1 (u - c)|^2, the mean over the m contained points of
+  // D2(u_i) - D2(mean) is the trace of their whitened covariance (times
+  // (m - 1) / m).
+  *spread2 = 0.0;
+  *loo_factor = 0.0;
+  const int d = ell.dim();
+  const Eigen::VectorXd dist2 = ell.Distances2(points);
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(d);
+  double sum_d2 = 0.0;
+  int m = 0;
+  for (int i = 0; i < points.cols(); ++i) {
+    if (dist2[i] <= 1.0) {
+      mean += points.col(i);
+      sum_d2 += dist2[i];
+      ++m;
+    }
+  }
+  if (m < 2) return;
+  mean /= m;
+  const double tr = (sum_d2 / m - ell.Distance2(mean.data())) * m / (m - 1.0);
+  *spread2 = 2.0 * tr;
+  if (tr > 0.0 && m > d) {
+    const double alpha = d / (tr * (m - 1.0));
+    *loo_factor = alpha * m / (m - 1.0);
+  }
+}
+
+void NextSweepDirection(int dim, int j, Rng* rng, double* basis) {
+  const int d = dim;
+  double* b = basis + static_cast<std::ptrdiff_t>(j) * d;
+  for (;;) {
+    double norm2 = 0.0;
+    for (int k = 0; k < d; ++k) {
+      b[k] = ZigguratNormal(rng);
+      norm2 += b[k] * b[k];
+    }
+    // Modified Gram-Schmidt against the sweep's earlier directions, a
+    // second pass when cancellation lost more than half of the norm
+    // ("twice is enough").
+    for (int pass = 0; pass < 2 && j > 0; ++pass) {
+      for (int i = 0; i < j; ++i) {
+        const double* q = basis + static_cast<std::ptrdiff_t>(i) * d;
+        double dot = 0.0;
+        for (int k = 0; k < d; ++k) dot += q[k] * b[k];
+        for (int k = 0; k < d; ++k) b[k] -= dot * q[k];
+      }
+      double rest2 = 0.0;
+      for (int k = 0; k < d; ++k) rest2 += b[k] * b[k];
+      const bool enough = rest2 > 0.25 * norm2;
+      norm2 = rest2;
+      if (enough) break;
+    }
+    if (norm2 > 1e-200) {
+      const double inv = 1.0 / std::sqrt(norm2);
+      for (int k = 0; k < d; ++k) b[k] *= inv;
+      return;
+    }
+  }
+}
+
 // dynesty `sample_rslice` with Neal's (2003) stepping-out and shrinkage.
 void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
                            double* x_out, ProposalResult* result) {
@@ -372,9 +473,23 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
     }
   };
 
+  const LeaveOneOut loo = LeaveOneOut::Make(
+      ell, u_cur_.data(),
+      context.loo_factor != nullptr
+          ? (*context.loo_factor)[&ell - context.ellipsoids->data()]
+          : 0.0,
+      loo_.data());
+  const bool ranks = context.sorted_logl != nullptr && context.num_sorted > 0;
+  double rank_start = ranks ? LiveRank(context, logl) : 0.0;
   for (int s = 0; s < context.moves; ++s) {
     ++result->moves;
-    RandomOnSphere(d, rng, dir_.data());
+    NextSweepDirection(d, s % d, rng, basis_.data());
+    std::copy(basis_.data() + static_cast<std::ptrdiff_t>(s % d) * d,
+              basis_.data() + static_cast<std::ptrdiff_t>(s % d + 1) * d,
+              dir_.data());
+    // |n'|^2 = 1 - |w|^2 (e . n)^2: the direction's whitened length in A's
+    // coordinates, where spread2 is measured.
+    const double dir2 = loo.Apply(loo_.data(), d, dir_.data());
     ScaledMatVec(d, scale, axes, dir_.data(), step_.data());
     if (config_.gaussian) {
       norm2_max = LatentNorm2(u_cur_.data()) + 2.0 * ZigguratExponential(rng);
@@ -422,7 +537,7 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
         logl = l_prop;
         // The direction is a unit vector in whitened coordinates, so the
         // whitened jump is |t| * scale.
-        result->jump2 += t * t * scale * scale * inv_spread2;
+        result->jump2 += t * t * scale * scale * dir2 * inv_spread2;
         break;
       }
       if (t < 0.0) {
@@ -433,6 +548,16 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
         result->outcome = ProposalOutcome::kStuck;
         return;
       }
+    }
+    if (ranks && (s + 1) % d == 0) {
+      const double r = LiveRank(context, logl);
+      ++result->rank_pairs;
+      result->rank_a += rank_start;
+      result->rank_b += r;
+      result->rank_aa += rank_start * rank_start;
+      result->rank_bb += r * r;
+      result->rank_ab += rank_start * r;
+      rank_start = r;
     }
   }
   CopyOut(u_out, x_out);

@@ -75,6 +75,17 @@ struct BatchContext {
   // with z = A^-1 (u - c); normalises the measured jumps (see
   // ProposalResult::jump2).
   const std::vector<double>* spread2 = nullptr;
+  // Per ellipsoid (slice, or empty): k with |w|^2 = k Distance2(x0) for a
+  // start point x0 inside it, where A A^T = alpha S (S the scatter matrix
+  // of the points inside, k = alpha m / (m - 1)); 0 disables the
+  // leave-one-out whitening (see ProposalWorker::Slice).
+  const std::vector<double>* loo_factor = nullptr;
+  // The live points' log-likelihoods sorted increasingly (num_sorted of
+  // them): a slice walk records the rank F = (#live below log L) / n of its
+  // state at every full sweep, for the sweep-to-sweep correlation of log L
+  // (ProposalResult::rank_*).
+  const double* sorted_logl = nullptr;
+  int num_sorted = 0;
 };
 
 enum class ProposalOutcome {
@@ -103,10 +114,61 @@ struct ProposalResult {
   // the walk in whitened coordinates (see nested_sampler.h, work per point).
   std::int64_t moves = 0;
   double jump2 = 0.0;
+  // Slice: pairs (a, b) of the live-rank of log L at the start of a sweep
+  // and at its end (full sweeps only), and their sums.
+  std::int64_t rank_pairs = 0;
+  double rank_a = 0.0, rank_b = 0.0, rank_aa = 0.0, rank_bb = 0.0,
+         rank_ab = 0.0;
   double likelihood_seconds = 0.0;
   double bad_logl = 0.0;
   std::exception_ptr error;
 };
+
+// Leave-one-out whitening of a walk that starts at a live point x0. The
+// ellipsoid's shape A A^T = alpha S comes from the live points, x0 among
+// them, so steps drawn in its metric prefer x0's own deviation v = x0 - c:
+// the kernel depends on its start and does not preserve the constrained
+// prior exactly (at 90-D with 200 live points the term v v^T carries ~45 %
+// of the variance along v; measured: log Z 0.8 nats high after one slice
+// sweep on a 90-D linear-Gaussian graph). Removing x0 from S, S' = S - m /
+// (m - 1) v v^T, gives A' A'^T = alpha S' with A' = A (I - w w^T)^(1/2),
+// w = sqrt(factor) A^-1 v, factor = alpha m / (m - 1); so a whitened step n
+// becomes n - g (e . n) e with e = w / |w| and g = 1 - sqrt(1 - |w|^2): the
+// shape of the other live points only.
+struct LeaveOneOut {
+  double g = 0.0;   // 0: no correction
+  double w2 = 0.0;  // |w|^2 (at most 0.99)
+
+  // For the start x0 in `ell` (no correction if factor <= 0 or x0 is
+  // outside `ell`); writes e (dim doubles).
+  static LeaveOneOut Make(const Ellipsoid& ell, const double* x0, double factor,
+                          double* e);
+  // v -= g (e . v) e; returns |v'|^2 / |v|^2 for |v|^2 = v2 (1 - w2 (e .
+  // v)^2 / v2; 1 without correction).
+  double Apply(const double* e, int d, double* v, double v2 = 1.0) const {
+    if (g == 0.0) return 1.0;
+    double ev = 0.0;
+    for (int i = 0; i < d; ++i) ev += e[i] * v[i];
+    for (int i = 0; i < d; ++i) v[i] -= g * ev * e[i];
+    return v2 > 0.0 ? 1.0 - w2 * ev * ev / v2 : 1.0;
+  }
+};
+
+// For the points (columns of `points`) inside `ell`: spread2 = 2 tr Cov(z)
+// of their whitened coordinates z = A^-1 (u - c) (the mean squared
+// distance of two of them; BatchContext::spread2) and the LeaveOneOut
+// factor alpha m / (m - 1), where A A^T = alpha S (S their scatter matrix,
+// m their number) so that sum_i |A^-1 (u_i - mean)|^2 = d / alpha. Both are
+// 0 for fewer than 2 points; the factor is 0 unless m > dim.
+void WhitenedSpread(const Ellipsoid& ell,
+                    const Eigen::Ref<const Eigen::MatrixXd>& points,
+                    double* spread2, double* loo_factor);
+
+// The j-th direction of a sweep: a normal draw made orthogonal to rows
+// 0..j-1 of `basis` (dim x dim, row-major, orthonormal) and normalised,
+// written to row j of `basis`. Rows 0..dim-1 of a sweep are a random
+// orthonormal basis.
+void NextSweepDirection(int dim, int j, Rng* rng, double* basis);
 
 // Per-thread proposal generator with preallocated scratch.
 class ProposalWorker {
@@ -149,6 +211,8 @@ class ProposalWorker {
   AlignedArray dir_;              // random direction / ball point
   AlignedArray step_;             // u-space step vector
   AlignedArray cube_;             // kGaussian: Phi(z) handed to the prior
+  AlignedArray basis_;            // slice: the sweep's orthonormal directions
+  AlignedArray loo_;              // slice: unit A^-1 (x0 - c) of the start
 };
 
 // Fills out[0..dim) with a point uniform in the unit ball: dir / |dir| with

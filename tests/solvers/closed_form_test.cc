@@ -174,17 +174,16 @@ TEST(ClosedForm, NsfgDefaultsEvidenceAt30Dimensions) {
   ExpectNsfgMatchesTheClosedForm(15, 301, /*evidence=*/true, /*moments=*/false);
 }
 
-// DISABLED: fails at the defaults. Measured at seeds 301 / 302 / 303: the
-// worst mean is 20.7 Kish standard errors off (seed 301), the whitened mean
-// error ESS |L^T (m - mu)|^2 / D is 56 / 58 / 45 (1 if the Kish ESS were the
-// effective size), and the means of two seeds differ ~40x more than the
-// Kish ESS (~11500) allows: the dead points are correlated (the slice moves
-// do not decorrelate a new point from its start), so the effective size is
-// ~300. The whitened covariance has trace / D = 0.974 / 0.974 / 0.971
-// (under-dispersed by ~3 % at every seed). Enable once the sampler's work
-// per point is set from a measured decorrelation (issue 16 item 3).
-TEST(ClosedForm, DISABLED_NsfgDefaultsPosteriorMomentsAt30Dimensions) {
-  ExpectNsfgMatchesTheClosedForm(15, 301, /*evidence=*/true, /*moments=*/true);
+// History: before the slice sweeps and the leave-one-out metric
+// (internal/lrps.h) this failed at every seed: the worst mean was 20.7 Kish
+// standard errors off at seed 301 and the means of two seeds differed ~40x
+// more than the Kish ESS allowed (dead points correlated with their
+// starts). Two seeds, different from the evidence test's.
+TEST(ClosedForm, NsfgDefaultsPosteriorMomentsAt30Dimensions) {
+  for (std::uint64_t seed : {311, 312}) {
+    ExpectNsfgMatchesTheClosedForm(15, seed, /*evidence=*/true,
+                                   /*moments=*/true);
+  }
 }
 
 // 90-D (the size of issue 16's pose graph), at the defaults except nlive
@@ -196,6 +195,54 @@ TEST(ClosedForm, DISABLED_NsfgDefaultsPosteriorMomentsAt30Dimensions) {
 TEST(ClosedForm, NsfgDefaultsEvidenceAt90Dimensions) {
   ExpectNsfgMatchesTheClosedForm(45, 901, /*evidence=*/true, /*moments=*/false,
                                  /*nlive=*/200);
+}
+
+// Mean deviation (log Z - exact) / reported error over K solver seeds of one
+// graph at small nlive (d / nlive = 0.5, where a walk's dependence on its
+// start point matters most), and its t statistic (mean / (sd / sqrt K)).
+struct SeedScan {
+  double mean = 0.0;
+  double sd = 0.0;
+  double t = 0.0;
+};
+SeedScan ScanSeeds(const Problem& p, double exact, int nlive, int k,
+                   std::uint64_t first_seed, bool leave_one_out) {
+  std::vector<double> z;
+  for (int i = 0; i < k; ++i) {
+    SolverOptions o;
+    o.seed = first_seed + static_cast<std::uint64_t>(i);
+    o.threads = 2;
+    o.nested.nlive = nlive;
+    o.nested.dlogz = 0.1;
+    o.nested.leave_one_out_whitening = leave_one_out;
+    const SolverResult r = Solve(p.graph, o);
+    EXPECT_EQ(r.status, SolverStatus::kConverged) << r.message;
+    z.push_back((r.log_evidence - exact) /
+                std::max(r.log_evidence_error, r.log_evidence_error_simulated));
+  }
+  SeedScan s;
+  for (double v : z) s.mean += v / k;
+  for (double v : z) s.sd += (v - s.mean) * (v - s.mean) / (k - 1);
+  s.sd = std::sqrt(s.sd);
+  s.t = s.mean / (s.sd / std::sqrt(static_cast<double>(k)));
+  std::printf("[ closed form ] %s: mean deviation %+.3f sigma (sd %.3f, t %+.2f) "
+              "over %d seeds\n",
+              leave_one_out ? "leave-one-out metric" : "bound's metric", s.mean,
+              s.sd, s.t, k);
+  return s;
+}
+
+// No drift over seeds at small nlive (d / nlive = 0.5), where a walk's
+// dependence on its start point matters most (internal/lrps.h,
+// LeaveOneOut): the mean deviation over 16 seeds is within 3 of its
+// standard errors. (Measured: +0.37 sigma mean, sd 1.06, t +1.4; the same
+// scan with the bound's own metric gave t -1.1 here, so this graph does not
+// show the start-point bias that the 90-D graph shows; see the README.)
+TEST(ClosedForm, NoEvidenceBiasOverSeedsAtSmallNlive) {
+  const Problem p = R2Graph(15, 3);
+  const double exact = ExactLinearGaussianPosterior(p.graph).log_evidence;
+  const SeedScan scan = ScanSeeds(p, exact, 60, 16, 7100, true);
+  EXPECT_LT(std::abs(scan.t), 3.0);
 }
 
 }  // namespace

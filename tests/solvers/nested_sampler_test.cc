@@ -25,6 +25,7 @@
 #include "problems/math.h"
 #include "problems/random.h"
 #include "solvers/internal/ellipsoid.h"
+#include "solvers/internal/lrps.h"
 #include "solvers/internal/ziggurat.h"
 
 namespace nsfg {
@@ -991,6 +992,85 @@ TEST(NestedSampler, BoundingEllipsoidsSplitSeparatedClusters) {
   internal::MultiEllipsoidOptions mo;
   mo.min_points = n + 1;
   EXPECT_EQ(internal::BoundingEllipsoids(p, mo).size(), 1u);
+}
+
+// The leave-one-out correction of a walk's metric: A (I - g e e^T) is a
+// square root of alpha S', S' the scatter matrix of the points without the
+// start, for every start point (here correlated, anisotropic points, where
+// A A^T = alpha S since the bound is the points' scaled covariance).
+TEST(NestedSampler, LeaveOneOutMetricIsTheOtherPointsShape) {
+  const int d = 6, n = 40;
+  Eigen::MatrixXd p = RandomPoints(d, n, 7, Eigen::VectorXd::Zero(d), 1.0);
+  Eigen::MatrixXd mix = Eigen::MatrixXd::Identity(d, d);
+  for (int k = 1; k < d; ++k) mix(k, k - 1) = 0.9;
+  mix.diagonal() << 1, 2, 0.5, 3, 1, 0.1;
+  p = mix * p;
+  const internal::Ellipsoid ell = internal::BoundingEllipsoid(p);
+  double spread2 = 0.0, factor = 0.0;
+  internal::WhitenedSpread(ell, p, &spread2, &factor);
+  ASSERT_GT(factor, 0.0);
+  const Eigen::MatrixXd c = ell.Shape();
+  auto scatter = [&](int skip) {
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(d);
+    for (int i = 0; i < n; ++i)
+      if (i != skip) mean += p.col(i);
+    mean /= skip >= 0 ? n - 1 : n;
+    Eigen::MatrixXd s = Eigen::MatrixXd::Zero(d, d);
+    for (int i = 0; i < n; ++i)
+      if (i != skip) s += (p.col(i) - mean) * (p.col(i) - mean).transpose();
+    return s;
+  };
+  const Eigen::MatrixXd s_all = scatter(-1);
+  // alpha from A A^T = alpha S.
+  const double alpha = (c * s_all.inverse()).trace() / d;
+  EXPECT_NEAR((c - alpha * s_all).norm() / c.norm(), 0.0, 1e-10);
+  EXPECT_NEAR(factor, alpha * n / (n - 1.0), 1e-10 * factor);
+  for (int j : {0, 11, 39}) {
+    std::vector<double> e(d);
+    const internal::LeaveOneOut loo =
+        internal::LeaveOneOut::Make(ell, p.col(j).data(), factor, e.data());
+    ASSERT_GT(loo.g, 0.0);
+    EXPECT_LT(loo.w2, 0.99);
+    Eigen::MatrixXd m = ell.axes();
+    for (int col = 0; col < d; ++col) {
+      Eigen::VectorXd v = Eigen::VectorXd::Unit(d, col);
+      loo.Apply(e.data(), d, v.data());
+      m.col(col) = ell.axes() * v;
+    }
+    const Eigen::MatrixXd expected = alpha * scatter(j);
+    EXPECT_NEAR((m * m.transpose() - expected).norm() / expected.norm(), 0.0,
+                1e-10)
+        << "start " << j;
+    // Apply's length ratio: |v'|^2 / |v|^2.
+    Eigen::VectorXd v = Eigen::VectorXd::LinSpaced(d, -1.0, 2.0);
+    const double v2 = v.squaredNorm();
+    const double ratio = loo.Apply(e.data(), d, v.data(), v2);
+    EXPECT_NEAR(ratio, v.squaredNorm() / v2, 1e-12);
+  }
+  // No correction without a factor or for a point outside the ellipsoid.
+  std::vector<double> e(d);
+  EXPECT_EQ(internal::LeaveOneOut::Make(ell, p.col(0).data(), 0.0, e.data()).g,
+            0.0);
+  const Eigen::VectorXd far = Eigen::VectorXd::Constant(d, 1e3);
+  EXPECT_EQ(internal::LeaveOneOut::Make(ell, far.data(), factor, e.data()).g,
+            0.0);
+}
+
+// A slice sweep's directions are orthonormal, and a new sweep starts afresh.
+TEST(NestedSampler, SweepDirectionsAreOrthonormal) {
+  for (int d : {1, 3, 17, 90}) {
+    Rng rng(100 + d);
+    std::vector<double> basis(static_cast<std::size_t>(d) * d);
+    for (int sweep = 0; sweep < 2; ++sweep) {
+      for (int j = 0; j < d; ++j) {
+        internal::NextSweepDirection(d, j, &rng, basis.data());
+      }
+      const Eigen::Map<const Eigen::MatrixXd> b(basis.data(), d, d);
+      EXPECT_NEAR((b.transpose() * b - Eigen::MatrixXd::Identity(d, d)).norm(),
+                  0.0, 1e-12)
+          << "d=" << d;
+    }
+  }
 }
 
 TEST(NestedSampler, DegenerateEllipsoidsAreFinite) {
