@@ -1,23 +1,29 @@
-# nsfg::bench — the `nsfg` command line and the micro-benchmarks.
-add_executable(nsfg nsfg_main.cc cli_info.cc cli_generate.cc cli_solve.cc
-                    cli_eval.cc cli_evidence.cc estimate_io.cc
-                    cli_table.cc cli_plot.cc plots.cc cli_reference.cc
-                    cli_report.cc)
-target_include_directories(nsfg PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(nsfg PRIVATE nsfg::problems nsfg::solvers nsfg::metrics
-                                   nsfg::results CLI11::CLI11)
-nsfg_warnings(nsfg)
+# nsfg::estimate_io — the readers of estimates `nsfg eval` scores (sample
+# CSV, .npy, the authors' .sample files, Gaussian JSON, TUM trajectories);
+# also linked by the fuzz targets.
+add_library(nsfg_estimate_io estimate_io.cc)
+add_library(nsfg::estimate_io ALIAS nsfg_estimate_io)
+target_include_directories(nsfg_estimate_io PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(nsfg_estimate_io PUBLIC nsfg::problems nsfg::results)
+nsfg_warnings(nsfg_estimate_io)
 
-# nsfg::bench — suites, the bench runner and the solve-output writer (also
-# linked by the tests).
-add_library(nsfg_bench suite.cc builtin_suites.cc bench_runner.cc solve_output.cc reference.cc reference_store.cc
-                       sample_metrics.cc)
+# nsfg::bench — suites, the bench runner, references, the solve-output
+# writer and the plots (also linked by the tests).
+add_library(nsfg_bench suite.cc builtin_suites.cc bench_runner.cc solve_output.cc reference.cc
+                       reference_store.cc sample_metrics.cc plots.cc)
 add_library(nsfg::bench ALIAS nsfg_bench)
 target_include_directories(nsfg_bench PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(nsfg_bench PUBLIC nsfg::problems nsfg::solvers nsfg::metrics nsfg::results)
 nsfg_warnings(nsfg_bench)
-target_sources(nsfg PRIVATE cli_bench.cc)
-target_link_libraries(nsfg PRIVATE nsfg::bench)
+
+# The `nsfg` program: bench/cli/ holds its only sources (nsfg_main.cc and
+# one file per verb). Built here so that it stays at build/bench/nsfg.
+add_executable(nsfg cli/nsfg_main.cc cli/cli_info.cc cli/cli_generate.cc cli/cli_solve.cc
+                    cli/cli_eval.cc cli/cli_evidence.cc cli/cli_table.cc cli/cli_plot.cc
+                    cli/cli_reference.cc cli/cli_report.cc cli/cli_bench.cc)
+target_include_directories(nsfg PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(nsfg PRIVATE nsfg::bench nsfg::estimate_io CLI11::CLI11)
+nsfg_warnings(nsfg)
 
 if(NSFG_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -149,25 +149,6 @@ json BaseRecord(const std::string& dir, const json& suite, const std::string& jo
           {"artifacts", {{"job_dir", "jobs/" + job_id}, {"log", "jobs/" + job_id + "/log.txt"}}}};
 }
 
-// diagnostics[a][b] as a number, or null.
-json DiagnosticNumber(const json& d, std::initializer_list<const char*> path) {
-  const json* at = &d;
-  for (const char* k : path) {
-    if (!at->is_object() || !at->contains(k)) return nullptr;
-    at = &(*at)[k];
-  }
-  if (!at->is_number()) return nullptr;
-  return NumberOrNull(at->get<double>());
-}
-
-json FirstNumber(const json& d, std::initializer_list<std::initializer_list<const char*>> paths) {
-  for (const auto& p : paths) {
-    json v = DiagnosticNumber(d, p);
-    if (!v.is_null()) return v;
-  }
-  return nullptr;
-}
-
 json TruthMetrics(const SolverResult& result, const Values& truth) {
   json t = NullTruth();
   const Layout& layout = result.samples.layout;
@@ -175,8 +156,8 @@ json TruthMetrics(const SolverResult& result, const Values& truth) {
   bool have = false;
   const json& d = result.diagnostics;
   if (d.contains("map") && d["map"].is_array()) {
-    // MAP + Laplace: the paper's RMSE is that of the MAP point (REFERENCE.md
-    // §9.1 step 4); the Laplace samples' mean is recorded beside it.
+    // MAP + Laplace: the paper's RMSE is that of the MAP point (docs/MODEL.md
+    // §9.1); the Laplace samples' mean is recorded beside it.
     const std::vector<double> map = d["map"].get<std::vector<double>>();
     if (static_cast<int>(map.size()) == layout.dimension()) {
       const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(map.data(), map.size());
@@ -336,13 +317,12 @@ json RecordStatistics(const SolverResult& r) {
   s["num_calls"] = r.num_calls;
   s["num_iterations"] = r.num_iterations;
   s["efficiency"] = nested ? NumberOrNull(r.efficiency) : json(nullptr);
-  // ESS, R-hat and divergences: nested sampling's Kish ESS of the weighted
-  // points; MCMC solvers report theirs in diagnostics (MERGE: the names the
-  // nuts solver uses are looked up here, first match wins).
-  s["ess"] = FirstNumber(d, {{"nested_sampling", "effective_sample_size"},
-                             {"nuts", "convergence", "min_bulk_ess"}, {"ess_min"}, {"ess"}});
-  s["rhat_max"] = FirstNumber(d, {{"nuts", "convergence", "max_split_rhat"}, {"rhat_max"}});
-  s["divergences"] = FirstNumber(d, {{"nuts", "divergences"}, {"divergences"}});
+  // ESS, R-hat and divergences: the solvers' typed convergence fields
+  // (solvers/solver.h; NaN / -1 = not measured, null here).
+  s["ess"] = NumberOrNull(r.effective_sample_size);
+  s["rhat_max"] = NumberOrNull(r.max_rhat);
+  s["divergences"] =
+      r.divergences >= 0 ? NumberOrNull(static_cast<double>(r.divergences)) : json(nullptr);
   // Hybrid NSFG: the variables the spanning tree cannot reach and their prior
   // (null otherwise; nsfg table prints a footnote).
   if (d.contains("prior") && d["prior"].value("hybrid", false))

@@ -77,7 +77,7 @@ json PaperSuite() {
   json problems = json::array();
   // Fig. 6a: 10 pose graphs (10 poses, 30-D). The box of NS(UnifPr) and SMC
   // covers the grid {0, 20, 40}^2 with a margin (the paper does not record
-  // theirs, REFERENCE.md §7.1).
+  // theirs, docs/MODEL.md §7.1).
   for (int s = 0; s < 10; ++s) {
     json p = Generated("pose-graph", "pose-graph", s);
     p["options"] = {{"ns-uniform", {{"box", {-30, 70, -30, 70}}}},
@@ -94,7 +94,7 @@ json PaperSuite() {
   }
   // Sensor network (Tak et al.'s layout, 8-D), solved by the authors with
   // NS(UnifPr) on the box [-1.2, 1.8]^2, nlive 1000, dlogz 0.01
-  // (REFERENCE.md §7.1); ns-uniform runs at those settings. Its reference is
+  // (docs/MODEL.md §7.1); ns-uniform runs at those settings. Its reference is
   // the hybrid NSFG (solvers/tree_split.h UnreachedPrior): the anchors'
   // detected ranges root the spanning tree, and a sensor it cannot reach
   // (seed 0: sensor "3" has only "unobserved" w = 0 relations, which cannot

@@ -19,7 +19,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-#include "bench/cli_common.h"
+#include "problems/problem_file.h"
 #include "bench/sample_metrics.h"
 #include "problems/core.h"
 #include "problems/factors.h"
@@ -293,7 +293,7 @@ struct ProblemCache {
     const std::string path =
         r.suite_dir + "/" + (r.problem_file.empty() ? "problems/" + r.problem_id + ".fg"
                                                     : r.problem_file);
-    return problems.emplace(r.problem_id, cli::LoadProblem(path)).first->second;
+    return problems.emplace(r.problem_id, ReadProblemFile(path)).first->second;
   }
 };
 

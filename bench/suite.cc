@@ -7,109 +7,21 @@
 #include <set>
 
 #include "bench/reference_store.h"
-#include "problems/fg_io.h"
-#include "problems/g2o_io.h"
 #include "problems/generators.h"
+#include "problems/json_fields.h"
 #include "problems/linear_gaussian.h"
 #include "problems/plaza1.h"
+#include "problems/problem_file.h"
 #include "problems/random.h"
 #include "problems/steps.h"
 #include "results/record.h"
+#include "solvers/registry.h"
 
 namespace nsfg {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-std::string Dump(const json& j) {
-  std::string s = j.dump();
-  return s.size() > 60 ? s.substr(0, 57) + "..." : s;
-}
-
-// Reads the fields of one JSON object, remembering which were used, so
-// that Done() can name the first unknown key.
-class Fields {
- public:
-  Fields(const json& j, std::string where) : j_(j), where_(std::move(where)) {
-    if (!j_.is_object()) throw InputError(where_ + ": expected an object, got " + Dump(j_));
-  }
-  bool Has(const std::string& key) const { return j_.contains(key) && !j_[key].is_null(); }
-  std::string Where(const std::string& key) const { return where_ + "." + key; }
-  const json& Raw(const std::string& key) {
-    used_.insert(key);
-    return j_[key];
-  }
-  void Int(const std::string& key, int* out) {
-    if (!Has(key)) return Mark(key);
-    const json& v = Raw(key);
-    if (!v.is_number_integer()) Fail(key, "an integer", v);
-    *out = v.get<int>();
-  }
-  void Int64(const std::string& key, std::int64_t* out) {
-    if (!Has(key)) return Mark(key);
-    const json& v = Raw(key);
-    if (!v.is_number_integer()) Fail(key, "an integer", v);
-    *out = v.get<std::int64_t>();
-  }
-  void U64(const std::string& key, std::uint64_t* out) {
-    if (!Has(key)) return Mark(key);
-    const json& v = Raw(key);
-    if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<std::int64_t>() >= 0))
-      Fail(key, "a non-negative integer", v);
-    *out = v.get<std::uint64_t>();
-  }
-  void Double(const std::string& key, double* out) {
-    if (!Has(key)) return Mark(key);
-    const json& v = Raw(key);
-    if (!v.is_number()) Fail(key, "a number", v);
-    *out = v.get<double>();
-  }
-  void Bool(const std::string& key, bool* out) {
-    if (!Has(key)) return Mark(key);
-    const json& v = Raw(key);
-    if (!v.is_boolean()) Fail(key, "true or false", v);
-    *out = v.get<bool>();
-  }
-  void String(const std::string& key, std::string* out) {
-    if (!Has(key)) return Mark(key);
-    const json& v = Raw(key);
-    if (!v.is_string()) Fail(key, "a string", v);
-    *out = v.get<std::string>();
-  }
-  void Vec3(const std::string& key, Eigen::Vector3d* out) {
-    if (!Has(key)) return Mark(key);
-    const json& v = Raw(key);
-    if (!v.is_array() || v.size() != 3 || !std::all_of(v.begin(), v.end(), [](const json& x) {
-          return x.is_number();
-        }))
-      Fail(key, "3 numbers [x, y, theta]", v);
-    *out = Eigen::Vector3d(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
-  }
-  void Box(const std::string& key, UniformBox* out) {
-    if (!Has(key)) return Mark(key);
-    const json& v = Raw(key);
-    if (!v.is_array() || v.size() != 4 || !std::all_of(v.begin(), v.end(), [](const json& x) {
-          return x.is_number();
-        }))
-      Fail(key, "4 numbers [x_min, x_max, y_min, y_max]", v);
-    *out = UniformBox{v[0].get<double>(), v[1].get<double>(), v[2].get<double>(),
-                      v[3].get<double>()};
-  }
-  [[noreturn]] void Fail(const std::string& key, const std::string& expected, const json& got) {
-    throw InputError(Where(key) + ": expected " + expected + ", got " + Dump(got));
-  }
-  void Done() const {
-    for (const auto& [k, v] : j_.items())
-      if (!used_.count(k)) throw InputError(Where(k) + ": unknown field");
-  }
-
- private:
-  void Mark(const std::string& key) { used_.insert(key); }
-  const json j_;  // a copy: callers may pass temporaries
-  std::string where_;
-  std::set<std::string> used_;
-};
 
 // A name for messages: JSON-quoted, so control characters show escaped.
 std::string Quoted(const std::string& s) {
@@ -126,150 +38,50 @@ void ValidateAt(const Options& o, const std::string& where) {
   }
 }
 
+// A generator's params (Options::FromJson, next to the generator) validated
+// and generated.
+template <typename Options, typename Generate>
+Problem Generated(const json& params, const std::string& where, Generate generate) {
+  const Options o = Options::FromJson(params, where);
+  ValidateAt(o, where);
+  return generate(o);
+}
+
 Problem GenerateFromParams(const std::string& kind, const json& params, std::uint64_t seed,
                            const std::string& data_dir, const std::string& where) {
-  Fields f(params, where);
-  Problem p;
-  if (kind == kPoseGraphKind) {
-    PoseGraphOptions o;
-    f.Int("num_poses", &o.num_poses);
-    f.Int("grid_size", &o.grid_size);
-    f.Double("cell_scale", &o.cell_scale);
-    f.Double("loop_closure_probability", &o.loop_closure_probability);
-    f.Vec3("prior_sigmas", &o.prior_sigmas);
-    f.Vec3("odometry_sigmas", &o.odometry_sigmas);
-    f.Bool("noise_free", &o.noise_free);
-    f.Done();
-    ValidateAt(o, where);
-    p = GeneratePoseGraph(o, seed);
-  } else if (kind == kRangeOnlyKind) {
-    RangeOnlyOptions o;
-    f.Int("num_poses", &o.num_poses);
-    f.Int("num_landmarks", &o.num_landmarks);
-    f.Int("first_vertex", &o.first_vertex);
-    f.Int("area_vertices", &o.area_vertices);
-    f.Double("cell_scale", &o.cell_scale);
-    f.Double("range_probability", &o.range_probability);
-    f.Double("range_sigma", &o.range_sigma);
-    f.Vec3("odometry_sigmas", &o.odometry_sigmas);
-    f.Vec3("prior_sigmas", &o.prior_sigmas);
-    f.Bool("noise_free", &o.noise_free);
-    f.Done();
-    ValidateAt(o, where);
-    p = GenerateRangeOnly(o, seed);
-  } else if (kind == kMultiRobotRangeKind) {
-    MultiRobotRangeOptions o;
-    f.Int("num_robots", &o.num_robots);
-    f.Int("num_poses", &o.num_poses);
-    f.Int("grid_size", &o.grid_size);
-    f.Double("cell_scale", &o.cell_scale);
-    f.Double("range_probability", &o.range_probability);
-    f.Double("range_sigma", &o.range_sigma);
-    f.Vec3("prior_sigmas", &o.prior_sigmas);
-    f.Vec3("odometry_sigmas", &o.odometry_sigmas);
-    f.Bool("noise_free", &o.noise_free);
-    f.Done();
-    ValidateAt(o, where);
-    p = GenerateMultiRobotRange(o, seed);
-  } else if (kind == kSensorNetworkKind) {
-    SensorNetworkOptions o;
-    f.Int("num_unknown", &o.num_unknown);
-    f.Int("num_anchors", &o.num_anchors);
-    f.Bool("random_layout", &o.random_layout);
-    f.Double("range_sigma", &o.range_sigma);
-    f.Double("detection_scale", &o.detection_scale);
-    f.Bool("noise_free", &o.noise_free);
-    f.Done();
-    ValidateAt(o, where);
-    p = GenerateSensorNetwork(o, seed);
-  } else if (kind == kAmbiguousRangeKind) {
-    AmbiguousRangeOptions o;
-    std::string selection = "first", order = "landmark";
-    f.Int("num_poses", &o.num_poses);
-    f.Double("side_length", &o.side_length);
-    f.Double("turn_radians", &o.turn_radians);
-    if (f.Has("landmarks")) {
-      const json& v = f.Raw("landmarks");
-      if (!v.is_array()) f.Fail("landmarks", "a list of [x, y] pairs", v);
-      o.landmarks.clear();
-      for (const json& xy : v) {
-        if (!xy.is_array() || xy.size() != 2 || !xy[0].is_number() || !xy[1].is_number())
-          f.Fail("landmarks", "a list of [x, y] pairs", v);
-        o.landmarks.emplace_back(xy[0].get<double>(), xy[1].get<double>());
+  auto with_seed = [seed](auto generator) {
+    return [generator, seed](const auto& o) { return generator(o, seed); };
+  };
+  if (kind == kPoseGraphKind)
+    return Generated<PoseGraphOptions>(params, where, with_seed(GeneratePoseGraph));
+  if (kind == kRangeOnlyKind)
+    return Generated<RangeOnlyOptions>(params, where, with_seed(GenerateRangeOnly));
+  if (kind == kMultiRobotRangeKind)
+    return Generated<MultiRobotRangeOptions>(params, where, with_seed(GenerateMultiRobotRange));
+  if (kind == kSensorNetworkKind)
+    return Generated<SensorNetworkOptions>(params, where, with_seed(GenerateSensorNetwork));
+  if (kind == kAmbiguousRangeKind)
+    return Generated<AmbiguousRangeOptions>(params, where, with_seed(GenerateAmbiguousRange));
+  if (kind == kLinearGaussianKind)
+    return Generated<LinearGaussianOptions>(params, where, with_seed(GenerateLinearGaussian));
+  if (kind == kPlaza1Kind) {
+    return Generated<Plaza1Options>(params, where, [&](Plaza1Options o) {
+      o.raw_dir = (data_dir.empty() ? std::string("../shared/data") : data_dir) + "/Plaza1/raw";
+      // Name the missing file before the reader does, with the way to fix it.
+      for (const char* name :
+           {"Plaza1_DR.txt", "Plaza1_GT.txt", "Plaza1_TD.txt", "Plaza1_TL.txt"}) {
+        const std::string path = o.raw_dir + "/" + name;
+        if (!fs::exists(path))
+          throw InputError(path + ": missing (the plaza1 problems need the Plaza1 raw data; "
+                                  "pass --data DIR with DIR/Plaza1/raw/" +
+                           name + ")");
       }
-    }
-    f.Double("ambiguous_fraction", &o.ambiguous_fraction);
-    f.String("selection", &selection);
-    f.String("observed_order", &order);
-    f.Int("num_components", &o.num_components);
-    f.Double("range_sigma", &o.range_sigma);
-    f.Vec3("prior_sigmas", &o.prior_sigmas);
-    f.Vec3("odometry_sigmas", &o.odometry_sigmas);
-    f.Bool("noise_free", &o.noise_free);
-    f.Done();
-    if (selection != "first" && selection != "random")
-      throw InputError(f.Where("selection") + ": expected first or random, got \"" + selection + "\"");
-    if (order != "landmark" && order != "true-first")
-      throw InputError(f.Where("observed_order") + ": expected landmark or true-first, got \"" +
-                       order + "\"");
-    o.selection = selection == "random" ? AmbiguousRangeOptions::Selection::kRandom
-                                        : AmbiguousRangeOptions::Selection::kFirst;
-    o.observed_order = order == "true-first" ? AmbiguousRangeOptions::ObservedOrder::kTrueFirst
-                                             : AmbiguousRangeOptions::ObservedOrder::kLandmarkOrder;
-    ValidateAt(o, where);
-    p = GenerateAmbiguousRange(o, seed);
-  } else if (kind == kLinearGaussianKind) {
-    LinearGaussianOptions o;
-    std::string space = LinearGaussianSpaceName(o.space);
-    f.Int("num_poses", &o.num_poses);
-    f.String("space", &space);
-    f.Int("grid_size", &o.grid_size);
-    f.Double("cell_scale", &o.cell_scale);
-    f.Double("loop_fraction", &o.loop_fraction);
-    f.Double("prior_sigma", &o.prior_sigma);
-    f.Double("odometry_sigma", &o.odometry_sigma);
-    f.Double("rotation_sigma", &o.rotation_sigma);
-    f.Bool("noise_free", &o.noise_free);
-    f.Done();
-    if (space != "r2" && space != "se2")
-      throw InputError(f.Where("space") + ": expected r2 or se2, got \"" + space + "\"");
-    o.space = ParseLinearGaussianSpace(space);
-    ValidateAt(o, where);
-    p = GenerateLinearGaussian(o, seed);
-  } else if (kind == kPlaza1Kind) {
-    Plaza1Options o;
-    f.Int("num_poses", &o.num_poses);
-    f.Double("ambiguous_fraction", &o.ambiguous_fraction);
-    if (f.Has("ambiguous_poses")) {
-      const json& v = f.Raw("ambiguous_poses");
-      if (!v.is_array() || !std::all_of(v.begin(), v.end(), [](const json& x) {
-            return x.is_number_integer();
-          }))
-        f.Fail("ambiguous_poses", "a list of pose indices", v);
-      o.ambiguous_poses = v.get<std::vector<int>>();
-    }
-    f.Int("range_subsample", &o.range_subsample);
-    f.Double("sync_tolerance_seconds", &o.sync_tolerance_seconds);
-    f.Bool("calibrate_ranges", &o.calibrate_ranges);
-    f.Double("range_sigma", &o.range_sigma);
-    f.Done();
-    ValidateAt(o, where);
-    o.raw_dir = (data_dir.empty() ? std::string("../shared/data") : data_dir) + "/Plaza1/raw";
-    // Name the missing file before the reader does, with the way to fix it.
-    for (const char* name : {"Plaza1_DR.txt", "Plaza1_GT.txt", "Plaza1_TD.txt", "Plaza1_TL.txt"}) {
-      const std::string path = o.raw_dir + "/" + name;
-      if (!fs::exists(path))
-        throw InputError(path + ": missing (the plaza1 problems need the Plaza1 raw data; "
-                                "pass --data DIR with DIR/Plaza1/raw/" +
-                         name + ")");
-    }
-    p = GeneratePlaza1(o, seed);
-  } else {
-    throw InputError(where + ": unknown generator kind \"" + kind +
-                     "\" (expected pose-graph, range-only, multi-robot-range, sensor-network, "
-                     "ambiguous-range, linear-gaussian or plaza1)");
+      return GeneratePlaza1(o, seed);
+    });
   }
-  return p;
+  throw InputError(where + ": unknown generator kind \"" + kind +
+                   "\" (expected pose-graph, range-only, multi-robot-range, sensor-network, "
+                   "ambiguous-range, linear-gaussian or plaza1)");
 }
 
 // Merges `over` into `base` (objects recursively, other values replaced).
@@ -279,23 +91,9 @@ json Merge(json base, const json& over) {
   return base;
 }
 
-const std::set<std::string>& KnownSolverNames() {
-  static const std::set<std::string> names = {"nsfg", "ns-uniform", "map-laplace", "smc", "nuts"};
-  return names;
-}
-
-// Checks a label's options by mapping them (and Validate() where the solver
-// is part of this build; a solver Solve() does not know, such as "nuts"
-// before it is merged, is accepted here and recorded as failed at run time).
+// Checks a label's options by mapping them and validating them.
 void CheckOptions(const std::string& name, const json& options, const std::string& where) {
-  SolverOptions o = SolverOptionsFromJson(name, options, where);
-  try {
-    o.Validate();
-  } catch (const std::invalid_argument& e) {
-    const std::string what = e.what();
-    if (what.rfind("solver:", 0) == 0) return;  // solver not in this build
-    throw InputError(where + ": " + what);
-  }
+  ValidateAt(SolverOptionsFromJson(name, options, where), where);
 }
 
 }  // namespace
@@ -313,95 +111,10 @@ const SuiteSolver& Suite::solver(const std::string& label) const {
   throw InputError("suite " + name + ": no solver labelled \"" + label + "\"");
 }
 
-SolverOptions SolverOptionsFromJson(const std::string& name, const json& options,
-                                    const std::string& where) {
-  SolverOptions o;
-  o.solver = name;
-  Fields f(options.is_null() ? json::object() : options, where);
-  NestedSamplerOptions& n = o.nested;
-  f.Int("nlive", &n.nlive);
-  f.Double("dlogz", &n.dlogz);
-  f.Int64("max_iterations", &n.max_iterations);
-  f.Int64("max_calls", &n.max_calls);
-  f.String("sampler", &o.sampler);
-  std::string space = LrpsSpaceName(n.space);
-  f.String("space", &space);
-  try {
-    n.space = ParseLrpsSpace(space);
-  } catch (const std::invalid_argument& e) {
-    throw InputError(f.Where("space") + ": " + e.what());
-  }
-  f.Int("walks", &n.walks);
-  f.Int("slices", &n.slices);
-  f.Bool("adaptive_work", &n.adaptive_work);
-  f.Double("target_correlation", &n.target_correlation);
-  f.Int("max_moves", &n.max_moves);
-  f.Double("work_factor", &n.work_factor);
-  f.Double("enlarge", &n.enlarge);
-  f.Int("queue_size", &n.queue_size);
-  f.Bool("add_live", &n.add_live);
-  std::string target = "exact", association = "mixture";
-  f.String("target", &target);
-  f.String("association", &association);
-  if (target == "exact") o.target = NsfgTarget::kExact;
-  else if (target == "authors") o.target = NsfgTarget::kAuthors;
-  else throw InputError(f.Where("target") + ": expected exact or authors, got \"" + target + "\"");
-  if (association == "mixture") o.association = AssociationMode::kMixture;
-  else if (association == "evidence") o.association = AssociationMode::kEvidence;
-  else
-    throw InputError(f.Where("association") + ": expected mixture or evidence, got \"" +
-                     association + "\"");
-  f.Int("direct_samples", &o.direct_samples);
-  f.Int("max_association_combinations", &o.max_association_combinations);
-  o.box_given = f.Has("box");
-  f.Box("box", &o.box);
-  // Hybrid NSFG: the prior of the variables the spanning tree cannot reach.
-  f.String("unreached_prior", &o.unreached_prior);
-  if (f.Has("unreached_mean")) {
-    const json& v = f.Raw("unreached_mean");
-    if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
-      throw InputError(f.Where("unreached_mean") + ": expected 2 numbers [x, y], got " + Dump(v));
-    o.unreached_mean_x = v[0].get<double>();
-    o.unreached_mean_y = v[1].get<double>();
-  }
-  f.Double("unreached_sigma", &o.unreached_sigma);
-  if (f.Has("map_laplace")) {
-    Fields m(f.Raw("map_laplace"), f.Where("map_laplace"));
-    m.String("init", &o.map_laplace.init);
-    m.Int("num_starts", &o.map_laplace.num_starts);
-    m.Int("num_samples", &o.map_laplace.num_samples);
-    m.Int("max_iterations", &o.map_laplace.max_iterations);
-    m.Done();
-  }
-  if (f.Has("smc")) {
-    Fields s(f.Raw("smc"), f.Where("smc"));
-    s.Int("num_particles", &o.smc.num_particles);
-    s.Double("ess_fraction", &o.smc.ess_fraction);
-    s.Int("min_steps", &o.smc.min_steps);
-    s.Int("max_steps", &o.smc.max_steps);
-    s.Double("correlation_threshold", &o.smc.correlation_threshold);
-    s.Double("target_acceptance", &o.smc.target_acceptance);
-    s.Int("max_stages", &o.smc.max_stages);
-    s.Done();
-  }
-  if (f.Has("nuts")) {
-    Fields u(f.Raw("nuts"), f.Where("nuts"));
-    u.Int("chains", &o.nuts.chains);
-    u.Int("tune", &o.nuts.tune);
-    u.Int("draws", &o.nuts.draws);
-    u.Double("target_accept", &o.nuts.target_accept);
-    u.Int("max_tree_depth", &o.nuts.max_tree_depth);
-    u.String("init", &o.nuts.init);
-    u.Done();
-  }
-  f.Done();
-  return o;
-}
-
 Suite ParseSuite(const json& j, const std::string& origin) {
   Suite s;
   s.definition = j;
-  Fields top(j, origin);
+  JsonFields top(j, origin);
   std::string schema = kSuiteSchema;
   top.String("schema", &schema);
   if (schema != kSuiteSchema)
@@ -430,13 +143,13 @@ Suite ParseSuite(const json& j, const std::string& origin) {
                        kSafeNameRule);
     const std::string where = top.Where("solvers") + "." + label;
     SuiteSolver sv{label, label, json::object()};
-    Fields f(def, where);
+    JsonFields f(def, where);
     f.String("name", &sv.name);
     if (f.Has("options")) sv.options = f.Raw("options");
     f.Done();
-    if (!KnownSolverNames().count(sv.name))
-      throw InputError(where + ".name: unknown solver \"" + sv.name +
-                       "\" (expected nsfg, ns-uniform, map-laplace, smc or nuts)");
+    if (!FindSolverEntry(sv.name))
+      throw InputError(where + ".name: unknown solver \"" + sv.name + "\" (expected " +
+                       SolverNamesText() + ")");
     CheckOptions(sv.name, sv.options, where + ".options");
     s.solvers.push_back(sv);
   }
@@ -453,7 +166,7 @@ Suite ParseSuite(const json& j, const std::string& origin) {
   std::set<std::string> ids;
   for (std::size_t i = 0; i < problems.size(); ++i) {
     const std::string where = origin + ".problems[" + std::to_string(i) + "]";
-    Fields f(problems[i], where);
+    JsonFields f(problems[i], where);
     SuiteProblem p;
     p.where = where;
     p.repetitions = repetitions;
@@ -464,7 +177,7 @@ Suite ParseSuite(const json& j, const std::string& origin) {
       throw InputError(where + ": give either generator or file, not both");
     if (f.Has("generator")) {
       p.source = "generated";
-      Fields g(f.Raw("generator"), f.Where("generator"));
+      JsonFields g(f.Raw("generator"), f.Where("generator"));
       g.String("kind", &p.kind);
       if (p.kind.empty()) throw InputError(g.Where("kind") + ": missing");
       g.U64("seed", &p.generator_seed);
@@ -587,12 +300,10 @@ Suite LoadSuite(const std::string& name_or_path) {
 
 Problem BuildSuiteProblem(const SuiteProblem& p, const std::string& data_dir) {
   if (p.source == "file") {
-    // As `nsfg info` / `nsfg solve` read files: by suffix.
+    // As every `nsfg` verb reads files (problems/problem_file.h).
     const std::string& path = p.resolved_file;
     if (!fs::is_regular_file(path)) throw InputError(path + ": no such file (problem " + p.id + ")");
-    const std::string ext = fs::path(path).extension().string();
-    if (ext == ".g2o" || ext == ".graph") return ReadG2oFile(path);
-    return ReadFgFile(path);
+    return ReadProblemFile(path);
   }
   return GenerateFromParams(p.kind, p.params, p.generator_seed, data_dir,
                             "problem " + p.id + ": generator.params");

@@ -41,7 +41,8 @@
 // "num_poses", "prior_sigmas": [1, 1, 0.05], "landmarks": [[0, 14.1], ...],
 // "selection": "first" | "random", "observed_order": "landmark" | "true-first";
 // plaza1's raw_dir comes from `--data`, not from the suite. Solver options:
-// SolverOptionsFromJson below. Unknown keys are errors naming the field.
+// SolverOptionsFromJson (solvers/registry.h). Unknown keys are errors naming
+// the field.
 //
 // Expansion (ExpandJobs). For each problem in suite order, each of its steps
 // (ascending), the reference label first and then the other labels in the
@@ -77,6 +78,7 @@
 
 #include "bench/reference.h"
 #include "problems/factor_graph.h"
+#include "solvers/registry.h"
 #include "solvers/solver.h"
 
 namespace nsfg {
@@ -226,22 +228,7 @@ nlohmann::json ExpandedSuiteJson(const Suite& suite, const std::vector<ProblemFa
                                  const std::vector<Job>& jobs,
                                  const std::vector<SuiteReference>& references);
 
-// The one mapping of suite JSON options onto SolverOptions. Keys:
-//  nested sampling (nsfg, ns-uniform): nlive, dlogz, max_iterations,
-//    max_calls, sampler, walks, slices, enlarge, queue_size, add_live;
-//  nsfg: target ("exact"|"authors"), association ("mixture"|"evidence"),
-//    direct_samples, max_association_combinations; unreached_prior
-//    ("box"|"gaussian"|"none"), unreached_mean [x, y], unreached_sigma
-//    (the hybrid prior of variables the spanning tree cannot reach, on
-//    `box`; a graph with no root prior needs "box" given);
-//  ns-uniform, smc (and nsfg, above): box [x_min, x_max, y_min, y_max];
-//  "map_laplace": {init, num_starts, num_samples, max_iterations};
-//  "smc": {num_particles, ess_fraction, min_steps, max_steps,
-//    correlation_threshold, target_acceptance, max_stages};
-//  "nuts": {chains, tune, draws, target_accept}.
-// Seed and threads are set by the runner. Throws InputError naming
-// `where`.field for an unknown key or a value of the wrong type.
-SolverOptions SolverOptionsFromJson(const std::string& name, const nlohmann::json& options,
-                                    const std::string& where);
+// Solver options are read by SolverOptionsFromJson (solvers/registry.h):
+// the fields of every registered solver, listed there.
 
 }  // namespace nsfg

@@ -1,6 +1,6 @@
 // Error of data-association hypothesis weights: for every data-association
 // factor, the posterior weights W_k of its K hypotheses under a candidate
-// estimate against those under the reference (REFERENCE.md §3.9; the
+// estimate against those under the reference (docs/MODEL.md §3.9; the
 // solvers' AssociationWeights computes them from a sample set as the mean
 // responsibility w_k f_k / sum_j w_j f_j).
 //

@@ -95,7 +95,7 @@ struct MmdResult {
 MmdResult Mmd(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
               const Layout& layout, const DistanceOptions& options = {});
 
-// The authors' MMD (REFERENCE.md §9.3, src/utils/Statistics.py): within-set
+// The authors' MMD (docs/MODEL.md §9.3, src/utils/Statistics.py): within-set
 // means exclude the diagonal, the cross mean does not, each kernel is
 // normalised by its value at 0 (so k(x,x) = 1, which is the kernel used
 // here) and the result is square-rooted: sqrt(max(MMD^2_u, 0)) with the given

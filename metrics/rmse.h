@@ -1,7 +1,7 @@
 // Translation and heading RMSE of a sample set (or a point estimate) against
 // ground truth.
 //
-// REFERENCE.md §9.1, with two deliberate differences: all rows are used (no
+// docs/MODEL.md §9.1, with two deliberate differences: all rows are used (no
 // 500-row subsample), and weighted sets use their normalised weights w_i
 // (equal weights if the set has no log-weights). For every variable v of the
 // layout that has a translation (SE2 and R2 variables; R1 and Bearing2D
@@ -62,7 +62,7 @@ struct RmseReport {
 // match the layout. NSFG_CHECK fails on non-finite sample means.
 RmseReport Rmse(const SampleSet& samples, const Values& truth);
 
-// The same metric for one point (e.g. a MAP estimate, REFERENCE.md §9.1
+// The same metric for one point (e.g. a MAP estimate, docs/MODEL.md §9.1
 // step 4): `estimate` is a flat vector over `layout`. The heading error is
 // simply |wrap(theta - theta*)|.
 RmseReport RmseOfPoint(const Eigen::VectorXd& estimate, const Layout& layout,

@@ -16,15 +16,15 @@
 //  * Residual: for factors that are Gaussian in some error e, a whitened
 //    residual r with l = -0.5 |r|^2 + LogNormalizer() + extra, where `extra`
 //    is 0 except for SE(2) Gaussians, whose density in (x, y, theta)
-//    coordinates carries log J(theta) of the log map (REFERENCE.md §1.3).
+//    coordinates carries log J(theta) of the log map (docs/MODEL.md §1.3).
 //    Factors without a least-squares form (mixtures, the sensor-network
 //    "unobserved" term) have ResidualDimension() == 0.
-//  * The ancestral-sampling rule for spanning-tree factors (REFERENCE.md §3):
+//  * The ancestral-sampling rule for spanning-tree factors (docs/MODEL.md §3):
 //    Generate maps unit-hypercube coordinates u (one per coordinate of the
 //    child variable) and the already-sampled other variables to the child.
 //    LogTreeCorrection returns log f - log q, where q is the density the rule
 //    induces on the child given the parents; it is 0 for Gaussian rules and
-//    log(2 pi rho) for a range ring (REFERENCE.md §14.1). NSFG adds it to the
+//    log(2 pi rho) for a range ring (docs/MODEL.md §14.1). NSFG adds it to the
 //    likelihood to target the exact factor-graph posterior.
 #pragma once
 
@@ -36,7 +36,7 @@
 
 namespace nsfg {
 
-// Classification used by the spanning-tree split (REFERENCE.md §4.2).
+// Classification used by the spanning-tree split (docs/MODEL.md §4.2).
 enum class FactorRole {
   kUnary,        // priors: roots of the tree
   kBinary,       // ordinary binary factors: tree edges or likelihood
@@ -85,7 +85,7 @@ class Factor {
                                           double* const* gradient) const = 0;
 
   // Whether exp(l) integrates to 1 over its measurement (false for the
-  // sensor-network factors, which drop constants: REFERENCE.md §14.8).
+  // sensor-network factors, which drop constants: docs/MODEL.md §14.8).
   virtual bool IsNormalized() const { return true; }
 
   // Least-squares form (see the file comment). Residual writes

@@ -1,5 +1,5 @@
 // A factor graph: ordered variables and ordered factors (order matters: it
-// fixes sample columns, time steps and the spanning tree, REFERENCE.md §2.1),
+// fixes sample columns, time steps and the spanning tree, docs/FORMATS.md §2.1),
 // and a `Problem` = graph + ground truth + metadata.
 #pragma once
 

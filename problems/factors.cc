@@ -518,7 +518,7 @@ NullHypothesisFactor::NullHypothesisFactor(Key key1, Key key2, double w1, double
   weights_[1] = w[1];
   RequirePositive(null_scale, "NullSigmaScale");
   components_[0] = MakeBinaryFactor(binary_type_, key1, key2, z_, sigma_);
-  // A standard deviation scales by k, a covariance by k (REFERENCE.md §2.3).
+  // A standard deviation scales by k, a covariance by k (docs/FORMATS.md §2.3).
   std::vector<double> scaled(sigma_);
   for (double& s : scaled) s *= null_scale;
   components_[1] = MakeBinaryFactor(binary_type_, key1, key2, z_, scaled);

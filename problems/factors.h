@@ -1,4 +1,4 @@
-// Every factor type of REFERENCE.md §3, with the .fg class names as type
+// Every factor type of docs/MODEL.md §3, with the .fg class names as type
 // names. Log-likelihoods are templated on the scalar (`Evaluate<T>`) so that
 // solvers can differentiate them with Ceres Jets; the virtual interface
 // (problems/factor.h) evaluates them in double precision.
@@ -292,7 +292,7 @@ class SE2BetweenFactor : public FactorImpl<SE2BetweenFactor> {
 //   d = |t_1 - t_2|, l = N1(d - r; sigma).
 //   Rules: child = ring(parent, rho, phi); an SE2 child of SE2SE2 also gets
 //   heading parent + 2 pi (u2 - 0.5), wrapped. SE2R2 generates only the
-//   landmark (no pose from a landmark: REFERENCE.md §14.18).
+//   landmark (no pose from a landmark: docs/MODEL.md §14.18).
 //   Tree correction: RingTreeCorrection, plus log 2 pi for the SE2SE2 heading.
 class RangeFactor : public FactorImpl<RangeFactor> {
  public:
@@ -431,7 +431,7 @@ class R2PriorFactor : public FactorImpl<R2PriorFactor> {
 
 // UnaryR2RangeGaussianPriorFactor (P; centre c; mu; sigma): a range from a
 // known point, l = N1(|P - c| - mu; sigma). (The reference's version is
-// broken, REFERENCE.md §14.17; this is the evident intent.) Rule: ring(c).
+// broken, docs/MODEL.md §14.17; this is the evident intent.) Rule: ring(c).
 class R2RangePriorFactor : public FactorImpl<R2RangePriorFactor> {
  public:
   R2RangePriorFactor(Key key, const Eigen::Vector2d& center, double range, double sigma);

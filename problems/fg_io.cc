@@ -56,7 +56,7 @@ class Line : public internal::TokenLine {
 
 using internal::Tokenize;
 
-// The fields of the two mixture classes (REFERENCE.md §2.3), located by
+// The fields of the two mixture classes (docs/FORMATS.md §2.3), located by
 // keyword: Observer o Observed v.. Weights w.. Binary C Observation z..
 // Sigma s.. [NullSigmaScale k].
 struct MixtureFields {

@@ -1,4 +1,4 @@
-// The authors' `.fg` factor-graph format (REFERENCE.md §2): one record per
+// The authors' `.fg` factor-graph format (docs/FORMATS.md §2): one record per
 // line, `Variable <Kind> <Space> <name> <ground truth...>` or
 // `Factor <ClassName> <fields...>`.
 //
@@ -15,7 +15,7 @@
 // non-positive sigma, bad mixture weights, duplicate or undeclared variable
 // and an empty file are errors (InputError "path:line: ...").
 // The sensor-network detection scale R is read as a double (the authors'
-// parser reads it with int(), REFERENCE.md §14.8).
+// parser reads it with int(), docs/MODEL.md §14.8).
 #pragma once
 
 #include <iosfwd>

@@ -1,4 +1,4 @@
-// Planar g2o and TORO pose-graph files (REFERENCE.md §2.4, the authors'
+// Planar g2o and TORO pose-graph files (docs/FORMATS.md §2.4, the authors'
 // `G2oToroPoseGraphReader`), and a g2o writer.
 //
 // Records read (one per line, whitespace-separated; blank lines and lines
@@ -20,15 +20,15 @@
 // Resulting problem:
 //  * variables in file vertex order: VERTEX_SE2/VERTEX2 id -> SE2 pose "X<id>",
 //    VERTEX_XY id -> R2 landmark "L<id>" (the names the time-step grouping
-//    and the metrics expect, REFERENCE.md §2.2); vertex values are the ground
+//    and the metrics expect, docs/FORMATS.md §2.2); vertex values are the ground
 //    truth, read verbatim (headings are not wrapped);
 //  * factors: the anchoring priors first (below), then one factor per edge in
 //    file order: EDGE_SE2/EDGE2 -> SE2RelativeGaussianLikelihoodFactor
-//    (M = X_id1^-1 X_id2, §3.2), EDGE_SE2_XY -> SE2PointObservationFactor
+//    (M = X_id1^-1 X_id2, MODEL.md §3.2), EDGE_SE2_XY -> SE2PointObservationFactor
 //    (problems/point_observation_factor.h), EDGE_PRIOR_SE2 ->
 //    UnarySE2ApproximateGaussianPriorFactor, EDGE_PRIOR_XY ->
 //    UnaryR2GaussianPriorFactor. As in the authors' reader, the g2o error
-//    vector is taken to be the Lie-algebra noise of §1.3 (g2o itself uses
+//    vector is taken to be the Lie-algebra noise of MODEL.md §1.3 (g2o itself uses
 //    (x, y, theta) of the relative pose; the two agree to first order);
 //  * anchoring priors (the graph is otherwise only defined up to a global
 //    pose): one prior per FIX'ed vertex, in FIX order; without FIX and
@@ -70,7 +70,7 @@ struct G2oOptions {
   G2oFormat format = G2oFormat::kAuto;
   // The anchoring priors' covariance is prior_cov_scale * I. 0.1 is the
   // authors' default and the value of every one of their scripts
-  // (REFERENCE.md §2.4). Must be positive and finite.
+  // (docs/FORMATS.md §2.4). Must be positive and finite.
   double prior_cov_scale = 0.1;
   // false: add no anchoring prior at all (FIX records are still checked but
   // ignored), e.g. to read a file written from a gauge-free graph.

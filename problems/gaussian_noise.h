@@ -1,7 +1,7 @@
 // A validated N-dimensional Gaussian noise model: covariance Sigma, its
 // whitening square root U (upper triangular, U^T U = Sigma^-1, so
 // |U e|^2 = e^T Sigma^-1 e), its symmetric square root S = Sigma^{1/2} (what
-// the authors' hypercube transforms use, REFERENCE.md §1.4) and the
+// the authors' hypercube transforms use, docs/MODEL.md §1.4) and the
 // normaliser -0.5 log det(2 pi Sigma).
 #pragma once
 

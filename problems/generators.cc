@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "problems/factors.h"
+#include "problems/internal/generator_params.h"
 #include "problems/random.h"
 
 namespace nsfg {
@@ -65,7 +66,6 @@ enum Stream : std::uint64_t {
   kOrderStream = 4,
 };
 
-nlohmann::json Json(const Eigen::Vector3d& v) { return nlohmann::json::array({v[0], v[1], v[2]}); }
 
 nlohmann::json Metadata(const char* kind, nlohmann::json parameters, std::uint64_t seed) {
   nlohmann::json meta = nlohmann::json::object();
@@ -263,15 +263,7 @@ Problem GeneratePoseGraph(const PoseGraphOptions& o, std::uint64_t seed) {
     if (u < o.loop_closure_probability)
       AddRelative(&p, &sampler, Name('X', k), Name('X', j), o.odometry_sigmas);
   }
-  p.metadata = Metadata(kPoseGraphKind,
-                        {{"num_poses", o.num_poses},
-                         {"grid_size", o.grid_size},
-                         {"cell_scale", o.cell_scale},
-                         {"loop_closure_probability", o.loop_closure_probability},
-                         {"prior_sigmas", Json(o.prior_sigmas)},
-                         {"odometry_sigmas", Json(o.odometry_sigmas)},
-                         {"noise_free", o.noise_free}},
-                        seed);
+  p.metadata = Metadata(kPoseGraphKind, o.ToJson(), seed);
   return p;
 }
 
@@ -338,18 +330,7 @@ Problem GenerateRangeOnly(const RangeOnlyOptions& o, std::uint64_t seed) {
     AddRelative(&p, &sampler, Name('X', k - 1), Name('X', k), o.odometry_sigmas);
     add_ranges(Name('X', k));
   }
-  p.metadata = Metadata(kRangeOnlyKind,
-                        {{"num_poses", o.num_poses},
-                         {"num_landmarks", o.num_landmarks},
-                         {"first_vertex", o.first_vertex},
-                         {"area_vertices", o.area_vertices},
-                         {"cell_scale", o.cell_scale},
-                         {"range_probability", o.range_probability},
-                         {"range_sigma", o.range_sigma},
-                         {"odometry_sigmas", Json(o.odometry_sigmas)},
-                         {"prior_sigmas", Json(o.prior_sigmas)},
-                         {"noise_free", o.noise_free}},
-                        seed);
+  p.metadata = Metadata(kRangeOnlyKind, o.ToJson(), seed);
   return p;
 }
 
@@ -419,17 +400,7 @@ Problem GenerateMultiRobotRange(const MultiRobotRangeOptions& o, std::uint64_t s
         if (existence.Uniform() < o.range_probability)
           AddRange(&p, &sampler, RangeFactor::Kind::kSE2SE2, Name(kRobotNames[a], t),
                    Name(kRobotNames[b], t), o.range_sigma);
-  p.metadata = Metadata(kMultiRobotRangeKind,
-                        {{"num_robots", o.num_robots},
-                         {"num_poses", o.num_poses},
-                         {"grid_size", o.grid_size},
-                         {"cell_scale", o.cell_scale},
-                         {"range_probability", o.range_probability},
-                         {"range_sigma", o.range_sigma},
-                         {"prior_sigmas", Json(o.prior_sigmas)},
-                         {"odometry_sigmas", Json(o.odometry_sigmas)},
-                         {"noise_free", o.noise_free}},
-                        seed);
+  p.metadata = Metadata(kMultiRobotRangeKind, o.ToJson(), seed);
   return p;
 }
 
@@ -487,15 +458,9 @@ Problem GenerateSensorNetwork(const SensorNetworkOptions& o, std::uint64_t seed)
   }
   nlohmann::json anchors = nlohmann::json::array();
   for (int j = U; j < U + A; ++j) anchors.push_back({position[j][0], position[j][1]});
-  p.metadata = Metadata(kSensorNetworkKind,
-                        {{"num_unknown", o.num_unknown},
-                         {"num_anchors", o.num_anchors},
-                         {"random_layout", o.random_layout},
-                         {"layout", paper_layout ? "paper" : "uniform"},
-                         {"range_sigma", o.range_sigma},
-                         {"detection_scale", o.detection_scale},
-                         {"noise_free", o.noise_free}},
-                        seed);
+  nlohmann::json parameters = o.ToJson();
+  parameters["layout"] = paper_layout ? "paper" : "uniform";
+  p.metadata = Metadata(kSensorNetworkKind, std::move(parameters), seed);
   p.metadata["anchors"] = anchors;
   return p;
 }
@@ -590,26 +555,134 @@ Problem GenerateAmbiguousRange(const AmbiguousRangeOptions& o, std::uint64_t see
         std::vector<double>{z}, std::vector<double>{o.range_sigma}));
   }
 
-  nlohmann::json landmarks = nlohmann::json::array();
-  for (const Point2& l : o.landmarks) landmarks.push_back({l[0], l[1]});
-  p.metadata = Metadata(
-      kAmbiguousRangeKind,
-      {{"num_poses", o.num_poses},
-       {"side_length", o.side_length},
-       {"turn_radians", o.turn_radians},
-       {"landmarks", landmarks},
-       {"ambiguous_fraction", o.ambiguous_fraction},
-       {"selection", o.selection == AmbiguousRangeOptions::Selection::kFirst ? "first" : "random"},
-       {"observed_order", o.observed_order == AmbiguousRangeOptions::ObservedOrder::kLandmarkOrder
-                              ? "landmark"
-                              : "true-first"},
-       {"num_components", K},
-       {"range_sigma", o.range_sigma},
-       {"prior_sigmas", Json(o.prior_sigmas)},
-       {"odometry_sigmas", Json(o.odometry_sigmas)},
-       {"noise_free", o.noise_free}},
-      seed);
+  nlohmann::json parameters = o.ToJson();
+  parameters["num_components"] = K;  // the number used (0 means all landmarks)
+  p.metadata = Metadata(kAmbiguousRangeKind, std::move(parameters), seed);
   return p;
+}
+
+// --- Parameters: one list per generator (metadata and suite params) -------
+
+namespace {
+
+template <typename O, typename V>
+void PoseGraphParams(O& o, V&& field) {
+  field("num_poses", o.num_poses);
+  field("grid_size", o.grid_size);
+  field("cell_scale", o.cell_scale);
+  field("loop_closure_probability", o.loop_closure_probability);
+  field("prior_sigmas", o.prior_sigmas);
+  field("odometry_sigmas", o.odometry_sigmas);
+  field("noise_free", o.noise_free);
+}
+
+template <typename O, typename V>
+void RangeOnlyParams(O& o, V&& field) {
+  field("num_poses", o.num_poses);
+  field("num_landmarks", o.num_landmarks);
+  field("first_vertex", o.first_vertex);
+  field("area_vertices", o.area_vertices);
+  field("cell_scale", o.cell_scale);
+  field("range_probability", o.range_probability);
+  field("range_sigma", o.range_sigma);
+  field("odometry_sigmas", o.odometry_sigmas);
+  field("prior_sigmas", o.prior_sigmas);
+  field("noise_free", o.noise_free);
+}
+
+template <typename O, typename V>
+void MultiRobotRangeParams(O& o, V&& field) {
+  field("num_robots", o.num_robots);
+  field("num_poses", o.num_poses);
+  field("grid_size", o.grid_size);
+  field("cell_scale", o.cell_scale);
+  field("range_probability", o.range_probability);
+  field("range_sigma", o.range_sigma);
+  field("prior_sigmas", o.prior_sigmas);
+  field("odometry_sigmas", o.odometry_sigmas);
+  field("noise_free", o.noise_free);
+}
+
+template <typename O, typename V>
+void SensorNetworkParams(O& o, V&& field) {
+  field("num_unknown", o.num_unknown);
+  field("num_anchors", o.num_anchors);
+  field("random_layout", o.random_layout);
+  field("range_sigma", o.range_sigma);
+  field("detection_scale", o.detection_scale);
+  field("noise_free", o.noise_free);
+}
+
+// The scalar and vector fields; landmarks, selection and observed_order are
+// written and read beside the list (their JSON shapes are their own).
+template <typename O, typename V>
+void AmbiguousRangeParams(O& o, V&& field) {
+  field("num_poses", o.num_poses);
+  field("side_length", o.side_length);
+  field("turn_radians", o.turn_radians);
+  field("ambiguous_fraction", o.ambiguous_fraction);
+  field("num_components", o.num_components);
+  field("range_sigma", o.range_sigma);
+  field("prior_sigmas", o.prior_sigmas);
+  field("odometry_sigmas", o.odometry_sigmas);
+  field("noise_free", o.noise_free);
+}
+
+}  // namespace
+
+#define NSFG_GENERATOR_PARAMS(Options, List)                                             \
+  nlohmann::json Options::ToJson() const {                                               \
+    return internal::WriteParams(*this, [](auto& o, auto&& f) { List(o, f); });          \
+  }                                                                                      \
+  Options Options::FromJson(const nlohmann::json& params, const std::string& where) {    \
+    return internal::ParamsFromJson<Options>(                                            \
+        params, where, [](auto& o, auto&& f) { List(o, f); }, [](JsonFields&, Options&) {}); \
+  }
+NSFG_GENERATOR_PARAMS(PoseGraphOptions, PoseGraphParams)
+NSFG_GENERATOR_PARAMS(RangeOnlyOptions, RangeOnlyParams)
+NSFG_GENERATOR_PARAMS(MultiRobotRangeOptions, MultiRobotRangeParams)
+NSFG_GENERATOR_PARAMS(SensorNetworkOptions, SensorNetworkParams)
+#undef NSFG_GENERATOR_PARAMS
+
+nlohmann::json AmbiguousRangeOptions::ToJson() const {
+  nlohmann::json j =
+      internal::WriteParams(*this, [](auto& o, auto&& f) { AmbiguousRangeParams(o, f); });
+  nlohmann::json xy = nlohmann::json::array();
+  for (const Point2& l : landmarks) xy.push_back({l[0], l[1]});
+  j["landmarks"] = xy;
+  j["selection"] = selection == Selection::kFirst ? "first" : "random";
+  j["observed_order"] = observed_order == ObservedOrder::kLandmarkOrder ? "landmark" : "true-first";
+  return j;
+}
+
+AmbiguousRangeOptions AmbiguousRangeOptions::FromJson(const nlohmann::json& params,
+                                                      const std::string& where) {
+  std::string selection = "first", order = "landmark";
+  AmbiguousRangeOptions o = internal::ParamsFromJson<AmbiguousRangeOptions>(
+      params, where, [](auto& x, auto&& v) { AmbiguousRangeParams(x, v); },
+      [&](JsonFields& f, AmbiguousRangeOptions& x) {
+        if (f.Has("landmarks")) {
+          const nlohmann::json& v = f.Raw("landmarks");
+          if (!v.is_array()) f.Fail("landmarks", "a list of [x, y] pairs", v);
+          x.landmarks.clear();
+          for (const nlohmann::json& xy : v) {
+            if (!xy.is_array() || xy.size() != 2 || !xy[0].is_number() || !xy[1].is_number())
+              f.Fail("landmarks", "a list of [x, y] pairs", v);
+            x.landmarks.emplace_back(xy[0].get<double>(), xy[1].get<double>());
+          }
+        }
+        f.String("selection", &selection);
+        f.String("observed_order", &order);
+      });
+  if (selection != "first" && selection != "random")
+    throw InputError(where + ".selection: expected first or random, got \"" + selection + "\"");
+  if (order != "landmark" && order != "true-first")
+    throw InputError(where + ".observed_order: expected landmark or true-first, got \"" + order +
+                     "\"");
+  o.selection = selection == "random" ? Selection::kRandom : Selection::kFirst;
+  o.observed_order =
+      order == "true-first" ? ObservedOrder::kTrueFirst : ObservedOrder::kLandmarkOrder;
+  return o;
 }
 
 }  // namespace nsfg

@@ -1,5 +1,5 @@
 // Simulated benchmark problems: the grid worlds of the NSFG paper's simulated
-// data sets (REFERENCE.md §10.2-§10.6), made reproducible and parameterised.
+// data sets (docs/MODEL.md §10.2-§10.6), made reproducible and parameterised.
 //
 // Every generator is a pure function of (options, seed): all randomness comes
 // from nsfg::Rng(seed, stream), so the same inputs give the same Problem bit
@@ -15,7 +15,7 @@
 // factor structure of the noisy problem with the same seed.
 //
 // Measurements. The authors' simulated measurements were noise-free
-// (REFERENCE.md §10.1); ours add noise drawn from each factor's own noise
+// (docs/MODEL.md §10.1); ours add noise drawn from each factor's own noise
 // model unless `noise_free` is set:
 //   SE(2) relative pose  M = (Xi^-1 Xj) Exp(e),  e ~ N(0, diag(sigma^2))
 //   SE(2) prior mean     P = X Exp(e)  (the prior is treated as one more
@@ -26,7 +26,7 @@
 // precision (e.g. odometry 20 1.2246467991473533e-15 0, as in the authors'
 // files).
 //
-// Grid moves (REFERENCE.md §10.1): the robot sits on a vertex of a square grid
+// Grid moves (docs/MODEL.md §10.1): the robot sits on a vertex of a square grid
 // with spacing `cell_scale`, heading along an axis; a move goes to a
 // 4-neighbour vertex at relative bearing b in {0 (forward), +pi/2 (left),
 // -pi/2 (right), pi (reverse)}, with relative pose (s cos b, s sin b, b), so
@@ -38,20 +38,26 @@
 //
 // Options structs have in-class defaults (the paper's data sets) and a
 // Validate() that throws std::invalid_argument naming the field; every
-// generator calls it before doing any work.
+// generator calls it before doing any work. ToJson() is the metadata's
+// "parameters" (the fields by their C++ names); FromJson(params, where)
+// reads a suite's generator "params" (absent fields keep their defaults;
+// an unknown key or a wrong type throws InputError "<where>.<key>: ...";
+// not validated). Both read one list of fields per struct
+// (problems/internal/generator_params.h).
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 
 #include "problems/factor_graph.h"
 #include "problems/pose2.h"
 
 namespace nsfg {
 
-// --- 1. Pose graph (REFERENCE.md §10.3) -------------------------------------
+// --- 1. Pose graph (docs/MODEL.md §10.3) -------------------------------------
 // One robot on a grid_size x grid_size grid starting at vertex (0, 0) with
 // heading 0. Each move goes to a uniformly chosen neighbour inside the grid
 // that is not behind the robot (forward/left/right); it reverses only when
@@ -71,10 +77,12 @@ struct PoseGraphOptions {
   Eigen::Vector3d odometry_sigmas{1.0, 1.0, 0.2};
   bool noise_free = false;              // measurements equal the truth
   void Validate() const;
+  nlohmann::json ToJson() const;
+  static PoseGraphOptions FromJson(const nlohmann::json& params, const std::string& where);
 };
 Problem GeneratePoseGraph(const PoseGraphOptions& options, std::uint64_t seed);
 
-// --- 2. Single-robot range-only (REFERENCE.md §10.2) ------------------------
+// --- 2. Single-robot range-only (docs/MODEL.md §10.2) ------------------------
 // Feasible area: the robot vertices are {first_vertex, ...,
 // first_vertex + area_vertices - 1}^2 (default {2,3,4}^2 = {40,60,80}^2). The
 // start vertex is uniform in the area and the heading uniform in
@@ -102,10 +110,12 @@ struct RangeOnlyOptions {
   Eigen::Vector3d prior_sigmas{0.1, 0.1, 0.02};
   bool noise_free = false;
   void Validate() const;
+  nlohmann::json ToJson() const;
+  static RangeOnlyOptions FromJson(const nlohmann::json& params, const std::string& where);
 };
 Problem GenerateRangeOnly(const RangeOnlyOptions& options, std::uint64_t seed);
 
-// --- 3. Multi-robot range-only (REFERENCE.md §10.4) -------------------------
+// --- 3. Multi-robot range-only (docs/MODEL.md §10.4) -------------------------
 // Robots A, B, C, ... on a grid_size^2 grid ({0..60}^2 by default). A starts
 // at (0, 0, 0); the others at uniform vertices with uniform axis headings
 // (start vertices may coincide, as in the authors' test_0). At each time the
@@ -128,10 +138,12 @@ struct MultiRobotRangeOptions {
   Eigen::Vector3d odometry_sigmas{1.0, 1.0, 0.2};    // diag(1, 1, 0.04)
   bool noise_free = false;
   void Validate() const;
+  nlohmann::json ToJson() const;
+  static MultiRobotRangeOptions FromJson(const nlohmann::json& params, const std::string& where);
 };
 Problem GenerateMultiRobotRange(const MultiRobotRangeOptions& options, std::uint64_t seed);
 
-// --- 4. Sensor network localization (REFERENCE.md §10.6, Tak et al. 2018) ---
+// --- 4. Sensor network localization (docs/MODEL.md §10.6, Tak et al. 2018) ---
 // Unknown sensors are R2 variables of kind Pose named "0", "1", ...; anchors
 // are known points (not variables). With num_unknown = 4, num_anchors = 2
 // and random_layout = false the positions are the paper's raw_data; otherwise
@@ -151,10 +163,12 @@ struct SensorNetworkOptions {
   double detection_scale = 0.3;      // R, > 0
   bool noise_free = false;
   void Validate() const;
+  nlohmann::json ToJson() const;
+  static SensorNetworkOptions FromJson(const nlohmann::json& params, const std::string& where);
 };
 Problem GenerateSensorNetwork(const SensorNetworkOptions& options, std::uint64_t seed);
 
-// --- 5. Range-only with ambiguous data association (REFERENCE.md §10.5) -----
+// --- 5. Range-only with ambiguous data association (docs/MODEL.md §10.5) -----
 // One robot drives a regular polygon: X0 = (0, 0, 0), X_k = X_{k-1} (side, 0,
 // turn). X0 ranges every landmark (known association: this anchors the
 // landmarks); every later pose ranges its nearest landmark (ties: lowest
@@ -191,6 +205,8 @@ struct AmbiguousRangeOptions {
   Eigen::Vector3d odometry_sigmas{0.2, 0.04, 0.02};
   bool noise_free = false;
   void Validate() const;
+  nlohmann::json ToJson() const;
+  static AmbiguousRangeOptions FromJson(const nlohmann::json& params, const std::string& where);
 };
 Problem GenerateAmbiguousRange(const AmbiguousRangeOptions& options, std::uint64_t seed);
 

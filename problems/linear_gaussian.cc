@@ -14,6 +14,7 @@
 
 #include "problems/factors.h"
 #include "problems/generators.h"
+#include "problems/internal/generator_params.h"
 #include "problems/math.h"
 #include "problems/pose2.h"
 #include "problems/random.h"
@@ -477,18 +478,47 @@ Problem GenerateLinearGaussian(const LinearGaussianOptions& o,
   }
   p.metadata = nlohmann::json::object();
   p.metadata["generator"] = kLinearGaussianKind;
-  p.metadata["parameters"] = {{"num_poses", o.num_poses},
-                              {"space", LinearGaussianSpaceName(o.space)},
-                              {"grid_size", o.grid_size},
-                              {"cell_scale", o.cell_scale},
-                              {"loop_fraction", o.loop_fraction},
-                              {"prior_sigma", o.prior_sigma},
-                              {"odometry_sigma", o.odometry_sigma},
-                              {"rotation_sigma", o.rotation_sigma},
-                              {"noise_free", o.noise_free}};
+  p.metadata["parameters"] = o.ToJson();
   p.metadata["seed"] = seed;
   p.metadata["schema_version"] = kProblemSchemaVersion;
   return p;
+}
+
+namespace {
+
+// The parameters of a linear-Gaussian problem but `space` (metadata and
+// suite params).
+template <typename O, typename V>
+void LinearGaussianParams(O& o, V&& field) {
+  field("num_poses", o.num_poses);
+  field("grid_size", o.grid_size);
+  field("cell_scale", o.cell_scale);
+  field("loop_fraction", o.loop_fraction);
+  field("prior_sigma", o.prior_sigma);
+  field("odometry_sigma", o.odometry_sigma);
+  field("rotation_sigma", o.rotation_sigma);
+  field("noise_free", o.noise_free);
+}
+
+}  // namespace
+
+nlohmann::json LinearGaussianOptions::ToJson() const {
+  nlohmann::json j =
+      internal::WriteParams(*this, [](auto& o, auto&& f) { LinearGaussianParams(o, f); });
+  j["space"] = LinearGaussianSpaceName(space);
+  return j;
+}
+
+LinearGaussianOptions LinearGaussianOptions::FromJson(const nlohmann::json& params,
+                                                      const std::string& where) {
+  std::string space = LinearGaussianSpaceName(LinearGaussianOptions().space);
+  LinearGaussianOptions o = internal::ParamsFromJson<LinearGaussianOptions>(
+      params, where, [](auto& x, auto&& f) { LinearGaussianParams(x, f); },
+      [&](JsonFields& f, LinearGaussianOptions&) { f.String("space", &space); });
+  if (space != "r2" && space != "se2")
+    throw InputError(where + ".space: expected r2 or se2, got \"" + space + "\"");
+  o.space = ParseLinearGaussianSpace(space);
+  return o;
 }
 
 }  // namespace nsfg

@@ -46,6 +46,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 #include <cstdint>
 #include <string>
 
@@ -140,6 +141,10 @@ struct LinearGaussianOptions {
       1e-4;  // SE2 only: heading std-dev of every factor (radians), > 0
   bool noise_free = false;  // measurements equal the truth
   void Validate() const;    // throws std::invalid_argument naming the field
+  // As the generators' ToJson / FromJson (problems/generators.h); `space`
+  // as "r2" | "se2".
+  nlohmann::json ToJson() const;
+  static LinearGaussianOptions FromJson(const nlohmann::json& params, const std::string& where);
 };
 Problem GenerateLinearGaussian(const LinearGaussianOptions& options,
                                std::uint64_t seed);

@@ -1,5 +1,5 @@
 // Small numerical helpers used throughout nsfg: angle wrapping, the standard
-// normal quantile, log-sum-exp. Angle conventions follow REFERENCE.md §1.
+// normal quantile, log-sum-exp. Angle conventions follow docs/MODEL.md §1.
 #pragma once
 
 #include <algorithm>
@@ -89,7 +89,7 @@ inline double LogSumExp(const std::vector<double>& a) {
 }
 
 // Normalised 1-D Gaussian log density of an error e with std sigma:
-// N1(e; s) = -0.5 e^2/s^2 - 0.5 log(2 pi) - log s (REFERENCE.md §3).
+// N1(e; s) = -0.5 e^2/s^2 - 0.5 log(2 pi) - log s (docs/MODEL.md §3).
 template <typename T>
 T LogNormal1(const T& e, double sigma) {
   return T(-0.5) * e * e / (sigma * sigma) - 0.5 * kLogTwoPi - std::log(sigma);

@@ -16,6 +16,7 @@
 
 #include "problems/core.h"
 #include "problems/factors.h"
+#include "problems/internal/generator_params.h"
 #include "problems/random.h"
 
 namespace nsfg {
@@ -401,14 +402,8 @@ Problem BuildPlaza1(const Plaza1RawData& raw, const Plaza1Options& o, std::uint6
 
   nlohmann::json meta = nlohmann::json::object();
   meta["generator"] = kPlaza1Kind;
-  meta["parameters"] = {{"raw_dir", raw.dir},
-                        {"num_poses", o.num_poses},
-                        {"ambiguous_fraction", o.ambiguous_fraction},
-                        {"ambiguous_poses", o.ambiguous_poses},
-                        {"range_subsample", o.range_subsample},
-                        {"sync_tolerance_seconds", o.sync_tolerance_seconds},
-                        {"calibrate_ranges", o.calibrate_ranges},
-                        {"range_sigma", o.range_sigma}};
+  meta["parameters"] = o.ToJson();
+  meta["parameters"]["raw_dir"] = raw.dir;
   meta["seed"] = seed;
   meta["schema_version"] = kProblemSchemaVersion;
   meta["range_calibration"] = {{"slope", calibration.slope},
@@ -426,6 +421,32 @@ Problem BuildPlaza1(const Plaza1RawData& raw, const Plaza1Options& o, std::uint6
 Problem GeneratePlaza1(const Plaza1Options& options, std::uint64_t seed) {
   options.Validate();
   return BuildPlaza1(ReadPlaza1Raw(options.raw_dir), options, seed);
+}
+
+namespace {
+
+// The parameters of a Plaza1 problem (metadata and suite params).
+template <typename O, typename V>
+void Plaza1Params(O& o, V&& field) {
+  field("num_poses", o.num_poses);
+  field("ambiguous_fraction", o.ambiguous_fraction);
+  field("ambiguous_poses", o.ambiguous_poses, "a list of pose indices");
+  field("range_subsample", o.range_subsample);
+  field("sync_tolerance_seconds", o.sync_tolerance_seconds);
+  field("calibrate_ranges", o.calibrate_ranges);
+  field("range_sigma", o.range_sigma);
+}
+
+}  // namespace
+
+nlohmann::json Plaza1Options::ToJson() const {
+  return internal::WriteParams(*this, [](auto& o, auto&& f) { Plaza1Params(o, f); });
+}
+
+Plaza1Options Plaza1Options::FromJson(const nlohmann::json& params, const std::string& where) {
+  return internal::ParamsFromJson<Plaza1Options>(
+      params, where, [](auto& o, auto&& f) { Plaza1Params(o, f); },
+      [](JsonFields&, Plaza1Options&) {});
 }
 
 }  // namespace nsfg

@@ -6,7 +6,7 @@
 //
 // Construction. It re-implements the authors' converter, which is not part
 // of the NSFG repository but of NF-iSAM (example/slam/plaza_dataset/
-// GeslingPalaza2EFG.py and CorrectDRpDR.py); REFERENCE.md §10.7 describes
+// GeslingPalaza2EFG.py and CorrectDRpDR.py); docs/MODEL.md §10.7 describes
 // its output. With the defaults it reproduces their trimmed graph
 // (Plaza1EFG/factor_graph_trim.fg) exactly in structure and to ~1e-10 in
 // values, except for the odometry measurements (see 7.):
@@ -64,7 +64,7 @@
 //     theirs bit for bit, and poses, landmarks, ranges (to 1e-10), prior and
 //     factor order are the same.
 //
-// Ambiguous variants (REFERENCE.md §10.7). A range is eligible if its pose is
+// Ambiguous variants (docs/MODEL.md §10.7). A range is eligible if its pose is
 // not X0, the pose ranges a single tag, and that landmark was declared by an
 // earlier pose (the authors' rule: 27 eligible ranges by default; X0's four
 // and X9's two never change). One uniform draw per eligible range, in file
@@ -92,6 +92,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 
 #include "problems/factor_graph.h"
 #include "problems/pose2.h"
@@ -119,6 +120,10 @@ struct Plaza1Options {
   bool calibrate_ranges = true;        // the authors' linear bias correction
   double range_sigma = kPlaza1RangeSigma;  // > 0
   void Validate() const;
+  // Every field but raw_dir (which comes from `--data`, not from a suite),
+  // as the generators' ToJson / FromJson (problems/generators.h).
+  nlohmann::json ToJson() const;
+  static Plaza1Options FromJson(const nlohmann::json& params, const std::string& where);
 };
 
 // The four raw files, parsed.

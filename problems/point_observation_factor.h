@@ -1,6 +1,6 @@
 // SE2PointObservationFactor: a landmark position measured in the frame of a
 // pose (g2o's EDGE_SE2_XY). An nsfg extension: the authors' catalogue
-// (REFERENCE.md §3) has no such factor; the .fg class name
+// (docs/MODEL.md §3) has no such factor; the .fg class name
 // "SE2R2RelativeGaussianLikelihoodFactor" is ours, chosen after the authors'
 // naming so that g2o landmark graphs round-trip through .fg files.
 //
@@ -9,7 +9,7 @@
 //   e = R(theta)^T (L - t) - z,        l(X, L) = log N(e; 0, Sigma).
 // Normalised over L (L -> e is a rigid motion: Jacobian 1), so no log J term.
 // Sampling rule (child = the landmark only; no pose from a landmark,
-// REFERENCE.md §14.18): L = t + R(theta) (z + S w), w = Phi^-1(u),
+// docs/MODEL.md §14.18): L = t + R(theta) (z + S w), w = Phi^-1(u),
 // S = Sigma^{1/2} (symmetric root, as every nsfg Gaussian rule). It draws
 // exactly from the factor, so LogTreeCorrection is 0.
 //

@@ -1,5 +1,5 @@
 // SE(2) poses and R^2 points, modelled on manif's SE2 and Sophus' se2.hpp,
-// with the conventions of REFERENCE.md §1.3:
+// with the conventions of docs/MODEL.md §1.3:
 //   compose  T1 * T2 = (t1 + R(th1) t2, wrap(th1 + th2))
 //   inverse  T^-1    = (-R(th)^T t, wrap(-th))
 //   Exp(v_x, v_y, w) = (V(w) v, wrap(w)),  V(w) = [[sin w, -(1-cos w)],
@@ -63,7 +63,7 @@ class Pose2T {
   // Applies the pose to a point: t + R p.
   Vector2 Transform(const Vector2& p) const { return t_ + Rotation() * p; }
 
-  // Exponential map se(2) -> SE(2), REFERENCE.md §1.3.
+  // Exponential map se(2) -> SE(2), docs/MODEL.md §1.3.
   static Pose2T Exp(const Vector3& xi) {
     using std::abs;
     using std::cos;
@@ -109,7 +109,7 @@ using Pose2 = Pose2T<double>;
 using Point2 = Eigen::Vector2d;
 
 // log J(theta) of the log map, J(theta) = theta^2 / (4 sin^2(theta/2)) for
-// |theta| >= 1e-5, else 1 (REFERENCE.md §1.3): |det d Log / d(x, y, theta)|.
+// |theta| >= 1e-5, else 1 (docs/MODEL.md §1.3): |det d Log / d(x, y, theta)|.
 // It makes an SE(2) Gaussian in the Lie algebra a density in (x, y, theta).
 template <typename T>
 T LogExpJacobianCorrection(const T& theta) {

@@ -173,7 +173,7 @@ StepPlan PlanSteps(const FactorGraph& graph, int incremental_step) {
     }
     if ((t + 1) % incremental_step == 0 || t == max_time) emit();
   }
-  // Landmarks never observed are dropped with their priors (§6.1).
+  // Landmarks never observed are dropped with their priors (docs/MODEL.md §6.1).
   for (const Variable& v : graph.variables())
     if (!added.count(v.key)) plan.dropped_variables.push_back(v.key);
   for (const Key& k : plan.dropped_variables) {

@@ -1,5 +1,5 @@
 // Incremental time steps exactly as the authors' grouping
-// (`group_nodes_factors_incrementally`, REFERENCE.md §6): step k of a file
+// (`group_nodes_factors_incrementally`, docs/MODEL.md §6): step k of a file
 // holds the same variables and factors, in the same order, as in the
 // authors' code, so that step-k numbers are comparable.
 //
@@ -8,7 +8,7 @@
 // sensor network's "0".."3", raw g2o ids) and files whose factors the
 // grouping cannot file (a binary factor whose first variable is a landmark)
 // get one batch step holding the whole graph in file order, and the plan
-// says why (REFERENCE.md §14.10 recommends exactly this).
+// says why (docs/MODEL.md §14.10 recommends exactly this).
 //
 // One deliberate difference: a factor filed under a pose whose other
 // variable only appears at a later step breaks the reference solver; here

@@ -1,7 +1,7 @@
 // Variables, keyed values and the flat layout samplers work in.
 //
 // A variable has a name (its key, e.g. "X0", "L1"), a kind (pose, landmark,
-// measurement: REFERENCE.md §2.2) and a space (SE2 = x, y, theta; R2 = x, y;
+// measurement: docs/FORMATS.md §2.2) and a space (SE2 = x, y, theta; R2 = x, y;
 // R1; Bearing2D = one circular coordinate). `Values` maps keys to coordinate
 // vectors (GTSAM's Values). A `Layout` fixes an order of variables and their
 // offsets into one flat Eigen::VectorXd, which is what samplers see: the

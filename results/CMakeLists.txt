@@ -9,6 +9,7 @@ add_library(nsfg_results
 add_library(nsfg::results ALIAS nsfg_results)
 target_include_directories(nsfg_results PUBLIC ${PROJECT_SOURCE_DIR}
                                                ${CMAKE_BINARY_DIR}/generated)
-target_link_libraries(nsfg_results PUBLIC nsfg::problems nlohmann_json::nlohmann_json)
+# Only the core (errors, the build facts): results never see a factor graph.
+target_link_libraries(nsfg_results PUBLIC nsfg::core nlohmann_json::nlohmann_json)
 target_compile_features(nsfg_results PUBLIC cxx_std_20)
 nsfg_warnings(nsfg_results)

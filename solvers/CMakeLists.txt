@@ -9,7 +9,10 @@ add_library(nsfg_solvers
   internal/ziggurat.cc
   # --- end nested-sampling engine ---
   tree_split.cc
+  types.cc
   solver.cc
+  registry.cc
+  nsfg_solver.cc
   map_laplace.cc
   smc.cc
   mcmc_diagnostics.cc
@@ -23,6 +26,9 @@ target_link_libraries(nsfg_solvers
   PUBLIC nsfg::problems Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
   # metrics (which depends on problems only) for the insertion-index test
   # in the nested-sampling diagnostics of solver.cc.
-  PRIVATE Ceres::ceres nsfg::metrics)
+  PRIVATE Ceres::ceres nsfg::metrics
+  # CLI11 (header-only) for the registry entries' `nsfg solve` flags; the
+  # public headers only forward-declare CLI::App.
+  CLI11::CLI11)
 target_compile_features(nsfg_solvers PUBLIC cxx_std_20)
 nsfg_warnings(nsfg_solvers)

@@ -1,5 +1,6 @@
 #include "solvers/map_laplace.h"
 
+#include <CLI/CLI.hpp>
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/autodiff_manifold.h>
 #include <ceres/ceres.h>
@@ -19,6 +20,7 @@
 #include "problems/math.h"
 #include "problems/point_observation_factor.h"
 #include "problems/random.h"
+#include "solvers/registry.h"
 #include "solvers/solver.h"
 #include "solvers/tree_split.h"
 
@@ -296,11 +298,11 @@ double Seconds(std::chrono::steady_clock::time_point start) {
 }  // namespace
 
 void MapLaplaceOptions::Validate() const {
-  if (init != "dead-reckoning" && init != "tree-prior" && init != "box" && init != "values")
-    throw std::invalid_argument(
-        "map_laplace.init: expected dead-reckoning, tree-prior or values, got "
-        "\"" +
-        init + "\"");
+  try {
+    ParseInitMethod(init);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("map_laplace.init: ") + e.what());
+  }
   if (num_starts < 1)
     throw std::invalid_argument("map_laplace.num_starts: must be >= 1, got " +
                                 std::to_string(num_starts));
@@ -591,6 +593,47 @@ SolverResult SolveMapLaplace(const FactorGraph& graph,
   }
   r.wall_seconds = Seconds(start_time);
   return r;
+}
+
+namespace {
+
+void MapLaplaceFromJson(JsonFields* f, SolverOptions* o) {
+  if (!f->Has("map_laplace")) return;
+  JsonFields m(f->Raw("map_laplace"), f->Where("map_laplace"));
+  m.String("init", &o->map_laplace.init);
+  m.Int("num_starts", &o->map_laplace.num_starts);
+  m.Int("num_samples", &o->map_laplace.num_samples);
+  m.Int("max_iterations", &o->map_laplace.max_iterations);
+  m.Done();
+}
+
+void MapLaplaceToJson(const SolverOptions& o, nlohmann::json* j) {
+  (*j)["map_laplace"] = o.map_laplace.ToJson();
+}
+
+void MapLaplaceValidate(const SolverOptions& o) { o.map_laplace.Validate(); }
+
+// --init is a shared flag (solvers/registry.cc): nuts reads it too.
+void AddMapLaplaceFlags(SolverFlags* flags) {
+  MapLaplaceOptions& m = flags->options->map_laplace;
+  flags->app
+      ->add_option("--num-starts", m.num_starts,
+                   "map-laplace: LM starts (extra starts are seeded tree-prior draws)")
+      ->capture_default_str();
+  flags->app->add_option("--num-samples", m.num_samples, "map-laplace: Laplace samples drawn")
+      ->capture_default_str();
+}
+
+}  // namespace
+
+const SolverEntry& MapLaplaceSolverEntry() {
+  static const SolverEntry entry{
+      "map-laplace",
+      "Ceres Levenberg-Marquardt MAP, Laplace covariance and samples (data association as "
+      "max-mixture; the authors' GTSAM baseline)",
+      &MapLaplaceFromJson, &MapLaplaceToJson, &MapLaplaceValidate, &AddMapLaplaceFlags,
+      &SolveMapLaplace};
+  return entry;
 }
 
 }  // namespace nsfg

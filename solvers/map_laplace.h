@@ -1,13 +1,13 @@
 // "map-laplace": the MAP estimate by Levenberg-Marquardt (Ceres) and a
 // Laplace approximation around it, the GTSAM baseline of the authors
-// (REFERENCE.md §13.1) re-done in Ceres.
+// (docs/MODEL.md §13.1) re-done in Ceres.
 //
 // Objective. Ceres minimises F(x) = sum_f 0.5 |r_f(x)|^2 with
 //  * Gaussian factors (priors, relative, range, bearing, point observation,
 //    observed sensor ranges): their whitened residual (Factor::ResidualT),
 //    differentiated with ceres::AutoDiffCostFunction. F differs from
 //    -sum_f l_f by constants, except for SE(2) factors, whose log J(theta)
-//    term (REFERENCE.md §1.3) is ignored in the MAP, as GTSAM does.
+//    term (docs/MODEL.md §1.3) is ignored in the MAP, as GTSAM does.
 //  * the unobserved sensor-network term (w = 0), l = log(1 - exp(-d^2/2R^2))
 //    <= 0: residual r = sqrt(-2 l) (i.e. r = sqrt(2 (C - l)) with C = 0), so
 //    0.5 r^2 = -l exactly, in value and gradient (r dr = -dl). Only the
@@ -17,7 +17,7 @@
 //    component k with the smallest 0.5 |r_k|^2 - c_k, c_k = log w_k +
 //    LogNormalizer_k, is chosen and r = [r_k; sqrt(2 (c_max - c_k))], so
 //    0.5 |r|^2 = -log(w_k f_k) + const = -log max_k w_k f_k + const. Unlike
-//    REFERENCE §13.1 (which drops the normalisers) this includes them: with
+//    docs/MODEL.md §13.1 (which drops the normalisers) this includes them: with
 //    equal-noise components (data association) both agree; for the null
 //    hypothesis (sigma vs k sigma) this is the density's true max-mixture.
 // SE(2) variables live on a manifold: Plus(x, d) = x (+) Exp(d) (right-plus,
@@ -34,7 +34,7 @@
 // theta) coordinates (J Sigma J^T, J = R(theta) on each pose's translation),
 // which is what comparisons with (x, y, theta) samples use (`nsfg eval`).
 // Samples: e ~ N(0, Sigma), landmarks/points
-// MAP + e, poses MAP (+) Exp(e) (REFERENCE §13.1), equal weights.
+// MAP + e, poses MAP (+) Exp(e) (docs/MODEL.md §13.1), equal weights.
 // Evidence: log Z ~= log p~(x*) + D/2 log 2 pi + 0.5 log det Sigma, with
 // log p~(x*) = sum_f l_f(x*) (the factors' exact log-likelihoods at the MAP,
 // log J and mixture log-sum-exp included). Exact for linear-Gaussian
@@ -82,7 +82,8 @@ struct SolverOptions;
 struct SolverResult;
 
 struct MapLaplaceOptions {
-  // "dead-reckoning", "tree-prior" or "values" (see the file comment).
+  // An InitMethod name (solvers/types.h): "dead-reckoning", "tree-prior",
+  // "box" or "values" (see the file comment).
   std::string init = "dead-reckoning";
   // For init == "values": coordinates of every variable (x, y[, theta]).
   Values initial_values;

@@ -1,5 +1,7 @@
 #include "solvers/nuts.h"
 
+#include <CLI/CLI.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -10,6 +12,7 @@
 #include "problems/math.h"
 #include "solvers/internal/worker_pool.h"
 #include "solvers/mcmc_diagnostics.h"
+#include "solvers/registry.h"
 #include "solvers/solver.h"
 #include "solvers/tree_split.h"
 
@@ -388,9 +391,11 @@ void NutsOptions::Validate() const {
   if (max_tree_depth < 1 || max_tree_depth > 30)
     throw std::invalid_argument("nuts.max_tree_depth: must be in [1, 30], got " +
                                 std::to_string(max_tree_depth));
-  if (init != "tree-prior" && init != "dead-reckoning" && init != "box" && init != "values")
-    throw std::invalid_argument("nuts.init: expected tree-prior, dead-reckoning, box or values, got \"" +
-                                init + "\"");
+  try {
+    ParseInitMethod(init);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("nuts.init: ") + e.what());
+  }
   if (init == "values" && initial_values.size() == 0)
     throw std::invalid_argument("nuts.initial_values: init \"values\" needs initial values");
   if (!(initial_step_size > 0.0 && std::isfinite(initial_step_size)))
@@ -526,6 +531,9 @@ SolverResult SolveNuts(const FactorGraph& graph, const SolverOptions& options) {
   }
   const ChainDiagnostics diag = DiagnoseChains(chains);
   r.status = SolverStatus::kConverged;
+  r.effective_sample_size = diag.min_bulk_ess;
+  r.max_rhat = diag.max_split_rhat;
+  r.divergences = divergences;
   r.message = divergences > 0 ? std::to_string(divergences) + " divergent transitions" : "";
   r.efficiency = r.num_calls > 0 ? static_cast<double>(r.samples.size()) / r.num_calls : 0.0;
   r.diagnostics["init"] = no.init;
@@ -548,6 +556,52 @@ SolverResult SolveNuts(const FactorGraph& graph, const SolverOptions& options) {
   };
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
+}
+
+namespace {
+
+void NutsFromJson(JsonFields* f, SolverOptions* o) {
+  if (!f->Has("nuts")) return;
+  JsonFields u(f->Raw("nuts"), f->Where("nuts"));
+  u.Int("chains", &o->nuts.chains);
+  u.Int("tune", &o->nuts.tune);
+  u.Int("draws", &o->nuts.draws);
+  u.Double("target_accept", &o->nuts.target_accept);
+  u.Int("max_tree_depth", &o->nuts.max_tree_depth);
+  u.String("init", &o->nuts.init);
+  u.Done();
+}
+
+void NutsToJson(const SolverOptions& o, nlohmann::json* j) { (*j)["nuts"] = o.nuts.ToJson(); }
+
+void NutsValidate(const SolverOptions& o) { o.nuts.Validate(); }
+
+// --init is a shared flag (solvers/registry.cc): map-laplace reads it too.
+void AddNutsFlags(SolverFlags* flags) {
+  NutsOptions& n = flags->options->nuts;
+  CLI::App* app = flags->app;
+  app->add_option("--chains", n.chains,
+                  "nuts: chains (run min(chains, threads) at a time; the paper ran 12)")
+      ->capture_default_str();
+  app->add_option("--tune", n.tune, "nuts: warm-up iterations per chain")->capture_default_str();
+  app->add_option("--draws", n.draws, "nuts: kept draws per chain")->capture_default_str();
+  app->add_option("--target-accept", n.target_accept,
+                  "nuts: dual-averaging target acceptance statistic")
+      ->capture_default_str();
+  app->add_option("--max-tree-depth", n.max_tree_depth,
+                  "nuts: at most 2^depth leapfrog steps per draw")
+      ->capture_default_str();
+}
+
+}  // namespace
+
+const SolverEntry& NutsSolverEntry() {
+  static const SolverEntry entry{
+      "nuts",
+      "No-U-Turn sampler on the full log posterior with AD gradients (Stan's multinomial NUTS "
+      "and windowed warm-up, chains in parallel)",
+      &NutsFromJson, &NutsToJson, &NutsValidate, &AddNutsFlags, &SolveNuts};
+  return entry;
 }
 
 }  // namespace nsfg

@@ -1,5 +1,5 @@
 // "nuts": the No-U-Turn sampler, the paper's PyMC3 NUTS baseline
-// (REFERENCE.md §13.2), implemented as Stan's (Hoffman & Gelman 2014;
+// (docs/MODEL.md §13.2), implemented as Stan's (Hoffman & Gelman 2014;
 // Betancourt 2017, "A Conceptual Introduction to Hamiltonian Monte Carlo",
 // appendix A):
 //  * Euclidean HMC with a diagonal inverse metric M^-1 (momenta p ~ N(0, M),
@@ -26,7 +26,7 @@
 // equal-weight samples (chain-major order).
 //
 // Graph target (SolveNuts): the full log posterior sum_f l_f over every
-// factor (REFERENCE.md §3.12/§13.2: an improper flat prior), with the AD
+// factor (docs/MODEL.md §3.12/§13.2: an improper flat prior), with the AD
 // gradient of FlatEvaluator::LogPosteriorAndGradient. Headings are
 // unconstrained reals during sampling (the density is 2 pi-periodic in
 // them); the output samples wrap them to [-pi, pi). Diagnostics (split-R-hat,
@@ -82,7 +82,8 @@ struct NutsOptions {
   double target_accept = 0.9;
   // Trajectories have at most 2^max_tree_depth leapfrog steps.
   int max_tree_depth = 10;
-  // "tree-prior", "dead-reckoning" or "values" (see the file comment).
+  // An InitMethod name (solvers/types.h): "tree-prior", "dead-reckoning",
+  // "box" or "values" (see the file comment).
   std::string init = "tree-prior";
   Values initial_values;
   // First step size, before Stan's heuristic adjusts it.

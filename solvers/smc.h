@@ -1,5 +1,5 @@
 // "smc": likelihood-tempered sequential Monte Carlo (the paper's PyMC SMC
-// baseline, REFERENCE.md §13.2) under the uniform box prior of NS(UnifPr):
+// baseline, docs/MODEL.md §13.2) under the uniform box prior of NS(UnifPr):
 // target_beta(x) ∝ prior(x) L(x)^beta, beta from 0 to 1.
 //
 // Work is in u-space [0, 1]^d mapped by the model's PriorTransform (the prior

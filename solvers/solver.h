@@ -12,14 +12,14 @@
 //  * "nsfg" — nested sampling for factor graphs (paper Algorithm 1): the
 //    spanning tree of solvers/tree_split.h as the prior, the remaining
 //    factors as the likelihood. Target `exact` (default, prod_f f) or
-//    `authors` (REFERENCE.md §14.1). Variables the tree cannot reach get
+//    `authors` (docs/MODEL.md §14.1). Variables the tree cannot reach get
 //    the hybrid prior `unreached_prior` (default: the uniform `box`;
 //    solvers/tree_split.h UnreachedPrior); diagnostics["prior"] lists which
 //    variables got which prior.
 //  * "ns-uniform" — NS(UnifPr): every factor in the likelihood, a uniform box
-//    prior over every coordinate (REFERENCE.md §5).
+//    prior over every coordinate (docs/MODEL.md §5).
 //  * "map-laplace" — MAP by Levenberg-Marquardt plus a Laplace approximation
-//    (solvers/map_laplace.h; the authors' GTSAM baseline, REFERENCE.md §13.1).
+//    (solvers/map_laplace.h; the authors' GTSAM baseline, docs/MODEL.md §13.1).
 //  * "smc" — likelihood-tempered sequential Monte Carlo under the uniform box
 //    prior of NS(UnifPr) (solvers/smc.h; the PyMC SMC baseline, §13.2).
 //  * "nuts" — the No-U-Turn sampler on the full log posterior sum_f l_f
@@ -27,12 +27,15 @@
 //    chains in parallel, split-R-hat / bulk and tail ESS in `diagnostics`
 //    (solvers/nuts.h; the PyMC NUTS baseline, §13.2).
 //
-// SolverOptions::ToJson records the fields the chosen solver reads: the
-// common ones (solver, seed, threads), then nested sampling's (nsfg,
-// ns-uniform), map_laplace's, smc's (and the box) or nuts'.
+// Each solver is one entry of the registry (solvers/registry.h: name,
+// options from and to JSON, Validate, command-line flags, Solve); nsfg and
+// ns-uniform are defined in solvers/nsfg_solver.cc, the others beside their
+// algorithms. SolverOptions::ToJson records the fields the chosen solver
+// reads: the common ones (solver, seed, threads), then the entry's.
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -40,28 +43,18 @@
 
 #include "problems/factor_graph.h"
 #include "problems/sample_set.h"
-#include "solvers/map_laplace.h"  // map-laplace
+#include "solvers/map_laplace.h"
 #include "solvers/nested_sampler.h"
-#include "solvers/nuts.h"  // nuts
-#include "solvers/smc.h"  // smc
+#include "solvers/nuts.h"
+#include "solvers/smc.h"
 #include "solvers/tree_split.h"
+#include "solvers/types.h"
 
 namespace nsfg {
 
-// How NSFG treats data-association (sum-mixture) factors.
-enum class AssociationMode {
-  // The mixture factor stays in the likelihood (exact log-sum-exp); the
-  // hypothesis weights are estimated from the posterior samples.
-  kMixture,
-  // The paper's evidence route (its Eq. 7): one NSFG run per combination of
-  // hypotheses (each mixture replaced by one component), each weighted by
-  // its evidence times the prior weight of the combination; the pooled
-  // samples are resampled with these weights.
-  kEvidence,
-};
-
 struct SolverOptions {
-  // "nsfg", "ns-uniform", "map-laplace", "smc" or "nuts".
+  // The name of a registry entry (solvers/registry.h): "nsfg",
+  // "ns-uniform", "map-laplace", "smc" or "nuts".
   std::string solver = "nsfg";
   // Master seed: every random choice of the solve flows from it.
   std::uint64_t seed = 0;
@@ -73,17 +66,18 @@ struct SolverOptions {
   // seed, threads and method are overridden by `seed`, `threads` and
   // `sampler`.
   NestedSamplerOptions nested;
-  // LRPS: "auto" (dynesty 1.1's rule as the authors' Plaza1 runs used it:
-  // rwalk up to 20 dimensions, slice above), "rwalk" or "slice".
+  // LRPS, a SamplerChoice name (solvers/types.h): "auto" (dynesty 1.1's
+  // rule as the authors' Plaza1 runs used it: rwalk up to 20 dimensions,
+  // slice above), "rwalk" or "slice".
   std::string sampler = "auto";
 
-  // NSFG target (REFERENCE.md §14.1).
+  // NSFG target (docs/MODEL.md §14.1).
   NsfgTarget target = NsfgTarget::kExact;
   // Number of i.i.d. samples drawn when the tree prior is the posterior
-  // (no likelihood factors; REFERENCE.md §4.9). 0 means nested.nlive.
+  // (no likelihood factors; docs/MODEL.md §4.9). 0 means nested.nlive.
   int direct_samples = 0;
 
-  // NS(UnifPr) and smc box (REFERENCE.md §5; the range-only default [-100, 250]^2),
+  // NS(UnifPr) and smc box (docs/MODEL.md §5; the range-only default [-100, 250]^2),
   // also the hybrid NSFG prior of unreached variables (below).
   UniformBox box;
   // True when the box was given (`--box`, a suite's "box"), not the default:
@@ -116,9 +110,11 @@ struct SolverOptions {
   // (threads bound the chains run at once).
   NutsOptions nuts;
 
-  // Throws std::invalid_argument naming the first invalid field.
+  // Throws std::invalid_argument naming the first invalid field: the
+  // solver's name, the chosen entry's own fields, then the shared ones.
   void Validate() const;
-  // The options the chosen solver uses, for the result's record.
+  // The options the chosen solver uses, for the result's record: "solver",
+  // "seed", "threads", then the chosen entry's fields.
   nlohmann::json ToJson() const;
 };
 
@@ -166,12 +162,28 @@ struct SolverResult {
   double wall_seconds = 0.0;        // the solve itself (no file I/O)
   double likelihood_seconds = 0.0;  // inside factor evaluation, summed over threads
 
+  // Convergence facts every solver reports in the same typed fields (NaN /
+  // -1: this solver does not measure it), read by the bench records:
+  //  * effective_sample_size: nested sampling's Kish ESS of the weighted
+  //    points; nuts: the smallest bulk ESS over the coordinates;
+  //  * max_rhat: nuts: the largest split R-hat over the coordinates;
+  //  * divergences: nuts: divergent transitions among the kept draws.
+  double effective_sample_size = std::numeric_limits<double>::quiet_NaN();
+  double max_rhat = std::numeric_limits<double>::quiet_NaN();
+  int divergences = -1;
+  // True when the solver's own stopping rule ended the run (nested sampling:
+  // dlogz; smc: beta reached 1; map-laplace: LM converged and the Laplace
+  // step worked; nuts: every chain ran), not a budget or a failure.
+  bool ConvergedByRule() const { return status == SolverStatus::kConverged; }
+
   // Solver-specific facts: the target, the tree split, hypothesis weights...
   nlohmann::json diagnostics = nlohmann::json::object();
 
   std::string BriefReport() const;
 };
 
+// Validates the options, then runs the registry entry options.solver names
+// (solvers/registry.h) and adds the association weights to diagnostics.
 SolverResult Solve(const FactorGraph& graph, const SolverOptions& options);
 
 // The hybrid prior nsfg uses for these options (kind, box or Gaussian, and

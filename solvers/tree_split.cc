@@ -9,10 +9,6 @@
 
 namespace nsfg {
 
-const char* NsfgTargetName(NsfgTarget target) {
-  return target == NsfgTarget::kExact ? "exact" : "authors";
-}
-
 TreeSplit SplitSpanningTree(const FactorGraph& graph, bool allow_unreached) {
   const std::string prefix = "cannot build the NSFG spanning tree: ";
   std::vector<int> unary, null_hypo, mixture, binary;

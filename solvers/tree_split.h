@@ -1,4 +1,4 @@
-// Algorithm 1 of the paper as the authors implemented it (REFERENCE.md §4):
+// Algorithm 1 of the paper as the authors implemented it (docs/MODEL.md §4):
 // split a factor graph into a spanning tree rooted at prior factors (the
 // nested-sampling prior, sampled ancestrally through the factors' sampling
 // rules) and the remaining factors (the likelihood).
@@ -23,6 +23,7 @@
 
 #include "problems/factor_graph.h"
 #include "problems/random.h"
+#include "solvers/types.h"
 
 namespace nsfg {
 
@@ -49,7 +50,7 @@ struct TreeSplit {
 // no prior roots the tree) are listed in TreeSplit::unreached instead.
 TreeSplit SplitSpanningTree(const FactorGraph& graph, bool allow_unreached = false);
 
-// The uniform-box prior of NS(UnifPr) (REFERENCE.md §5): every x and y
+// The uniform-box prior of NS(UnifPr) (docs/MODEL.md §5): every x and y
 // coordinate uniform on [lo, hi], every heading on [-pi, pi).
 struct UniformBox {
   double x_min = -100.0, x_max = 250.0;
@@ -60,7 +61,7 @@ struct UniformBox {
 
 // Hybrid NSFG: the proper prior of the variables the spanning tree cannot
 // reach (TreeSplit::unreached; e.g. a sensor whose only relations are
-// "unobserved" w = 0 factors, which cannot generate it, REFERENCE.md §3.8).
+// "unobserved" w = 0 factors, which cannot generate it, docs/MODEL.md §3.8).
 // The reached variables keep the tree prior, the unreached ones get this
 // prior independently, and every factor not in the tree is in the
 // likelihood. The evidence is then
@@ -74,7 +75,7 @@ struct UniformBox {
 struct UnreachedPrior {
   enum class Kind {
     kNone,      // refuse graphs with unreached variables (plain Algorithm 1)
-    kBox,       // uniform on `box` (NS(UnifPr)'s prior, REFERENCE.md §5)
+    kBox,       // uniform on `box` (NS(UnifPr)'s prior, docs/MODEL.md §5)
     kGaussian,  // x ~ N(mean_x, sigma^2), y ~ N(mean_y, sigma^2)
   };
   // Headings (SE2 theta, bearings) are uniform on [-pi, pi) for both kinds;
@@ -98,17 +99,7 @@ const char* UnreachedPriorKindName(UnreachedPrior::Kind kind);
 UnreachedPrior::Kind ParseUnreachedPriorKind(const std::string& name);
 
 
-// What NSFG targets (REFERENCE.md §14.1).
-enum class NsfgTarget {
-  // The exact factor-graph posterior prod_f f: the likelihood carries
-  // log f - log q for every tree factor whose sampling density q differs
-  // from the factor (range rings: log(2 pi rho) ...). The default.
-  kExact,
-  // The authors' target: tree prior density times the likelihood factors,
-  // uncorrected. Reproduces their published evidences.
-  kAuthors,
-};
-const char* NsfgTargetName(NsfgTarget target);  // "exact", "authors"
+// NsfgTarget (exact or the authors') and its names: solvers/types.h.
 
 // The hypercube transform and log-likelihood of NSFG over a fixed layout
 // (the graph's variable order). Both are const and thread-safe.
@@ -127,7 +118,7 @@ class NsfgModel {
   const UnreachedPrior& unreached_prior() const { return unreached_prior_; }
   bool IsHybrid() const { return !split_.unreached.empty(); }
 
-  // x = T(u): roots, then edges in order (ptform, REFERENCE.md §4.7), then
+  // x = T(u): roots, then edges in order (ptform, docs/MODEL.md §4.7), then
   // the unreached variables from their own prior.
   void PriorTransform(const double* u, double* x) const;
   // log p(x_U) of the unreached prior (0 without unreached variables; -inf
@@ -141,7 +132,7 @@ class NsfgModel {
   double LogLikelihood(const double* x) const;
   // False when the likelihood is identically zero (no likelihood factors and,
   // for the exact target, no tree factor with a density correction): then
-  // the tree prior is the posterior and is sampled directly (REFERENCE.md
+  // the tree prior is the posterior and is sampled directly (docs/MODEL.md
   // §4.9), with log Z = 0.
   bool HasLikelihood() const;
   // Hypercube coordinates that wrap around: the headings of unreached
@@ -177,7 +168,7 @@ class NsfgModel {
 //    rules with a ring (range edges, HasTreeCorrection): their angle (and an
 //    SE2 child's heading) coordinates are uniform, so a new landmark lands on
 //    a random point of its first range circle (the paper's GTSAM init,
-//    REFERENCE.md §13.1, around the dead-reckoned pose).
+//    docs/MODEL.md §13.1, around the dead-reckoned pose).
 std::vector<double> TreePriorPoint(const NsfgModel& model, Rng* rng);
 std::vector<double> DeadReckoningPoint(const NsfgModel& model, const FactorGraph& graph, Rng* rng);
 

@@ -3,7 +3,7 @@
 # solver interface): nuts (the paper's settings: 12 chains, tune 2000, draws
 # 500, target_accept 0.9), smc (defaults) and map-laplace (defaults) on
 # SingleRobotRangeOnly seed1 steps 1-3 and the pose graph PoseGraphs/test_0,
-# against the paper's recorded times (REFERENCE.md §12.2, 32 cores: NUTS
+# against the paper's recorded times (docs/MODEL.md §12.2, 32 cores: NUTS
 # 106.55 / 431.00 / 869.34 s, SMC 56.48 / 150.04 / 271.87 s, GTSAM
 # 0.00148 / 0.00096 / 0.00165 s for steps 1-3; none for the pose graph).
 # map-laplace's wall time includes the Laplace covariance and 5000 samples

@@ -175,7 +175,7 @@ TEST(Reference, ReportedErrorIsCalibratedOnALinearGaussianGraph) {
   EXPECT_LT(std::abs(m), 3 * sd / std::sqrt(z.size())) << "biased evidence";
 }
 
-// Seed1 (the authors' range-only data, REFERENCE §12.3: exact-target log Z
+// Seed1 (the authors' range-only data, docs/MODEL.md §12.3: exact-target log Z
 // 2.45, 0.03, -2.84 at steps 1-3 by independent Monte Carlo): certified at
 // the defaults, within 3 reported errors.
 void ExpectSeed1StepCertified(int step) {

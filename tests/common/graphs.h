@@ -4,7 +4,7 @@
 namespace nsfg::testing {
 
 // A 3-robot, 2-time-step graph in the file order of the authors'
-// MultiRobotRangeOnly files (REFERENCE.md §10.4): poses A0..C1, a prior on
+// MultiRobotRangeOnly files (docs/MODEL.md §10.4): poses A0..C1, a prior on
 // A0, odometry of A, B, C, then inter-robot ranges grouped by time.
 inline constexpr const char* kMultiRobotFg = R"(Variable Pose SE2 A0 0 0 0
 Variable Pose SE2 A1 20 0 0

@@ -31,7 +31,7 @@ inline const Seed1& LoadSeed1() {
 
 // Fraction of rows of `samples` whose landmark L0 (x at column l0, y at
 // l0 + 1) lies within 40 of the truth (0, 0) rather than near its mirror
-// (160, 0) (REFERENCE.md §12.2).
+// (160, 0) (docs/MODEL.md §12.2).
 inline double TrueModeFraction(const Eigen::MatrixXd& samples, int l0) {
   int n = 0;
   for (int i = 0; i < samples.rows(); ++i)

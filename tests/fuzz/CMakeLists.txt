@@ -10,12 +10,11 @@ set(NSFG_FUZZ_TARGETS fg g2o toro tum csv npy gaussian_json suite bench_records
     reference_store)
 set(NSFG_FUZZ_TARGETS ${NSFG_FUZZ_TARGETS} PARENT_SCOPE)
 
-# The estimate readers live in the nsfg program (bench/estimate_io.cc), so
-# the support library compiles them once more.
-add_library(nsfg_fuzz_support STATIC fuzz_support.cc
-            ${PROJECT_SOURCE_DIR}/bench/estimate_io.cc)
+# The estimate readers are their own library (nsfg::estimate_io, which the
+# nsfg program links too).
+add_library(nsfg_fuzz_support STATIC fuzz_support.cc)
 target_include_directories(nsfg_fuzz_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(nsfg_fuzz_support PUBLIC nsfg::problems nsfg::results)
+target_link_libraries(nsfg_fuzz_support PUBLIC nsfg::problems nsfg::results nsfg::estimate_io)
 # The suite and reference-store readers live in nsfg::bench (and so pull in
 # the solvers); the other targets need only problems and results.
 set(NSFG_FUZZ_NEED_BENCH suite reference_store)

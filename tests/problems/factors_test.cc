@@ -1,4 +1,4 @@
-// Log-likelihoods of every factor of REFERENCE.md §3 (plus the nsfg point
+// Log-likelihoods of every factor of docs/MODEL.md §3 (plus the nsfg point
 // observation): the §12.4 values, hand computations (written out in the
 // comments; computed independently in plain double arithmetic), agreement
 // of residuals with log-likelihoods, robustness at extreme inputs and the
@@ -59,7 +59,7 @@ Eigen::Matrix3d Diag3(double a, double b, double c) {
 
 const double kHalfPi = kPi / 2;
 
-// --- REFERENCE.md §12.4 -------------------------------------------------------
+// --- docs/MODEL.md §12.4 -------------------------------------------------------
 
 TEST(Factors, SE2PriorValuesFromReference) {
   const SE2PriorFactor f("X0", Eigen::Vector3d(80, 40, kHalfPi), "covariance",

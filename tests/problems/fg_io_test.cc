@@ -22,7 +22,7 @@ Problem Read(const std::string& text) {
   return ReadFg(in, "<memory>");
 }
 
-// A graph with every factor class of REFERENCE.md §2.3, numbers chosen to
+// A graph with every factor class of docs/FORMATS.md §2.3, numbers chosen to
 // need all 17 significant digits.
 const char* kEveryFactor = R"(Variable Pose SE2 X0 80.1 40.000000000000007 1.5707963267948966
 Variable Pose SE2 X1 80.0 60.0 4.71238898038469

@@ -119,7 +119,7 @@ TEST(G2oIo, ReadsAPoseGraph) {
   info << 50, 5, 1, 5, 80, -2, 1, -2, 400;
   ExpectMatrixNear(e12->noise().covariance() * info, Eigen::Matrix3d::Identity(), 1e-14);
   EXPECT_EQ(e12->measured().theta(), WrapAngle(3.5));
-  // The edge's log-likelihood at the truth is the one of §3.2.
+  // The edge's log-likelihood at the truth is the one of docs/MODEL.md §3.2.
   const Values& truth = p.ground_truth;
   EXPECT_TRUE(std::isfinite(g.LogPosterior(truth)));
 }

@@ -171,7 +171,7 @@ TEST(Generators, WriteReadWriteIsByteIdentical) {
   }
 }
 
-// --- Structure of the defaults (REFERENCE.md §11) -------------------------------
+// --- Structure of the defaults (docs/MODEL.md §11) -------------------------------
 
 TEST(Generators, PoseGraphDefaultsAreThePapersGraphs) {
   for (std::uint64_t seed : {1, 2, 3}) {

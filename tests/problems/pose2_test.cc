@@ -1,5 +1,5 @@
 // Pose2, WrapAngle and the log-map Jacobian: the exact values of
-// REFERENCE.md §12.4 and the group identities on random poses.
+// docs/MODEL.md §12.4 and the group identities on random poses.
 #include "problems/pose2.h"
 
 #include <gtest/gtest.h>
@@ -77,7 +77,7 @@ TEST(Pose2, LogJacobianValuesFromReference) {
   ExpectClose(LogExpJacobianCorrection(1e-3), 1e-6 / 12.0, 1e-9);
 }
 
-// J(theta) is |det d Log / d(x, y, theta)| (REFERENCE.md §1.3): check it by
+// J(theta) is |det d Log / d(x, y, theta)| (docs/MODEL.md §1.3): check it by
 // central differences at random poses.
 TEST(Pose2, LogJacobianIsTheDeterminantOfTheLogMap) {
   Rng rng(11);

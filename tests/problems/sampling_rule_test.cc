@@ -1,4 +1,4 @@
-// The ancestral-sampling rules (Factor::Generate, REFERENCE.md §3) reproduce
+// The ancestral-sampling rules (Factor::Generate, docs/MODEL.md §3) reproduce
 // the factor's conditional density, and LogTreeCorrection = log f - log q is
 // right.
 //

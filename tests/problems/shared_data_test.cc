@@ -1,5 +1,5 @@
 // Every file of ../shared/data parses with the dimensions and factor counts
-// of REFERENCE.md §11.
+// of docs/MODEL.md §11.
 #include <filesystem>
 #include <map>
 #include <string>

@@ -1,4 +1,4 @@
-// Time steps as the authors' grouping (REFERENCE.md §6).
+// Time steps as the authors' grouping (docs/MODEL.md §6).
 #include "problems/steps.h"
 
 #include <fstream>
@@ -39,7 +39,7 @@ TEST(Steps, MultiRobotWithinStepOrderFollowsTheAuthorsFiling) {
   ASSERT_EQ(plan.num_steps(), 2);
   EXPECT_EQ(plan.new_variables[0], (std::vector<Key>{"A0", "B0", "C0"}));
   EXPECT_EQ(plan.new_variables[1], (std::vector<Key>{"A1", "B1", "C1"}));
-  // REFERENCE.md §6.4: step 1 receives odom A0A1, range A1B1, range A1C1,
+  // docs/MODEL.md §6.4: step 1 receives odom A0A1, range A1B1, range A1C1,
   // odom B0B1, range B1C1, odom C0C1 in this order.
   const FactorGraph step1 = p.graph.Subgraph(plan.new_variables[0], {});  // unused
   (void)step1;

@@ -131,7 +131,7 @@ TEST(EvalCliAuthors, ScoresTheAuthorsNutsAndGtsamAgainstNsfg) {
   const nlohmann::json gtsam = score(runs + "gtsam/step2");
   const nlohmann::json dyn = score(runs + "dyn1/step2.sample");
   // NUTS sits in one L0 mode; GTSAM in the spurious one; the authors' NSFG
-  // samples are far closer to ours than either (REFERENCE.md §12.2).
+  // samples are far closer to ours than either (docs/MODEL.md §12.2).
   const double floor = dyn["distances"]["mmd2"]["noise_floor"].get<double>();
   EXPECT_GT(nuts["distances"]["mmd2"]["value"].get<double>(), 0.1);
   EXPECT_GT(gtsam["distances"]["mmd2"]["value"].get<double>(), 0.1);

@@ -28,7 +28,7 @@
 namespace nsfg {
 namespace {
 
-const UniformBox kSensorBox{-1.2, 1.8, -1.2, 1.8};  // the authors' (REFERENCE.md §5)
+const UniformBox kSensorBox{-1.2, 1.8, -1.2, 1.8};  // the authors' (docs/MODEL.md §5)
 
 FactorGraph SensorNetwork(int seed) { return GenerateSensorNetwork(SensorNetworkOptions{}, seed).graph; }
 

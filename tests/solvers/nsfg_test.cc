@@ -1,5 +1,5 @@
 // NSFG and NS(UnifPr) against closed-form evidences and posteriors, the
-// independent Monte-Carlo values of REFERENCE.md §12.3 and the authors'
+// independent Monte-Carlo values of docs/MODEL.md §12.3 and the authors'
 // own NSFG samples. Tolerances come from the estimator's own reported error
 // (or the Monte-Carlo error of the sample moments), with fixed seeds.
 #include <cmath>
@@ -201,7 +201,7 @@ Factor AmbiguousDataAssociationFactor Observer X1 Observed L1 L2 Weights 0.3 0.7
 }
 
 // ---------------------------------------------------------------------------
-// SingleRobotRangeOnly seed1 (REFERENCE.md §12.3).
+// SingleRobotRangeOnly seed1 (docs/MODEL.md §12.3).
 
 SolverResult SolveSeed1(int step, NsfgTarget target, const std::string& solver = "nsfg",
                         std::uint64_t seed = 1) {

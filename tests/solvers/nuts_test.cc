@@ -1,7 +1,7 @@
 // nuts: a correlated 10-D linear-Gaussian graph (closed-form moments), a
 // banana through the generic RunNuts entry (closed-form moments), thread
 // invariance, option checks and the result record; SingleRobotRangeOnly
-// seed1 step 2 (REFERENCE.md §12.2: NUTS does not mix between the two L0
+// seed1 step 2 (docs/MODEL.md §12.2: NUTS does not mix between the two L0
 // modes); and map-laplace from the paper's initialisation over 20 seeds.
 #include <gtest/gtest.h>
 
@@ -243,7 +243,7 @@ TEST(Nuts, InitialValuesAreUsedAndRecorded) {
 // ---------------------------------------------------------------------------
 // SingleRobotRangeOnly seed1.
 
-// REFERENCE.md §12.2: at step 2 the posterior of L0 is bimodal, ~50/50
+// docs/MODEL.md §12.2: at step 2 the posterior of L0 is bimodal, ~50/50
 // between the truth (0, 0) and its mirror (160, 0) (NSFG), and the paper's
 // NUTS put all its samples in one mode. With overdispersed starts (a draw of
 // the tree prior per chain, the default) our chains land in both modes, but
@@ -330,7 +330,7 @@ TEST(NutsSeed1, CommonStartStaysInOneModeAndRhatCannotSeeIt) {
 
 // map-laplace from the paper's initialisation (dead reckoning from the root
 // prior, the landmark on a seeded random point of its first range circle)
-// lands in the mirrored mode for some seeds (REFERENCE.md §12.2: the shipped
+// lands in the mirrored mode for some seeds (docs/MODEL.md §12.2: the shipped
 // GTSAM MAP is in the spurious mode).
 TEST(MapLaplaceSeed1, DeadReckoningInitFallsIntoTheMirrorForSomeSeeds) {
   NSFG_REQUIRE_SHARED_DATA();

@@ -1,5 +1,5 @@
-// The spanning-tree split (REFERENCE.md §4, §6.3) and the NSFG model's
-// evidence against independent Monte Carlo (REFERENCE.md §12.3).
+// The spanning-tree split (docs/MODEL.md §4, §6.3) and the NSFG model's
+// evidence against independent Monte Carlo (docs/MODEL.md §12.3).
 #include "solvers/tree_split.h"
 
 #include <sstream>
@@ -63,7 +63,7 @@ TEST(TreeSplit, SetSizesOfTheSharedDataMatchTheReference) {
 }
 
 TEST(TreeSplit, MultiRobotEdgesFollowTheQueueOrder) {
-  // REFERENCE.md §6.4: tree edges A0->B0, A0->C0, A0->A1, A1->B1, A1->C1.
+  // docs/MODEL.md §6.4: tree edges A0->B0, A0->C0, A0->A1, A1->B1, A1->C1.
   const Problem p = Read(testing::kMultiRobotFg);
 
   const StepPlan plan = PlanSteps(p.graph);
@@ -129,7 +129,7 @@ TEST(TreeSplit, ExtraPriorsAndDeferredEdgesGoToTheLikelihood) {
 }
 
 // Independent Monte Carlo through the NSFG prior transform reproduces the
-// evidences of REFERENCE.md §12.3 for both targets.
+// evidences of docs/MODEL.md §12.3 for both targets.
 TEST(NsfgModel, MonteCarloEvidenceOfSeed1Step1) {
   NSFG_REQUIRE_SHARED_DATA();
   const Problem p = ReadFgFile(testing::SharedData("SingleRobotRangeOnly/seed1/factor_graph.fg"));

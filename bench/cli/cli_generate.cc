@@ -1,7 +1,7 @@
 // `nsfg generate`: one CLI11 subcommand per generator kind. The options
 // mirror the generators' Options structs (problems/generators.h,
 // problems/plaza1.h), whose in-class defaults are the paper's data sets.
-#include "bench/cli_generate.h"
+#include "bench/cli/cli_generate.h"
 
 #include <cstdint>
 #include <iostream>
@@ -62,7 +62,7 @@ void Write(const Problem& problem, const std::string& out) {
 
 void AddPoseGraph(CLI::App* generate) {
   CLI::App* sub = generate->add_subcommand(
-      kPoseGraphKind, "Grid-world pose graph with loop closures (REFERENCE §10.3)");
+      kPoseGraphKind, "Grid-world pose graph with loop closures (docs/MODEL.md §10.3)");
   auto common = std::make_shared<Common>();
   auto o = std::make_shared<PoseGraphOptions>();
   AddCommon(sub, common.get(), true);
@@ -86,7 +86,7 @@ void AddPoseGraph(CLI::App* generate) {
 
 void AddRangeOnly(CLI::App* generate) {
   CLI::App* sub = generate->add_subcommand(
-      kRangeOnlyKind, "Single-robot range-only grid world (REFERENCE §10.2)");
+      kRangeOnlyKind, "Single-robot range-only grid world (docs/MODEL.md §10.2)");
   auto common = std::make_shared<Common>();
   auto o = std::make_shared<RangeOnlyOptions>();
   AddCommon(sub, common.get(), true);
@@ -115,7 +115,7 @@ void AddRangeOnly(CLI::App* generate) {
 
 void AddMultiRobot(CLI::App* generate) {
   CLI::App* sub = generate->add_subcommand(
-      kMultiRobotRangeKind, "Multi-robot grid world with inter-robot ranges (REFERENCE §10.4)");
+      kMultiRobotRangeKind, "Multi-robot grid world with inter-robot ranges (docs/MODEL.md §10.4)");
   auto common = std::make_shared<Common>();
   auto o = std::make_shared<MultiRobotRangeOptions>();
   AddCommon(sub, common.get(), true);
@@ -141,7 +141,7 @@ void AddMultiRobot(CLI::App* generate) {
 
 void AddSensorNetwork(CLI::App* generate) {
   CLI::App* sub = generate->add_subcommand(
-      kSensorNetworkKind, "Sensor network localization, Tak et al. 2018 (REFERENCE §10.6)");
+      kSensorNetworkKind, "Sensor network localization, Tak et al. 2018 (docs/MODEL.md §10.6)");
   auto common = std::make_shared<Common>();
   auto o = std::make_shared<SensorNetworkOptions>();
   AddCommon(sub, common.get(), true);
@@ -162,7 +162,7 @@ void AddSensorNetwork(CLI::App* generate) {
 void AddAmbiguousRange(CLI::App* generate) {
   CLI::App* sub = generate->add_subcommand(
       kAmbiguousRangeKind,
-      "Range-only polygon drive with ambiguous data association (REFERENCE §10.5)");
+      "Range-only polygon drive with ambiguous data association (docs/MODEL.md §10.5)");
   auto common = std::make_shared<Common>();
   auto o = std::make_shared<AmbiguousRangeOptions>();
   auto selection = std::make_shared<std::string>("first");

@@ -1,6 +1,6 @@
 // `nsfg evidence`: bridge-sampling evidence from posterior samples, as an
 // independent check of a solver's log Z.
-#include "bench/cli_evidence.h"
+#include "bench/cli/cli_evidence.h"
 
 #include <cmath>
 #include <cstdio>
@@ -12,7 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "bench/cli_common.h"
+#include "bench/cli/cli_common.h"
 #include "bench/estimate_io.h"
 #include "problems/fg_io.h"
 #include "problems/steps.h"
@@ -69,7 +69,7 @@ int RunEvidence(const EvidenceCli& cli) {
   options.seed = cli.seed;
   options.Validate();
 
-  const Problem problem = LoadProblem(cli.problem);
+  const Problem problem = ReadProblemFile(cli.problem);
   FactorGraph graph = problem.graph;
   if (cli.step >= 0) {
     const StepPlan plan = PlanSteps(problem.graph);

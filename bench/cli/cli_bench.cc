@@ -1,7 +1,7 @@
 // `nsfg bench [SUITE] --out DIR [--threads T] [--resume] [--shard I/N]`
 // (bench/bench_runner.h) and the hidden verbs `nsfg bench-job` and
 // `nsfg bench-reference` that the runner starts for every job and reference.
-#include "bench/cli_bench.h"
+#include "bench/cli/cli_bench.h"
 
 #include <memory>
 

@@ -1,5 +1,5 @@
 // `nsfg plot`: PNG plots of a benchmark suite directory (bench/plots.h).
-#include "bench/cli_plot.h"
+#include "bench/cli/cli_plot.h"
 
 #include <iostream>
 #include <memory>

@@ -1,5 +1,5 @@
 // `nsfg info`: what a factor-graph file holds.
-#include "bench/cli_info.h"
+#include "bench/cli/cli_info.h"
 
 #include <filesystem>
 #include <iomanip>
@@ -9,21 +9,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "bench/cli_common.h"
-#include "problems/fg_io.h"
-#include "problems/g2o_io.h"
+#include "bench/cli/cli_common.h"
+#include "problems/problem_file.h"
 #include "problems/linear_gaussian.h"
 #include "problems/steps.h"
 
 namespace nsfg::cli {
-
-Problem LoadProblem(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw InputError(path + ": no such file");
-  if (std::filesystem::is_directory(path)) throw InputError(path + ": is a directory, not a file");
-  const std::string ext = std::filesystem::path(path).extension().string();
-  if (ext == ".g2o" || ext == ".graph") return ReadG2oFile(path);
-  return ReadFgFile(path);
-}
 
 namespace {
 
@@ -76,7 +67,7 @@ nlohmann::json Describe(const FactorGraph& graph) {
 }
 
 int RunInfo(const InfoOptions& options) {
-  const Problem problem = LoadProblem(options.path);
+  const Problem problem = ReadProblemFile(options.path);
   const StepPlan plan = PlanSteps(problem.graph);
   nlohmann::json j;
   j["file"] = options.path;

@@ -1,14 +1,14 @@
 // `nsfg reference`: a certified reference posterior of one graph (or of
 // every time step): R independent nested-sampling runs pooled, with the
 // certificate of bench/reference.h and its provenance.
-#include "bench/cli_reference.h"
+#include "bench/cli/cli_reference.h"
 
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <sstream>
 
-#include "bench/cli_common.h"
+#include "bench/cli/cli_common.h"
 #include "bench/reference.h"
 #include "bench/reference_store.h"
 #include "bench/solve_output.h"
@@ -114,7 +114,7 @@ int RunReference(ReferenceCli& cli) {
     throw std::invalid_argument("--step and --all-steps exclude each other");
   o.Validate();  // before any work
 
-  const Problem problem = LoadProblem(cli.path);
+  const Problem problem = ReadProblemFile(cli.path);
   const StepPlan plan = PlanSteps(problem.graph);
   if (cli.step >= plan.num_steps())
     throw InputError(cli.path + ": --step " + std::to_string(cli.step) +

@@ -1,6 +1,6 @@
 // `nsfg eval`: score an estimate (samples, a Gaussian or a MAP point)
 // against reference samples and the problem's ground truth.
-#include "bench/cli_eval.h"
+#include "bench/cli/cli_eval.h"
 
 #include <cstdio>
 #include <filesystem>
@@ -11,7 +11,7 @@
 #include <Eigen/Cholesky>
 #include <nlohmann/json.hpp>
 
-#include "bench/cli_common.h"
+#include "bench/cli/cli_common.h"
 #include "bench/estimate_io.h"
 #include "bench/reference_store.h"
 #include "bench/sample_metrics.h"
@@ -111,7 +111,7 @@ nlohmann::json RmseJson(const RmseReport& r) {
 int Report(const EvalCli& cli, const nlohmann::json& j);
 
 int RunEval(const EvalCli& cli) {
-  const Problem problem = LoadProblem(cli.problem);
+  const Problem problem = ReadProblemFile(cli.problem);
   const StepPlan plan = PlanSteps(problem.graph);
   FactorGraph graph = problem.graph;
   if (cli.step >= 0) {

@@ -1,7 +1,7 @@
 // `nsfg report`: the HTML report of a benchmark suite directory
 // (results/report.h), with its figures drawn by bench/plots.h into
 // OUT/figures.
-#include "bench/cli_report.h"
+#include "bench/cli/cli_report.h"
 
 #include <filesystem>
 #include <iostream>

@@ -11,16 +11,16 @@
 
 #include <CLI/CLI.hpp>
 
-#include "bench/cli_bench.h"
-#include "bench/cli_eval.h"
-#include "bench/cli_evidence.h"
-#include "bench/cli_generate.h"
-#include "bench/cli_info.h"
-#include "bench/cli_plot.h"
-#include "bench/cli_reference.h"
-#include "bench/cli_report.h"
-#include "bench/cli_solve.h"
-#include "bench/cli_table.h"
+#include "bench/cli/cli_bench.h"
+#include "bench/cli/cli_eval.h"
+#include "bench/cli/cli_evidence.h"
+#include "bench/cli/cli_generate.h"
+#include "bench/cli/cli_info.h"
+#include "bench/cli/cli_plot.h"
+#include "bench/cli/cli_reference.h"
+#include "bench/cli/cli_report.h"
+#include "bench/cli/cli_solve.h"
+#include "bench/cli/cli_table.h"
 #include "problems/core.h"
 
 int main(int argc, char** argv) {

@@ -1,5 +1,5 @@
 // `nsfg table`: summary tables of a benchmark suite directory (results/table.h).
-#include "bench/cli_table.h"
+#include "bench/cli/cli_table.h"
 
 #include <filesystem>
 #include <iostream>

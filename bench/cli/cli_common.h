@@ -1,9 +1,9 @@
-// Shared pieces of the `nsfg` command line: loading problems by file type.
+// Shared pieces of the `nsfg` command line: the exit statuses.
 #pragma once
 
 #include <string>
 
-#include "problems/factor_graph.h"
+#include "problems/problem_file.h"
 
 namespace nsfg::cli {
 
@@ -17,8 +17,6 @@ inline constexpr int kExitUnconverged = 4;
 // on stderr and in certificate.json).
 inline constexpr int kExitNotCertified = 5;
 
-// Reads a problem by its suffix: .g2o (g2o), .graph (TORO), anything else
-// the .fg format. Throws InputError naming the file.
-Problem LoadProblem(const std::string& path);
+// Problems are read with ReadProblemFile (problems/problem_file.h).
 
 }  // namespace nsfg::cli
