@@ -12,55 +12,8 @@ namespace nsfg {
 const SolverEntry& NsfgSolverEntry();       // solvers/nsfg_solver.cc
 const SolverEntry& NsUniformSolverEntry();  // solvers/nsfg_solver.cc
 const SolverEntry& MapLaplaceSolverEntry(); // solvers/map_laplace.cc
+const SolverEntry& SmcSolverEntry();        // solvers/smc.cc
 const SolverEntry& NutsSolverEntry();       // solvers/nuts.cc
-
-namespace {
-
-// --- smc (its entry has not moved beside the solver yet) ---
-
-void SmcFromJson(JsonFields* f, SolverOptions* o) {
-  if (!f->Has("smc")) return;
-  JsonFields s(f->Raw("smc"), f->Where("smc"));
-  s.Int("num_particles", &o->smc.num_particles);
-  s.Double("ess_fraction", &o->smc.ess_fraction);
-  s.Int("min_steps", &o->smc.min_steps);
-  s.Int("max_steps", &o->smc.max_steps);
-  s.Double("correlation_threshold", &o->smc.correlation_threshold);
-  s.Double("target_acceptance", &o->smc.target_acceptance);
-  s.Int("max_stages", &o->smc.max_stages);
-  s.Done();
-}
-
-void SmcToJson(const SolverOptions& o, nlohmann::json* j) {
-  (*j)["smc"] = o.smc.ToJson();
-  (*j)["box"] = BoxToJson(o.box);
-}
-
-void SmcValidate(const SolverOptions& o) {
-  o.smc.Validate();
-  ValidateSolverBox(o.box);
-}
-
-void AddSmcFlags(SolverFlags* flags) {
-  SmcOptions& s = flags->options->smc;
-  flags->app->add_option("--num-particles", s.num_particles, "smc: particles")
-      ->capture_default_str();
-  flags->app
-      ->add_option("--ess-fraction", s.ess_fraction,
-                   "smc: target ESS of each stage's incremental weights, as a fraction of N")
-      ->capture_default_str();
-}
-
-const SolverEntry& SmcSolverEntry() {
-  static const SolverEntry entry{
-      "smc",
-      "likelihood-tempered sequential Monte Carlo from the NS(UnifPr) --box prior (the PyMC SMC "
-      "baseline)",
-      &SmcFromJson, &SmcToJson, &SmcValidate, &AddSmcFlags, &SolveSmc};
-  return entry;
-}
-
-}  // namespace
 
 const std::vector<const SolverEntry*>& SolverRegistry() {
   static const std::vector<const SolverEntry*> entries = {

@@ -1,5 +1,7 @@
 #include "solvers/smc.h"
 
+#include <CLI/CLI.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,6 +14,7 @@
 #include "problems/random.h"
 #include "solvers/internal/worker_pool.h"
 #include "solvers/nested_sampler.h"
+#include "solvers/registry.h"
 #include "solvers/solver.h"
 #include "solvers/tree_split.h"
 
@@ -335,6 +338,52 @@ SolverResult SolveSmc(const FactorGraph& graph, const SolverOptions& options) {
   r.diagnostics["box_log_volume"] = options.box.LogVolume(model.layout());
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
+}
+
+namespace {
+
+void SmcFromJson(JsonFields* f, SolverOptions* o) {
+  if (!f->Has("smc")) return;
+  JsonFields s(f->Raw("smc"), f->Where("smc"));
+  s.Int("num_particles", &o->smc.num_particles);
+  s.Double("ess_fraction", &o->smc.ess_fraction);
+  s.Int("min_steps", &o->smc.min_steps);
+  s.Int("max_steps", &o->smc.max_steps);
+  s.Double("correlation_threshold", &o->smc.correlation_threshold);
+  s.Double("target_acceptance", &o->smc.target_acceptance);
+  s.Int("max_stages", &o->smc.max_stages);
+  s.Done();
+}
+
+void SmcToJson(const SolverOptions& o, nlohmann::json* j) {
+  (*j)["smc"] = o.smc.ToJson();
+  (*j)["box"] = BoxToJson(o.box);
+}
+
+void SmcValidate(const SolverOptions& o) {
+  o.smc.Validate();
+  ValidateSolverBox(o.box);
+}
+
+void AddSmcFlags(SolverFlags* flags) {
+  SmcOptions& s = flags->options->smc;
+  flags->app->add_option("--num-particles", s.num_particles, "smc: particles")
+      ->capture_default_str();
+  flags->app
+      ->add_option("--ess-fraction", s.ess_fraction,
+                   "smc: target ESS of each stage's incremental weights, as a fraction of N")
+      ->capture_default_str();
+}
+
+}  // namespace
+
+const SolverEntry& SmcSolverEntry() {
+  static const SolverEntry entry{
+      "smc",
+      "likelihood-tempered sequential Monte Carlo from the NS(UnifPr) --box prior (the PyMC SMC "
+      "baseline)",
+      &SmcFromJson, &SmcToJson, &SmcValidate, &AddSmcFlags, &SolveSmc};
+  return entry;
 }
 
 }  // namespace nsfg
