@@ -32,6 +32,7 @@
 #include "results/context.h"
 #include "results/npy.h"
 #include "results/record.h"
+#include "results/table.h"
 
 namespace nsfg {
 namespace fs = std::filesystem;
@@ -331,47 +332,97 @@ json RecordStatistics(const SolverResult& r) {
   return s;
 }
 
+namespace {
+
+// What a reference metric is computed from.
+struct ReferenceMetricInput {
+  const FactorGraph& graph;
+  const Eigen::MatrixXd& candidate;
+  const Eigen::MatrixXd& reference;
+  const json& floors;  // the reference's floors.json
+  const Layout& layout;
+  std::uint64_t seed;
+  DistanceOptions distance;  // seed and max_points set
+};
+
+// The computation of every reference metric of TableMetrics()
+// (results/table.h), by key; a value is a number or null.
+const std::map<std::string, json (*)(const ReferenceMetricInput&)>& ReferenceMetricComputations() {
+  static const std::map<std::string, json (*)(const ReferenceMetricInput&)> computations = {
+      {"mmd2",
+       [](const ReferenceMetricInput& in) {
+         return NumberOrNull(Mmd(in.candidate, in.reference, in.layout, in.distance).mmd2);
+       }},
+      {"energy",
+       [](const ReferenceMetricInput& in) {
+         return NumberOrNull(EnergyDistance(in.candidate, in.reference, in.layout, in.distance));
+       }},
+      // The sliced Wasserstein-2 distance itself (the square root of
+      // SlicedWasserstein2Squared), in embedded length units.
+      {"sliced_w2",
+       [](const ReferenceMetricInput& in) {
+         return NumberOrNull(std::sqrt(std::max(
+             0.0, SlicedWasserstein2Squared(in.candidate, in.reference, in.layout, in.distance))));
+       }},
+      {"ks_max",
+       [](const ReferenceMetricInput& in) {
+         double ks = 0.0;
+         for (const KsResult& k : MarginalKs(in.candidate, in.reference, in.layout))
+           ks = std::max(ks, k.statistic);
+         return json(ks);
+       }},
+      {"c2st",
+       [](const ReferenceMetricInput& in) {
+         C2stOptions c = ReferenceC2stOptions();
+         c.seed = in.seed;
+         return NumberOrNull(C2st(in.candidate, in.reference, in.layout, c).accuracy);
+       }},
+      {"association_weight_error",
+       [](const ReferenceMetricInput& in) {
+         return json(MaxAssociationTotalVariation(in.graph, in.layout, in.candidate, in.reference));
+       }},
+      // Needs the kernel's length scale of the reference's floors.
+      {"ksd2",
+       [](const ReferenceMetricInput& in) {
+         if (!in.floors.contains("ksd_length_scale") || !in.floors["ksd_length_scale"].is_number())
+           return json(nullptr);
+         return json(KsdOfCandidate(in.graph, in.layout, in.candidate,
+                                    in.floors["ksd_length_scale"].get<double>(), in.seed,
+                                    kReferenceMaxPoints));
+       }},
+  };
+  return computations;
+}
+
+}  // namespace
+
 json ReferenceMetrics(const FactorGraph& graph, const Eigen::MatrixXd& candidate,
                       const Eigen::MatrixXd& reference, const json& floors, const Layout& layout,
                       std::uint64_t seed, const std::string& address) {
-  auto floor = [&](const char* key) {
+  auto floor = [&](const std::string& key) {
     return floors.contains(key) && floors[key].is_number() ? floors[key] : json(nullptr);
   };
   json m = {{"address", address},
             {"certified", true},
-            {"mmd2", nullptr},
-            {"mmd2_floor", floor("mmd2_floor")},
-            {"energy", nullptr},
-            {"sliced_w2", nullptr},
-            {"ks_max", nullptr},
-            {"c2st", nullptr},
-            {"c2st_floor", floor("c2st_floor")},
-            {"association_weight_error", nullptr},
-            {"association_weight_error_floor", floor("association_weight_error_floor")},
-            {"ksd2", nullptr},
-            {"ksd2_reference", floor("ksd2_reference")},
             {"candidate_num_samples", candidate.rows()},
             {"reference_num_samples", reference.rows()},
             {"max_points", kReferenceMaxPoints}};
+  // Every reference metric of the one list, null until computed, with its
+  // floor beside it.
+  std::vector<std::string> keys;
+  for (const TableMetric& t : TableMetrics()) {
+    if (!IsReferenceMetric(t)) continue;
+    NSFG_CHECK(ReferenceMetricComputations().count(t.key))
+        << "reference metric " << t.key << " has no computation";
+    keys.push_back(t.key);
+    m[t.key] = nullptr;
+    if (!t.floor.empty()) m[t.floor] = floor(t.floor);
+  }
   if (candidate.rows() < 2 || reference.rows() < 4) return m;
-  DistanceOptions o;
-  o.seed = seed;
-  o.max_points = kReferenceMaxPoints;
-  m["mmd2"] = NumberOrNull(Mmd(candidate, reference, layout, o).mmd2);
-  m["energy"] = NumberOrNull(EnergyDistance(candidate, reference, layout, o));
-  // sliced_w2 is the sliced Wasserstein-2 distance itself (the square root
-  // of SlicedWasserstein2Squared), in embedded length units.
-  m["sliced_w2"] = NumberOrNull(std::sqrt(std::max(0.0, SlicedWasserstein2Squared(candidate, reference, layout, o))));
-  double ks = 0.0;
-  for (const KsResult& k : MarginalKs(candidate, reference, layout)) ks = std::max(ks, k.statistic);
-  m["ks_max"] = ks;
-  C2stOptions c = ReferenceC2stOptions();
-  c.seed = seed;
-  m["c2st"] = NumberOrNull(C2st(candidate, reference, layout, c).accuracy);
-  m["association_weight_error"] = MaxAssociationTotalVariation(graph, layout, candidate, reference);
-  const json scale = floor("ksd_length_scale");
-  if (scale.is_number())
-    m["ksd2"] = KsdOfCandidate(graph, layout, candidate, scale.get<double>(), seed, kReferenceMaxPoints);
+  ReferenceMetricInput in{graph, candidate, reference, floors, layout, seed, DistanceOptions()};
+  in.distance.seed = seed;
+  in.distance.max_points = kReferenceMaxPoints;
+  for (const std::string& key : keys) m[key] = ReferenceMetricComputations().at(key)(in);
   return m;
 }
 

@@ -90,7 +90,8 @@ int RunBenchReference(const std::string& dir, const std::string& address, int th
 // The record's `metrics.reference` block: the candidate's equal-weight
 // samples against the certified reference's, both over `layout`, with the
 // reference's noise floors `floors` (floors.json) copied beside them. The
-// one place to add reference metrics.
+// metrics are the reference metrics of TableMetrics() (results/table.h),
+// each computed by its entry in bench_runner.cc's ReferenceMetricComputations.
 nlohmann::json ReferenceMetrics(const FactorGraph& graph, const Eigen::MatrixXd& candidate,
                                 const Eigen::MatrixXd& reference, const nlohmann::json& floors,
                                 const Layout& layout, std::uint64_t seed,

@@ -15,21 +15,25 @@ namespace nsfg {
 
 const std::vector<TableMetric>& TableMetrics() {
   static const std::vector<TableMetric> metrics = {
-      {"rmse", "/metrics/truth/rmse", "RMSE", "RMSE"},
-      {"heading_error", "/metrics/truth/heading_error", "heading err. (rad)", "heading (rad)"},
-      {"solve_seconds", "/statistics/solve_seconds", "solve (s)", "solve (s)"},
-      {"wall_seconds", "/wall_seconds", "wall (s)", "wall (s)"},
-      {"log_evidence", "/statistics/log_evidence", "log Z", "$\\log Z$"},
-      {"mmd2", "/metrics/reference/mmd2", "MMD²", "MMD$^2$"},
-      {"energy", "/metrics/reference/energy", "energy", "energy"},
-      {"sliced_w2", "/metrics/reference/sliced_w2", "sliced W2", "SW$_2$"},
-      {"ks_max", "/metrics/reference/ks_max", "max KS", "KS$_{\\max}$"},
-      {"c2st", "/metrics/reference/c2st", "C2ST", "C2ST"},
-      {"ksd2", "/metrics/reference/ksd2", "KSD²", "KSD$^2$"},
+      {"rmse", "/metrics/truth/rmse", "RMSE", "RMSE", ""},
+      {"heading_error", "/metrics/truth/heading_error", "heading err. (rad)", "heading (rad)", ""},
+      {"solve_seconds", "/statistics/solve_seconds", "solve (s)", "solve (s)", ""},
+      {"wall_seconds", "/wall_seconds", "wall (s)", "wall (s)", ""},
+      {"log_evidence", "/statistics/log_evidence", "log Z", "$\\log Z$", ""},
+      {"mmd2", "/metrics/reference/mmd2", "MMD²", "MMD$^2$", "mmd2_floor"},
+      {"energy", "/metrics/reference/energy", "energy", "energy", ""},
+      {"sliced_w2", "/metrics/reference/sliced_w2", "sliced W2", "SW$_2$", ""},
+      {"ks_max", "/metrics/reference/ks_max", "max KS", "KS$_{\\max}$", ""},
+      {"c2st", "/metrics/reference/c2st", "C2ST", "C2ST", "c2st_floor"},
+      {"ksd2", "/metrics/reference/ksd2", "KSD²", "KSD$^2$", "ksd2_reference"},
       {"association_weight_error", "/metrics/reference/association_weight_error",
-       "assoc. weight TV", "assoc. TV"},
+       "assoc. weight TV", "assoc. TV", "association_weight_error_floor"},
   };
   return metrics;
+}
+
+bool IsReferenceMetric(const TableMetric& metric) {
+  return metric.pointer.rfind(kReferenceMetricsPointer, 0) == 0;
 }
 
 namespace {
@@ -266,8 +270,8 @@ BenchRecord ParseBenchRecord(const nlohmann::json& j, const std::string& path,
   r.path = path;
   r.suite_dir = suite_dir;
   const std::string schema = RequiredString(j, "/schema", path);
-  if (schema != kBenchRecordSchema)
-    throw InputError(path + ": field /schema: expected \"" + std::string(kBenchRecordSchema) +
+  if (schema != kRecordSchema)
+    throw InputError(path + ": field /schema: expected \"" + std::string(kRecordSchema) +
                      "\", got \"" + schema + "\" (a record of another nsfg version?)");
   r.suite = RequiredString(j, "/suite", path);
   r.job_id = RequiredString(j, "/job_id", path);

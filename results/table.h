@@ -42,19 +42,30 @@
 
 #include <nlohmann/json.hpp>
 
+#include "results/record.h"
+
 namespace nsfg {
 
-inline constexpr const char* kBenchRecordSchema = "nsfg.bench.record/1";
-
-// The metrics summarised per row, in column order: the record field they
-// come from and the column titles.
+// The metrics of a record, in table column order: the one list of metric
+// descriptors. A metric under /metrics/reference/ (a candidate against a
+// certified reference) is computed by the bench runner from this list
+// (bench/bench_runner.cc `ReferenceMetrics`: one computation per key, and a
+// null field until computed) and summarised by the tables from it, so a
+// new metric is its function in metrics/ plus one entry here and its
+// computation.
 struct TableMetric {
-  std::string key;       // short name, used in CSV column names
+  std::string key;       // short name: the record field's name, CSV column names
   std::string pointer;   // JSON pointer into the record, e.g. "/metrics/truth/rmse"
   std::string markdown;  // Markdown column title
   std::string latex;     // LaTeX column title
+  // Reference metrics: the field beside it that holds its noise floor
+  // (copied from the reference's floors.json), "" for none.
+  std::string floor;
 };
 const std::vector<TableMetric>& TableMetrics();
+// "/metrics/reference/": the prefix of the reference metrics' pointers.
+inline constexpr const char* kReferenceMetricsPointer = "/metrics/reference/";
+bool IsReferenceMetric(const TableMetric& metric);
 
 // The fields of one record that tables and plots use.
 struct BenchRecord {
@@ -87,7 +98,7 @@ struct BenchRecord {
 // and anything not ending in .json, are ignored), sorted by job_index then
 // job_id. Throws InputError, naming the file, for: a directory that does
 // not exist or has no records/ folder, no records at all, a file that is not
-// valid JSON, a schema other than kBenchRecordSchema, a missing or mistyped
+// valid JSON, a schema other than kRecordSchema (results/record.h), a missing or mistyped
 // required field, records of different suites, and two records of the same
 // job_id (e.g. the same shard copied twice).
 std::vector<BenchRecord> ReadBenchRecords(const std::vector<std::string>& dirs);

@@ -35,6 +35,7 @@ nsfg_test(problems_test
     problems/sha256_test.cc
     problems/linear_gaussian_test.cc
     problems/numeric_safety_test.cc
+    problems/problem_file_test.cc
   LIBS nsfg::problems)
 
 nsfg_test(solvers_test
@@ -55,6 +56,7 @@ nsfg_test(solvers_test
     solvers/bridge_sampling_test.cc
     solvers/closed_form_test.cc
     solvers/solve_memory_test.cc
+    solvers/registry_test.cc
   LIBS nsfg::solvers nsfg::results nsfg::metrics)
 
 # The sanitizer build (NSFG_SANITIZE, tests/harden.sh) runs the solvers only
