@@ -7,7 +7,7 @@
 
 namespace nsfg::cli {
 
-// Exit statuses of the verbs (bench/nsfg_main.cc lists them all).
+// Exit statuses of the verbs (bench/cli/nsfg_main.cc lists them all).
 inline constexpr int kExitBadInput = 2;
 inline constexpr int kExitSolverFailed = 3;
 // A nested-sampling run stopped by --max-calls, --max-iterations or
