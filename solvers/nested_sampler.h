@@ -8,7 +8,7 @@
 //
 // This implementation follows the semantics of dynesty 1.1's static
 // `NestedSampler` with `bound = 'multi'` (Speagle 2020, MNRAS 493, 3132;
-// REFERENCE.md section 7), with these deliberate differences:
+// docs/MODEL.md section 7), with these deliberate differences:
 //  * the final live points are added by default (`add_live`);
 //  * runs are seeded and reproducible: the same seed gives bit-identical
 //    results for every `threads` value (see `queue_size`);
@@ -23,7 +23,7 @@
 //    which removes most of the upward log Z bias that noisy ellipsoid
 //    metrics cause in >= 10 dimensions (`shrink_bound_correlations`);
 //  * equal-weight samples are shuffled (dynesty returns them in
-//    increasing-likelihood order, REFERENCE.md 14.14).
+//    increasing-likelihood order, docs/MODEL.md 14.14).
 //
 // Algorithm (per iteration i = 1, 2, ...):
 //  1. Stop if log(Z + L_max X) - log Z < dlogz (kConverged), if

@@ -99,6 +99,20 @@ SolverResult RunNested(const Model& model, const SolverOptions& options) {
       {"calls_per_iteration",
        ns.num_iterations > 0 ? static_cast<double>(ns.num_calls) / ns.num_iterations : 0.0},
   };
+  // Too few live points for the dimension: the walks' metric comes from the
+  // live points' covariance, whose eigenvalues spread like (1 +- sqrt(dim /
+  // nlive))^2 (Marchenko-Pastur). Measured (README, "Closed form at high
+  // dimension"): 150-D linear-Gaussian at nlive 200, log Z +6.8 nats (+10.7
+  // sigma); 90-D at nlive 200-250, ~+0.4 nats over 10 runs.
+  r.diagnostics["nested_sampling"]["warnings"] = nlohmann::json::array();
+  if (ns.nlive < 2 * model.dimension() && nested.method == LrpsMethod::kSlice) {
+    r.diagnostics["nested_sampling"]["warnings"].push_back(
+        "nlive " + std::to_string(ns.nlive) + " < 2 x dimension " +
+        std::to_string(model.dimension()) +
+        ": the walks' metric is poorly estimated and log Z can be biased "
+        "upwards far beyond its error (150-D at nlive 200: +10.7 sigma); use "
+        "nlive >= 2 x dimension");
+  }
   // Insertion-index test of the run (Fowlie, Handley & Su 2020): p > 0.01 is
   // expected of a sampler that decorrelates (metrics/insertion_index.h).
   if (ns.nlive >= 2 && !ns.insertion_index.empty()) {

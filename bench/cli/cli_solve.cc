@@ -85,6 +85,11 @@ int RunSolve(SolveCli& cli) {
   if (problem.metadata.contains("generator")) problem_json["generator"] = problem.metadata;
   WriteSolveOutput(cli.out, result, problem_json, o.ToJson());
   if (!cli.quiet) std::cerr << result.BriefReport() << "\n";
+  if (result.diagnostics.contains("nested_sampling") &&
+      result.diagnostics["nested_sampling"].contains("warnings")) {
+    for (const auto& w : result.diagnostics["nested_sampling"]["warnings"])
+      std::cerr << "nsfg: warning: " << w.get<std::string>() << "\n";
+  }
   std::cout << "wrote " << cli.out << "/result.json (" << ToString(result.status) << ")\n";
   if (result.status == SolverStatus::kFailed) return 3;
   if (IsBudgetStop(result.status)) {

@@ -172,9 +172,13 @@ TEST(InsertionIndex, GoodSamplerPassesAndOneStepWalkFails) {
     EXPECT_GT(t.window_p_value, 0.01);
     EXPECT_NEAR(t.mean_relative_index, 0.5, 0.03);
   }
-  // In both LRPS spaces the one-step walk fails the whole-run KS test; in
-  // the cube it also fails the windowed one (in the Gaussian space the
-  // windowed p was 0.03 at this seed: the windows are the weaker test).
+  // In both LRPS spaces the one-step walk fails the whole-run KS test far
+  // below any certificate level (0.01 / tests); in the cube it also fails
+  // the windowed one (in the Gaussian space the windowed p was 0.03 at this
+  // seed: the windows are the weaker test). Measured whole-run p: cube
+  // < 1e-6; Gaussian space 3.3e-5 with the leave-one-out metric (the
+  // bound's own metric gave < 1e-6: a start-dependent kernel is one more
+  // source of correlation).
   for (LrpsSpace space : {LrpsSpace::kCube, LrpsSpace::kGaussian}) {
     NestedSamplerOptions bad;
     bad.nlive = 200;
@@ -185,7 +189,8 @@ TEST(InsertionIndex, GoodSamplerPassesAndOneStepWalkFails) {
     bad.space = space;
     const NestedSamplerResult r = RunNestedSampler(Gaussian(5, 0.3), bad);
     const InsertionIndexTest t = TestInsertionIndices(r.insertion_index, bad.nlive);
-    EXPECT_LT(t.p_value, 1e-6) << LrpsSpaceName(space);
+    EXPECT_LT(t.p_value, space == LrpsSpace::kCube ? 1e-6 : 1e-4)
+        << LrpsSpaceName(space);
     if (space == LrpsSpace::kCube) {
       EXPECT_LT(t.window_p_value, 0.01);
     }
