@@ -130,14 +130,11 @@ json PaperSuite() {
           {"time_limit_seconds", 300},
           // The certified references (4 runs each) with nlive 500 per run (a
           // pooled 2000 live points), to keep the suite within 15 minutes on
-          // 2 cores: at the jobs' nlive 1000 one 30-D pose-graph reference
-          // took 120-155 s on one core (the slice runs need ~7x the calls of
-          // rwalk), 25 references about 25 CPU-minutes. The fixed work per
-          // point (dynesty's rule, `adaptive_work: false`) keeps it there:
-          // the adaptive default costs ~10x on the 30-D pose graphs (68 s
-          // per nlive-500 run), so their references are reported as not
-          // certified instead (the table says which check failed).
-          {"reference_options", {{"nlive", 500}, {"adaptive_work", false}}},
+          // 2 cores, at the default (adaptive) work per point: with the slice
+          // sweeps and the leave-one-out metric a 30-D pose-graph reference
+          // takes ~25 s on 2 cores and is certified (with dynesty's fixed
+          // rule all ten failed marginal_ks).
+          {"reference_options", {{"nlive", 500}}},
           {"solvers", PaperSolvers()},
           {"problems", problems}};
 }

@@ -157,6 +157,9 @@ class Sampler {
       }
     }
     gaussian_coords_ = config.gaussian_coords;
+    // As FitBound: the correlation shrinkage applies only in the cube.
+    leave_one_out_ = options.leave_one_out_whitening &&
+                     !(options.shrink_bound_correlations && !config.gaussian);
     for (int w = 0; w < pool_.num_threads(); ++w) {
       workers_.push_back(std::make_unique<internal::ProposalWorker>(config));
     }
@@ -245,9 +248,11 @@ class Sampler {
   // Slice: pooled sums of the live-ranks of log L at the ends of consecutive
   // sweeps (see AdaptWork) and their last correlation (-2: none yet).
   std::vector<double> sorted_logl_;
-  double rank_n_ = 0.0, rank_a_ = 0.0, rank_b_ = 0.0, rank_aa_ = 0.0,
-         rank_bb_ = 0.0, rank_ab_ = 0.0;
+  internal::RankPairSums rank_pairs_;
   double sweep_logl_correlation_ = -2.0;
+  // Walks use the leave-one-out metric (the Gaussian space, no correlation
+  // shrinkage), and slice then sets its work by sweeps (AdaptWork).
+  bool leave_one_out_ = false;
   std::int64_t bound_proposals_ = 0;
   std::int64_t bound_moves_ = 0;
   std::vector<double> spread2_;
@@ -488,9 +493,7 @@ void Sampler::FitBound() {
   for (std::size_t k = 0; k < ellipsoids_.size(); ++k) {
     double loo = 0.0;
     internal::WhitenedSpread(ellipsoids_[k], points, &spread2_[k], &loo);
-    if (options_.leave_one_out_whitening && !mo.shrink_correlations) {
-      loo_factor_[k] = loo;
-    }
+    if (leave_one_out_) loo_factor_[k] = loo;
   }
   since_update_ = 0;
   ++num_bound_updates_;
@@ -618,12 +621,7 @@ void Sampler::AdaptWork() {
   // The log-L rank correlation needs more pairs for a stable estimate (its
   // sd is ~1 / sqrt(pairs)): ~100 batches of memory, at least 200 pairs.
   constexpr double kRankForget = 0.99;
-  rank_n_ *= kRankForget;
-  rank_a_ *= kRankForget;
-  rank_b_ *= kRankForget;
-  rank_aa_ *= kRankForget;
-  rank_bb_ *= kRankForget;
-  rank_ab_ *= kRankForget;
+  rank_pairs_.Scale(kRankForget);
   double jump2 = 0.0, moves = 0.0;
   for (int j = 0; j < batch_size_; ++j) {
     bound_moves_ += batch_[j].moves;
@@ -633,12 +631,7 @@ void Sampler::AdaptWork() {
     if (batch_[j].outcome != ProposalOutcome::kOk) continue;
     jump2 += batch_[j].jump2;
     moves += static_cast<double>(batch_[j].moves);
-    rank_n_ += static_cast<double>(batch_[j].rank_pairs);
-    rank_a_ += batch_[j].rank_a;
-    rank_b_ += batch_[j].rank_b;
-    rank_aa_ += batch_[j].rank_aa;
-    rank_bb_ += batch_[j].rank_bb;
-    rank_ab_ += batch_[j].rank_ab;
+    rank_pairs_.Merge(batch_[j].rank_pairs);
   }
   jump2_sum_ = kForget * jump2_sum_ + jump2;
   moves_sum_ = kForget * moves_sum_ + moves;
@@ -650,9 +643,7 @@ void Sampler::AdaptWork() {
   if (!options_.adaptive_work) return;
   const double target = options_.target_correlation;
   double needed = 1.0;
-  const bool sweep_model = options_.method == LrpsMethod::kSlice &&
-                           !loo_factor_.empty() && loo_factor_[0] > 0.0;
-  if (sweep_model) {
+  if (options_.method == LrpsMethod::kSlice && leave_one_out_) {
     // Slice moves come in sweeps of d orthonormal whitened directions, so a
     // sweep's squared whitened jump is the sum of its moves' and 1 - rho_sweep
     // = d (1 - rho). Smallest T = S d + k with rho_sweep^S (1 - k c / d) <=
@@ -684,18 +675,12 @@ void Sampler::AdaptWork() {
     // the statistic whose rank nested sampling relies on, is not. So the
     // sweeps are at least those that bring the measured sweep-to-sweep
     // correlation r of log L's live-rank below the target: r^S <= target.
-    if (rank_n_ >= kMinRankPairs) {
-      const double ma = rank_a_ / rank_n_, mb = rank_b_ / rank_n_;
-      const double va = rank_aa_ / rank_n_ - ma * ma;
-      const double vb = rank_bb_ / rank_n_ - mb * mb;
-      const double cov = rank_ab_ / rank_n_ - ma * mb;
-      if (va > 0.0 && vb > 0.0) {
-        const double r = std::clamp(cov / std::sqrt(va * vb), 0.0, 0.9999);
-        sweep_logl_correlation_ = r;
-        if (r > target) {
-          needed = std::max(needed,
-                            std::ceil(d_ * std::log(target) / std::log(r)));
-        }
+    const double measured = rank_pairs_.Correlation();
+    if (rank_pairs_.n >= kMinRankPairs && std::isfinite(measured)) {
+      const double r = std::clamp(measured, 0.0, 0.9999);
+      sweep_logl_correlation_ = r;
+      if (r > target) {
+        needed = std::max(needed, std::ceil(d_ * std::log(target) / std::log(r)));
       }
     }
   }

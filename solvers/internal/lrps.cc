@@ -104,6 +104,14 @@ AlignedArray::AlignedArray(std::size_t n)
   for (std::size_t i = 0; i < n; ++i) data_[i] = 0.0;
 }
 
+double RankPairSums::Correlation() const {
+  if (!(n > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  const double ma = a / n, mb = b / n;
+  const double va = aa / n - ma * ma, vb = bb / n - mb * mb;
+  if (!(va > 0.0 && vb > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  return (ab / n - ma * mb) / std::sqrt(va * vb);
+}
+
 double NormalCdf(double z) { return 0.5 * std::erfc(-z * 0.70710678118654752440); }
 
 void RandomOnSphere(int dim, Rng* rng, double* out) {
@@ -551,12 +559,7 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
     }
     if (ranks && (s + 1) % d == 0) {
       const double r = LiveRank(context, logl);
-      ++result->rank_pairs;
-      result->rank_a += rank_start;
-      result->rank_b += r;
-      result->rank_aa += rank_start * rank_start;
-      result->rank_bb += r * r;
-      result->rank_ab += rank_start * r;
+      result->rank_pairs.Add(rank_start, r);
       rank_start = r;
     }
   }

@@ -88,6 +88,38 @@ struct BatchContext {
   int num_sorted = 0;
 };
 
+// Sums over pairs (a, b) for their Pearson correlation, with a forgetting
+// factor for pooling over batches.
+struct RankPairSums {
+  double n = 0.0, a = 0.0, b = 0.0, aa = 0.0, bb = 0.0, ab = 0.0;
+  void Add(double x, double y) {
+    n += 1.0;
+    a += x;
+    b += y;
+    aa += x * x;
+    bb += y * y;
+    ab += x * y;
+  }
+  void Merge(const RankPairSums& o) {
+    n += o.n;
+    a += o.a;
+    b += o.b;
+    aa += o.aa;
+    bb += o.bb;
+    ab += o.ab;
+  }
+  void Scale(double f) {
+    n *= f;
+    a *= f;
+    b *= f;
+    aa *= f;
+    bb *= f;
+    ab *= f;
+  }
+  // The correlation, or NaN without variance in both.
+  double Correlation() const;
+};
+
 enum class ProposalOutcome {
   kOk,         // u, x, logl hold a point with logl > logl_star (or, for a
                // uniform draw, simply the evaluated point)
@@ -114,11 +146,9 @@ struct ProposalResult {
   // the walk in whitened coordinates (see nested_sampler.h, work per point).
   std::int64_t moves = 0;
   double jump2 = 0.0;
-  // Slice: pairs (a, b) of the live-rank of log L at the start of a sweep
-  // and at its end (full sweeps only), and their sums.
-  std::int64_t rank_pairs = 0;
-  double rank_a = 0.0, rank_b = 0.0, rank_aa = 0.0, rank_bb = 0.0,
-         rank_ab = 0.0;
+  // Slice: the live-ranks of log L at the start and the end of every full
+  // sweep.
+  RankPairSums rank_pairs;
   double likelihood_seconds = 0.0;
   double bad_logl = 0.0;
   std::exception_ptr error;
