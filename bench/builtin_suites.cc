@@ -133,8 +133,10 @@ json PaperSuite() {
           // 2 cores, at the default (adaptive) work per point: with the slice
           // sweeps and the leave-one-out metric a 30-D pose-graph reference
           // takes ~25 s on 2 cores and is certified (with dynesty's fixed
-          // rule all ten failed marginal_ks).
-          {"reference_options", {{"nlive", 500}}},
+          // rule all ten failed marginal_ks). adaptive_work is set here
+          // because reference options start from the nsfg job's, which keep
+          // the paper's fixed rule.
+          {"reference_options", {{"nlive", 500}, {"adaptive_work", true}}},
           {"solvers", PaperSolvers()},
           {"problems", problems}};
 }
