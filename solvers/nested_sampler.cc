@@ -246,10 +246,10 @@ class Sampler {
   double moves_sum_ = 0.0;
   double lag1_correlation_ = 1.0;
   // Slice: pooled sums of the live-ranks of log L at the ends of consecutive
-  // sweeps (see AdaptWork) and their last correlation (-2: none yet).
+  // sweeps (see AdaptWork) and their last correlation (NaN: none yet).
   std::vector<double> sorted_logl_;
   internal::RankPairSums rank_pairs_;
-  double sweep_logl_correlation_ = -2.0;
+  double sweep_logl_correlation_ = std::numeric_limits<double>::quiet_NaN();
   // Walks use the leave-one-out metric (the Gaussian space, no correlation
   // shrinkage), and slice then sets its work by sweeps (AdaptWork).
   bool leave_one_out_ = false;
@@ -658,8 +658,6 @@ void Sampler::AdaptWork() {
     if (rho_sweep > target) {
       sweeps = std::floor(std::log(target) / std::log(rho_sweep));
       residual = std::pow(rho_sweep, sweeps);
-    } else {
-      residual = 1.0;
     }
     needed = sweeps * d_;
     if (residual > target) {
@@ -735,9 +733,7 @@ void Sampler::Finalize(bool include_live) {
                        ? static_cast<double>(bound_moves_) / bound_proposals_
                        : 0.0;
   res.lag1_correlation = bound_proposals_ > 0 ? lag1_correlation_ : 0.0;
-  res.sweep_logl_correlation =
-      sweep_logl_correlation_ >= -1.0 ? sweep_logl_correlation_
-                                      : std::numeric_limits<double>::quiet_NaN();
+  res.sweep_logl_correlation = sweep_logl_correlation_;
 
   // Assemble the points: dead, then live by increasing logl.
   const int num_dead = static_cast<int>(niter_);
