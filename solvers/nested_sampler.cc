@@ -145,6 +145,7 @@ class Sampler {
     config.dim = d_;
     config.method = options.method;
     config.measure_time = options.measure_likelihood_time;
+    config.slice_step_out = options.slice_step_out;
     config.problem = &problem_;
     config.periodic = problem.periodic;
     std::sort(config.periodic.begin(), config.periodic.end());
@@ -595,6 +596,28 @@ void Sampler::AdaptScale() {
       scale *= std::exp((facc - 0.5) / (0.5 * d_));
     }
     scale_ = std::min(scale, std::sqrt(static_cast<double>(d_)));
+  } else if (!options_.slice_step_out) {
+    // Shrink-only windows: a move costs 1 + (about w / 2 slice widths)
+    // proposals for a window w up to a few slice widths, and the squared
+    // jump per call is largest near 2 proposals per move (a uniform slice:
+    // w ~ 1.5-2 widths; a Gaussian one: w ~ 6 sd). So scale the window by
+    // (target - 1) / (measured - 1) proposals beyond the first.
+    // Counted in likelihood calls: proposals outside the latent prior's
+    // slice (the Gaussian space) cost none.
+    constexpr double kTargetProposals = 2.0;
+    std::int64_t moves = 0, ncall = 0;
+    for (int j = 0; j < q; ++j) {
+      moves += batch_[j].moves;
+      ncall += batch_[j].ncall;
+    }
+    if (moves > 0) {
+      const double extra = static_cast<double>(ncall - moves) / moves;
+      const double factor =
+          extra > 0.0 ? std::clamp((kTargetProposals - 1.0) / extra, 1.0 / kMaxSliceScaleStep,
+                                   kMaxSliceScaleStep)
+                      : kMaxSliceScaleStep;
+      scale_ = std::min(scale_ * factor, kMaxSliceScale);
+    }
   } else {
     // dynesty 1.1 update_rslice: aim at n_expand = 2 n_contract.
     std::int64_t nexpand = 0, ncontract = 0;

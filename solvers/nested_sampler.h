@@ -67,14 +67,24 @@
 //    directions n in the ellipsoid's whitened coordinates (the u-space
 //    direction scale A n) that come in sweeps: every dim consecutive
 //    directions are a random orthonormal basis (PolyChord's choice; a sweep
-//    is a Gibbs scan in a random rotation), each uniform on the sphere, each
-//    move with
-//    stepping-out and shrinkage (Neal 2003, Ann. Stat. 31(3), figs. 3 and 5)
-//    and an initial window of length |scale A n| at a random offset. Points
-//    outside the cube are outside the slice (no likelihood call). After each
-//    batch, scale *= n_expand / (2 n_contract) (dynesty's rslice rule: a
-//    window of about the slice's width needs ~2 expansions per contraction;
-//    factor clamped to [1/5, 5], scale capped at 100).
+//    is a Gibbs scan in a random rotation), each uniform on the sphere. Each
+//    move places a window of length |scale A n| at a random offset around
+//    the current point and shrinks it towards the point until a proposal is
+//    inside the slice (Neal 2003, Ann. Stat. 31(3), fig. 5; his limited
+//    stepping out with m = 1, so the window's ends are not evaluated).
+//    Points outside the cube, or in the Gaussian space outside the slice
+//    of the latent prior at the level drawn for the move, are outside the
+//    slice without a likelihood call. After each batch the scale is
+//    multiplied by (2 - 1) / (c - 1), c the batch's likelihood calls per
+//    move (a window of ~1.5-2 slice widths costs ~2 calls and gives the
+//    largest squared jump per call; factor clamped to [1/5, 5], scale
+//    capped at 100). In the Gaussian space the scale usually reaches the
+//    cap: the latent prior's slice then bounds the move and a move costs
+//    ~1.3 calls (30-D pose graph, 90-D linear-Gaussian graph), half of what
+//    stepping out costs at the same decorrelation per move. With
+//    `slice_step_out` the ends are stepped out until outside the slice
+//    (dynesty's rslice, Neal's fig. 3) and scale *= n_expand / (2
+//    n_contract) (dynesty's rule).
 //
 //  * In the Gaussian space both walks use the leave-one-out metric: the
 //    bound's shape without the start point's own contribution (a rank-one
@@ -270,10 +280,23 @@ struct NestedSamplerOptions {
   // slice: random-direction slice moves per new point (fixed mode) or the
   // floor (adaptive mode); 0 means max(5, dim + 3) (dynesty 2's rslice
   // default; dynesty 1.1's fixed 5 mixes too slowly above ~10 dimensions).
-  // Each move costs about 4-6 calls. Fixed dim + 3 is short at ~90-D (a
-  // 90-D pose graph's log Z moved by 3 nats, 7.7 sigma, from dim + 3 to
-  // 300 moves; issue 16).
+  // Each move costs about 1.3-2 calls (3-4 with slice_step_out). Fixed
+  // dim + 3 is short at ~90-D (a 90-D pose graph's log Z moved by 3 nats,
+  // 7.7 sigma, from dim + 3 to 300 moves; issue 16).
   int slices = 0;
+  // slice: how a move's window is found. false (default; Neal 2003's
+  // limited stepping out with m = 1): the randomly placed window of width
+  // `scale` is only shrunk; the scale adapts to ~2 likelihood calls per
+  // move (proposals outside the cube or the latent prior's slice cost
+  // none), and in the Gaussian space it grows until the latent prior's
+  // slice bounds the move (measured: 1.3 calls per move at 30-D and 90-D,
+  // the same decorrelation per move as stepping out, half the calls). A
+  // move can be no longer than its window; the work rule measures what
+  // that costs in mixing. true (Neal's unlimited stepping out, dynesty's
+  // rslice): both ends of the window are evaluated and stepped out until
+  // outside the slice, at least 2 calls before the shrinkage (~3-4 per
+  // move).
+  bool slice_step_out = false;
   // Volume enlargement of every bounding ellipsoid (dynesty 1.25).
   double enlarge = 1.25;
   // Refit the bound after this many likelihood calls, in units of nlive;

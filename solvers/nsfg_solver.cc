@@ -398,6 +398,7 @@ void NestedSamplingFromJson(JsonFields* f, SolverOptions* o) {
   }
   f->Int("walks", &n.walks);
   f->Int("slices", &n.slices);
+  f->Bool("slice_step_out", &n.slice_step_out);
   f->Bool("adaptive_work", &n.adaptive_work);
   f->Double("target_correlation", &n.target_correlation);
   f->Int("max_moves", &n.max_moves);
@@ -419,6 +420,7 @@ void NestedSamplingToJson(const SolverOptions& o, nlohmann::json* j) {
       {"space", LrpsSpaceName(n.space)},
       {"walks", n.walks},
       {"slices", n.slices},
+      {"slice_step_out", n.slice_step_out},
       {"adaptive_work", n.adaptive_work},
       {"target_correlation", n.target_correlation},
       {"max_moves", n.max_moves},
@@ -453,6 +455,9 @@ void AddNestedSamplingFlags(SolverFlags* flags) {
                   "slice: moves per new point (fixed) or their floor (adaptive); "
                   "0 = max(5, dim + 3)")
       ->capture_default_str();
+  app->add_flag_callback("--slice-step-out", [&n]() { n.slice_step_out = true; },
+                         "slice: step the window's ends out until outside the slice (dynesty's "
+                         "rslice, ~3-4 calls per move) instead of only shrinking it (~1.3-2)");
   app->add_flag_callback("--fixed-work", [&n]() { n.adaptive_work = false; },
                          "Fixed work per point (exactly --walks / --slices moves) instead of the "
                          "adaptive rule (moves from the measured decorrelation, --walks / --slices "

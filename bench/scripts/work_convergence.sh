@@ -13,7 +13,9 @@
 # Environment: NSFG_THREADS (2), NLIVE (500), NLIVE_BIG (nlive of lg90, pg90
 #   and plaza95; default NLIVE), DLOGZ (0.1), SEED (1), FACTORS ("1 2 4"),
 #   CASES ("ro14 pg30 mr54 lg90 pg90 plaza95"), BIG_FACTORS (factors for
-#   lg90/pg90/plaza95, default FACTORS), FIXED (1: also the fixed rule).
+#   lg90/pg90/plaza95, default FACTORS), FIXED (1: also the fixed rule),
+#   STEPOUT (1: also 1x with the slice window stepped out, dynesty's rslice,
+#   instead of the default shrink-only window; slice cases only).
 set -euo pipefail
 build="${1:-build}"
 data="${2:-../shared/data}"
@@ -22,6 +24,7 @@ threads="${NSFG_THREADS:-2}"
 nlive="${NLIVE:-500}"
 nlive_big="${NLIVE_BIG:-$nlive}"
 fixed="${FIXED:-1}"
+stepout="${STEPOUT:-1}"
 dlogz="${DLOGZ:-0.1}"
 seed="${SEED:-1}"
 factors="${FACTORS:-1 2 4}"
@@ -104,5 +107,11 @@ for c in $cases; do
       --work-factor "$f" --quiet --out "$d" >/dev/null || true
     row "$c" "adaptive ${f}x, nlive $n" "$d"
   done
+  if [ "$stepout" = 1 ] && [ "$c" != ro14 ]; then
+    d="$out/${c}_stepout"
+    "$nsfg" solve "$g" --nlive "$n" --dlogz "$dlogz" --seed "$seed" --threads "$threads" \
+      --slice-step-out --quiet --out "$d" >/dev/null || true
+    row "$c" "adaptive 1x, window stepped out, nlive $n" "$d"
+  fi
   independent "$c" "$g" "$out/${c}_x1"
 done

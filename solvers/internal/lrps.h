@@ -54,6 +54,9 @@ struct LrpsConfig {
   // ones stay in [0, 1). Sorted.
   bool gaussian = false;
   std::vector<int> gaussian_coords;
+  // Slice: step the window's ends out (NestedSamplerOptions::slice_step_out)
+  // or shrink the window only.
+  bool slice_step_out = true;
 };
 
 // The read-only snapshot a batch of proposals is generated from.
@@ -197,8 +200,8 @@ void WhitenedSpread(const Ellipsoid& ell,
 // The j-th direction of a sweep: a normal draw made orthogonal to rows
 // 0..j-1 of `basis` (dim x dim, row-major, orthonormal) and normalised,
 // written to row j of `basis`. Rows 0..dim-1 of a sweep are a random
-// orthonormal basis.
-void NextSweepDirection(int dim, int j, Rng* rng, double* basis);
+// orthonormal basis. `scratch` holds dim doubles.
+void NextSweepDirection(int dim, int j, Rng* rng, double* basis, double* scratch);
 
 // Per-thread proposal generator with preallocated scratch.
 class ProposalWorker {
@@ -243,6 +246,7 @@ class ProposalWorker {
   AlignedArray cube_;             // kGaussian: Phi(z) handed to the prior
   AlignedArray basis_;            // slice: the sweep's orthonormal directions
   AlignedArray loo_;              // slice: unit A^-1 (x0 - c) of the start
+  AlignedArray dots_;             // slice: NextSweepDirection's scratch
 };
 
 // Fills out[0..dim) with a point uniform in the unit ball: dir / |dir| with

@@ -1061,9 +1061,10 @@ TEST(NestedSampler, SweepDirectionsAreOrthonormal) {
   for (int d : {1, 3, 17, 90}) {
     Rng rng(100 + d);
     std::vector<double> basis(static_cast<std::size_t>(d) * d);
+    std::vector<double> scratch(d);
     for (int sweep = 0; sweep < 2; ++sweep) {
       for (int j = 0; j < d; ++j) {
-        internal::NextSweepDirection(d, j, &rng, basis.data());
+        internal::NextSweepDirection(d, j, &rng, basis.data(), scratch.data());
       }
       const Eigen::Map<const Eigen::MatrixXd> b(basis.data(), d, d);
       EXPECT_NEAR((b.transpose() * b - Eigen::MatrixXd::Identity(d, d)).norm(),
