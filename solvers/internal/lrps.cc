@@ -61,15 +61,16 @@ inline void Axpy(int d, double t, const double* v, const double* base,
   for (int k = 0; k < d; ++k) out[k] = base[k] + t * v[k];
 }
 
-// out = s * A * z for a column-major d x d matrix A. Eigen's vectorised
-// product; its rounding depends on the alignment of `out` and `z`, which is
-// the same (64 bytes) for every worker's scratch.
+// out = s * A * z for a column-major, lower-triangular d x d matrix A (the
+// ellipsoid's axes). Eigen's vectorised triangular product (half the flops
+// of a full one); its rounding depends on the alignment of `out` and `z`,
+// which is the same (64 bytes) for every worker's scratch.
 inline void ScaledMatVec(int d, double s, const double* a, double* z,
                          double* out) {
   Eigen::Map<Eigen::VectorXd> zv(z, d);
   zv *= s;
   Eigen::Map<Eigen::VectorXd>(out, d).noalias() =
-      Eigen::Map<const Eigen::MatrixXd>(a, d, d) * zv;
+      Eigen::Map<const Eigen::MatrixXd>(a, d, d).triangularView<Eigen::Lower>() * zv;
 }
 
 // The spread2 of the ellipsoid `ell` of the context (see BatchContext);
