@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +20,8 @@
 #include <sstream>
 #include <thread>
 
+#include "bench/external_solver.h"
+#include "bench/problem_export.h"
 #include "bench/reference.h"
 #include "bench/reference_store.h"
 #include "bench/sample_metrics.h"
@@ -480,7 +483,136 @@ int RunBenchReference(const std::string& dir, const std::string& address, int th
   return 0;
 }
 
-int RunBenchJob(const std::string& dir, const std::string& job_id, int threads) {
+namespace {
+
+// The record's `metrics.reference` of a job's samples, if its reference is
+// certified (the status is recorded either way).
+void AddReferenceMetrics(const std::string& dir, const json& job, const FactorGraph& graph,
+                         const SampleSet& samples, std::uint64_t seed, json* record) {
+  const json& ref = job.at("reference");
+  if (!ref.is_string()) return;
+  const std::string address = ref.get<std::string>();
+  const std::string rdir = ReferenceDir(dir, address);
+  const json status = ReferenceStatus(rdir, address);
+  (*record)["metrics"]["reference_status"] = status;
+  if (status.at("certified").get<bool>() && samples.size() > 0) {
+    const Eigen::MatrixXd ref_rows = ReadReferenceSamples(rdir, samples.layout);
+    const json floors = ReadJsonFile(rdir + "/floors.json");
+    (*record)["metrics"]["reference"] =
+        ReferenceMetrics(graph, samples.samples, ref_rows, floors, samples.layout, seed, address);
+  }
+}
+
+// Draws of a Gaussian estimate stand for it in the reference metrics and
+// plots (as `nsfg eval` scores a Gaussian).
+constexpr int kGaussianDraws = 5000;
+
+// An external label's job (bench/external_solver.h); fills `record`.
+// Throws InputError / std::exception for what is recorded as `failed`.
+void RunExternalJob(const std::string& dir, const json& job, const json& p, const std::string& jdir,
+                    int threads, const std::string& suite_dir, json* record) {
+  const std::string job_id = job.at("id");
+  const ExternalSolverSpec spec = ExternalSolverSpec::FromJson(job.at("options"), job_id + ": options");
+  const Problem problem = ReadFgFile(dir + "/" + p.at("file").get<std::string>());
+  const StepPlan plan = PlanSteps(problem.graph);
+  const int step = job.at("step");
+  const std::uint64_t seed = job.at("seed").get<std::uint64_t>();
+  Problem input;
+  input.graph = StepGraph(problem.graph, plan, step);
+  input.ground_truth = InitialValues(input.graph, seed);
+  input.metadata = problem.metadata;
+  const Layout layout(input.graph.variables());
+  std::error_code ec;
+  const fs::path abs = fs::absolute(jdir, ec);
+  const std::string input_dir = (abs / "input").string(), out_dir = (abs / "output").string();
+  fs::create_directories(input_dir, ec);
+  fs::create_directories(out_dir, ec);
+  ExternalJobPaths paths;
+  paths.problem = input_dir + "/problem" + ExportFormatSuffix(spec.input);
+  paths.out = out_dir;
+  paths.suite_dir = suite_dir;
+  paths.job_id = job_id;
+  paths.step = step;
+  paths.seed = seed;
+  paths.threads = threads;
+  WriteProblemExport(input, spec.input, ExportValues::kInitial, step, paths.problem);
+  const std::vector<std::string> argv = ExpandCommand(spec.command, paths, job_id + ": command");
+  (*record)["solver"]["command"] = argv;
+  (*record)["solver"]["input"] = ExportFormatName(spec.input);
+  (*record)["solver"]["output"] = spec.output;
+  std::cerr << job_id << ": running";
+  for (const std::string& a : argv) std::cerr << " " << a;
+  std::cerr << std::endl;
+  const CommandOutcome run = RunExternalCommand(argv, abs.string(), jdir + "/command_stdout.txt",
+                                                jdir + "/command_stderr.txt", threads);
+  json statistics = NullStatistics();
+  statistics["solver_status"] = "external";
+  statistics["solve_seconds"] = run.wall_seconds;
+  statistics["command_exit_status"] = run.started && run.signal == 0 ? json(run.exit_status) : json(nullptr);
+  (*record)["statistics"] = statistics;
+  const std::string tail = run.stderr_tail.empty() ? "" : "; last stderr lines: " + run.stderr_tail;
+  if (!run.started) throw InputError("the command did not start: " + run.stderr_tail);
+  if (run.signal != 0)
+    throw InputError("the command was killed by signal " + std::to_string(run.signal) + " (" +
+                     strsignal(run.signal) + ")" + tail);
+  if (run.exit_status != 0)
+    throw InputError("the command exited with status " + std::to_string(run.exit_status) + tail);
+  cli::Estimate estimate;
+  try {
+    estimate = ReadExternalOutput(out_dir, spec.output, layout);
+  } catch (const InputError& e) {
+    throw InputError(std::string("the command's output: ") + e.what() + tail);
+  }
+  // The estimate as a SolverResult, so that result.json, samples.npy, the
+  // truth metrics and the plots treat it as any solve.
+  SolverResult result;
+  result.solver = kExternalSolverName;
+  result.status = SolverStatus::kConverged;
+  result.seed = seed;
+  result.wall_seconds = run.wall_seconds;
+  result.samples.layout = layout;
+  result.diagnostics = {{"external", {{"command", argv}, {"output", spec.output},
+                                      {"estimate", estimate.kind}, {"file", estimate.path}}}};
+  std::string point = "sample-mean";
+  if (estimate.kind == "samples") {
+    result.samples = *estimate.samples;
+  } else if (estimate.kind == "gaussian") {
+    const cli::GaussianEstimate& g = *estimate.gaussian;
+    result.samples.samples = cli::DrawGaussian(g, layout, kGaussianDraws, seed);
+    const Eigen::MatrixXd cov_rows = g.covariance.transpose();  // row-major below
+    result.diagnostics["map"] = std::vector<double>(g.mean.data(), g.mean.data() + g.mean.size());
+    result.diagnostics["covariance_xyt"] =
+        std::vector<double>(cov_rows.data(), cov_rows.data() + cov_rows.size());
+    point = "gaussian-mean";
+  } else {
+    const Eigen::VectorXd& x = *estimate.point;
+    result.samples.samples = x.transpose();
+    result.diagnostics["map"] = std::vector<double>(x.data(), x.data() + x.size());
+    point = "point";
+  }
+  json problem_json = {{"file", p.at("file")}, {"step", step},
+                       {"num_steps", plan.num_steps()}, {"dimension", input.graph.dimension()},
+                       {"num_variables", input.graph.num_variables()},
+                       {"num_factors", input.graph.num_factors()}};
+  cli::WriteSolveOutput(jdir, result, problem_json, job.at("options"), /*write_csv=*/false);
+  (*record)["statistics"]["num_samples"] = result.samples.size();
+  (*record)["statistics"]["estimate"] = estimate.kind;
+  json truth = TruthMetrics(result, problem.ground_truth);
+  truth["point"] = point;
+  if (estimate.kind == "point") truth.erase("rmse_of_samples");
+  (*record)["metrics"]["truth"] = truth;
+  (*record)["status"] = kStatusOk;
+  // A point has no distribution to compare (reference metrics stay null,
+  // their status is recorded).
+  SampleSet samples = result.samples;
+  if (estimate.kind == "point") samples.samples.resize(0, layout.dimension());
+  AddReferenceMetrics(dir, job, input.graph, samples, seed, record);
+}
+
+}  // namespace
+
+int RunBenchJob(const std::string& dir, const std::string& job_id, int threads,
+                const std::string& suite_dir) {
   // The id becomes DIR/jobs/<id>/ and DIR/records/<id>.json.
   if (!IsSafePathComponent(job_id, kMaxJobIdLength))
     throw InputError("job id \"" + job_id + "\" is not a safe path component");
@@ -488,6 +620,22 @@ int RunBenchJob(const std::string& dir, const std::string& job_id, int threads) 
   json record = BaseRecord(dir, suite, job_id, threads);
   const json& job = FindJob(suite, job_id);
   const std::string jdir = dir + "/jobs/" + job_id;
+  if (record["solver"]["name"] == kExternalSolverName) {
+    try {
+      RunExternalJob(dir, job, FindProblem(suite, job.at("problem")), jdir, threads, suite_dir,
+                     &record);
+    } catch (const std::exception& e) {
+      record["status"] = kStatusFailed;
+      record["error"] = e.what();
+    }
+    std::error_code ec;
+    fs::create_directories(jdir, ec);
+    WriteFileAtomicallyUnique(jdir + "/job_record.json", record.dump(2) + "\n");
+    std::cerr << job_id << ": " << record["status"].get<std::string>()
+              << (record["error"].get<std::string>().empty() ? "" : " (" + record["error"].get<std::string>() + ")")
+              << "\n";
+    return 0;
+  }
   try {
     const json& p = FindProblem(suite, job.at("problem"));
     const Problem problem = ReadFgFile(dir + "/" + p.at("file").get<std::string>());
@@ -546,6 +694,15 @@ int RunBenchJob(const std::string& dir, const std::string& job_id, int threads) 
             << (record["error"].get<std::string>().empty() ? "" : " (" + record["error"].get<std::string>() + ")")
             << "\n";
   return 0;
+}
+
+std::string SuiteDirectory(const std::string& suite) {
+  std::error_code ec;
+  const std::vector<std::string> names = BuiltinSuiteNames();
+  if (std::find(names.begin(), names.end(), suite) != names.end())
+    return fs::absolute(".", ec).lexically_normal().string();
+  fs::path parent = fs::absolute(suite, ec).parent_path();
+  return parent.lexically_normal().string();
 }
 
 int RunBench(const BenchOptions& opt) {
@@ -676,6 +833,7 @@ int RunBench(const BenchOptions& opt) {
     ++num_jobs_todo;
   }
   const std::string exe = opt.executable.empty() ? "/proc/self/exe" : opt.executable;
+  const std::string suite_dir = SuiteDirectory(opt.suite);
   const int slots = std::max(1, opt.threads / opt.job_threads);
   const bool tty = !opt.quiet && isatty(fileno(stderr));
   if (!opt.quiet)
@@ -779,6 +937,9 @@ int RunBench(const BenchOptions& opt) {
         std::snprintf(limit, sizeof limit, "%g", r.limit);
         record["error"] = std::string("exceeded the time limit of ") + limit +
                           " s and was killed (SIGKILL)";
+        // An external command's last words.
+        const std::string tail = LastLines(jdir + "/command_stderr.txt");
+        if (!tail.empty()) record["error"] = record["error"].get<std::string>() + "; last stderr lines: " + tail;
       } else if (WIFSIGNALED(wstatus)) {
         record["error"] = std::string("the job was killed by signal ") +
                           std::to_string(WTERMSIG(wstatus)) + " (" + strsignal(WTERMSIG(wstatus)) +
@@ -874,7 +1035,7 @@ int RunBench(const BenchOptions& opt) {
                 "--threads", threads.c_str(), static_cast<char*>(nullptr));
         else
           execl(exe.c_str(), exe.c_str(), "bench-job", dir.c_str(), task.id.c_str(), "--threads",
-                threads.c_str(), static_cast<char*>(nullptr));
+                threads.c_str(), "--suite-dir", suite_dir.c_str(), static_cast<char*>(nullptr));
         std::fprintf(stderr, "exec %s: %s\n", exe.c_str(), std::strerror(errno));
         _exit(127);
       }

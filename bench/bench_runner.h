@@ -66,6 +66,10 @@ struct BenchOptions {
   std::string executable;       // the nsfg program; "" = /proc/self/exe
 };
 
+// The {suite_dir} of external labels: the absolute folder of a suite file,
+// the absolute current folder for a built-in suite name.
+std::string SuiteDirectory(const std::string& suite);
+
 // Runs the suite; returns the exit status (0 when every selected job has a
 // record, even a failed or unconverged one; 130 when interrupted). Bad input (suite,
 // shard, DIR) throws InputError before anything is written.
@@ -73,8 +77,14 @@ int RunBench(const BenchOptions& options);
 
 // The child side: runs one job of DIR/suite.json and writes
 // DIR/jobs/<job_id>/ and its job_record.json. Returns 0 if the record was
-// written (whatever the job's status).
-int RunBenchJob(const std::string& dir, const std::string& job_id, int threads);
+// written (whatever the job's status). An external label's job
+// (bench/external_solver.h) writes its input problem to
+// jobs/<job_id>/input/, runs the command (its {suite_dir} is `suite_dir`)
+// and scores its output from jobs/<job_id>/output/ with the built-in jobs'
+// truth and reference metrics; jobs/<job_id>/result.json and samples.npy
+// then hold the estimate as `nsfg solve` would write it (for the plots).
+int RunBenchJob(const std::string& dir, const std::string& job_id, int threads,
+                const std::string& suite_dir = ".");
 
 // The record's `statistics` block from a result (RECORDS.md; nulls where a
 // number does not apply).

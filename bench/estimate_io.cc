@@ -8,12 +8,14 @@
 #include <set>
 #include <sstream>
 
+#include <Eigen/Cholesky>
 #include <nlohmann/json.hpp>
 
 #include "problems/core.h"
 #include "problems/internal/format.h"
 #include "problems/internal/text_parse.h"
 #include "problems/math.h"
+#include "problems/random.h"
 #include "results/npy.h"
 
 namespace nsfg::cli {
@@ -412,10 +414,120 @@ Estimate ReadTumEstimate(const std::string& path, const std::string& landmarks_p
   return Estimate{path, "point", std::nullopt, std::nullopt, point};
 }
 
+Estimate ReadG2oEstimate(const std::string& path, const Layout& layout) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the file");
+  const int d = layout.dimension();
+  Eigen::VectorXd point = Eigen::VectorXd::Zero(d);
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(d, d);
+  std::map<std::string, int> vertex_line, covariance_line;
+  std::string text;
+  int number = 0;
+  while (std::getline(in, text)) {
+    ++number;
+    if (!text.empty() && text.back() == '\r') text.pop_back();
+    const std::vector<std::string> t = internal::Tokenize(text);
+    if (t.empty() || t[0][0] == '#') continue;
+    const std::string at = path + ":" + std::to_string(number) + ": ";
+    const std::string& tag = t[0];
+    if (tag.rfind("EDGE", 0) == 0 && tag.find("SE3") == std::string::npos) continue;
+    if (tag == "FIX" || tag == "EQUIV") continue;
+    if (tag.find("SE3") != std::string::npos || tag.find("XYZ") != std::string::npos)
+      throw InputError(at + "3-D record " + tag + " is not supported (nsfg is planar)");
+    const bool pose = tag == "VERTEX_SE2" || tag == "VERTEX2" || tag == "COVARIANCE_SE2";
+    const bool vertex = tag == "VERTEX_SE2" || tag == "VERTEX2" || tag == "VERTEX_XY";
+    if (!pose && tag != "VERTEX_XY" && tag != "COVARIANCE_XY")
+      throw InputError(at + "unknown record type \"" + tag +
+                       "\" in a g2o estimate (expected VERTEX_SE2, VERTEX2, VERTEX_XY, "
+                       "COVARIANCE_SE2, COVARIANCE_XY, or EDGE_*/EDGE2/FIX/EQUIV records, "
+                       "which are skipped)");
+    const int n = pose ? 3 : 2;
+    const std::size_t fields = vertex ? 2 + n : 2 + n * (n + 1) / 2;
+    if (t.size() != fields)
+      throw InputError(at + tag + " needs " + std::to_string(fields - 1) + " fields, got " +
+                       std::to_string(t.size() - 1));
+    long id = -1;
+    {
+      char* end = nullptr;
+      id = std::strtol(t[1].c_str(), &end, 10);
+      if (*end != '\0' || end == t[1].c_str() || id < 0)
+        throw InputError(at + "expected a vertex id >= 0, got \"" + t[1] + "\"");
+    }
+    const std::string key = std::string(pose ? "X" : "L") + std::to_string(id);
+    if (!layout.Has(key))
+      throw InputError(at + tag + " " + t[1] + " is " + key + ", which is not a variable of the step");
+    const int o = layout.OffsetOf(key);
+    const Variable& var = layout.variables()[layout.IndexOf(key)];
+    if (var.dimension() != n)
+      throw InputError(at + tag + " " + t[1] + ": " + key + " is " + SpaceName(var.space));
+    std::vector<double> v;
+    for (std::size_t k = 2; k < t.size(); ++k) {
+      double x = 0;
+      const std::string err = internal::ParseFiniteDouble(t[k], "a value", &x);
+      if (!err.empty()) throw InputError(at + err);
+      v.push_back(x);
+    }
+    auto& lines = vertex ? vertex_line : covariance_line;
+    auto [it, inserted] = lines.emplace(key, number);
+    if (!inserted)
+      throw InputError(at + "a second " + (vertex ? "vertex" : "covariance") + " for " + key +
+                       " (first on line " + std::to_string(it->second) + ")");
+    if (vertex) {
+      for (int k = 0; k < n; ++k) point[o + k] = v[k];
+      if (n == 3) point[o + 2] = WrapAngle(point[o + 2]);
+    } else {
+      Eigen::MatrixXd c(n, n);
+      int k = 0;
+      for (int r = 0; r < n; ++r)
+        for (int s = r; s < n; ++s) c(r, s) = c(s, r) = v[k++];
+      Eigen::LLT<Eigen::MatrixXd> llt(c);
+      if (llt.info() != Eigen::Success)
+        throw InputError(at + tag + " " + t[1] + ": the covariance is not positive definite");
+      cov.block(o, o, n, n) = c;
+    }
+  }
+  if (in.bad()) throw InputError(path + ": read error");
+  std::vector<std::string> missing;
+  for (const Variable& v : layout.variables())
+    if (!vertex_line.count(v.key)) missing.push_back(v.key);
+  if (!missing.empty())
+    throw InputError(path + ": no vertex for the step's variables " + Join(missing) +
+                     " (poses are VERTEX_SE2/VERTEX2 id -> X<id>, points VERTEX_XY id -> L<id>)");
+  if (covariance_line.empty()) return Estimate{path, "point", std::nullopt, std::nullopt, point};
+  missing.clear();
+  for (const Variable& v : layout.variables())
+    if (!covariance_line.count(v.key)) missing.push_back(v.key);
+  if (!missing.empty())
+    throw InputError(path + ": COVARIANCE_* records for some vertices but not for " + Join(missing) +
+                     " (give one for every vertex, or none for a point estimate)");
+  return Estimate{path, "gaussian", std::nullopt, GaussianEstimate{point, cov}, std::nullopt};
+}
+
+Eigen::MatrixXd DrawGaussian(const GaussianEstimate& g, const Layout& layout, int n,
+                             std::uint64_t seed) {
+  Rng rng(seed, 11);
+  const int d = layout.dimension();
+  Eigen::LLT<Eigen::MatrixXd> llt(g.covariance);
+  if (llt.info() != Eigen::Success)
+    throw InputError("the candidate covariance is not positive definite");
+  const Eigen::MatrixXd l = llt.matrixL();
+  Eigen::MatrixXd out(n, d);
+  Eigen::VectorXd z(d);
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < d; ++k) z[k] = rng.Normal();
+    Eigen::VectorXd x = g.mean + l * z;
+    for (int k = 0; k < d; ++k)
+      if (layout.IsCircularCoordinate(k)) x[k] = WrapAngle(x[k]);
+    out.row(i) = x;
+  }
+  return out;
+}
+
 Estimate ReadEstimate(const std::string& path, const Layout& layout) {
   if (fs::is_directory(path)) return ReadResultDir(path, layout);
   const std::string ext = fs::path(path).extension().string();
   if (ext == ".csv") return ReadCsv(path, layout);
+  if (ext == ".g2o") return ReadG2oEstimate(path, layout);
   if (ext == ".json") {
     std::ifstream in(path);
     if (!in) throw InputError(path + ": cannot open the file");
@@ -444,8 +556,21 @@ Estimate ReadEstimate(const std::string& path, const Layout& layout) {
   if (ext == ".sample") stem = path.substr(0, path.size() - ext.size());
   if (fs::exists(stem + "_ordering")) return ReadAuthors(path, stem + "_ordering", layout);
   if (!fs::exists(path)) throw InputError(path + ": no such file or directory");
+  // By content: a g2o file with another suffix (many back ends write .txt).
+  {
+    std::ifstream in(path);
+    std::string text;
+    while (std::getline(in, text)) {
+      const std::vector<std::string> t = internal::Tokenize(text);
+      if (t.empty() || t[0][0] == '#') continue;
+      if (t[0].rfind("VERTEX", 0) == 0 || t[0].rfind("EDGE", 0) == 0)
+        return ReadG2oEstimate(path, layout);
+      break;
+    }
+  }
   throw InputError(path + ": unknown estimate format (expected a result directory, .csv, "
-                          ".npy, .json, or the authors' FILE + FILE_ordering pair)");
+                          ".npy, .json, .g2o (or a file of VERTEX_* records), or the authors' "
+                          "FILE + FILE_ordering pair)");
 }
 
 }  // namespace nsfg::cli

@@ -17,11 +17,13 @@ packages=(build-essential cmake git libeigen3-dev libceres-dev nlohmann-json3-de
           gnuplot-nox fonts-dejavu-core)
 # The Slurm job-array test (tests/slurm) starts a one-node Slurm cluster;
 # the report test (tests/bench/report_cli_test.cc) opens the HTML report in
-# headless Chromium; clang and libclang-rt-14-dev (libFuzzer and the
+# headless Chromium; the example external estimator
+# (bench/examples/sir_smoother.py, tests/bench/external_solver_test.cc)
+# needs python3 with numpy; clang and libclang-rt-14-dev (libFuzzer and the
 # sanitizer runtimes, only a Recommends of clang) build the fuzzers and the
 # sanitizer test subset (tests/harden.sh).
 if [[ "$mode" == test ]]; then
-  packages+=(slurmctld slurmd slurm-client munge python3 chromium)
+  packages+=(slurmctld slurmd slurm-client munge python3 python3-numpy chromium)
   # Only with NSFG_HARDEN=1 (see below): a large download otherwise unused.
   if [[ "${NSFG_HARDEN:-0}" == 1 ]]; then packages+=(clang libclang-rt-14-dev); fi
 fi

@@ -1,5 +1,6 @@
 #include "bench/sample_metrics.h"
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <string>
@@ -129,6 +130,9 @@ nlohmann::json ReferenceFloors(const FactorGraph& graph, const Layout& layout,
   nlohmann::json f = {{"seed", seed},
                       {"max_points", max_points},
                       {"mmd2_floor", nullptr},
+                      {"energy_floor", nullptr},
+                      {"sliced_w2_floor", nullptr},
+                      {"ks_max_floor", nullptr},
                       {"c2st_floor", nullptr},
                       {"c2st_floor_binomial_sd", nullptr},
                       {"association_weight_error_floor", nullptr},
@@ -144,6 +148,25 @@ nlohmann::json ReferenceFloors(const FactorGraph& graph, const Layout& layout,
   f["mmd2_floor"] = number(NoiseFloor(
       reference,
       [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) { return Mmd(a, b, layout, o).mmd2; },
+      seed));
+  // The other distances of the table between the same two halves.
+  f["energy_floor"] = number(NoiseFloor(
+      reference,
+      [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) { return EnergyDistance(a, b, layout, o); },
+      seed));
+  f["sliced_w2_floor"] = number(NoiseFloor(
+      reference,
+      [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+        return std::sqrt(std::max(0.0, SlicedWasserstein2Squared(a, b, layout, o)));
+      },
+      seed));
+  f["ks_max_floor"] = number(NoiseFloor(
+      reference,
+      [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+        double ks = 0.0;
+        for (const KsResult& k : MarginalKs(a, b, layout)) ks = std::max(ks, k.statistic);
+        return ks;
+      },
       seed));
   c2st.seed = seed;
   C2stResult floor;

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <set>
 
+#include "bench/external_solver.h"
 #include "bench/reference_store.h"
 #include "problems/generators.h"
 #include "problems/json_fields.h"
@@ -91,8 +92,13 @@ json Merge(json base, const json& over) {
   return base;
 }
 
-// Checks a label's options by mapping them and validating them.
+// Checks a label's options by mapping them and validating them (an
+// external label: its definition).
 void CheckOptions(const std::string& name, const json& options, const std::string& where) {
+  if (name == kExternalSolverName) {
+    ExternalSolverSpec::FromJson(options, where);
+    return;
+  }
   ValidateAt(SolverOptionsFromJson(name, options, where), where);
 }
 
@@ -104,6 +110,8 @@ bool IsSafePathComponent(const std::string& name, std::size_t max_length) {
            return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
          });
 }
+
+bool SuiteSolver::external() const { return name == kExternalSolverName; }
 
 const SuiteSolver& Suite::solver(const std::string& label) const {
   for (const SuiteSolver& s : solvers)
@@ -143,13 +151,22 @@ Suite ParseSuite(const json& j, const std::string& origin) {
                        kSafeNameRule);
     const std::string where = top.Where("solvers") + "." + label;
     SuiteSolver sv{label, label, json::object()};
+    if (def.is_object() && def.contains("command")) {
+      // An external estimator: the definition is its "options" (merged
+      // per problem like a built-in label's), checked by CheckOptions.
+      sv.name = kExternalSolverName;
+      sv.options = def;
+      CheckOptions(sv.name, sv.options, where);
+      s.solvers.push_back(sv);
+      continue;
+    }
     JsonFields f(def, where);
     f.String("name", &sv.name);
     if (f.Has("options")) sv.options = f.Raw("options");
     f.Done();
     if (!FindSolverEntry(sv.name))
       throw InputError(where + ".name: unknown solver \"" + sv.name + "\" (expected " +
-                       SolverNamesText() + ")");
+                       SolverNamesText() + ", or an external estimator with \"command\")");
     CheckOptions(sv.name, sv.options, where + ".options");
     s.solvers.push_back(sv);
   }
@@ -252,6 +269,10 @@ Suite ParseSuite(const json& j, const std::string& origin) {
       if (!p.reference.empty() && !seen.count(p.reference))
         throw InputError(where + ".reference: \"" + p.reference + "\" is not among the problem's solvers");
     }
+    if (!p.reference.empty() && s.solver(p.reference).external())
+      throw InputError(where + ".reference: \"" + p.reference +
+                       "\" is an external estimator; a certified reference needs a built-in "
+                       "nested-sampling label (bench/reference.h)");
     p.reference_options = reference_options;
     if (f.Has("reference_options")) {
       const json& ro = f.Raw("reference_options");
@@ -450,6 +471,11 @@ std::vector<Job> ExpandJobs(const Suite& suite, const std::vector<ProblemFacts>&
           j.time_limit_seconds = p.time_limit_seconds;
           j.reference_address = address;
           j.options = LabelOptions(suite, p, label);
+          // An external label's own time limit replaces the problem's.
+          if (suite.solver(label).external()) {
+            const ExternalSolverSpec spec = ExternalSolverSpec::FromJson(j.options, j.id);
+            if (spec.time_limit_seconds > 0) j.time_limit_seconds = spec.time_limit_seconds;
+          }
           jobs.push_back(std::move(j));
         }
       }

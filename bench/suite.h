@@ -13,7 +13,10 @@
 //     "time_limit_seconds": 600,               default per problem (> 0)
 //     "solvers": {                             labels -> solver + options
 //       "nsfg": {"name": "nsfg", "options": {"nlive": 500}},
-//       "smc":  {"options": {"smc": {"num_particles": 1000}}}   name = label
+//       "smc":  {"options": {"smc": {"num_particles": 1000}}},  name = label
+//       "my-ekf": {"command": ["python3", "{suite_dir}/my_ekf.py", "{problem}", "{out}"],
+//                  "input": "json", "output": "samples",         an external estimator
+//                  "time_limit_seconds": 60}                     (bench/external_solver.h)
 //     },
 //     "reference_options": {"nlive": 500},     default per problem: solver options merged
 //                                              over the reference label's for the
@@ -85,8 +88,12 @@ namespace nsfg {
 
 struct SuiteSolver {
   std::string label;
-  std::string name;          // the solver (SolverOptions::solver)
-  nlohmann::json options;    // JSON options (SolverOptionsFromJson)
+  std::string name;          // the solver (SolverOptions::solver), or "external"
+  // JSON options (SolverOptionsFromJson); for an external label its
+  // definition (command, input, output, time_limit_seconds;
+  // bench/external_solver.h ExternalSolverSpec).
+  nlohmann::json options;
+  bool external() const;
 };
 
 struct SuiteProblem {

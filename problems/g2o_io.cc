@@ -19,6 +19,7 @@
 #include "problems/fg_io.h"
 #include "problems/internal/format.h"
 #include "problems/internal/text_parse.h"
+#include "problems/math.h"
 #include "problems/point_observation_factor.h"
 
 namespace nsfg {
@@ -146,11 +147,19 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
 }
 
 // The parsed file, before it is turned into a graph.
+// A TORO `EQUIV id1 id2` record.
+struct Equiv {
+  long id1;
+  long id2;
+  int line;
+};
+
 struct ParsedFile {
   std::vector<Vertex> vertices;
   std::unordered_map<long, int> vertex_index;
   std::vector<Edge> edges;
   std::vector<Fix> fixes;
+  std::vector<Equiv> equivs;  // TORO only
   int records = 0;
 };
 
@@ -228,8 +237,14 @@ void ParseG2oRecord(const Record& r, ParsedFile* file) {
 
 void ParseToroRecord(const Record& r, ParsedFile* file) {
   const std::string& tag = r.tag();
-  if (tag == "VERTEX2") return AddVertex(r, file, VertexType::kPose);
-  if (tag == "EDGE2") {
+  // VERTEX and EDGE: TORO's older spellings, which its reader accepts too.
+  if (tag == "VERTEX2" || tag == "VERTEX") return AddVertex(r, file, VertexType::kPose);
+  if (tag == "EQUIV") {
+    r.ExpectFields(2, "id1 id2");
+    file->equivs.push_back({r.Id(1, "id1"), r.Id(2, "id2"), r.line()});
+    return;
+  }
+  if (tag == "EDGE2" || tag == "EDGE") {
     r.ExpectFields(11, "id1 id2 dx dy dtheta I11 I12 I22 I33 I13 I23");
     Edge e;
     e.tag = tag;
@@ -246,11 +261,166 @@ void ParseToroRecord(const Record& r, ParsedFile* file) {
   if (tag.rfind("VERTEX_", 0) == 0 || tag.rfind("EDGE_", 0) == 0 || tag == "FIX")
     r.Fail("unknown TORO record type \"" + tag +
            "\" (a g2o record: read the file as g2o, suffix .g2o)");
-  r.Fail("unknown TORO record type \"" + tag + "\" (supported: VERTEX2, EDGE2)");
+  r.Fail("unknown TORO record type \"" + tag + "\" (supported: VERTEX2, EDGE2, EQUIV; VERTEX, EDGE)");
 }
 
 [[noreturn]] void FailAt(const std::string& path, int line, const std::string& message) {
   throw InputError(path + ":" + std::to_string(line) + ": " + message);
+}
+
+// --- TORO EQUIV ---------------------------------------------------------------
+// TORO (Grisetti et al., posegraph2.cpp TreePoseGraph2::loadEquivalences)
+// reads `EQUIV id1 id2` as "vertices id1 and id2 are the same place" and
+// collapses the edge between them: the vertex with the larger id, v2, is
+// removed; every other edge of v2 is re-expressed from v1 by composing it
+// with the collapsed edge, T_1x = T_12 T_2x with covariance C_12 + C_2x
+// (TORO's first-order rule, no rotation of the covariances); an edge that
+// then duplicates an edge v1 -> x is merged with it (information added,
+// information-weighted mean, headings by weighted sin/cos). Before that,
+// edges are turned to leave v2 (and, where they merge, v1; an edge
+// reversed gets T^-1 and covariance R^T C R, R the rotation of T). This is TORO's definition, so
+// nsfg applies it exactly so, in file order after reading every record
+// (docs/FORMATS.md §2.4). Where TORO would silently skip a line (no edge
+// between the two vertices, or its edge already removed by an earlier
+// EQUIV) nsfg refuses the file naming the line, as it does for an EQUIV
+// whose two vertices are joined by more than one edge (TORO would keep a
+// self-loop).
+
+Eigen::Vector3d ComposeXyt(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const double c = std::cos(a[2]), s = std::sin(a[2]);
+  return {a[0] + c * b[0] - s * b[1], a[1] + s * b[0] + c * b[1], WrapAngle(a[2] + b[2])};
+}
+
+Eigen::Vector3d InverseXyt(const Eigen::Vector3d& a) {
+  const double c = std::cos(a[2]), s = std::sin(a[2]);
+  return {-(c * a[0] + s * a[1]), -(-s * a[0] + c * a[1]), WrapAngle(-a[2])};
+}
+
+// TORO's revertEdge: the edge id2 -> id1.
+void RevertEdge(Edge* e) {
+  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+  const double c = std::cos(e->measured[2]), s = std::sin(e->measured[2]);
+  r << c, -s, 0, s, c, 0, 0, 0, 1;
+  const Eigen::Matrix3d cov = e->covariance;
+  e->covariance = r.transpose() * cov * r;
+  e->measured = InverseXyt(Eigen::Vector3d(e->measured));
+  std::swap(e->id1, e->id2);
+}
+
+bool Joins(const Edge& e, long a, long b) {
+  return (e.id1 == a && e.id2 == b) || (e.id1 == b && e.id2 == a);
+}
+
+void ApplyToroEquivalences(ParsedFile* file, const std::string& path) {
+  if (file->equivs.empty()) return;
+  std::vector<bool> alive(file->edges.size(), true);
+  // As TORO: each EQUIV names an edge of the file as read.
+  std::vector<int> named(file->equivs.size(), -1);
+  for (std::size_t q = 0; q < file->equivs.size(); ++q) {
+    const Equiv& eq = file->equivs[q];
+    for (long id : {eq.id1, eq.id2})
+      if (!file->vertex_index.count(id))
+        FailAt(path, eq.line, "EQUIV refers to unknown vertex " + std::to_string(id));
+    if (eq.id1 == eq.id2)
+      FailAt(path, eq.line, "EQUIV names vertex " + std::to_string(eq.id1) + " twice");
+    int count = 0;
+    for (std::size_t k = 0; k < file->edges.size(); ++k)
+      if (Joins(file->edges[k], eq.id1, eq.id2)) {
+        if (named[q] < 0) named[q] = static_cast<int>(k);
+        ++count;
+      }
+    if (count == 0)
+      FailAt(path, eq.line,
+             "EQUIV " + std::to_string(eq.id1) + " " + std::to_string(eq.id2) +
+                 " names no EDGE2 between these vertices (TORO collapses that edge, and would "
+                 "ignore this line; nsfg refuses it rather than ignore it)");
+    if (count > 1)
+      FailAt(path, eq.line,
+             "EQUIV " + std::to_string(eq.id1) + " " + std::to_string(eq.id2) + ": " +
+                 std::to_string(count) +
+                 " edges join these vertices; TORO collapses one and keeps the others as "
+                 "self-loops, which nsfg cannot honour");
+  }
+  std::unordered_map<long, int> removed_by;  // vertex id -> the EQUIV line that removed it
+  std::vector<Edge>& edges = file->edges;
+  for (std::size_t q = 0; q < file->equivs.size(); ++q) {
+    const Equiv& eq = file->equivs[q];
+    const int k = named[q];
+    if (!alive[k]) {
+      const long gone = removed_by.count(edges[k].id1) ? edges[k].id1 : edges[k].id2;
+      FailAt(path, eq.line,
+             "EQUIV " + std::to_string(eq.id1) + " " + std::to_string(eq.id2) +
+                 ": its edge was removed when the EQUIV on line " +
+                 std::to_string(removed_by.count(gone) ? removed_by[gone] : 0) + " merged vertex " +
+                 std::to_string(gone) + " (TORO skips such a line; nsfg refuses it)");
+    }
+    Edge& e = edges[k];
+    if (e.id1 > e.id2) RevertEdge(&e);
+    const long v1 = e.id1, v2 = e.id2;
+    for (std::size_t j = 0; j < edges.size(); ++j) {
+      if (!alive[j] || static_cast<int>(j) == k) continue;
+      if (Joins(edges[j], v1, v2))
+        FailAt(path, eq.line,
+               "EQUIV " + std::to_string(eq.id1) + " " + std::to_string(eq.id2) +
+                   ": another edge (line " + std::to_string(edges[j].line) +
+                   ") joins these vertices; collapsing would leave a self-loop");
+      if (edges[j].id2 == v2) RevertEdge(&edges[j]);
+    }
+    // Edges into v1 from a vertex v2 also reaches are turned to leave v1 so
+    // that they merge (TORO turns all of v1's edges; the others keep their
+    // direction here, which changes nothing they mean).
+    std::unordered_map<long, bool> reached;
+    for (std::size_t j = 0; j < edges.size(); ++j)
+      if (alive[j] && static_cast<int>(j) != k && edges[j].id1 == v2) reached[edges[j].id2] = true;
+    for (std::size_t j = 0; j < edges.size(); ++j)
+      if (alive[j] && static_cast<int>(j) != k && edges[j].id2 == v1 && reached.count(edges[j].id1))
+        RevertEdge(&edges[j]);
+    const Eigen::Vector3d t12 = e.measured;
+    const Eigen::Matrix3d c12 = e.covariance;
+    for (std::size_t j = 0; j < edges.size(); ++j) {
+      if (!alive[j] || static_cast<int>(j) == k || edges[j].id1 != v2) continue;
+      Edge& e2 = edges[j];
+      const Eigen::Vector3d t1x = ComposeXyt(t12, Eigen::Vector3d(e2.measured));
+      const Eigen::Matrix3d c1x = c12 + Eigen::Matrix3d(e2.covariance);
+      int parallel = -1;
+      for (std::size_t i = 0; i < edges.size(); ++i)
+        if (alive[i] && edges[i].id1 == v1 && edges[i].id2 == e2.id2) parallel = static_cast<int>(i);
+      if (parallel < 0) {
+        e2.id1 = v1;
+        e2.measured = t1x;
+        e2.covariance = c1x;
+        continue;
+      }
+      // TORO's merge of two edges v1 -> x.
+      Edge& e1 = edges[parallel];
+      const Eigen::Matrix3d i1 = Eigen::Matrix3d(e1.covariance).inverse();
+      const Eigen::Matrix3d i2 = c1x.inverse();
+      const Eigen::Matrix3d cm = (i1 + i2).inverse();
+      const Eigen::Matrix3d s1 = cm * i1, s2 = cm * i2;
+      const Eigen::Vector3d p1x = e1.measured;
+      const Eigen::Vector3d p = s1 * p1x + s2 * t1x;
+      const double sn = s1(2, 2) * std::sin(p1x[2]) + s2(2, 2) * std::sin(t1x[2]);
+      const double cs = s1(2, 2) * std::cos(p1x[2]) + s2(2, 2) * std::cos(t1x[2]);
+      e1.measured = Eigen::Vector3d(p[0], p[1], std::atan2(sn, cs));
+      e1.covariance = 0.5 * (cm + cm.transpose());
+      alive[j] = false;
+    }
+    alive[k] = false;
+    removed_by[v2] = eq.line;
+    for (std::size_t j = 0; j < edges.size(); ++j)
+      if (alive[j] && (edges[j].id1 == v2 || edges[j].id2 == v2)) alive[j] = false;
+  }
+  std::vector<Edge> kept;
+  for (std::size_t j = 0; j < edges.size(); ++j)
+    if (alive[j]) kept.push_back(std::move(edges[j]));
+  edges = std::move(kept);
+  std::vector<Vertex> vertices;
+  for (Vertex& v : file->vertices)
+    if (!removed_by.count(v.id)) vertices.push_back(std::move(v));
+  file->vertices = std::move(vertices);
+  file->vertex_index.clear();
+  for (std::size_t i = 0; i < file->vertices.size(); ++i)
+    file->vertex_index[file->vertices[i].id] = static_cast<int>(i);
 }
 
 // Builds a factor, reporting construction errors against the record's line.
@@ -455,6 +625,7 @@ Problem ReadG2o(std::istream& in, const std::string& path, G2oFormat format,
   }
   if (in.bad()) throw InputError(path + ": read error");
   if (file.records == 0) throw InputError(path + ": the file is empty (no vertex or edge records)");
+  ApplyToroEquivalences(&file, path);
   return BuildProblem(file, path, format, options);
 }
 

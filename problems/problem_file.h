@@ -1,12 +1,16 @@
 // One reader for every problem file: every `nsfg` verb and the suites
 // (file problems) read problems through ReadProblemFile.
 //
-// The format is chosen by the suffix when it names one (case-insensitive:
-// .g2o -> g2o, .graph -> TORO, both by problems/g2o_io.h), otherwise by the
-// content: the first record that is not blank or a `#` comment decides,
-// VERTEX2 / EDGE2 -> TORO, VERTEX_* / EDGE_* / FIX -> g2o, anything else the
-// .fg format (problems/fg_io.h; its own errors name a bad first record).
-// docs/FORMATS.md describes the three formats.
+// The format is chosen by the content: the first record that is not blank
+// or a `#` comment decides (Variable / Factor -> .fg; VERTEX2 / EDGE2 /
+// EQUIV, and TORO's older VERTEX / EDGE -> TORO; VERTEX_* / EDGE_* / FIX ->
+// g2o), whatever the suffix (g2o files named .txt, TORO files with any
+// suffix). A first record none of these claim goes to the reader the
+// suffix names (.g2o -> g2o, .graph -> TORO, case-insensitive), whose
+// error names its line and type; with any other suffix it is an error
+// naming the line, the record and the three formats tried. An empty or
+// comment-only file goes to the reader its suffix names (.fg otherwise),
+// which reports it empty. docs/FORMATS.md §2 describes the formats.
 #pragma once
 
 #include <string>
@@ -16,9 +20,9 @@
 
 namespace nsfg {
 
-// The format ReadProblemFile uses for `path` (reads the file's first
-// records when the suffix does not decide; an unreadable file is kFg, whose
-// reader then names the problem).
+// The format ReadProblemFile uses for `path` (by content, then suffix, as
+// above; content no format claims with no telling suffix, and an unreadable
+// file, give kFg, whose reader then names the problem).
 enum class ProblemFormat { kFg, kG2o, kToro };
 ProblemFormat DetectProblemFormat(const std::string& path);
 const char* ProblemFormatName(ProblemFormat format);  // "fg", "g2o", "toro"

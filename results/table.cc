@@ -20,12 +20,12 @@ const std::vector<TableMetric>& TableMetrics() {
       {"solve_seconds", "/statistics/solve_seconds", "solve (s)", "solve (s)", ""},
       {"wall_seconds", "/wall_seconds", "wall (s)", "wall (s)", ""},
       {"log_evidence", "/statistics/log_evidence", "log Z", "$\\log Z$", ""},
-      {"mmd2", "/metrics/reference/mmd2", "MMD²", "MMD$^2$", "mmd2_floor"},
-      {"energy", "/metrics/reference/energy", "energy", "energy", ""},
-      {"sliced_w2", "/metrics/reference/sliced_w2", "sliced W2", "SW$_2$", ""},
-      {"ks_max", "/metrics/reference/ks_max", "max KS", "KS$_{\\max}$", ""},
+      {"mmd2", "/metrics/reference/mmd2", "MMD²", "MMD$^2$", "mmd2_floor", true},
+      {"energy", "/metrics/reference/energy", "energy", "energy", "energy_floor"},
+      {"sliced_w2", "/metrics/reference/sliced_w2", "sliced W2", "SW$_2$", "sliced_w2_floor"},
+      {"ks_max", "/metrics/reference/ks_max", "max KS", "KS$_{\\max}$", "ks_max_floor"},
       {"c2st", "/metrics/reference/c2st", "C2ST", "C2ST", "c2st_floor"},
-      {"ksd2", "/metrics/reference/ksd2", "KSD²", "KSD$^2$", "ksd2_reference"},
+      {"ksd2", "/metrics/reference/ksd2", "KSD²", "KSD$^2$", "ksd2_reference", true, false},
       {"association_weight_error", "/metrics/reference/association_weight_error",
        "assoc. weight TV", "assoc. TV", "association_weight_error_floor"},
   };
@@ -304,8 +304,12 @@ BenchRecord ParseBenchRecord(const nlohmann::json& j, const std::string& path,
                        TypeOf(*s));
     r.reference_status = *s;
   }
-  for (const TableMetric& m : TableMetrics())
+  for (const TableMetric& m : TableMetrics()) {
     if (const auto v = OptionalNumber(j, m.pointer, path)) r.values[m.key] = *v;
+    if (!m.floor.empty())
+      if (const auto f = OptionalNumber(j, kReferenceMetricsPointer + m.floor, path))
+        r.floors[m.key] = *f;
+  }
   r.json = j;
   return r;
 }
@@ -462,6 +466,7 @@ SummaryTable Summarize(const std::vector<BenchRecord>& records) {
     TableRow row;
     std::set<int> dimensions;
     std::map<std::string, std::vector<double>> values;
+    std::map<std::string, std::vector<double>> floors;
   };
   using GroupKey = std::tuple<std::string, std::string, int, std::string>;
   std::map<GroupKey, Group> groups;
@@ -482,6 +487,7 @@ SummaryTable Summarize(const std::vector<BenchRecord>& records) {
     if (r.status == "ok") {
       ++g.row.num_ok;
       for (const auto& [key, v] : r.values) g.values[key].push_back(v);
+      for (const auto& [key, v] : r.floors) g.floors[key].push_back(v);
     } else {
       (r.status == "failed"      ? g.row.num_failed
        : r.status == "timeout"   ? g.row.num_timeout
@@ -521,6 +527,7 @@ SummaryTable Summarize(const std::vector<BenchRecord>& records) {
       g.row.metrics[metric] = SummarizeValues(xs);
       present.insert(metric);
     }
+    for (const auto& [metric, xs] : g.floors) g.row.floors[metric] = SummarizeValues(xs);
     table.rows.push_back(g.row);
   }
   for (const TableMetric& m : TableMetrics())
@@ -545,18 +552,52 @@ const TableMetric& MetricByKey(const std::string& key) {
   return TableMetrics().front();
 }
 
+// The dagger of a negative unbiased estimate (the tables' footnote).
+const char* NegativeMark(bool latex) { return latex ? "^{\\dagger}" : "†"; }
+
 // A cell: the summary, with "[k]" when only k of the row's ok jobs have the
-// metric; `empty` when none does.
+// metric, and the row's mean noise floor beside it (2 significant digits);
+// a negative unbiased estimate (mean or floor) carries NegativeMark, and
+// `*negative` is set. `empty` when no job has the metric.
 std::string Cell(const TableRow& row, const std::string& key, const std::string& pm,
-                 const std::string& empty, bool latex) {
+                 const std::string& empty, bool latex, bool* negative) {
   const auto it = row.metrics.find(key);
   if (it == row.metrics.end()) return empty;
+  const TableMetric& m = MetricByKey(key);
   const MetricSummary& s = it->second;
   std::string text = FormatMeanCi(s.mean, s.ci95, pm);
+  if (m.unbiased && s.mean < 0) {
+    text += NegativeMark(latex);
+    *negative = true;
+  }
   if (latex) text = "$" + text + "$";
+  const auto f = row.floors.find(key);
+  if (f != row.floors.end()) {
+    std::string floor = FormatSignificant(f->second.mean, 2);
+    if (m.unbiased && f->second.mean < 0) {
+      floor += NegativeMark(latex);
+      *negative = true;
+    }
+    text += latex ? " (floor $" + floor + "$)" : " (floor " + floor + ")";
+  }
   if (s.n != row.num_ok) text += " [" + std::to_string(s.n) + "]";
   return text;
 }
+
+// The metric columns of the Markdown and LaTeX tables.
+std::vector<std::string> DefaultColumns(const SummaryTable& t) {
+  std::vector<std::string> keys;
+  for (const std::string& k : t.metric_keys)
+    if (MetricByKey(k).in_default_table) keys.push_back(k);
+  return keys;
+}
+
+constexpr const char* kNegativeNote =
+    "negative: an unbiased estimate (MMD²) of a quantity that is never negative; below zero it "
+    "is noise around 0, i.e. the sets are indistinguishable at this sample size";
+constexpr const char* kFloorNote =
+    "(floor x): the metric between two halves of the reference (its noise floor, averaged over "
+    "the row's jobs): a value near its floor is indistinguishable from the reference";
 
 }  // namespace
 
@@ -567,19 +608,27 @@ std::string FormatMarkdown(const SummaryTable& t) {
       << "(Student t) over a row's ok jobs; a number without ± comes from one job; "
       << "[k]: only k of the ok jobs have the metric; failed, timed-out and unconverged jobs are "
       << "counted, never averaged.\n\n";
+  const std::vector<std::string> columns = DefaultColumns(t);
   out << "| class | step | solver | dim | ok | failed | timeout | unconverged |";
-  for (const std::string& k : t.metric_keys) out << " " << MetricByKey(k).markdown << " |";
+  for (const std::string& k : columns) out << " " << MetricByKey(k).markdown << " |";
   out << "\n|---|---|---|---|---|---|---|---|";
-  for (std::size_t i = 0; i < t.metric_keys.size(); ++i) out << "---|";
+  for (std::size_t i = 0; i < columns.size(); ++i) out << "---|";
   out << "\n";
+  bool negative = false, floors = false;
   for (const TableRow& r : t.rows) {
     out << "| " << MarkdownCell(ClassLabel(r)) << " | " << StepLabel(r.step) << " | "
         << MarkdownCell(r.solver) << " | " << (r.dimension.empty() ? "-" : r.dimension) << " | "
         << r.num_ok << " | " << r.num_failed << " | " << r.num_timeout << " | "
         << r.num_unconverged << " |";
-    for (const std::string& k : t.metric_keys) out << " " << Cell(r, k, " ± ", "-", false) << " |";
+    for (const std::string& k : columns) out << " " << Cell(r, k, " ± ", "-", false, &negative) << " |";
+    floors |= !r.floors.empty();
     out << "\n";
   }
+  if (floors) out << "\n" << kFloorNote << ".\n";
+  if (negative) out << "\n† " << kNegativeNote << ".\n";
+  if (columns.size() != t.metric_keys.size())
+    out << "\nKSD² (kernel Stein discrepancy, whose scale depends on the problem) is in the CSV "
+           "table (`--format csv`) and the records, not here.\n";
   if (!t.missing_references.empty()) {
     out << "\nReference metrics missing:\n\n";
     for (std::size_t i = 0; i < t.missing_references.size(); ++i) {
@@ -609,7 +658,10 @@ std::string FormatMarkdown(const SummaryTable& t) {
 std::string FormatCsv(const SummaryTable& t) {
   std::ostringstream out;
   out << "suite,class,params,step,solver,dimension,num_ok,num_failed,num_timeout,num_unconverged";
-  for (const std::string& k : t.metric_keys) out << "," << k << "_n," << k << "_mean," << k << "_ci95";
+  for (const std::string& k : t.metric_keys) {
+    out << "," << k << "_n," << k << "_mean," << k << "_ci95";
+    if (!MetricByKey(k).floor.empty()) out << "," << k << "_floor_mean";
+  }
   out << "\n";
   for (const TableRow& r : t.rows) {
     out << CsvField(t.suite) << "," << CsvField(r.problem_class) << "," << CsvField(r.params)
@@ -618,12 +670,16 @@ std::string FormatCsv(const SummaryTable& t) {
         << r.num_unconverged;
     for (const std::string& k : t.metric_keys) {
       const auto it = r.metrics.find(k);
+      const bool has_floor = !MetricByKey(k).floor.empty();
+      const auto f = r.floors.find(k);
+      const std::string floor =
+          !has_floor ? "" : "," + (f == r.floors.end() ? std::string() : CsvNumber(f->second.mean));
       if (it == r.metrics.end()) {
-        out << ",0,,";
+        out << ",0,," << floor;
         continue;
       }
       out << "," << it->second.n << "," << CsvNumber(it->second.mean) << ","
-          << (it->second.ci95 ? CsvNumber(*it->second.ci95) : "");
+          << (it->second.ci95 ? CsvNumber(*it->second.ci95) : "") << floor;
     }
     out << "\n";
   }
@@ -636,19 +692,27 @@ std::string FormatLatex(const SummaryTable& t) {
       << "); do not edit.\n"
       << "% Needs \\usepackage{booktabs}. Cells: mean $\\pm$ 95 % confidence half-width\n"
       << "% (Student t) over the ok jobs; n = ok jobs / all jobs of the row.\n";
+  const std::vector<std::string> columns = DefaultColumns(t);
   out << "\\begin{tabular}{lrlrr";
-  for (std::size_t i = 0; i < t.metric_keys.size(); ++i) out << "r";
+  for (std::size_t i = 0; i < columns.size(); ++i) out << "r";
   out << "}\n\\toprule\nClass & Step & Solver & Dim. & $n$";
-  for (const std::string& k : t.metric_keys) out << " & " << MetricByKey(k).latex;
+  for (const std::string& k : columns) out << " & " << MetricByKey(k).latex;
   out << " \\\\\n\\midrule\n";
+  bool negative = false;
   for (const TableRow& r : t.rows) {
     out << LatexEscape(ClassLabel(r)) << " & " << StepLabel(r.step) << " & "
         << LatexEscape(r.solver) << " & " << (r.dimension.empty() ? "--" : r.dimension) << " & "
         << r.num_ok << "/" << (r.num_ok + r.num_failed + r.num_timeout + r.num_unconverged);
-    for (const std::string& k : t.metric_keys) out << " & " << Cell(r, k, " \\pm ", "--", true);
+    for (const std::string& k : columns) out << " & " << Cell(r, k, " \\pm ", "--", true, &negative);
     out << " \\\\\n";
   }
   out << "\\bottomrule\n\\end{tabular}\n";
+  bool floors = false;
+  for (const TableRow& r : t.rows) floors |= !r.floors.empty();
+  if (floors) out << "% " << kFloorNote << ".\n";
+  if (negative) out << "% $^\\dagger$ " << kNegativeNote << ".\n";
+  if (columns.size() != t.metric_keys.size())
+    out << "% KSD^2 (problem-dependent scale) is in the CSV table and the records.\n";
   for (const SummaryTable::NotOk& r : t.not_ok)
     out << "% " << r.status << ": " << r.job_id << ": " << OneLine(r.error, 160) << "\n";
   for (const SummaryTable::MissingReference& m : t.missing_references)

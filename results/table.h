@@ -59,8 +59,17 @@ struct TableMetric {
   std::string markdown;  // Markdown column title
   std::string latex;     // LaTeX column title
   // Reference metrics: the field beside it that holds its noise floor
-  // (copied from the reference's floors.json), "" for none.
+  // (copied from the reference's floors.json), "" for none. The Markdown and
+  // LaTeX tables show the row's mean floor beside the metric, "0.574 (floor
+  // 0.52)"; the CSV has it as <key>_floor_mean.
   std::string floor;
+  // An unbiased U-statistic of a non-negative quantity (MMD², KSD²): a
+  // negative estimate is noise around 0, so the Markdown and LaTeX tables
+  // mark it with a dagger explained in a footnote instead of showing it bare.
+  bool unbiased = false;
+  // In the Markdown and LaTeX tables (the CSV has every metric). KSD² is
+  // not: its scale depends on the problem (README "nsfg table").
+  bool in_default_table = true;
 };
 const std::vector<TableMetric>& TableMetrics();
 // "/metrics/reference/": the prefix of the reference metrics' pointers.
@@ -92,6 +101,8 @@ struct BenchRecord {
   nlohmann::json reference_status;
   // Metric key (TableMetrics) -> value; absent when null or not applicable.
   std::map<std::string, double> values;
+  // Metric key -> its noise floor in this record (TableMetric::floor).
+  std::map<std::string, double> floors;
 };
 
 // Reads every DIR/records/*.json of every directory (files ending in .tmp,
@@ -121,6 +132,7 @@ struct TableRow {
   std::string solver;
   int num_ok = 0, num_failed = 0, num_timeout = 0, num_unconverged = 0;
   std::map<std::string, MetricSummary> metrics;  // only metrics with n >= 1
+  std::map<std::string, MetricSummary> floors;   // metric key -> its floors' summary
 };
 
 struct SummaryTable {

@@ -115,7 +115,9 @@ nsfg_test(bench_test
     bench/reference_test.cc
     bench/suite_names_test.cc
     bench/bench_faults_test.cc
+    bench/external_solver_test.cc
   LIBS nsfg::bench ZLIB::ZLIB)
+target_compile_definitions(bench_test PRIVATE NSFG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(bench_test nsfg)
 
 # The Slurm job-array test: a real single-node Slurm on localhost (skipped,

@@ -50,8 +50,10 @@ void AddBenchCommand(CLI::App& app) {
   child->add_option("dir", *dir, "Suite directory")->required();
   child->add_option("job", *job, "Job id")->required();
   child->add_option("--threads", *threads, "Solver threads");
-  child->callback([dir, job, threads]() {
-    const int code = RunBenchJob(*dir, *job, *threads);
+  auto suite_dir = std::make_shared<std::string>(".");
+  child->add_option("--suite-dir", *suite_dir, "{suite_dir} of external labels");
+  child->callback([dir, job, threads, suite_dir]() {
+    const int code = RunBenchJob(*dir, *job, *threads, *suite_dir);
     if (code != 0) throw CLI::RuntimeError(code);
   });
 

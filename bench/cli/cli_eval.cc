@@ -75,27 +75,6 @@ nlohmann::json ReferenceCertificateStatus(const std::string& path, bool allow_un
           {"note", certified ? "certified reference" : "reference NOT certified (--allow-uncertified)"}};
 }
 
-// Samples from a Gaussian over (x, y, theta) coordinates: mean + L z with
-// headings wrapped (the estimate is taken to be Gaussian in these
-// coordinates, as a JSON mean + covariance states it).
-Eigen::MatrixXd DrawGaussian(const GaussianEstimate& g, const Layout& layout, int n, Rng* rng) {
-  const int d = layout.dimension();
-  Eigen::LLT<Eigen::MatrixXd> llt(g.covariance);
-  if (llt.info() != Eigen::Success)
-    throw InputError("the candidate covariance is not positive definite");
-  const Eigen::MatrixXd l = llt.matrixL();
-  Eigen::MatrixXd out(n, d);
-  Eigen::VectorXd z(d);
-  for (int i = 0; i < n; ++i) {
-    for (int k = 0; k < d; ++k) z[k] = rng->Normal();
-    Eigen::VectorXd x = g.mean + l * z;
-    for (int k = 0; k < d; ++k)
-      if (layout.IsCircularCoordinate(k)) x[k] = WrapAngle(x[k]);
-    out.row(i) = x;
-  }
-  return out;
-}
-
 nlohmann::json RmseJson(const RmseReport& r) {
   nlohmann::json vars = nlohmann::json::object();
   for (const VariableError& v : r.variables) {
@@ -171,8 +150,7 @@ int RunEval(const EvalCli& cli) {
                      {"reference_mean_log_density", MeanLogDensity(*ref.samples, g.mean, g.covariance)},
                      {"moment_matched_kl", MomentMatchedKl(*ref.samples, g.mean, g.covariance)}};
     if (!cand.samples) {
-      Rng rng(cli.seed, 11);
-      cand_rows = DrawGaussian(g, layout, cli.gaussian_samples, &rng);
+      cand_rows = DrawGaussian(g, layout, cli.gaussian_samples, cli.seed);
       j["candidate"]["num_samples"] = cli.gaussian_samples;
       j["candidate"]["samples_drawn_from_gaussian"] = true;
     }

@@ -14,6 +14,7 @@
 #include "bench/cli/cli_bench.h"
 #include "bench/cli/cli_eval.h"
 #include "bench/cli/cli_evidence.h"
+#include "bench/cli/cli_export.h"
 #include "bench/cli/cli_generate.h"
 #include "bench/cli/cli_info.h"
 #include "bench/cli/cli_plot.h"
@@ -35,6 +36,7 @@ int main(int argc, char** argv) {
   nsfg::cli::AddReferenceCommand(app);
   nsfg::cli::AddEvalCommand(app);
   nsfg::cli::AddEvidenceCommand(app);
+  nsfg::cli::AddExportCommand(app);
   nsfg::cli::AddBenchCommand(app);
   nsfg::cli::AddTableCommand(app);
   nsfg::cli::AddPlotCommand(app);

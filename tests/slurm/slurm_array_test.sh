@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The Slurm job-array test of `nsfg bench`: starts a real one-node Slurm
 # cluster on localhost (munged, slurmctld, slurmd from a temporary folder;
-# /work/shared/notes/slurm-single-node.md), runs the smoke suite as a
+# /work/shared/notes/slurm-single-node.md), runs the smoke suite and a suite
+# with two external estimators (bench/external_solver.h) each as a
 # 3-task array with bench/slurm/nsfg_bench_array.sbatch, and checks that the
 # merged records hold exactly the job set of a local run with the same
 # per-job numbers. Stops everything it started (trap), by PID file.
@@ -111,13 +112,47 @@ if [[ "$state" != idle ]]; then
   exit 1
 fi
 
-# The local run (same solver threads per job as each array task: 1).
+# A second suite with two external estimators (issue 11) beside a built-in
+# solver: `nsfg solve` run as an external program (samples) and the input
+# g2o copied back (a g2o point estimate), on 3 tiny pose graphs (one per
+# shard), no references.
+cat > "$T/external.json" <<JSON
+{"name": "external-slurm", "seed": 5,
+ "solvers": {"map-laplace": {},
+             "ext-map": {"command": ["sh", "-c", "$nsfg solve {problem} --solver map-laplace --seed {seed} --quiet --out {out}/run && cp {out}/run/samples.csv {out}/samples.csv"],
+                         "input": "fg", "output": "samples"},
+             "ext-g2o": {"command": ["cp", "{problem}", "{out}/estimate.g2o"], "input": "g2o", "output": "g2o"}},
+ "problems": [
+   {"generator": {"kind": "pose-graph", "seed": 1, "params": {"num_poses": 3}}, "reference": null},
+   {"generator": {"kind": "pose-graph", "seed": 2, "params": {"num_poses": 3}}, "reference": null},
+   {"generator": {"kind": "pose-graph", "seed": 3, "params": {"num_poses": 3}}, "reference": null}]}
+JSON
+
+# The local runs (same solver threads per job as each array task: 1).
 "$nsfg" bench smoke --out "$T/local" --threads 2 --quiet >/dev/null
+"$nsfg" bench "$T/external.json" --out "$T/local-external" --threads 2 --quiet >/dev/null
+
+run_array() {  # run_array SUITE OUT: a 3-task array; prints the job id
+  local id
+  id="$(sbatch --parsable --array=0-2 --cpus-per-task=1 --chdir="$T" \
+    --output="$T/slurm-%A_%a.out" --export="ALL,NSFG=$nsfg" "$template" "$1" "$2")"
+  echo "${id%%;*}"
+}
+
+# The external suite's array first (its tasks are seconds), then the smoke suite's.
+ext_jobid="$(run_array "$T/external.json" "$T/array-external")"
+echo "submitted array job $ext_jobid (external estimators)"
+for _ in $(seq 600); do
+  [[ -z "$(squeue -h -j "$ext_jobid" 2>/dev/null)" ]] && break
+  sleep 0.5
+done
+if [[ "$(scontrol show job "$ext_jobid" | grep -c 'JobState=COMPLETED' || true)" -ne 3 ]]; then
+  echo "FAIL: expected 3 COMPLETED array tasks for the external suite"
+  exit 1
+fi
 
 # The array: 3 tasks of one CPU each, all into one suite directory.
-jobid="$(sbatch --parsable --array=0-2 --cpus-per-task=1 --chdir="$T" \
-  --output="$T/slurm-%A_%a.out" --export="ALL,NSFG=$nsfg" "$template" smoke "$T/array")"
-jobid="${jobid%%;*}"
+jobid="$(run_array smoke "$T/array")"
 echo "submitted array job $jobid"
 for _ in $(seq 600); do
   [[ -z "$(squeue -h -j "$jobid" 2>/dev/null)" ]] && break
@@ -140,7 +175,9 @@ for i in 0 1 2; do
 done
 
 # Merged records == the local run's job set, with the same numbers.
-python3 - "$T/local" "$T/array" <<'PY'
+for pair in "local array" "local-external array-external"; do
+set -- $pair
+python3 - "$T/$1" "$T/$2" <<'PY'
 import glob, json, os, sys
 
 def load(d):
@@ -169,5 +206,7 @@ if any(r["status"] != "ok" for r in array.values()):
     sys.exit("FAIL: not every array job is ok")
 if tmp:
     sys.exit("FAIL: temporary files left: %s" % tmp)
-print("PASS: %d jobs, merged array records equal the local run" % len(local))
+print("PASS: %d jobs of %s, merged array records equal the local run"
+      % (len(local), os.path.basename(sys.argv[2])))
 PY
+done
