@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
@@ -9,6 +10,7 @@
 #include "problems/fg_io.h"
 #include "problems/g2o_io.h"
 #include "problems/internal/text_parse.h"
+#include "problems/point_observation_factor.h"
 #include "problems/random.h"
 #include "solvers/tree_split.h"
 
@@ -125,35 +127,65 @@ const char* RoleName(FactorRole role) {
   return "?";
 }
 
+// Refuses (InputError) when any factor fails `holds`, naming every class
+// that cannot be written with its count and first factor, and what the
+// format holds.
+template <typename Holds>
+void RequireFactors(const FactorGraph& graph, const std::string& format, const std::string& holds_text,
+                    Holds holds) {
+  std::vector<std::string> classes;
+  std::map<std::string, std::pair<int, std::string>> seen;  // class -> count, first keys
+  for (const FactorPtr& f : graph.factors()) {
+    if (holds(*f)) continue;
+    auto [it, inserted] = seen.emplace(f->TypeName(), std::make_pair(0, KeysText(*f)));
+    if (inserted) classes.push_back(f->TypeName());
+    ++it->second.first;
+  }
+  if (classes.empty()) return;
+  std::string text;
+  for (const std::string& c : classes) {
+    const auto& [count, keys] = seen.at(c);
+    text += (text.empty() ? "" : "; ") + std::string("factor ") + c + " (" + keys + ")" +
+            (count > 1 ? " and " + std::to_string(count - 1) + " more of that class" : "");
+  }
+  throw InputError(text + " cannot be written to " + format + " (" + holds_text +
+                   "); use fg or json, which hold every class");
+}
+
+bool G2oHolds(const Factor& f) {
+  return dynamic_cast<const SE2BetweenFactor*>(&f) || dynamic_cast<const SE2PointObservationFactor*>(&f) ||
+         dynamic_cast<const SE2PriorFactor*>(&f) || dynamic_cast<const R2PriorFactor*>(&f);
+}
+
 // TORO holds SE2 poses, EDGE2 and (read back) one anchoring prior.
 void CheckToro(const Problem& problem) {
   const FactorGraph& graph = problem.graph;
   const Variable* first_pose = nullptr;
-  for (const Variable& v : graph.variables()) {
+  for (const Variable& v : graph.variables())
+    if (!first_pose && v.space == Space::kSE2) first_pose = &v;
+  int priors = 0;
+  RequireFactors(graph, "TORO",
+                 "TORO holds VERTEX2 poses and EDGE2 relative-pose edges; the only prior it can "
+                 "carry is the one its readers add: on the first pose, at its value, covariance "
+                 "0.1 I",
+                 [&](const Factor& f) {
+                   if (dynamic_cast<const SE2BetweenFactor*>(&f)) return true;
+                   const auto* p = dynamic_cast<const SE2PriorFactor*>(&f);
+                   if (!p || !first_pose || p->keys()[0] != first_pose->key ||
+                       !problem.ground_truth.Has(first_pose->key))
+                     return false;
+                   const Eigen::VectorXd value = problem.ground_truth.At(first_pose->key);
+                   const Pose2& m = p->mean();
+                   const Eigen::Matrix3d c = p->noise().covariance();
+                   const bool anchor = value.size() == 3 && value[0] == m.x() && value[1] == m.y() &&
+                                       WrapAngle(value[2]) == WrapAngle(m.theta()) &&
+                                       (c - 0.1 * Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= 1e-12;
+                   return anchor && ++priors == 1;
+                 });
+  for (const Variable& v : graph.variables())
     if (v.space != Space::kSE2)
       throw InputError("variable " + v.key + " (" + SpaceName(v.space) +
                        ") cannot be written to TORO (TORO holds SE2 poses only; use g2o or json)");
-    if (!first_pose) first_pose = &v;
-  }
-  int priors = 0;
-  for (const FactorPtr& f : graph.factors()) {
-    if (dynamic_cast<const SE2BetweenFactor*>(f.get())) continue;
-    const auto* p = dynamic_cast<const SE2PriorFactor*>(f.get());
-    bool anchor = false;
-    if (p && first_pose && p->keys()[0] == first_pose->key && problem.ground_truth.Has(first_pose->key)) {
-      const Eigen::VectorXd value = problem.ground_truth.At(first_pose->key);
-      const Pose2& m = p->mean();
-      const Eigen::Matrix3d c = p->noise().covariance();
-      anchor = value.size() == 3 && value[0] == m.x() && value[1] == m.y() &&
-               WrapAngle(value[2]) == WrapAngle(m.theta()) &&
-               (c - 0.1 * Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= 1e-12;
-    }
-    if (anchor && ++priors == 1) continue;
-    throw InputError(std::string("factor ") + f->TypeName() + " (" + KeysText(*f) +
-                     ") cannot be written to TORO (TORO holds VERTEX2 poses and EDGE2 "
-                     "relative-pose edges; the only prior it can carry is the one its readers "
-                     "add: on the first pose, at its value, covariance 0.1 I); use g2o, fg or json");
-  }
 }
 
 // WriteG2o's text in TORO records.
@@ -229,6 +261,11 @@ std::string ExportProblemText(const Problem& problem, ExportFormat format, Expor
       WriteFg(problem, out);
       return out.str();
     case ExportFormat::kG2o:
+      RequireFactors(problem.graph, "g2o",
+                     "g2o holds SE2RelativeGaussianLikelihoodFactor, "
+                     "SE2R2RelativeGaussianLikelihoodFactor, UnarySE2ApproximateGaussianPriorFactor "
+                     "and UnaryR2GaussianPriorFactor",
+                     G2oHolds);
       WriteG2o(problem, out);
       return out.str();
     case ExportFormat::kToro:

@@ -21,7 +21,7 @@ const std::vector<TableMetric>& TableMetrics() {
       {"wall_seconds", "/wall_seconds", "wall (s)", "wall (s)", ""},
       {"log_evidence", "/statistics/log_evidence", "log Z", "$\\log Z$", ""},
       {"mmd2", "/metrics/reference/mmd2", "MMD²", "MMD$^2$", "mmd2_floor", true},
-      {"energy", "/metrics/reference/energy", "energy", "energy", "energy_floor"},
+      {"energy", "/metrics/reference/energy", "energy", "energy", "energy_floor", true},
       {"sliced_w2", "/metrics/reference/sliced_w2", "sliced W2", "SW$_2$", "sliced_w2_floor"},
       {"ks_max", "/metrics/reference/ks_max", "max KS", "KS$_{\\max}$", "ks_max_floor"},
       {"c2st", "/metrics/reference/c2st", "C2ST", "C2ST", "c2st_floor"},
@@ -593,8 +593,8 @@ std::vector<std::string> DefaultColumns(const SummaryTable& t) {
 }
 
 constexpr const char* kNegativeNote =
-    "negative: an unbiased estimate (MMD²) of a quantity that is never negative; below zero it "
-    "is noise around 0, i.e. the sets are indistinguishable at this sample size";
+    "negative: an unbiased estimate (MMD², energy distance) of a quantity that is never negative; "
+    "below zero it is noise around 0, i.e. the sets are indistinguishable at this sample size";
 constexpr const char* kFloorNote =
     "(floor x): the metric between two halves of the reference (its noise floor, averaged over "
     "the row's jobs): a value near its floor is indistinguishable from the reference";

@@ -63,7 +63,7 @@ struct TableMetric {
   // LaTeX tables show the row's mean floor beside the metric, "0.574 (floor
   // 0.52)"; the CSV has it as <key>_floor_mean.
   std::string floor;
-  // An unbiased U-statistic of a non-negative quantity (MMD², KSD²): a
+  // An unbiased U-statistic of a non-negative quantity (MMD², energy, KSD²): a
   // negative estimate is noise around 0, so the Markdown and LaTeX tables
   // mark it with a dagger explained in a footnote instead of showing it bare.
   bool unbiased = false;
