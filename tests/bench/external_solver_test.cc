@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -20,6 +21,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "bench/estimate_io.h"
 #include "bench/problem_export.h"
 #include "bench/suite.h"
 #include "problems/fg_io.h"
@@ -311,6 +313,68 @@ TEST(ExternalExamples, AuthorsShippedRunsAreTableRows) {
   EXPECT_EQ(records.at("ro-seed1.2.authors-nuts.r0")["statistics"]["num_samples"], 7200);
   const auto table = Nsfg("table " + dir);
   EXPECT_THAT(table.out, HasSubstr("| authors-gtsam |"));
+}
+
+// A g2o file of optimised vertices as g2o / GTSAM write it (edges beside
+// the vertices) is a point estimate; with a covariance per vertex a Gaussian.
+TEST(G2oEstimate, PointGaussianAndErrorsWithTheirLines) {
+  const std::string dir = FreshTestDir("g2o_estimate");
+  const Layout layout({{"X0", VariableKind::kPose, Space::kSE2},
+                       {"X1", VariableKind::kPose, Space::kSE2},
+                       {"L3", VariableKind::kLandmark, Space::kR2}});
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir + "/" + name) << text;
+    return dir + "/" + name;
+  };
+  const std::string vertices =
+      "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0.5 7\nVERTEX_XY 3 2 1\n"
+      "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\nFIX 0\n";
+  const cli::Estimate point = cli::ReadEstimate(write("opt.txt", vertices), layout);
+  EXPECT_EQ(point.kind, "point");
+  ASSERT_TRUE(point.point);
+  EXPECT_DOUBLE_EQ((*point.point)[3], 1.0);
+  EXPECT_NEAR((*point.point)[5], 7.0 - 2.0 * M_PI, 1e-12);  // wrapped
+  EXPECT_DOUBLE_EQ((*point.point)[7], 1.0);
+  const cli::Estimate g = cli::ReadEstimate(
+      write("opt.g2o", vertices +
+                           "COVARIANCE_SE2 0 1 0 0 1 0 0.1\nCOVARIANCE_SE2 1 2 0.5 0 2 0 0.2\n"
+                           "COVARIANCE_XY 3 3 1 3\n"),
+      layout);
+  EXPECT_EQ(g.kind, "gaussian");
+  ASSERT_TRUE(g.gaussian);
+  EXPECT_DOUBLE_EQ(g.gaussian->covariance(3, 4), 0.5);
+  EXPECT_DOUBLE_EQ(g.gaussian->covariance(6, 7), 1.0);
+  EXPECT_DOUBLE_EQ(g.gaussian->covariance(0, 3), 0.0);
+  auto error = [&](const std::string& text) {
+    try {
+      cli::ReadG2oEstimate(write("bad.g2o", text), layout);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_THAT(error("VERTEX_SE2 0 0 0 0\nVERTEX_XY 3 2 1\n"), HasSubstr("bad.g2o: no vertex for the step's variables X1"));
+  EXPECT_THAT(error(vertices + "VERTEX_SE2 7 0 0 0\n"), HasSubstr("bad.g2o:6: VERTEX_SE2 7 is X7, which is not a variable of the step"));
+  EXPECT_THAT(error(vertices + "PARAMS_SE2OFFSET 0 0 0 0\n"), HasSubstr("bad.g2o:6: unknown record type \"PARAMS_SE2OFFSET\""));
+  EXPECT_THAT(error(vertices + "VERTEX_SE2 1 0 0 0\n"), HasSubstr("bad.g2o:6: a second vertex for X1 (first on line 2)"));
+  EXPECT_THAT(error(vertices + "COVARIANCE_SE2 0 1 0 0 1 0 0.1\n"),
+              HasSubstr("COVARIANCE_* records for some vertices but not for X1 L3"));
+  EXPECT_THAT(error(vertices + "COVARIANCE_XY 3 1 2 1\n"), HasSubstr("bad.g2o:6: COVARIANCE_XY 3: the covariance is not positive definite"));
+  EXPECT_THAT(error("VERTEX_SE2 0 0 0 nan\n"), HasSubstr("bad.g2o:1:"));
+  EXPECT_THAT(error("VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n"), HasSubstr("3-D record"));
+}
+
+TEST(G2oEstimate, NsfgEvalScoresAG2oFileWithAnySuffix) {
+  const std::string dir = FreshTestDir("g2o_estimate");
+  const Problem pg = GeneratePoseGraph(PoseGraphOptions{}, 1);
+  WriteFgFile(pg, dir + "/pg.fg");
+  ASSERT_EQ(Nsfg("export " + dir + "/pg.fg --format g2o --out " + dir + "/truth.txt").status, 0);
+  ASSERT_EQ(Nsfg("solve " + dir + "/pg.fg --solver map-laplace --quiet --out " + dir + "/ref").status, 0);
+  const auto r = Nsfg("eval --problem " + dir + "/pg.fg --reference " + dir + "/ref --candidate " + dir +
+                      "/truth.txt --json --no-c2st");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const json j = json::parse(r.out.substr(r.out.find('{')));
+  EXPECT_NEAR(j["candidate"]["rmse"]["rmse"].get<double>(), 0.0, 1e-12);  // the truth itself
 }
 
 TEST(Export, WritesEveryFormatThatHoldsTheGraphAndRefusesTheOthers) {
