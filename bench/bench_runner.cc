@@ -520,7 +520,9 @@ void RunExternalJob(const std::string& dir, const json& job, const json& p, cons
   Problem input;
   input.graph = StepGraph(problem.graph, plan, step);
   input.ground_truth = InitialValues(input.graph, seed);
-  input.metadata = problem.metadata;
+  // No generator metadata either: its kind, parameters and seed would let a
+  // program regenerate the ground truth.
+  input.metadata = json::object();
   const Layout layout(input.graph.variables());
   std::error_code ec;
   const fs::path abs = fs::absolute(jdir, ec);

@@ -302,7 +302,8 @@ void RevertEdge(Edge* e) {
   const double c = std::cos(e->measured[2]), s = std::sin(e->measured[2]);
   r << c, -s, 0, s, c, 0, 0, 0, 1;
   const Eigen::Matrix3d cov = e->covariance;
-  e->covariance = r.transpose() * cov * r;
+  const Eigen::Matrix3d turned = r.transpose() * cov * r;
+  e->covariance = 0.5 * (turned + turned.transpose());
   e->measured = InverseXyt(Eigen::Vector3d(e->measured));
   std::swap(e->id1, e->id2);
 }
@@ -381,7 +382,8 @@ void ApplyToroEquivalences(ParsedFile* file, const std::string& path) {
       if (!alive[j] || static_cast<int>(j) == k || edges[j].id1 != v2) continue;
       Edge& e2 = edges[j];
       const Eigen::Vector3d t1x = ComposeXyt(t12, Eigen::Vector3d(e2.measured));
-      const Eigen::Matrix3d c1x = c12 + Eigen::Matrix3d(e2.covariance);
+      const Eigen::Matrix3d sum = c12 + Eigen::Matrix3d(e2.covariance);
+      const Eigen::Matrix3d c1x = 0.5 * (sum + sum.transpose());
       int parallel = -1;
       for (std::size_t i = 0; i < edges.size(); ++i)
         if (alive[i] && edges[i].id1 == v1 && edges[i].id2 == e2.id2) parallel = static_cast<int>(i);

@@ -40,7 +40,12 @@ int RunExport(const ExportCli& cli) {
                        " step(s), 0.." + std::to_string(plan.num_steps() - 1));
     out.graph = StepGraph(problem.graph, plan, cli.step);
   }
-  if (cli.initial) out.ground_truth = InitialValues(out.graph, cli.seed);
+  if (cli.initial) {
+    // As an external estimator of a suite gets it: no truth, and no
+    // generator metadata (its seed would regenerate the truth).
+    out.ground_truth = InitialValues(out.graph, cli.seed);
+    out.metadata = nlohmann::json::object();
+  }
   try {
     WriteProblemExport(out, format, cli.initial ? ExportValues::kInitial : ExportValues::kTruth,
                        cli.step, cli.out);

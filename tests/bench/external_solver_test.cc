@@ -180,6 +180,10 @@ TEST(ExternalSolvers, RunBesideBuiltInSolversAndFailAsRecords) {
   EXPECT_EQ(ext["statistics"]["solver_status"], "external");
   EXPECT_EQ(ext["statistics"]["estimate"], "samples");
   EXPECT_EQ(ext["solver"]["input"], "fg");
+  // Its input holds no generator metadata (the seed would regenerate the truth).
+  EXPECT_THAT(testing::ReadFileText(dir + "/jobs/" + p + "ext-map.r0/input/problem.fg"),
+              ::testing::Not(HasSubstr("nsfg-metadata")));
+  EXPECT_THAT(testing::ReadFileText(dir + "/problems/pose-graph-s02.fg"), HasSubstr("nsfg-metadata"));
   // The built-in map-laplace and the same solver run as an external program
   // with the job's seed on the exported step graph (initial values, not the
   // truth) give the same MAP estimate up to the optimiser's tolerance.
