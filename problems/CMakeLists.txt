@@ -21,7 +21,16 @@ add_library(nsfg_problems
   pose2.cc
   values.cc
   sample_set.cc
-  factors.cc
+  factor.cc
+  # --- factor classes: one family per header (problems/factors.h) ---
+  factors/factor_class.cc
+  factors/priors.cc
+  factors/between.cc
+  factors/range.cc
+  factors/sensor_network.cc
+  factors/bearing.cc
+  factors/mixtures.cc
+  # --- end factor classes ---
   factor_graph.cc
   steps.cc
   fg_io.cc
@@ -35,8 +44,9 @@ add_library(nsfg::problems ALIAS nsfg_problems)
 target_include_directories(nsfg_problems PUBLIC ${PROJECT_SOURCE_DIR}
                                                 ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(nsfg_problems PUBLIC nsfg::core Eigen3::Eigen nlohmann_json::nlohmann_json)
-# Header-only use of ceres/jet.h (forward-mode AD of the factors): include
-# paths only, no Ceres library link.
+# Header-only use of ceres/jet.h (forward-mode AD of the factors' gradients
+# and MAP costs, problems/factors/factor_impl.h): include paths only, no Ceres
+# library link (docs/ARCHITECTURE.md, "The factor seam").
 target_include_directories(nsfg_problems SYSTEM PUBLIC
                            $<TARGET_PROPERTY:Ceres::ceres,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_features(nsfg_problems PUBLIC cxx_std_20)

@@ -8,17 +8,28 @@
 // CostFunction convention and lets samplers evaluate factors on a flat vector
 // without copies.
 //
-// Four capabilities:
+// Five capabilities:
 //  * LogLikelihood: finite or -inf outside the support, never NaN.
 //  * LogLikelihoodAndGradient: the same value and its exact gradient by
 //    forward-mode automatic differentiation (ceres::Jet over each factor's
-//    templated Evaluate<T>, implemented once in FactorImpl, problems/factors.h).
+//    templated Evaluate<T>, implemented once in FactorImpl,
+//    problems/factors/factor_impl.h). TypedLogLikelihood exposes that
+//    templated Evaluate<T> at the scalar types FactorImpl differentiates
+//    with, so that a factor built from others (the mixtures' components)
+//    evaluates them through this interface, whatever their class.
 //  * Residual: for factors that are Gaussian in some error e, a whitened
 //    residual r with l = -0.5 |r|^2 + LogNormalizer() + extra, where `extra`
 //    is 0 except for SE(2) Gaussians, whose density in (x, y, theta)
 //    coordinates carries log J(theta) of the log map (docs/MODEL.md §1.3).
 //    Factors without a least-squares form (mixtures, the sensor-network
 //    "unobserved" term) have ResidualDimension() == 0.
+//  * MapResidual: the cost a MAP solver minimises, 0.5 |r|^2 = -l + const
+//    (near the mode for mixtures), with its Jacobian by the same forward AD,
+//    in the calling convention of ceres::CostFunction::Evaluate; every class
+//    the .fg reader knows has one (tests/solvers/factor_cost_test.cc). The
+//    Gaussian factors derive it from their error (GaussianFactor,
+//    problems/factors/gaussian_factor.h); solvers/internal/factor_cost.h
+//    wraps it as a Ceres cost. See docs/ARCHITECTURE.md "The factor seam".
 //  * The ancestral-sampling rule for spanning-tree factors (docs/MODEL.md §3):
 //    Generate maps unit-hypercube coordinates u (one per coordinate of the
 //    child variable) and the already-sampled other variables to the child.
@@ -31,6 +42,8 @@
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <ceres/jet.h>  // header-only forward-mode AD type (no Ceres library link)
 
 #include "problems/values.h"
 
@@ -84,6 +97,18 @@ class Factor {
   virtual double LogLikelihoodAndGradient(const double* const* x,
                                           double* const* gradient) const = 0;
 
+  // The factor's templated log-likelihood at the scalar types of FactorImpl's
+  // gradient (double and the Jets of 3, 6 and 8 derivative directions), for
+  // factors composed of others. Unlike LogLikelihood, a NaN from overflow is
+  // returned as is (callers decide: the mixtures treat it as -inf).
+  using Jet3 = ceres::Jet<double, 3>;
+  using Jet6 = ceres::Jet<double, 6>;
+  using Jet8 = ceres::Jet<double, 8>;
+  virtual double TypedLogLikelihood(const double* const* x) const = 0;
+  virtual Jet3 TypedLogLikelihood(const Jet3* const* x) const = 0;
+  virtual Jet6 TypedLogLikelihood(const Jet6* const* x) const = 0;
+  virtual Jet8 TypedLogLikelihood(const Jet8* const* x) const = 0;
+
   // Whether exp(l) integrates to 1 over its measurement (false for the
   // sensor-network factors, which drop constants: docs/MODEL.md §14.8).
   virtual bool IsNormalized() const { return true; }
@@ -93,6 +118,16 @@ class Factor {
   virtual int ResidualDimension() const { return 0; }
   virtual void Residual(const double* const* x, double* r) const;
   virtual double LogNormalizer() const { return 0.0; }
+
+  // MAP cost (see the file comment): MapResidualDimension() residuals, 0 if
+  // the factor has none (then MapResidual NSFG_CHECK-fails). The contract of
+  // ceres::CostFunction::Evaluate: x[i] points at keys()[i]'s coordinates;
+  // `jacobians` is null (residuals only) or holds one row-major
+  // MapResidualDimension() x SpaceDimension(KeySpaces()[i]) block per key,
+  // null blocks are skipped; returns false where the cost cannot be
+  // evaluated.
+  virtual int MapResidualDimension() const { return 0; }
+  virtual bool MapResidual(const double* const* x, double* r, double* const* jacobians) const;
 
   // Ancestral sampling. `child` is a key index. For unary factors child 0.
   virtual bool CanGenerate(int /*child*/) const { return false; }

@@ -8,254 +8,51 @@
 #include <sstream>
 #include <vector>
 
-#include "problems/factors.h"
+#include "problems/factors/factor_class.h"
+#include "problems/factors/point_observation.h"
 #include "problems/internal/format.h"
 #include "problems/internal/text_parse.h"
-#include "problems/point_observation_factor.h"
 
 namespace nsfg {
 namespace {
 
 using internal::FormatDouble;
 
-// One tokenised .fg line and the helpers that report errors against it.
-class Line : public internal::TokenLine {
- public:
-  using TokenLine::TokenLine;
-
-  // Requires exactly n fields after the first two tokens ("Factor Class").
-  void ExpectFields(int n, const std::string& usage) const {
-    if (size() - 2 != n)
-      Fail((*this)[1] + " needs " + std::to_string(n) + " fields (" + usage + "), got " +
-           std::to_string(size() - 2));
-  }
-
-  void Keyword(int i, const std::string& expected) const {
-    if (i >= size() || (*this)[i] != expected)
-      Fail("expected keyword \"" + expected + "\", got \"" + (i < size() ? (*this)[i] : "") +
-           "\"");
-  }
-
-  template <int N>
-  Eigen::Matrix<double, N, N> Matrix(int first, const std::string& field) const {
-    Eigen::Matrix<double, N, N> m;
-    for (int r = 0; r < N; ++r)
-      for (int c = 0; c < N; ++c)
-        m(r, c) = Number(first + N * r + c,
-                         field + "[" + std::to_string(r) + "][" + std::to_string(c) + "]");
-    return m;
-  }
-
-  // Index of `keyword` at or after `from`, or -1.
-  int Find(const std::string& keyword, int from) const {
-    for (int i = from; i < size(); ++i)
-      if ((*this)[i] == keyword) return i;
-    return -1;
-  }
-};
-
 using internal::Tokenize;
 
-// The fields of the two mixture classes (docs/FORMATS.md §2.3), located by
-// keyword: Observer o Observed v.. Weights w.. Binary C Observation z..
-// Sigma s.. [NullSigmaScale k].
-struct MixtureFields {
-  Key observer;
-  std::vector<Key> observed;
-  std::vector<double> weights;
-  std::string binary;
-  std::vector<double> z, sigma;
-  double null_scale = 0.0;
-};
-
-MixtureFields ParseMixture(const Line& line, bool null_hypo) {
-  const std::vector<std::string> order =
-      null_hypo ? std::vector<std::string>{"Observer", "Observed", "Weights", "Binary",
-                                           "Observation", "Sigma", "NullSigmaScale"}
-                : std::vector<std::string>{"Observer", "Observed", "Weights", "Binary",
-                                           "Observation", "Sigma"};
-  std::vector<int> at;
-  int from = 2;
-  for (const std::string& k : order) {
-    const int i = line.Find(k, from);
-    if (i < 0) line.Fail(line[1] + " is missing the keyword \"" + k + "\"");
-    at.push_back(i);
-    from = i + 1;
-  }
-  at.push_back(line.size());
-  auto span = [&](int k) { return std::pair<int, int>(at[k] + 1, at[k + 1]); };
-  MixtureFields m;
-  if (at[0] != 2) line.Fail("expected keyword \"Observer\" first, got \"" + line[2] + "\"");
-  auto [o0, o1] = span(0);
-  if (o1 - o0 != 1) line.Fail("Observer needs exactly 1 variable, got " + std::to_string(o1 - o0));
-  m.observer = line[o0];
-  auto [v0, v1] = span(1);
-  for (int i = v0; i < v1; ++i) m.observed.push_back(line[i]);
-  if (m.observed.empty()) line.Fail("Observed needs at least 1 variable");
-  if (m.observed.size() + 1 > static_cast<std::size_t>(kMaxFactorKeys))
-    line.Fail("Observed has " + std::to_string(m.observed.size()) + " variables, at most " +
-              std::to_string(kMaxFactorKeys - 1) + " are supported");
-  if (null_hypo && m.observed.size() != 1)
-    line.Fail("Observed of BinaryFactorWithNullHypo needs exactly 1 variable, got " +
-              std::to_string(m.observed.size()));
-  auto [w0, w1] = span(2);
-  for (int i = w0; i < w1; ++i) m.weights.push_back(line.Number(i, "Weights"));
-  const std::size_t num_weights = null_hypo ? 2 : m.observed.size();
-  if (m.weights.size() != num_weights)
-    line.Fail("Weights needs " + std::to_string(num_weights) + " numbers, got " +
-              std::to_string(m.weights.size()));
-  auto [b0, b1] = span(3);
-  if (b1 - b0 != 1) line.Fail("Binary needs exactly 1 class name, got " + std::to_string(b1 - b0));
-  m.binary = line[b0];
-  auto [z0, z1] = span(4);
-  for (int i = z0; i < z1; ++i) m.z.push_back(line.Number(i, "Observation"));
-  if (m.z.empty()) line.Fail("Observation needs at least 1 number");
-  auto [s0, s1] = span(5);
-  for (int i = s0; i < s1; ++i) m.sigma.push_back(line.Number(i, "Sigma"));
-  const std::size_t n = m.z.size();
-  if (!(m.sigma.size() == 1 || m.sigma.size() == n * n) || (n == 1 && m.sigma.size() != 1))
-    line.Fail("Sigma needs " + (n == 1 ? std::string("1 number") : "1 or " + std::to_string(n * n) + " numbers") +
-              ", got " + std::to_string(m.sigma.size()));
-  if (null_hypo) {
-    auto [k0, k1] = span(6);
-    if (k1 - k0 != 1) line.Fail("NullSigmaScale needs exactly 1 number, got " + std::to_string(k1 - k0));
-    m.null_scale = line.Number(k0, "NullSigmaScale");
-  }
-  return m;
+// Point observations are read here until their class joins the table.
+FactorPtr ParsePointObservation(const FgLine& line) {
+  line.ExpectFields(9, "pose landmark dx dy covariance <4 numbers>");
+  line.Keyword(6, "covariance");
+  return std::make_shared<SE2PointObservationFactor>(
+      line[2], line[3], Eigen::Vector2d(line.Number(4, "dx"), line.Number(5, "dy")),
+      line.Matrix<2>(7, "covariance"));
 }
 
-FactorPtr ParseFactor(const Line& line) {
+// The class's table entry parses the line (problems/factors/factor_class.h).
+FactorPtr ParseFactor(const FgLine& line) {
   if (line.size() < 2) line.Fail("expected a factor class after \"Factor\"");
   const std::string& type = line[1];
-  // The list is the reader's contract: a class parsed below but missing from
-  // it is rejected, so every readable class is listed (and covered by the
-  // tests that iterate over FgFactorClassNames()).
-  const std::vector<std::string>& known = FgFactorClassNames();
-  if (std::find(known.begin(), known.end(), type) == known.end())
-    line.Fail("unknown factor class \"" + type + "\"");
-  if (type == "UnarySE2ApproximateGaussianPriorFactor") {
-    line.ExpectFields(14, "var x y theta covariance|information <9 numbers>");
-    const std::string& kw = line[6];
-    if (kw != "covariance" && kw != "information")
-      line.Fail("expected keyword \"covariance\" or \"information\", got \"" + kw + "\"");
-    return std::make_shared<SE2PriorFactor>(
-        line[2], Eigen::Vector3d(line.Number(3, "x"), line.Number(4, "y"), line.Number(5, "theta")),
-        kw, line.Matrix<3>(7, kw));
-  }
-  if (type == "SE2RelativeGaussianLikelihoodFactor") {
-    line.ExpectFields(15, "var1 var2 dx dy dtheta covariance <9 numbers>");
-    line.Keyword(7, "covariance");
-    return std::make_shared<SE2BetweenFactor>(
-        line[2], line[3],
-        Eigen::Vector3d(line.Number(4, "dx"), line.Number(5, "dy"), line.Number(6, "dtheta")),
-        line.Matrix<3>(8, "covariance"));
-  }
-  if (type == "SE2R2RangeGaussianLikelihoodFactor" ||
-      type == "SE2SE2RangeGaussianLikelihoodFactor" || type == "R2RangeGaussianLikelihoodFactor") {
-    line.ExpectFields(4, "var1 var2 r sigma");
-    const RangeFactor::Kind kind = type[2] == 'R' ? RangeFactor::Kind::kR2R2
-                                   : type[3] == 'R' ? RangeFactor::Kind::kSE2R2
-                                                    : RangeFactor::Kind::kSE2SE2;
-    return std::make_shared<RangeFactor>(kind, line[2], line[3], line.Number(4, "r"),
-                                         line.Number(5, "sigma"));
-  }
-  if (type == "R2RelativeGaussianLikelihoodFactor") {
-    line.ExpectFields(9, "var1 var2 dx dy covariance|precision <4 numbers>");
-    const std::string& kw = line[6];
-    if (kw != "covariance" && kw != "precision")
-      line.Fail("expected keyword \"covariance\" or \"precision\", got \"" + kw + "\"");
-    return std::make_shared<R2BetweenFactor>(
-        line[2], line[3], Eigen::Vector2d(line.Number(4, "dx"), line.Number(5, "dy")), kw,
-        line.Matrix<2>(7, kw));
-  }
-  if (type == "UnaryR2GaussianPriorFactor") {
-    line.ExpectFields(8, "var mx my covariance|precision <4 numbers>");
-    const std::string& kw = line[5];
-    if (kw != "covariance" && kw != "precision")
-      line.Fail("expected keyword \"covariance\" or \"precision\", got \"" + kw + "\"");
-    return std::make_shared<R2PriorFactor>(
-        line[2], Eigen::Vector2d(line.Number(3, "mx"), line.Number(4, "my")), kw,
-        line.Matrix<2>(6, kw));
-  }
-  if (type == "UncertainUnaryR2RangeGaussianPriorFactor") {
-    line.ExpectFields(12, "var center cx cy mu y sigma s observed_flag w unobserved_sigma R");
-    line.Keyword(3, "center");
-    line.Keyword(6, "mu");
-    line.Keyword(8, "sigma");
-    line.Keyword(10, "observed_flag");
-    line.Keyword(12, "unobserved_sigma");
-    const double w = line.Number(11, "observed_flag");
-    if (w != 0.0 && w != 1.0) line.Fail("observed_flag must be 0 or 1, got \"" + line[11] + "\"");
-    return std::make_shared<SensorRangeFactor>(
-        line[2], Eigen::Vector2d(line.Number(4, "cx"), line.Number(5, "cy")),
-        line.Number(7, "mu"), line.Number(9, "sigma"), static_cast<int>(w),
-        line.Number(13, "unobserved_sigma"));
-  }
-  if (type == "UncertainR2RangeGaussianLikelihoodFactor") {
-    line.ExpectFields(6, "var1 var2 y sigma observed_flag unobserved_sigma");
-    const double w = line.Number(6, "observed_flag");
-    if (w != 0.0 && w != 1.0) line.Fail("observed_flag must be 0 or 1, got \"" + line[6] + "\"");
-    return std::make_shared<SensorRangeFactor>(line[2], line[3], line.Number(4, "y"),
-                                               line.Number(5, "sigma"), static_cast<int>(w),
-                                               line.Number(7, "unobserved_sigma"));
-  }
-  if (type == "SE2BearingLikelihoodFactor") {
-    if (line.size() - 2 < 4 || line.size() - 2 > 6)
-      line.Fail(type + " needs 4 to 6 fields (var1 var2 b sigma [min_range [max_range]]), got " +
-                std::to_string(line.size() - 2));
-    const int extra = line.size() - 6;
-    return std::make_shared<SE2BearingFactor>(
-        line[2], line[3], line.Number(4, "b"), line.Number(5, "sigma"),
-        extra >= 1 ? line.Number(6, "min_range") : 0.1,
-        extra >= 2 ? line.Number(7, "max_range") : 1.0, extra);
-  }
-  if (type == "UnaryR2RangeGaussianPriorFactor") {
-    line.ExpectFields(5, "var cx cy mu sigma");
-    return std::make_shared<R2RangePriorFactor>(
-        line[2], Eigen::Vector2d(line.Number(3, "cx"), line.Number(4, "cy")),
-        line.Number(5, "mu"), line.Number(6, "sigma"));
-  }
-  if (type == SE2PointObservationFactor::kTypeName) {
-    line.ExpectFields(9, "pose landmark dx dy covariance <4 numbers>");
-    line.Keyword(6, "covariance");
-    return std::make_shared<SE2PointObservationFactor>(
-        line[2], line[3], Eigen::Vector2d(line.Number(4, "dx"), line.Number(5, "dy")),
-        line.Matrix<2>(7, "covariance"));
-  }
-  if (type == "AmbiguousDataAssociationFactor") {
-    MixtureFields m = ParseMixture(line, false);
-    return std::make_shared<DataAssociationFactor>(m.observer, m.observed, m.weights, m.binary,
-                                                   m.z, m.sigma);
-  }
-  if (type == "BinaryFactorWithNullHypo") {
-    MixtureFields m = ParseMixture(line, true);
-    return std::make_shared<NullHypothesisFactor>(m.observer, m.observed[0], m.weights[0],
-                                                  m.weights[1], m.binary, m.z, m.sigma,
-                                                  m.null_scale);
-  }
-  NSFG_CHECK(false) << "factor class " << type << " is listed but has no parser";
-  return nullptr;
+  if (type == SE2PointObservationFactor::kTypeName) return ParsePointObservation(line);
+  const FactorClass* entry = FindFactorClass(type);
+  if (entry == nullptr) line.Fail("unknown factor class \"" + type + "\"");
+  return entry->parse(line);
 }
 
 }  // namespace
 
 const std::vector<std::string>& FgFactorClassNames() {
-  static const std::vector<std::string> names = {
-      "UnarySE2ApproximateGaussianPriorFactor",
-      "SE2RelativeGaussianLikelihoodFactor",
-      "SE2R2RangeGaussianLikelihoodFactor",
-      "SE2SE2RangeGaussianLikelihoodFactor",
-      "R2RangeGaussianLikelihoodFactor",
-      "R2RelativeGaussianLikelihoodFactor",
-      "UnaryR2GaussianPriorFactor",
-      "UncertainUnaryR2RangeGaussianPriorFactor",
-      "UncertainR2RangeGaussianLikelihoodFactor",
-      "SE2BearingLikelihoodFactor",
-      "UnaryR2RangeGaussianPriorFactor",
-      SE2PointObservationFactor::kTypeName,
-      "AmbiguousDataAssociationFactor",
-      "BinaryFactorWithNullHypo",
-  };
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (const FactorClass& c : FactorClasses()) {
+      // The point observation keeps its place in the list (before the
+      // mixtures) until its class joins the table.
+      if (std::string(c.name) == "AmbiguousDataAssociationFactor")
+        out.push_back(SE2PointObservationFactor::kTypeName);
+      out.push_back(c.name);
+    }
+    return out;
+  }();
   return names;
 }
 
@@ -283,7 +80,7 @@ Problem ReadFg(std::istream& in, const std::string& path) {
       }
       continue;
     }
-    Line line(path, number, std::move(tokens));
+    FgLine line(path, number, std::move(tokens));
     if (line[0] == "Variable") {
       if (line.size() < 4)
         line.Fail("a Variable line needs <Kind> <Space> <name> <values>, got " +
@@ -343,8 +140,14 @@ void WriteFg(const Problem& problem, std::ostream& out) {
     for (int i = 0; i < truth.size(); ++i) out << " " << FormatDouble(truth[i]);
     out << "\n";
   }
-  for (const FactorPtr& f : problem.graph.factors())
+  // Each class writes its own fields (Factor::FgFields); only classes the
+  // reader knows are written, so that every written file reads back.
+  for (const FactorPtr& f : problem.graph.factors()) {
+    NSFG_CHECK(f->TypeName() == std::string(SE2PointObservationFactor::kTypeName) ||
+               FindFactorClass(f->TypeName()) != nullptr)
+        << "factor class " << f->TypeName() << " is not in the reader's table";
     out << "Factor " << f->TypeName() << " " << f->FgFields() << "\n";
+  }
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& contents) {

@@ -9,7 +9,7 @@
 //    (generator, parameters, seed, schema version);
 //  * `SE2R2RelativeGaussianLikelihoodFactor pose landmark dx dy covariance
 //    <4 numbers>`: a landmark position measured in the pose frame (g2o's
-//    EDGE_SE2_XY), see problems/point_observation_factor.h.
+//    EDGE_SE2_XY), see problems/factors/point_observation.h.
 // Stricter than the authors' reader: an unknown record type, unknown class,
 // wrong field count, non-numeric or non-finite number, bad covariance,
 // non-positive sigma, bad mixture weights, duplicate or undeclared variable

@@ -19,7 +19,7 @@
 #include "problems/fg_io.h"
 #include "problems/internal/format.h"
 #include "problems/internal/text_parse.h"
-#include "problems/point_observation_factor.h"
+#include "problems/factors/point_observation.h"
 
 namespace nsfg {
 namespace {

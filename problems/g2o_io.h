@@ -25,7 +25,7 @@
 //  * factors: the anchoring priors first (below), then one factor per edge in
 //    file order: EDGE_SE2/EDGE2 -> SE2RelativeGaussianLikelihoodFactor
 //    (M = X_id1^-1 X_id2, MODEL.md §3.2), EDGE_SE2_XY -> SE2PointObservationFactor
-//    (problems/point_observation_factor.h), EDGE_PRIOR_SE2 ->
+//    (problems/factors/point_observation.h), EDGE_PRIOR_SE2 ->
 //    UnarySE2ApproximateGaussianPriorFactor, EDGE_PRIOR_XY ->
 //    UnaryR2GaussianPriorFactor. As in the authors' reader, the g2o error
 //    vector is taken to be the Lie-algebra noise of MODEL.md §1.3 (g2o itself uses

@@ -19,6 +19,7 @@ namespace nsfg {
 template <int N>
 class GaussianNoise {
  public:
+  static constexpr int kDim = N;
   using Matrix = Eigen::Matrix<double, N, N>;
   using Vector = Eigen::Matrix<double, N, 1>;
 

@@ -16,10 +16,10 @@
 #include <vector>
 
 #include "problems/core.h"
-#include "problems/factors.h"
+#include "problems/factors/point_observation.h"
 #include "problems/math.h"
-#include "problems/point_observation_factor.h"
 #include "problems/random.h"
+#include "solvers/internal/factor_cost.h"
 #include "solvers/registry.h"
 #include "solvers/solver.h"
 #include "solvers/tree_split.h"
@@ -50,232 +50,25 @@ struct Se2RightPlus {
   }
 };
 
-// Adapts a concrete factor's templated ResidualT.
-template <typename F>
-struct Whitened {
-  const F* f;
-  template <typename T>
-  void ResidualT(const T* const* x, T* r) const {
-    f->ResidualT(x, r);
-  }
-};
-
-// Unobserved sensor-network term (w = 0): l = log(1 - exp(-d^2/2R^2)) <= 0,
-//   r = sqrt(-2 l),  0.5 r^2 = -l  (exact value and gradient).
-// Where -2 l underflows to 0 (far away: l -> 0) r = 0 with zero derivative
-// (sqrt has an infinite slope at 0; the true gradient there is ~0).
-struct UnobservedSensor {
-  const SensorRangeFactor* f;
-  template <typename T>
-  void ResidualT(const T* const* x, T* r) const {
-    using std::sqrt;
-    const T minus_two_l = T(-2.0) * f->Evaluate(x);
-    if (!(minus_two_l > T(1e-300))) {
-      r[0] = T(0.0) * x[0][0];
-      return;
-    }
-    r[0] = sqrt(minus_two_l);
-  }
-};
-
-template <typename A>
-struct UnaryFunctor {
-  A a;
-  template <typename T>
-  bool operator()(const T* x0, T* r) const {
-    // Two slots (the second unused) so that factors whose Distance reads
-    // x[1] only in their binary form compile without array-bounds warnings.
-    const T* x[2] = {x0, x0};
-    a.ResidualT(x, r);
-    return true;
-  }
-};
-template <typename A>
-struct BinaryFunctor {
-  A a;
+// The point observation's cost, until its class joins the factor seam.
+struct PointObservationFunctor {
+  const SE2PointObservationFactor* f;
   template <typename T>
   bool operator()(const T* x0, const T* x1, T* r) const {
     const T* x[2] = {x0, x1};
-    a.ResidualT(x, r);
+    f->ResidualT(x, r);
     return true;
   }
 };
 
-template <int R, int D0, typename A>
-ceres::CostFunction* Unary(A a) {
-  return new ceres::AutoDiffCostFunction<UnaryFunctor<A>, R, D0>(
-      new UnaryFunctor<A>{a});
-}
-template <int R, int D0, int D1, typename A>
-ceres::CostFunction* Binary(A a) {
-  return new ceres::AutoDiffCostFunction<BinaryFunctor<A>, R, D0, D1>(
-      new BinaryFunctor<A>{a});
-}
-
-std::unique_ptr<ceres::CostFunction> MakeCost(const Factor& factor);
-
-// Max-mixture over components (see map_laplace.h):
-//   k* = argmin_k 0.5 |r_k|^2 - c_k,  r = [r_k*; 0 pad; sqrt(2 (c_max -
-//   c_k*))].
-// The component is re-chosen at every evaluation; the Jacobian is that of
-// the chosen component (the offset row is constant).
-class MaxMixtureCost : public ceres::CostFunction {
- public:
-  struct Component {
-    std::unique_ptr<ceres::CostFunction> cost;
-    std::vector<int> blocks;             // factor block of each component block
-    double log_weight_normalizer = 0.0;  // c_k = log w_k + LogNormalizer_k
-  };
-
-  MaxMixtureCost(std::vector<Component> components,
-                 const std::vector<int>& block_sizes)
-      : components_(std::move(components)) {
-    int max_dim = 0;
-    c_max_ = kNegInf;
-    for (const Component& c : components_) {
-      max_dim = std::max(max_dim, c.cost->num_residuals());
-      c_max_ = std::max(c_max_, c.log_weight_normalizer);
-    }
-    offset_row_ = max_dim;
-    set_num_residuals(max_dim + 1);
-    for (int s : block_sizes) mutable_parameter_block_sizes()->push_back(s);
-  }
-
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override {
-    const int n = num_residuals();
-    std::vector<double> r(n);
-    int best = -1;
-    double best_cost = std::numeric_limits<double>::infinity();
-    std::vector<const double*> p;
-    for (std::size_t k = 0; k < components_.size(); ++k) {
-      const Component& c = components_[k];
-      p.clear();
-      for (int b : c.blocks) p.push_back(parameters[b]);
-      if (!c.cost->Evaluate(p.data(), r.data(), nullptr)) continue;
-      double sq = 0.0;
-      for (int i = 0; i < c.cost->num_residuals(); ++i) sq += r[i] * r[i];
-      const double cost = 0.5 * sq - c.log_weight_normalizer;
-      if (best < 0 || cost < best_cost) {
-        best = static_cast<int>(k);
-        best_cost = cost;
-      }
-    }
-    if (best < 0) return false;
-    const Component& c = components_[best];
-    p.clear();
-    for (int b : c.blocks) p.push_back(parameters[b]);
-    const int m = c.cost->num_residuals();
-    std::vector<std::vector<double>> jac(c.blocks.size());
-    std::vector<double*> jac_ptr(c.blocks.size(), nullptr);
-    if (jacobians) {
-      for (std::size_t j = 0; j < c.blocks.size(); ++j) {
-        jac[j].resize(static_cast<std::size_t>(m) *
-                      parameter_block_sizes()[c.blocks[j]]);
-        jac_ptr[j] = jac[j].data();
-      }
-    }
-    if (!c.cost->Evaluate(p.data(), residuals,
-                          jacobians ? jac_ptr.data() : nullptr))
-      return false;
-    for (int i = m; i < n; ++i) residuals[i] = 0.0;
-    residuals[offset_row_] =
-        std::sqrt(2.0 * std::max(0.0, c_max_ - c.log_weight_normalizer));
-    if (jacobians) {
-      for (std::size_t b = 0; b < parameter_block_sizes().size(); ++b)
-        if (jacobians[b])
-          std::fill(jacobians[b], jacobians[b] + n * parameter_block_sizes()[b],
-                    0.0);
-      for (std::size_t j = 0; j < c.blocks.size(); ++j) {
-        double* out = jacobians[c.blocks[j]];
-        if (!out) continue;
-        const int size = parameter_block_sizes()[c.blocks[j]];
-        // Row-major: rows 0..m-1 of the component, then zeros.
-        std::copy(jac[j].begin(), jac[j].end(), out);
-        (void)size;
-      }
-    }
-    return true;
-  }
-
- private:
-  std::vector<Component> components_;
-  double c_max_ = 0.0;
-  int offset_row_ = 0;
-};
-
-std::vector<int> BlockSizes(const Factor& f) {
-  std::vector<int> sizes;
-  for (Space s : f.KeySpaces()) sizes.push_back(SpaceDimension(s));
-  return sizes;
-}
-
-// The Ceres cost of one factor (parameter blocks in key order); throws
-// InputError for a class without a MAP form.
+// The Ceres cost of one factor (parameter blocks in key order): the factor's
+// own MAP cost (solvers/internal/factor_cost.h); throws InputError for a
+// class without one.
 std::unique_ptr<ceres::CostFunction> MakeCost(const Factor& factor) {
-  using P = std::unique_ptr<ceres::CostFunction>;
-  if (const auto* f = dynamic_cast<const SE2PriorFactor*>(&factor))
-    return P(Unary<3, 3>(Whitened<SE2PriorFactor>{f}));
-  if (const auto* f = dynamic_cast<const R2PriorFactor*>(&factor))
-    return P(Unary<2, 2>(Whitened<R2PriorFactor>{f}));
-  if (const auto* f = dynamic_cast<const R2RangePriorFactor*>(&factor))
-    return P(Unary<1, 2>(Whitened<R2RangePriorFactor>{f}));
-  if (const auto* f = dynamic_cast<const SE2BetweenFactor*>(&factor))
-    return P(Binary<3, 3, 3>(Whitened<SE2BetweenFactor>{f}));
-  if (const auto* f = dynamic_cast<const R2BetweenFactor*>(&factor))
-    return P(Binary<2, 2, 2>(Whitened<R2BetweenFactor>{f}));
   if (const auto* f = dynamic_cast<const SE2PointObservationFactor*>(&factor))
-    return P(Binary<2, 3, 2>(Whitened<SE2PointObservationFactor>{f}));
-  if (const auto* f = dynamic_cast<const SE2BearingFactor*>(&factor))
-    return P(Binary<1, 3, 3>(Whitened<SE2BearingFactor>{f}));
-  if (const auto* f = dynamic_cast<const RangeFactor*>(&factor)) {
-    switch (f->kind()) {
-      case RangeFactor::Kind::kSE2R2:
-        return P(Binary<1, 3, 2>(Whitened<RangeFactor>{f}));
-      case RangeFactor::Kind::kSE2SE2:
-        return P(Binary<1, 3, 3>(Whitened<RangeFactor>{f}));
-      case RangeFactor::Kind::kR2R2:
-        return P(Binary<1, 2, 2>(Whitened<RangeFactor>{f}));
-    }
-  }
-  if (const auto* f = dynamic_cast<const SensorRangeFactor*>(&factor)) {
-    if (f->observed())
-      return f->unary() ? P(Unary<1, 2>(Whitened<SensorRangeFactor>{f}))
-                        : P(Binary<1, 2, 2>(Whitened<SensorRangeFactor>{f}));
-    return f->unary() ? P(Unary<1, 2>(UnobservedSensor{f}))
-                      : P(Binary<1, 2, 2>(UnobservedSensor{f}));
-  }
-  if (const auto* f = dynamic_cast<const DataAssociationFactor*>(&factor)) {
-    std::vector<MaxMixtureCost::Component> components;
-    for (int k = 0; k < f->num_components(); ++k) {
-      if (!(f->weight(k) > 0.0))
-        continue;  // a zero-weight hypothesis never wins
-      MaxMixtureCost::Component c;
-      c.cost = MakeCost(f->component(k));
-      c.blocks = {0, f->component_slot(k)};
-      c.log_weight_normalizer =
-          std::log(f->weight(k)) + f->component(k).LogNormalizer();
-      components.push_back(std::move(c));
-    }
-    return std::make_unique<MaxMixtureCost>(std::move(components),
-                                            BlockSizes(factor));
-  }
-  if (const auto* f = dynamic_cast<const NullHypothesisFactor*>(&factor)) {
-    std::vector<MaxMixtureCost::Component> components;
-    for (int k = 0; k < 2; ++k) {
-      if (!(f->weight(k) > 0.0)) continue;
-      MaxMixtureCost::Component c;
-      c.cost = MakeCost(f->component(k));
-      for (int j = 0; j < f->num_keys(); ++j) c.blocks.push_back(j);
-      c.log_weight_normalizer =
-          std::log(f->weight(k)) + f->component(k).LogNormalizer();
-      components.push_back(std::move(c));
-    }
-    return std::make_unique<MaxMixtureCost>(std::move(components),
-                                            BlockSizes(factor));
-  }
-  throw InputError(std::string("map-laplace: factor class ") +
-                   factor.TypeName() + " has no MAP cost");
+    return std::make_unique<ceres::AutoDiffCostFunction<PointObservationFunctor, 2, 3, 2>>(
+        new PointObservationFunctor{f});
+  return internal::MakeFactorCost(factor);
 }
 
 SolverStatus FromTermination(ceres::TerminationType t) {

@@ -2,18 +2,23 @@
 // Laplace approximation around it, the GTSAM baseline of the authors
 // (docs/MODEL.md §13.1) re-done in Ceres.
 //
-// Objective. Ceres minimises F(x) = sum_f 0.5 |r_f(x)|^2 with
+// Objective. Ceres minimises F(x) = sum_f 0.5 |r_f(x)|^2, r_f each factor's
+// own MAP cost (Factor::MapResidual, values and Jacobians by forward AD
+// inside the factor; solvers/internal/factor_cost.h makes it a Ceres cost),
+// which is:
 //  * Gaussian factors (priors, relative, range, bearing, point observation,
-//    observed sensor ranges): their whitened residual (Factor::ResidualT),
-//    differentiated with ceres::AutoDiffCostFunction. F differs from
+//    observed sensor ranges): their whitened residual (GaussianFactor,
+//    problems/factors/gaussian_factor.h). F differs from
 //    -sum_f l_f by constants, except for SE(2) factors, whose log J(theta)
 //    term (docs/MODEL.md §1.3) is ignored in the MAP, as GTSAM does.
-//  * the unobserved sensor-network term (w = 0), l = log(1 - exp(-d^2/2R^2))
+//  * the unobserved sensor-network term (w = 0, SensorRangeFactor::
+//    MapResidualT), l = log(1 - exp(-d^2/2R^2))
 //    <= 0: residual r = sqrt(-2 l) (i.e. r = sqrt(2 (C - l)) with C = 0), so
 //    0.5 r^2 = -l exactly, in value and gradient (r dr = -dl). Only the
 //    Gauss-Newton Hessian approximation (dr dr^T) differs from -d^2 l.
 //  * data association and null-hypothesis mixtures: a max-mixture
-//    (Olson & Agarwal 2013; the authors' GTSAM baseline). Per evaluation the
+//    (Olson & Agarwal 2013; the authors' GTSAM baseline;
+//    internal::MaxMixtureCost, problems/factors/mixtures.h). Per evaluation the
 //    component k with the smallest 0.5 |r_k|^2 - c_k, c_k = log w_k +
 //    LogNormalizer_k, is chosen and r = [r_k; sqrt(2 (c_max - c_k))], so
 //    0.5 |r|^2 = -log(w_k f_k) + const = -log max_k w_k f_k + const. Unlike

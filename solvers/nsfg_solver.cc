@@ -225,26 +225,10 @@ FactorGraph WithAssociation(const FactorGraph& graph, const std::vector<int>& mi
   std::size_t m = 0;
   for (int i = 0; i < graph.num_factors(); ++i) {
     if (m < mixtures.size() && mixtures[m] == i) {
+      // The component is a stand-alone factor over (observer, V_k), built
+      // through the factor-class table like any other (whatever its class).
       const auto& da = static_cast<const DataAssociationFactor&>(*graph.factors()[i]);
-      const Factor& c = da.component(choice[m]);
-      // A stand-alone copy of the component (components are owned by the
-      // mixture, so they are rebuilt from their parameters).
-      const std::string type = c.TypeName();
-      const Key& k1 = c.keys()[0];
-      const Key& k2 = c.keys()[1];
-      FactorPtr f;
-      if (const auto* range = dynamic_cast<const RangeFactor*>(&c)) {
-        f = std::make_shared<RangeFactor>(range->kind(), k1, k2, range->range(), range->sigma());
-      } else if (const auto* between = dynamic_cast<const SE2BetweenFactor*>(&c)) {
-        const Pose2& mz = between->measured();
-        f = std::make_shared<SE2BetweenFactor>(k1, k2, Eigen::Vector3d(mz.x(), mz.y(), mz.theta()),
-                                               between->noise().covariance());
-      } else if (const auto* r2 = dynamic_cast<const R2BetweenFactor*>(&c)) {
-        f = std::make_shared<R2BetweenFactor>(k1, k2, r2->measured(), "covariance",
-                                              r2->noise().covariance());
-      } else {
-        throw std::invalid_argument("association: unsupported component class " + type);
-      }
+      const FactorPtr& f = da.component_ptr(choice[m]);
       g.AddFactor(f);
       ++m;
     } else {

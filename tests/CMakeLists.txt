@@ -36,6 +36,7 @@ nsfg_test(problems_test
     problems/linear_gaussian_test.cc
     problems/numeric_safety_test.cc
     problems/problem_file_test.cc
+    problems/factor_class_test.cc
   LIBS nsfg::problems)
 
 nsfg_test(solvers_test
@@ -57,7 +58,9 @@ nsfg_test(solvers_test
     solvers/closed_form_test.cc
     solvers/solve_memory_test.cc
     solvers/registry_test.cc
-  LIBS nsfg::solvers nsfg::results nsfg::metrics)
+    solvers/factor_cost_test.cc
+  # Ceres for the factor-cost adapter's ceres::CostFunction.
+  LIBS nsfg::solvers nsfg::results nsfg::metrics Ceres::ceres)
 
 # The sanitizer build (NSFG_SANITIZE, tests/harden.sh) runs the solvers only
 # on small problems: this program holds the solvers tests of that subset

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "problems/math.h"
-#include "problems/point_observation_factor.h"
+#include "problems/factors/point_observation.h"
 #include "problems/pose2.h"
 #include "problems/random.h"
 

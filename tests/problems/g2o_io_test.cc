@@ -13,7 +13,7 @@
 
 #include "problems/factors.h"
 #include "problems/fg_io.h"
-#include "problems/point_observation_factor.h"
+#include "problems/factors/point_observation.h"
 #include "problems/random.h"
 #include "problems/steps.h"
 

@@ -1,7 +1,8 @@
 // AD gradients of the factors' log-likelihoods (Factor::LogLikelihoodAndGradient)
 // and of whole graphs (FlatEvaluator::LogPosteriorAndGradient) against
 // central finite differences, for every factor class the .fg reader knows
-// (a new class without a case here fails FactorGradient.EveryClassHasACase),
+// (a class without an example in its table entry fails
+// FactorGradient.EveryClassHasACase),
 // at random points of a fixed seed; the value agrees with LogLikelihood;
 // the -inf and non-differentiable conventions.
 #include <gtest/gtest.h>
@@ -23,52 +24,20 @@
 namespace nsfg {
 namespace {
 
-constexpr const char* kVariables = R"(Variable Pose SE2 X0 0 0 0.1
-Variable Pose SE2 X1 2 0.5 0.5
-Variable Pose SE2 X2 -1 2 -2.5
-Variable Landmark R2 L0 3 3
-Variable Landmark R2 L1 -2 4
-Variable Landmark R2 L2 5 -1
-Variable Landmark R2 L3 0 -4
-Variable Landmark R2 L4 -3 -2
-)";
+constexpr const char* kVariables = kFactorExampleVariables;
 
-// Factor lines by class (several for classes with variants).
+// Factor lines by class (several for classes with variants): the examples of
+// the factor-class table (problems/factors/factor_class.h), where each class
+// lists its own.
 const std::map<std::string, std::vector<std::string>>& Cases() {
-  static const std::map<std::string, std::vector<std::string>> cases = {
-      {"UnarySE2ApproximateGaussianPriorFactor",
-       {"X0 1 2 0.3 covariance 0.5 0.1 0 0.1 0.4 0 0 0 0.05",
-        "X2 -1 2 3.1 information 4 0.5 0.1 0.5 3 0 0.1 0 20"}},
-      {"SE2RelativeGaussianLikelihoodFactor",
-       {"X0 X1 2 0.5 0.4 covariance 0.2 0.01 0 0.01 0.3 0 0 0 0.04",
-        "X1 X2 -3 1.5 3.0 covariance 0.5 0 0.02 0 0.5 0 0.02 0 0.1"}},
-      {"SE2R2RangeGaussianLikelihoodFactor", {"X0 L0 5 0.5"}},
-      {"SE2SE2RangeGaussianLikelihoodFactor", {"X0 X1 3 0.5"}},
-      {"R2RangeGaussianLikelihoodFactor", {"L0 L1 4 0.7"}},
-      {"R2RelativeGaussianLikelihoodFactor",
-       {"L0 L1 1 2 covariance 0.5 0.1 0.1 0.6", "L0 L2 -1 0.5 precision 3 0.5 0.5 2"}},
-      {"UnaryR2GaussianPriorFactor", {"L0 1 2 covariance 0.5 0.1 0.1 0.6"}},
-      {"UncertainUnaryR2RangeGaussianPriorFactor",
-       {"L0 center 1 1 mu 3 sigma 0.5 observed_flag 1 unobserved_sigma 4",
-        "L1 center 1 1 mu 3 sigma 0.5 observed_flag 0 unobserved_sigma 4"}},
-      {"UncertainR2RangeGaussianLikelihoodFactor", {"L0 L1 3 0.5 1 4", "L0 L2 3 0.5 0 4"}},
-      {"SE2BearingLikelihoodFactor", {"X0 X1 0.3 0.2", "X1 X2 -0.5 0.3 0.5 4"}},
-      {"UnaryR2RangeGaussianPriorFactor", {"L0 1 1 3 0.5"}},
-      {"SE2R2RelativeGaussianLikelihoodFactor", {"X0 L0 2 1 covariance 0.3 0.05 0.05 0.4"}},
-      {"AmbiguousDataAssociationFactor",
-       {// 6 keys, 13 coordinates: more than one 8-direction AD pass.
-        "Observer X0 Observed L0 L1 L2 L3 L4 Weights 0.2 0.2 0.2 0.2 0.2 Binary "
-        "SE2R2RangeGaussianLikelihoodFactor Observation 4 Sigma 0.8",
-        "Observer X0 Observed X1 X2 Weights 0.7 0.3 Binary SE2RelativeGaussianLikelihoodFactor "
-        "Observation 1 2 0.3 Sigma 0.5",
-        "Observer L0 Observed L1 L2 L1 Weights 0.5 0.3 0.2 Binary "
-        "R2RelativeGaussianLikelihoodFactor Observation 1 1 Sigma 0.6 0.1 0.1 0.8"}},
-      {"BinaryFactorWithNullHypo",
-       {"Observer X0 Observed L0 Weights 0.8 0.2 Binary SE2R2RangeGaussianLikelihoodFactor "
-        "Observation 4 Sigma 0.5 NullSigmaScale 10",
-        "Observer X0 Observed X1 Weights 0.9 0.1 Binary SE2RelativeGaussianLikelihoodFactor "
-        "Observation 2 0 0.5 Sigma 0.3 NullSigmaScale 5"}},
-  };
+  static const std::map<std::string, std::vector<std::string>> cases = [] {
+    std::map<std::string, std::vector<std::string>> out;
+    for (const FactorClass& c : FactorClasses())
+      if (!c.examples.empty()) out[c.name] = c.examples;
+    // Not in the table yet.
+    out["SE2R2RelativeGaussianLikelihoodFactor"] = {"X0 L0 2 1 covariance 0.3 0.05 0.05 0.4"};
+    return out;
+  }();
   return cases;
 }
 

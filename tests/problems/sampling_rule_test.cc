@@ -28,7 +28,7 @@
 
 #include "problems/factors.h"
 #include "problems/math.h"
-#include "problems/point_observation_factor.h"
+#include "problems/factors/point_observation.h"
 #include "problems/pose2.h"
 #include "problems/random.h"
 

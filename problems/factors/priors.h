@@ -1,0 +1,89 @@
+// Gaussian priors on one variable (docs/MODEL.md §3.1, §3.7): the roots of
+// the spanning tree.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "problems/factors/factor_class.h"
+#include "problems/factors/gaussian_factor.h"
+#include "problems/pose2.h"
+
+namespace nsfg {
+
+// 3.1 UnarySE2ApproximateGaussianPriorFactor (pose X; mean P; Sigma)
+//   xi = Log(P^-1 X), l = log N(xi; 0, Sigma) + log J(xi_theta).
+//   Rule: X = P Exp(S z), S = Sigma^{1/2}.
+// .fg: X x y theta covariance|information <9 numbers, row-major>
+class SE2PriorFactor
+    : public GaussianFactor<SE2PriorFactor, GaussianNoise<3>,
+                            ErrorDensity::kSE2Tangent> {
+ public:
+  // `matrix_keyword` is "covariance" or "information" (how `matrix` is meant).
+  SE2PriorFactor(Key key, const Eigen::Vector3d& mean_xyt,
+                 const std::string& matrix_keyword, const Eigen::Matrix3d& matrix);
+  static SE2PriorFactor* Create(Key key, const Pose2& mean,
+                                const Eigen::Matrix3d& covariance);
+  static std::vector<FactorClass> FgClasses();
+
+  const char* TypeName() const override {
+    return "UnarySE2ApproximateGaussianPriorFactor";
+  }
+  FactorRole Role() const override { return FactorRole::kUnary; }
+  std::vector<Space> KeySpaces() const override { return {Space::kSE2}; }
+
+  template <typename T>
+  Eigen::Matrix<T, 3, 1> Error(const T* const* x) const {
+    const Pose2T<T> pose = Pose2T<T>::FromArray(x[0]);
+    const Pose2T<T> mean(T(mean_.x()), T(mean_.y()), T(mean_.theta()));
+    return mean.Between(pose).Log();
+  }
+
+  bool CanGenerate(int child) const override { return child == 0; }
+  void Generate(int child, const double* u, const double* const* x,
+                double* out) const override;
+  std::string FgFields() const override;
+
+  const Pose2& mean() const { return mean_; }
+
+ private:
+  Eigen::Vector3d mean_raw_;
+  Pose2 mean_;
+  std::string keyword_;
+  Eigen::Matrix3d matrix_raw_;
+};
+
+// 3.7 UnaryR2GaussianPriorFactor (P; mu; Sigma): l = log N(P - mu; 0, Sigma).
+//   Rule: P = mu + S z.
+// .fg: P mx my covariance|precision <4 numbers, row-major>
+class R2PriorFactor : public GaussianFactor<R2PriorFactor, GaussianNoise<2>> {
+ public:
+  R2PriorFactor(Key key, const Eigen::Vector2d& mean,
+                const std::string& matrix_keyword, const Eigen::Matrix2d& matrix);
+  static std::vector<FactorClass> FgClasses();
+
+  const char* TypeName() const override { return "UnaryR2GaussianPriorFactor"; }
+  FactorRole Role() const override { return FactorRole::kUnary; }
+  std::vector<Space> KeySpaces() const override { return {Space::kR2}; }
+
+  template <typename T>
+  Eigen::Matrix<T, 2, 1> Error(const T* const* x) const {
+    return Eigen::Matrix<T, 2, 1>(x[0][0] - mean_[0], x[0][1] - mean_[1]);
+  }
+
+  bool CanGenerate(int child) const override { return child == 0; }
+  void Generate(int child, const double* u, const double* const* x,
+                double* out) const override;
+  std::string FgFields() const override;
+
+  const Eigen::Vector2d& mean() const { return mean_; }
+
+ private:
+  Eigen::Vector2d mean_;
+  std::string keyword_;
+  Eigen::Matrix2d matrix_raw_;
+};
+
+}  // namespace nsfg
