@@ -9,7 +9,6 @@
 #include <vector>
 
 #include "problems/factors/factor_class.h"
-#include "problems/factors/point_observation.h"
 #include "problems/internal/format.h"
 #include "problems/internal/text_parse.h"
 
@@ -20,20 +19,10 @@ using internal::FormatDouble;
 
 using internal::Tokenize;
 
-// Point observations are read here until their class joins the table.
-FactorPtr ParsePointObservation(const FgLine& line) {
-  line.ExpectFields(9, "pose landmark dx dy covariance <4 numbers>");
-  line.Keyword(6, "covariance");
-  return std::make_shared<SE2PointObservationFactor>(
-      line[2], line[3], Eigen::Vector2d(line.Number(4, "dx"), line.Number(5, "dy")),
-      line.Matrix<2>(7, "covariance"));
-}
-
 // The class's table entry parses the line (problems/factors/factor_class.h).
 FactorPtr ParseFactor(const FgLine& line) {
   if (line.size() < 2) line.Fail("expected a factor class after \"Factor\"");
   const std::string& type = line[1];
-  if (type == SE2PointObservationFactor::kTypeName) return ParsePointObservation(line);
   const FactorClass* entry = FindFactorClass(type);
   if (entry == nullptr) line.Fail("unknown factor class \"" + type + "\"");
   return entry->parse(line);
@@ -44,13 +33,7 @@ FactorPtr ParseFactor(const FgLine& line) {
 const std::vector<std::string>& FgFactorClassNames() {
   static const std::vector<std::string> names = [] {
     std::vector<std::string> out;
-    for (const FactorClass& c : FactorClasses()) {
-      // The point observation keeps its place in the list (before the
-      // mixtures) until its class joins the table.
-      if (std::string(c.name) == "AmbiguousDataAssociationFactor")
-        out.push_back(SE2PointObservationFactor::kTypeName);
-      out.push_back(c.name);
-    }
+    for (const FactorClass& c : FactorClasses()) out.push_back(c.name);
     return out;
   }();
   return names;
@@ -143,8 +126,7 @@ void WriteFg(const Problem& problem, std::ostream& out) {
   // Each class writes its own fields (Factor::FgFields); only classes the
   // reader knows are written, so that every written file reads back.
   for (const FactorPtr& f : problem.graph.factors()) {
-    NSFG_CHECK(f->TypeName() == std::string(SE2PointObservationFactor::kTypeName) ||
-               FindFactorClass(f->TypeName()) != nullptr)
+    NSFG_CHECK(FindFactorClass(f->TypeName()) != nullptr)
         << "factor class " << f->TypeName() << " is not in the reader's table";
     out << "Factor " << f->TypeName() << " " << f->FgFields() << "\n";
   }

@@ -1,7 +1,6 @@
 #include "solvers/map_laplace.h"
 
 #include <CLI/CLI.hpp>
-#include <ceres/autodiff_cost_function.h>
 #include <ceres/autodiff_manifold.h>
 #include <ceres/ceres.h>
 #include <ceres/covariance.h>
@@ -16,8 +15,8 @@
 #include <vector>
 
 #include "problems/core.h"
-#include "problems/factors/point_observation.h"
 #include "problems/math.h"
+#include "problems/pose2.h"
 #include "problems/random.h"
 #include "solvers/internal/factor_cost.h"
 #include "solvers/registry.h"
@@ -50,24 +49,10 @@ struct Se2RightPlus {
   }
 };
 
-// The point observation's cost, until its class joins the factor seam.
-struct PointObservationFunctor {
-  const SE2PointObservationFactor* f;
-  template <typename T>
-  bool operator()(const T* x0, const T* x1, T* r) const {
-    const T* x[2] = {x0, x1};
-    f->ResidualT(x, r);
-    return true;
-  }
-};
-
 // The Ceres cost of one factor (parameter blocks in key order): the factor's
 // own MAP cost (solvers/internal/factor_cost.h); throws InputError for a
 // class without one.
 std::unique_ptr<ceres::CostFunction> MakeCost(const Factor& factor) {
-  if (const auto* f = dynamic_cast<const SE2PointObservationFactor*>(&factor))
-    return std::make_unique<ceres::AutoDiffCostFunction<PointObservationFunctor, 2, 3, 2>>(
-        new PointObservationFunctor{f});
   return internal::MakeFactorCost(factor);
 }
 

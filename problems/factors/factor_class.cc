@@ -6,6 +6,7 @@
 #include "problems/factors/bearing.h"
 #include "problems/factors/between.h"
 #include "problems/factors/mixtures.h"
+#include "problems/factors/point_observation.h"
 #include "problems/factors/priors.h"
 #include "problems/factors/range.h"
 #include "problems/factors/sensor_network.h"
@@ -26,6 +27,7 @@ const std::vector<FactorClass>& FactorClasses() {
              SensorRangeFactor::FgClasses(),
              SE2BearingFactor::FgClasses(),
              R2RangePriorFactor::FgClasses(),
+             SE2PointObservationFactor::FgClasses(),
              DataAssociationFactor::FgClasses(),
              NullHypothesisFactor::FgClasses(),
          })

@@ -13,7 +13,10 @@
 // S = Sigma^{1/2} (symmetric root, as every nsfg Gaussian rule). It draws
 // exactly from the factor, so LogTreeCorrection is 0.
 //
-// Header-only, so that it needs no build-system change.
+// Header-only, so that it needs no build-system change: the class, its .fg
+// reader and example (FgClasses) are all here; the residual, normaliser,
+// log-likelihood, gradient and MAP cost come from Error through
+// GaussianFactor.
 //
 // .fg line:
 //   Factor SE2R2RelativeGaussianLikelihoodFactor <pose> <landmark> <dx> <dy>
@@ -22,17 +25,20 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <memory>
 #include <string>
-#include <type_traits>
 #include <utility>
 #include <vector>
 
-#include "problems/factors.h"
+#include "problems/factors/factor_class.h"
+#include "problems/factors/gaussian_factor.h"
 #include "problems/internal/format.h"
+#include "problems/pose2.h"
 
 namespace nsfg {
 
-class SE2PointObservationFactor : public FactorImpl<SE2PointObservationFactor> {
+class SE2PointObservationFactor
+    : public GaussianFactor<SE2PointObservationFactor, GaussianNoise<2>> {
  public:
   static constexpr const char* kTypeName = "SE2R2RelativeGaussianLikelihoodFactor";
 
@@ -41,7 +47,7 @@ class SE2PointObservationFactor : public FactorImpl<SE2PointObservationFactor> {
   // definite ("covariance ...").
   SE2PointObservationFactor(Key pose, Key landmark, const Eigen::Vector2d& measured,
                             const Eigen::Matrix2d& covariance)
-      : FactorImpl({std::move(pose), std::move(landmark)}),
+      : GaussianFactor({std::move(pose), std::move(landmark)}),
         measured_(measured),
         covariance_raw_(covariance) {
     for (int i = 0; i < 2; ++i)
@@ -51,11 +57,23 @@ class SE2PointObservationFactor : public FactorImpl<SE2PointObservationFactor> {
     noise_ = GaussianNoise<2>::FromCovariance(covariance, "covariance");
   }
 
+  static std::vector<FactorClass> FgClasses() {
+    auto parse = [](const FgLine& line) -> FactorPtr {
+      line.ExpectFields(9, "pose landmark dx dy covariance <4 numbers>");
+      line.Keyword(6, "covariance");
+      return std::make_shared<SE2PointObservationFactor>(
+          line[2], line[3], Eigen::Vector2d(line.Number(4, "dx"), line.Number(5, "dy")),
+          line.Matrix<2>(7, "covariance"));
+    };
+    return {{kTypeName, parse, nullptr, {"X0 L0 2 1 covariance 0.3 0.05 0.05 0.4"}}};
+  }
+
   const char* TypeName() const override { return kTypeName; }
   FactorRole Role() const override { return FactorRole::kBinary; }
   std::vector<Space> KeySpaces() const override { return {Space::kSE2, Space::kR2}; }
 
-  // e = R(theta)^T (L - t) - z.
+  // e = R(theta)^T (L - t) - z. Overflow to NaN at finite inputs is mapped
+  // to -inf by FactorImpl.
   template <typename T>
   Eigen::Matrix<T, 2, 1> Error(const T* const* x) const {
     using std::cos;
@@ -64,23 +82,7 @@ class SE2PointObservationFactor : public FactorImpl<SE2PointObservationFactor> {
     const T dx = x[1][0] - x[0][0], dy = x[1][1] - x[0][1];
     return Eigen::Matrix<T, 2, 1>(c * dx + s * dy - measured_[0], -s * dx + c * dy - measured_[1]);
   }
-  template <typename T>
-  T Evaluate(const T* const* x) const {
-    // Overflow to NaN at finite inputs is mapped to -inf by FactorImpl.
-    return noise_.LogDensity(Error(x));
-  }
-  template <typename T>
-  void ResidualT(const T* const* x, T* r) const {
-    Eigen::Map<Eigen::Matrix<T, 2, 1>> out(r);
-    out = noise_.Whiten(Error(x));
-  }
 
-  int ResidualDimension() const override { return 2; }
-  void Residual(const double* const* x, double* r) const override {
-    ResidualT(x, r);
-    FinishResidual(x, r);
-  }
-  double LogNormalizer() const override { return noise_.log_normalizer(); }
   bool CanGenerate(int child) const override { return child == 1; }
   // L = t + R(theta) (z + S w), w = Phi^-1(u).
   void Generate(int child, const double* u, const double* const* x, double* out) const override {
@@ -107,12 +109,10 @@ class SE2PointObservationFactor : public FactorImpl<SE2PointObservationFactor> {
   }
 
   const Eigen::Vector2d& measured() const { return measured_; }
-  const GaussianNoise<2>& noise() const { return noise_; }
 
  private:
   Eigen::Vector2d measured_;
   Eigen::Matrix2d covariance_raw_;
-  GaussianNoise<2> noise_;
 };
 
 }  // namespace nsfg

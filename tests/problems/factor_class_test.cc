@@ -37,7 +37,6 @@ TEST(FactorClassTable, EveryReaderClassHasOneEntry) {
   for (const FactorClass& c : FactorClasses())
     EXPECT_TRUE(names.insert(c.name).second) << c.name << " is listed twice";
   for (const std::string& name : FgFactorClassNames()) {
-    if (name == "SE2R2RelativeGaussianLikelihoodFactor") continue;  // not yet
     const FactorClass* c = FindFactorClass(name);
     ASSERT_NE(c, nullptr) << name;
     EXPECT_EQ(std::string(c->name), name);

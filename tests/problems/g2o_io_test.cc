@@ -443,9 +443,8 @@ TEST(G2oIo, WriterRefusesWhatG2oCannotExpress) {
   }
 }
 
-// Needs the SE2R2RelativeGaussianLikelihoodFactor case in problems/fg_io.cc
-// ParseFactor (the integration snippet of the g2o_io report): until it is
-// pasted this test fails with "unknown factor class".
+// The point observation's .fg line is read through its factor-class table
+// entry (problems/factors/point_observation.h).
 TEST(G2oIo, PointObservationRoundTripsThroughFg) {
   const Problem p = ReadText(kMixedGraph);
   std::ostringstream fg;

@@ -34,8 +34,6 @@ const std::map<std::string, std::vector<std::string>>& Cases() {
     std::map<std::string, std::vector<std::string>> out;
     for (const FactorClass& c : FactorClasses())
       if (!c.examples.empty()) out[c.name] = c.examples;
-    // Not in the table yet.
-    out["SE2R2RelativeGaussianLikelihoodFactor"] = {"X0 L0 2 1 covariance 0.3 0.05 0.05 0.4"};
     return out;
   }();
   return cases;
