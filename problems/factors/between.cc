@@ -52,9 +52,9 @@ std::vector<FactorClass> SE2BetweenFactor::FgClasses() {
                         line.Number(6, "dtheta")),
         line.Matrix<3>(8, "covariance"));
   };
-  auto component = [](const Key& key1, const Key& key2,
-                      const std::vector<double>& z,
-                      const std::vector<double>& sigma) -> std::unique_ptr<Factor> {
+  auto component =
+      [](const Key& key1, const Key& key2, const std::vector<double>& z,
+         const std::vector<double>& sigma) -> std::unique_ptr<Factor> {
     internal::CheckComponentFields("SE2RelativeGaussianLikelihoodFactor", z,
                                    sigma, 3,
                                    "a standard deviation or a 3x3 covariance");
@@ -113,9 +113,9 @@ std::vector<FactorClass> R2BetweenFactor::FgClasses() {
         Eigen::Vector2d(line.Number(4, "dx"), line.Number(5, "dy")), kw,
         line.Matrix<2>(7, kw));
   };
-  auto component = [](const Key& key1, const Key& key2,
-                      const std::vector<double>& z,
-                      const std::vector<double>& sigma) -> std::unique_ptr<Factor> {
+  auto component =
+      [](const Key& key1, const Key& key2, const std::vector<double>& z,
+         const std::vector<double>& sigma) -> std::unique_ptr<Factor> {
     internal::CheckComponentFields("R2RelativeGaussianLikelihoodFactor", z,
                                    sigma, 2,
                                    "a standard deviation or a 2x2 covariance");

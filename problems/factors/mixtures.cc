@@ -23,7 +23,8 @@ std::vector<double> NormalizedWeights(const std::vector<double>& w) {
     sum += w[k];
   }
   if (!(std::abs(sum - 1.0) <= 1e-6))
-    throw InputError("Weights must sum to 1, got a sum of " + FormatDouble(sum));
+    throw InputError("Weights must sum to 1, got a sum of " +
+                     FormatDouble(sum));
   std::vector<double> out(w);
   for (double& v : out) v /= sum;
   return out;
@@ -68,11 +69,12 @@ struct MixtureFields {
 
 MixtureFields ParseMixture(const FgLine& line, bool null_hypo) {
   const std::vector<std::string> order =
-      null_hypo ? std::vector<std::string>{"Observer", "Observed", "Weights",
-                                           "Binary", "Observation", "Sigma",
-                                           "NullSigmaScale"}
-                : std::vector<std::string>{"Observer", "Observed", "Weights",
-                                           "Binary", "Observation", "Sigma"};
+      null_hypo
+          ? std::vector<std::string>{"Observer",      "Observed",    "Weights",
+                                     "Binary",        "Observation", "Sigma",
+                                     "NullSigmaScale"}
+          : std::vector<std::string>{"Observer", "Observed",    "Weights",
+                                     "Binary",   "Observation", "Sigma"};
   std::vector<int> at;
   int from = 2;
   for (const std::string& k : order) {
@@ -88,7 +90,8 @@ MixtureFields ParseMixture(const FgLine& line, bool null_hypo) {
     line.Fail("expected keyword \"Observer\" first, got \"" + line[2] + "\"");
   auto [o0, o1] = span(0);
   if (o1 - o0 != 1)
-    line.Fail("Observer needs exactly 1 variable, got " + std::to_string(o1 - o0));
+    line.Fail("Observer needs exactly 1 variable, got " +
+              std::to_string(o1 - o0));
   m.observer = line[o0];
   auto [v0, v1] = span(1);
   for (int i = v0; i < v1; ++i) m.observed.push_back(line[i]);
@@ -105,11 +108,12 @@ MixtureFields ParseMixture(const FgLine& line, bool null_hypo) {
   for (int i = w0; i < w1; ++i) m.weights.push_back(line.Number(i, "Weights"));
   const std::size_t num_weights = null_hypo ? 2 : m.observed.size();
   if (m.weights.size() != num_weights)
-    line.Fail("Weights needs " + std::to_string(num_weights) + " numbers, got " +
-              std::to_string(m.weights.size()));
+    line.Fail("Weights needs " + std::to_string(num_weights) +
+              " numbers, got " + std::to_string(m.weights.size()));
   auto [b0, b1] = span(3);
   if (b1 - b0 != 1)
-    line.Fail("Binary needs exactly 1 class name, got " + std::to_string(b1 - b0));
+    line.Fail("Binary needs exactly 1 class name, got " +
+              std::to_string(b1 - b0));
   m.binary = line[b0];
   auto [z0, z1] = span(4);
   for (int i = z0; i < z1; ++i) m.z.push_back(line.Number(i, "Observation"));
@@ -135,7 +139,8 @@ MixtureFields ParseMixture(const FgLine& line, bool null_hypo) {
 
 }  // namespace
 
-// --- MaxMixtureCost ------------------------------------------------------------
+// --- MaxMixtureCost
+// ------------------------------------------------------------
 
 namespace internal {
 
@@ -167,7 +172,8 @@ bool MaxMixtureCost::Evaluate(const double* const* x, double* residuals,
     for (int b : c.blocks) p.push_back(x[b]);
     if (!c.factor->MapResidual(p.data(), r.data(), nullptr)) continue;
     double sq = 0.0;
-    for (int i = 0; i < c.factor->MapResidualDimension(); ++i) sq += r[i] * r[i];
+    for (int i = 0; i < c.factor->MapResidualDimension(); ++i)
+      sq += r[i] * r[i];
     const double cost = 0.5 * sq - c.log_weight_normalizer;
     if (best < 0 || cost < best_cost) {
       best = static_cast<int>(k);
@@ -211,19 +217,17 @@ bool MaxMixtureCost::Evaluate(const double* const* x, double* residuals,
 
 // --- DataAssociationFactor ---------------------------------------------------
 
-DataAssociationFactor::DataAssociationFactor(Key observer,
-                                             std::vector<Key> observed,
-                                             std::vector<double> weights,
-                                             std::string binary_type,
-                                             std::vector<double> z,
-                                             std::vector<double> sigma)
+DataAssociationFactor::DataAssociationFactor(
+    Key observer, std::vector<Key> observed, std::vector<double> weights,
+    std::string binary_type, std::vector<double> z, std::vector<double> sigma)
     : FactorImpl(ObserverAndDistinct(observer, observed)),
       observed_(std::move(observed)),
       weights_raw_(std::move(weights)),
       binary_type_(std::move(binary_type)),
       z_(std::move(z)),
       sigma_(std::move(sigma)) {
-  if (observed_.empty()) throw InputError("Observed needs at least one variable");
+  if (observed_.empty())
+    throw InputError("Observed needs at least one variable");
   if (weights_raw_.size() != observed_.size())
     throw InputError("Weights needs " + std::to_string(observed_.size()) +
                      " numbers, got " + std::to_string(weights_raw_.size()));
@@ -231,7 +235,8 @@ DataAssociationFactor::DataAssociationFactor(Key observer,
   for (double w : weights_) log_weights_.push_back(std::log(w));
   std::vector<internal::MaxMixtureCost::Component> costs;
   for (const Key& v : observed_) {
-    components_.push_back(MakeBinaryFactor(binary_type_, keys()[0], v, z_, sigma_));
+    components_.push_back(
+        MakeBinaryFactor(binary_type_, keys()[0], v, z_, sigma_));
     int slot = 0;
     while (keys()[slot] != v) ++slot;
     slots_.push_back(slot);
@@ -271,15 +276,15 @@ bool DataAssociationFactor::MapResidual(const double* const* x, double* r,
 std::string DataAssociationFactor::FgFields() const {
   return "Observer " + keys()[0] + " Observed " + Joined(observed_) +
          " Weights " + FormatDoubles(weights_raw_) + " Binary " + binary_type_ +
-         " Observation " + FormatDoubles(z_) + " Sigma " + FormatDoubles(sigma_);
+         " Observation " + FormatDoubles(z_) + " Sigma " +
+         FormatDoubles(sigma_);
 }
 
 std::vector<FactorClass> DataAssociationFactor::FgClasses() {
   auto parse = [](const FgLine& line) -> FactorPtr {
     MixtureFields m = ParseMixture(line, false);
-    return std::make_shared<DataAssociationFactor>(m.observer, m.observed,
-                                                   m.weights, m.binary, m.z,
-                                                   m.sigma);
+    return std::make_shared<DataAssociationFactor>(
+        m.observer, m.observed, m.weights, m.binary, m.z, m.sigma);
   };
   return {{"AmbiguousDataAssociationFactor",
            parse,

@@ -51,18 +51,24 @@ const char* RangeFactor::TypeName() const { return ClassName(kind_); }
 
 const char* RangeFactor::ClassName(Kind kind) {
   switch (kind) {
-    case Kind::kSE2R2: return "SE2R2RangeGaussianLikelihoodFactor";
-    case Kind::kSE2SE2: return "SE2SE2RangeGaussianLikelihoodFactor";
-    case Kind::kR2R2: return "R2RangeGaussianLikelihoodFactor";
+    case Kind::kSE2R2:
+      return "SE2R2RangeGaussianLikelihoodFactor";
+    case Kind::kSE2SE2:
+      return "SE2SE2RangeGaussianLikelihoodFactor";
+    case Kind::kR2R2:
+      return "R2RangeGaussianLikelihoodFactor";
   }
   return "?";
 }
 
 std::vector<Space> RangeFactor::KeySpaces() const {
   switch (kind_) {
-    case Kind::kSE2R2: return {Space::kSE2, Space::kR2};
-    case Kind::kSE2SE2: return {Space::kSE2, Space::kSE2};
-    case Kind::kR2R2: return {Space::kR2, Space::kR2};
+    case Kind::kSE2R2:
+      return {Space::kSE2, Space::kR2};
+    case Kind::kSE2SE2:
+      return {Space::kSE2, Space::kSE2};
+    case Kind::kR2R2:
+      return {Space::kR2, Space::kR2};
   }
   return {};
 }
@@ -83,8 +89,8 @@ void RangeFactor::Generate(int child, const double* u, const double* const* x,
 }
 
 double RangeFactor::LogTreeCorrection(int, const double* const* x) const {
-  const double c = RingTreeCorrection(internal::PlanarDistance(x[0], x[1]),
-                                      range_, sigma());
+  const double c =
+      RingTreeCorrection(internal::PlanarDistance(x[0], x[1]), range_, sigma());
   return kind_ == Kind::kSE2SE2 ? c + kLogTwoPi : c;
 }
 
@@ -98,9 +104,8 @@ namespace {
 template <RangeFactor::Kind kKind>
 FactorPtr ParseRange(const FgLine& line) {
   line.ExpectFields(4, "var1 var2 r sigma");
-  return std::make_shared<RangeFactor>(kKind, line[2], line[3],
-                                       line.Number(4, "r"),
-                                       line.Number(5, "sigma"));
+  return std::make_shared<RangeFactor>(
+      kKind, line[2], line[3], line.Number(4, "r"), line.Number(5, "sigma"));
 }
 
 template <RangeFactor::Kind kKind>
@@ -130,7 +135,8 @@ std::vector<FactorClass> RangeFactor::FgClasses() {
            {"L0 L1 4 0.7"}}};
 }
 
-// --- R2RangePriorFactor --------------------------------------------------------
+// --- R2RangePriorFactor
+// --------------------------------------------------------
 
 R2RangePriorFactor::R2RangePriorFactor(Key key, const Eigen::Vector2d& center,
                                        double range, double sigma)
@@ -149,7 +155,8 @@ void R2RangePriorFactor::Generate(int, const double* u, const double* const*,
   internal::RingPoint(center_.data(), range_, noise_.sigma(), u, out);
 }
 
-double R2RangePriorFactor::LogTreeCorrection(int, const double* const* x) const {
+double R2RangePriorFactor::LogTreeCorrection(int,
+                                             const double* const* x) const {
   return RingTreeCorrection(internal::PlanarDistance(x[0], center_.data()),
                             range_, noise_.sigma());
 }
@@ -166,7 +173,8 @@ std::vector<FactorClass> R2RangePriorFactor::FgClasses() {
         line[2], Eigen::Vector2d(line.Number(3, "cx"), line.Number(4, "cy")),
         line.Number(5, "mu"), line.Number(6, "sigma"));
   };
-  return {{"UnaryR2RangeGaussianPriorFactor", parse, nullptr, {"L0 1 1 3 0.5"}}};
+  return {
+      {"UnaryR2RangeGaussianPriorFactor", parse, nullptr, {"L0 1 1 3 0.5"}}};
 }
 
 }  // namespace nsfg

@@ -17,7 +17,8 @@ using internal::RequirePositive;
 void CheckSensorFields(double y, double sigma, int observed,
                        double detection_scale) {
   RequireFinite(y, "y");
-  if (y < 0.0) throw InputError("y must be non-negative, got " + FormatDouble(y));
+  if (y < 0.0)
+    throw InputError("y must be non-negative, got " + FormatDouble(y));
   RequirePositive(sigma, "sigma");
   if (observed != 0 && observed != 1)
     throw InputError("observed_flag must be 0 or 1, got " +
@@ -136,16 +137,15 @@ std::vector<FactorClass> SensorRangeFactor::FgClasses() {
         line[2], line[3], line.Number(4, "y"), line.Number(5, "sigma"),
         static_cast<int>(w), line.Number(7, "unobserved_sigma"));
   };
-  return {
-      {"UncertainUnaryR2RangeGaussianPriorFactor",
-       unary,
-       nullptr,
-       {"L0 center 1 1 mu 3 sigma 0.5 observed_flag 1 unobserved_sigma 4",
-        "L1 center 1 1 mu 3 sigma 0.5 observed_flag 0 unobserved_sigma 4"}},
-      {"UncertainR2RangeGaussianLikelihoodFactor",
-       binary,
-       nullptr,
-       {"L0 L1 3 0.5 1 4", "L0 L2 3 0.5 0 4"}}};
+  return {{"UncertainUnaryR2RangeGaussianPriorFactor",
+           unary,
+           nullptr,
+           {"L0 center 1 1 mu 3 sigma 0.5 observed_flag 1 unobserved_sigma 4",
+            "L1 center 1 1 mu 3 sigma 0.5 observed_flag 0 unobserved_sigma 4"}},
+          {"UncertainR2RangeGaussianLikelihoodFactor",
+           binary,
+           nullptr,
+           {"L0 L1 3 0.5 1 4", "L0 L2 3 0.5 0 4"}}};
 }
 
 }  // namespace nsfg

@@ -76,7 +76,8 @@ TEST(FactorCost, EveryTableClassHasAMapCostWithCorrectJacobian) {
         std::vector<double*> jac_ptr;
         for (const auto& v : x) jac.emplace_back(m * v.size(), std::nan(""));
         for (auto& v : jac) jac_ptr.push_back(v.data());
-        ASSERT_TRUE(cost->Evaluate(Pointers(x).data(), r.data(), jac_ptr.data()))
+        ASSERT_TRUE(
+            cost->Evaluate(Pointers(x).data(), r.data(), jac_ptr.data()))
             << c.name;
         const std::vector<double> r0 = Residuals(*cost, x);
         for (int i = 0; i < m; ++i) {
@@ -143,11 +144,12 @@ TEST(FactorCost, MapResidualIsTheFactorsLeastSquaresForm) {
 // offset]; the offset row is 0 for the component with the largest
 // log-weight-normaliser.
 TEST(FactorCost, MaxMixtureResidualIsTheBestComponents) {
-  const Problem p = ReadExample(
-      "AmbiguousDataAssociationFactor",
-      "Observer X0 Observed L0 L1 Weights 0.5 0.5 Binary "
-      "SE2R2RangeGaussianLikelihoodFactor Observation 4 Sigma 0.8");
-  const auto& da = dynamic_cast<const DataAssociationFactor&>(*p.graph.factors()[0]);
+  const Problem p =
+      ReadExample("AmbiguousDataAssociationFactor",
+                  "Observer X0 Observed L0 L1 Weights 0.5 0.5 Binary "
+                  "SE2R2RangeGaussianLikelihoodFactor Observation 4 Sigma 0.8");
+  const auto& da =
+      dynamic_cast<const DataAssociationFactor&>(*p.graph.factors()[0]);
   ASSERT_EQ(da.MapResidualDimension(), 2);
   // X0 at (0, 0): L0 = (3, 3) is 4.24 away, L1 = (-2, 4) 4.47: L0 wins.
   const Point x = {{0.0, 0.0, 0.1}, {3.0, 3.0}, {-2.0, 4.0}};
