@@ -21,6 +21,7 @@
 #include "bench/cli/cli_report.h"
 #include "bench/cli/cli_solve.h"
 #include "bench/cli/cli_table.h"
+#include "nsfg/build_info.h"
 #include "problems/core.h"
 
 int main(int argc, char** argv) {
@@ -28,7 +29,8 @@ int main(int argc, char** argv) {
       "nsfg: reference posteriors for SLAM factor graphs by nested sampling (NSFG), "
       "and a harness to benchmark other estimators against them."};
   app.require_subcommand(0, 1);
-  app.set_version_flag("--version", std::string("nsfg ") + "0.1.0");
+  // The version is CMake's project(VERSION) (the generated build_info.h).
+  app.set_version_flag("--version", std::string("nsfg ") + nsfg::build_info::kVersion);
   nsfg::cli::AddInfoCommand(app);
   nsfg::cli::AddGenerateCommand(app);
   nsfg::cli::AddSolveCommand(app);
