@@ -20,7 +20,7 @@ std::vector<int> Permutation(int n, Rng* rng) {
   std::vector<int> p(n);
   std::iota(p.begin(), p.end(), 0);
   for (int i = n - 1; i > 0; --i)
-    std::swap(p[i], p[rng->UniformInt(static_cast<std::uint64_t>(i + 1))]);
+    std::swap(p[i], p[rng->UniformInt(static_cast<std::uint64_t>(i) + 1)]);
   return p;
 }
 

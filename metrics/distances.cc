@@ -387,7 +387,7 @@ double NoiseFloor(const Eigen::MatrixXd& reference, const SampleMetric& metric,
   std::iota(index.begin(), index.end(), 0);
   for (int i = n - 1; i > 0; --i) {
     std::swap(index[i],
-              index[rng.UniformInt(static_cast<std::uint64_t>(i + 1))]);
+              index[rng.UniformInt(static_cast<std::uint64_t>(i) + 1)]);
   }
   const int half = n / 2;
   Eigen::MatrixXd first(half, reference.cols()), second(half, reference.cols());
