@@ -10,7 +10,7 @@
 #include "problems/fg_io.h"
 #include "problems/g2o_io.h"
 #include "problems/internal/text_parse.h"
-#include "problems/point_observation_factor.h"
+#include "problems/factors/point_observation.h"
 #include "problems/random.h"
 #include "solvers/tree_split.h"
 

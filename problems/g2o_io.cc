@@ -19,8 +19,8 @@
 #include "problems/fg_io.h"
 #include "problems/internal/format.h"
 #include "problems/internal/text_parse.h"
+#include "problems/factors/point_observation.h"
 #include "problems/math.h"
-#include "problems/point_observation_factor.h"
 
 namespace nsfg {
 namespace {

@@ -13,7 +13,7 @@
 
 #include "problems/factors.h"
 #include "problems/fg_io.h"
-#include "problems/point_observation_factor.h"
+#include "problems/factors/point_observation.h"
 #include "problems/random.h"
 #include "problems/steps.h"
 
@@ -443,9 +443,8 @@ TEST(G2oIo, WriterRefusesWhatG2oCannotExpress) {
   }
 }
 
-// Needs the SE2R2RelativeGaussianLikelihoodFactor case in problems/fg_io.cc
-// ParseFactor (the integration snippet of the g2o_io report): until it is
-// pasted this test fails with "unknown factor class".
+// The point observation's .fg line is read through its factor-class table
+// entry (problems/factors/point_observation.h).
 TEST(G2oIo, PointObservationRoundTripsThroughFg) {
   const Problem p = ReadText(kMixedGraph);
   std::ostringstream fg;
