@@ -611,6 +611,19 @@ void RunExternalJob(const std::string& dir, const json& job, const json& p, cons
   AddReferenceMetrics(dir, job, input.graph, samples, seed, record);
 }
 
+// Writes the job's record into its folder (atomically) and reports its
+// status on stderr; the job process's exit status is 0 whatever the record
+// says (the runner reads the record).
+int FinishJobRecord(const std::string& jdir, const std::string& job_id, const json& record) {
+  std::error_code ec;
+  fs::create_directories(jdir, ec);
+  WriteFileAtomicallyUnique(jdir + "/job_record.json", record.dump(2) + "\n");
+  const std::string error = record.at("error").get<std::string>();
+  std::cerr << job_id << ": " << record.at("status").get<std::string>()
+            << (error.empty() ? "" : " (" + error + ")") << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int RunBenchJob(const std::string& dir, const std::string& job_id, int threads,
@@ -630,13 +643,7 @@ int RunBenchJob(const std::string& dir, const std::string& job_id, int threads,
       record["status"] = kStatusFailed;
       record["error"] = e.what();
     }
-    std::error_code ec;
-    fs::create_directories(jdir, ec);
-    WriteFileAtomicallyUnique(jdir + "/job_record.json", record.dump(2) + "\n");
-    std::cerr << job_id << ": " << record["status"].get<std::string>()
-              << (record["error"].get<std::string>().empty() ? "" : " (" + record["error"].get<std::string>() + ")")
-              << "\n";
-    return 0;
+    return FinishJobRecord(jdir, job_id, record);
   }
   try {
     const json& p = FindProblem(suite, job.at("problem"));
@@ -689,13 +696,7 @@ int RunBenchJob(const std::string& dir, const std::string& job_id, int threads,
     record["status"] = kStatusFailed;
     record["error"] = e.what();
   }
-  std::error_code ec;
-  fs::create_directories(jdir, ec);
-  WriteFileAtomicallyUnique(jdir + "/job_record.json", record.dump(2) + "\n");
-  std::cerr << job_id << ": " << record["status"].get<std::string>()
-            << (record["error"].get<std::string>().empty() ? "" : " (" + record["error"].get<std::string>() + ")")
-            << "\n";
-  return 0;
+  return FinishJobRecord(jdir, job_id, record);
 }
 
 std::string SuiteDirectory(const std::string& suite) {
