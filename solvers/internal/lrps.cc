@@ -427,8 +427,9 @@ void NextSweepDirection(int dim, int j, Rng* rng, double* basis, double* scratch
     for (int k = 0; k < d; ++k) b[k] = ZigguratNormal(rng);
     double norm2 = bv.squaredNorm();
     // Classical Gram-Schmidt against the sweep's earlier directions as two
-    // matrix-vector products (vectorised; ~10x faster than the modified
-    // variant's scalar dot products at 90-D), a second pass when
+    // matrix-vector products (vectorised; the modified variant's scalar dot
+    // products took 45 % of a 90-D run's time in a perf profile), a second
+    // pass when
     // cancellation lost more than half of the norm ("twice is enough":
     // CGS2 is as orthogonal as modified Gram-Schmidt with
     // re-orthogonalisation). Eigen's rounding depends on alignment, which is
