@@ -93,14 +93,15 @@ const json& FindProblem(const json& suite, const std::string& problem_id) {
 }
 
 json NullTruth() {
-  return {{"rmse", nullptr}, {"heading_error", nullptr}, {"per_variable", nullptr}, {"nees", nullptr}};
+  return {
+      {"rmse", nullptr}, {"heading_error", nullptr}, {"per_variable", nullptr}, {"nees", nullptr}};
 }
 
 json NullStatistics() {
-  return {{"solver_status", nullptr}, {"solve_seconds", nullptr}, {"log_evidence", nullptr},
-          {"log_evidence_error", nullptr}, {"num_samples", nullptr}, {"num_calls", nullptr},
-          {"num_iterations", nullptr}, {"efficiency", nullptr}, {"ess", nullptr},
-          {"rhat_max", nullptr}, {"divergences", nullptr}, {"hybrid_prior", nullptr}};
+  return {{"solver_status", nullptr},      {"solve_seconds", nullptr}, {"log_evidence", nullptr},
+          {"log_evidence_error", nullptr}, {"num_samples", nullptr},   {"num_calls", nullptr},
+          {"num_iterations", nullptr},     {"efficiency", nullptr},    {"ess", nullptr},
+          {"rhat_max", nullptr},           {"divergences", nullptr},   {"hybrid_prior", nullptr}};
 }
 
 json ReferenceStatus(const std::string& rdir, const std::string& address);
@@ -180,7 +181,8 @@ json TruthMetrics(const SolverResult& result, const Values& truth) {
           }
         }
       }
-      if (result.samples.size() > 0) t["rmse_of_samples"] = NumberOrNull(Rmse(result.samples, truth).rmse);
+      if (result.samples.size() > 0)
+        t["rmse_of_samples"] = NumberOrNull(Rmse(result.samples, truth).rmse);
     }
   }
   if (!have) {
@@ -233,15 +235,20 @@ bool ReferenceComplete(const std::string& rdir) {
 // "certified", "not-certified", "unconverged" (a run stopped by a budget),
 // "failed" or "timeout" (the build did not finish), or "missing".
 json ReferenceStatus(const std::string& rdir, const std::string& address) {
-  json s = {{"address", address}, {"certified", false}, {"status", "missing"},
-            {"failed_checks", json::array()}, {"error", ""}};
+  json s = {{"address", address},
+            {"certified", false},
+            {"status", "missing"},
+            {"failed_checks", json::array()},
+            {"error", ""}};
   if (ReferenceComplete(rdir)) {
     const json cert = ReadCertificate(rdir);
     s["certified"] = cert.at("certified").get<bool>();
     s["failed_checks"] = cert.value("failed_checks", json::array());
     bool unconverged = false;
     for (const json& c : s["failed_checks"]) unconverged |= c == "converged";
-    s["status"] = s["certified"].get<bool>() ? "certified" : unconverged ? "unconverged" : "not-certified";
+    s["status"] = s["certified"].get<bool>() ? "certified"
+                  : unconverged              ? "unconverged"
+                                             : "not-certified";
     return s;
   }
   if (fs::is_regular_file(rdir + "/failure.json")) {
@@ -271,13 +278,13 @@ std::string Hms(double seconds) {
 }
 
 struct Running {
-  std::string id;         // job id, or "reference <problem>.<step>"
-  std::string address;    // a reference build: its address ("" for a job)
+  std::string id;       // job id, or "reference <problem>.<step>"
+  std::string address;  // a reference build: its address ("" for a job)
   pid_t pid = 0;
   Clock::time_point start;
   double limit = 0;
   bool killed = false;
-  int lock_fd = -1;       // the task's lock (TryLockTask), released when finished
+  int lock_fd = -1;  // the task's lock (TryLockTask), released when finished
 };
 
 // Per-task lock files DIR/locks/<job id>.lock and
@@ -430,8 +437,7 @@ json ReferenceMetrics(const FactorGraph& graph, const Eigen::MatrixXd& candidate
 }
 
 int RunBenchReference(const std::string& dir, const std::string& address, int threads) {
-  if (address.size() != 64 ||
-      address.find_first_not_of("0123456789abcdef") != std::string::npos)
+  if (address.size() != 64 || address.find_first_not_of("0123456789abcdef") != std::string::npos)
     throw InputError("reference address \"" + address + "\" is not 64 hex digits");
   const json suite = ReadJsonFile(dir + "/suite.json");
   const json& entry = FindReference(suite, address);
@@ -444,11 +450,11 @@ int RunBenchReference(const std::string& dir, const std::string& address, int th
     const StepPlan plan = PlanSteps(problem.graph);
     const int step = entry.at("step");
     const FactorGraph graph = StepGraph(problem.graph, plan, step);
-    const std::string where = entry.at("problem").get<std::string>() + "." + std::to_string(step) +
-                              ".reference: options";
-    ReferenceOptions o = SuiteReferenceOptions(
-        entry.at("solver"), entry.at("solver_options"), entry.at("seed").get<std::uint64_t>(),
-        entry.at("time_limit_seconds").get<double>(), where);
+    const std::string where =
+        entry.at("problem").get<std::string>() + "." + std::to_string(step) + ".reference: options";
+    ReferenceOptions o = SuiteReferenceOptions(entry.at("solver"), entry.at("solver_options"),
+                                               entry.at("seed").get<std::uint64_t>(),
+                                               entry.at("time_limit_seconds").get<double>(), where);
     o.threads = threads;
     // The address must describe what is built (the suite.json was written
     // by this program version, so this only fails on a hand-edited file).
@@ -465,11 +471,15 @@ int RunBenchReference(const std::string& dir, const std::string& address, int th
                                   kReferenceMaxPoints, ReferenceC2stOptions());
     floors["c2st_max_hidden_width"] = ReferenceC2stOptions().max_hidden_width;
     WriteFileAtomicallyUnique(rdir + "/floors.json", floors.dump(2) + "\n");
-    json problem_json = {{"file", p.at("file")}, {"step", step},
-                         {"num_steps", plan.num_steps()}, {"dimension", graph.dimension()},
+    json problem_json = {{"file", p.at("file")},
+                         {"step", step},
+                         {"num_steps", plan.num_steps()},
+                         {"dimension", graph.dimension()},
                          {"num_variables", graph.num_variables()},
-                         {"num_factors", graph.num_factors()}, {"graph_sha256", sha},
-                         {"suite_problem", p.at("id")}, {"address", address}};
+                         {"num_factors", graph.num_factors()},
+                         {"graph_sha256", sha},
+                         {"suite_problem", p.at("id")},
+                         {"address", address}};
     if (problem.metadata.contains("generator")) problem_json["generator"] = problem.metadata;
     WriteReferenceDirectory(rdir, ref, problem_json, ReferenceAddressOptions(o));
     std::cerr << "reference " << address << ": " << (ref.certified ? "certified" : "NOT CERTIFIED");
@@ -512,7 +522,8 @@ constexpr int kGaussianDraws = 5000;
 void RunExternalJob(const std::string& dir, const json& job, const json& p, const std::string& jdir,
                     int threads, const std::string& suite_dir, json* record) {
   const std::string job_id = job.at("id");
-  const ExternalSolverSpec spec = ExternalSolverSpec::FromJson(job.at("options"), job_id + ": options");
+  const ExternalSolverSpec spec =
+      ExternalSolverSpec::FromJson(job.at("options"), job_id + ": options");
   const Problem problem = ReadFgFile(dir + "/" + p.at("file").get<std::string>());
   const StepPlan plan = PlanSteps(problem.graph);
   const int step = job.at("step");
@@ -550,7 +561,8 @@ void RunExternalJob(const std::string& dir, const json& job, const json& p, cons
   json statistics = NullStatistics();
   statistics["solver_status"] = "external";
   statistics["solve_seconds"] = run.wall_seconds;
-  statistics["command_exit_status"] = run.started && run.signal == 0 ? json(run.exit_status) : json(nullptr);
+  statistics["command_exit_status"] =
+      run.started && run.signal == 0 ? json(run.exit_status) : json(nullptr);
   (*record)["statistics"] = statistics;
   const std::string tail = run.stderr_tail.empty() ? "" : "; last stderr lines: " + run.stderr_tail;
   if (!run.started) throw InputError("the command did not start: " + run.stderr_tail);
@@ -573,8 +585,11 @@ void RunExternalJob(const std::string& dir, const json& job, const json& p, cons
   result.seed = seed;
   result.wall_seconds = run.wall_seconds;
   result.samples.layout = layout;
-  result.diagnostics = {{"external", {{"command", argv}, {"output", spec.output},
-                                      {"estimate", estimate.kind}, {"file", estimate.path}}}};
+  result.diagnostics = {{"external",
+                         {{"command", argv},
+                          {"output", spec.output},
+                          {"estimate", estimate.kind},
+                          {"file", estimate.path}}}};
   std::string point = "sample-mean";
   if (estimate.kind == "samples") {
     result.samples = *estimate.samples;
@@ -592,8 +607,10 @@ void RunExternalJob(const std::string& dir, const json& job, const json& p, cons
     result.diagnostics["map"] = std::vector<double>(x.data(), x.data() + x.size());
     point = "point";
   }
-  json problem_json = {{"file", p.at("file")}, {"step", step},
-                       {"num_steps", plan.num_steps()}, {"dimension", input.graph.dimension()},
+  json problem_json = {{"file", p.at("file")},
+                       {"step", step},
+                       {"num_steps", plan.num_steps()},
+                       {"dimension", input.graph.dimension()},
                        {"num_variables", input.graph.num_variables()},
                        {"num_factors", input.graph.num_factors()}};
   cli::WriteSolveOutput(jdir, result, problem_json, job.at("options"), /*write_csv=*/false);
@@ -657,8 +674,10 @@ int RunBenchJob(const std::string& dir, const std::string& job_id, int threads,
     o.threads = threads;
     record["solver"]["effective_options"] = o.ToJson();
     const SolverResult result = Solve(graph, o);
-    json problem_json = {{"file", p.at("file")}, {"step", step},
-                         {"num_steps", plan.num_steps()}, {"dimension", graph.dimension()},
+    json problem_json = {{"file", p.at("file")},
+                         {"step", step},
+                         {"num_steps", plan.num_steps()},
+                         {"dimension", graph.dimension()},
                          {"num_variables", graph.num_variables()},
                          {"num_factors", graph.num_factors()}};
     if (problem.metadata.contains("generator")) problem_json["generator"] = problem.metadata;
@@ -670,8 +689,9 @@ int RunBenchJob(const std::string& dir, const std::string& job_id, int threads,
     } else if (IsBudgetStop(result.status)) {
       // Never "ok": the numbers below describe an unfinished run.
       record["status"] = kStatusUnconverged;
-      record["error"] = std::string("the solver stopped at a budget before converging (solver "
-                                    "status ") +
+      record["error"] = std::string(
+                            "the solver stopped at a budget before converging (solver "
+                            "status ") +
                         ToString(result.status) + ")" +
                         (result.message.empty() ? "" : ": " + result.message);
     } else {
@@ -774,7 +794,7 @@ int RunBench(const BenchOptions& opt) {
                        existing.value("name", std::string("?")) +
                        "\"); use another --out, or remove the directory to start over");
   }
-  std::map<std::string, std::string> status_before;  // job id -> record status
+  std::map<std::string, std::string> status_before;        // job id -> record status
   std::map<std::string, fs::file_time_type> mtime_before;  // job id -> its record's mtime
   for (const Job* j : mine) {
     const std::string path = RecordPath(dir, j->id);
@@ -840,7 +860,8 @@ int RunBench(const BenchOptions& opt) {
   const int slots = std::max(1, opt.threads / opt.job_threads);
   const bool tty = !opt.quiet && isatty(fileno(stderr));
   if (!opt.quiet)
-    std::fprintf(stderr, "nsfg bench %s: %zu job(s) in shard %d/%d (%zu in the suite), %d already ok, "
+    std::fprintf(stderr,
+                 "nsfg bench %s: %zu job(s) in shard %d/%d (%zu in the suite), %d already ok, "
                  "%d to run, %zu reference(s) to build, %d at a time -> %s\n",
                  suite.name.c_str(), mine.size(), shard, num_shards, jobs.size(), skipped,
                  num_jobs_todo, pending_references.size(), slots, dir.c_str());
@@ -848,7 +869,8 @@ int RunBench(const BenchOptions& opt) {
   struct sigaction sa {};
   sa.sa_handler = OnSignal;
   sigemptyset(&sa.sa_mask);
-  struct sigaction old_int {}, old_term {};
+  struct sigaction old_int {
+  }, old_term{};
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
   g_interrupted = 0;
@@ -871,7 +893,8 @@ int RunBench(const BenchOptions& opt) {
       std::string line = "[" + std::to_string(done) + "/" + std::to_string(todo.size()) + "] " +
                          Hms(elapsed) + " elapsed, ETA " + Hms(eta) + "  " + current;
       if (line.size() > 150) line = line.substr(0, 147) + "...";
-      std::fprintf(stderr, "\r%-*s", static_cast<int>(std::max<std::size_t>(line.size(), last_line.size())),
+      std::fprintf(stderr, "\r%-*s",
+                   static_cast<int>(std::max<std::size_t>(line.size(), last_line.size())),
                    line.c_str());
       last_line = line;
     } else if (!finished.empty()) {
@@ -886,15 +909,14 @@ int RunBench(const BenchOptions& opt) {
   auto finish_reference = [&](const Running& r, int wstatus) {
     const double wall = SecondsSince(r.start);
     const std::string rdir = ReferenceDir(dir, r.address);
-    if (!ReferenceComplete(rdir) &&
-        (r.killed || !WIFEXITED(wstatus) || WEXITSTATUS(wstatus) != 0 ||
-         !fs::is_regular_file(rdir + "/failure.json"))) {
+    if (!ReferenceComplete(rdir) && (r.killed || !WIFEXITED(wstatus) || WEXITSTATUS(wstatus) != 0 ||
+                                     !fs::is_regular_file(rdir + "/failure.json"))) {
       std::string status = kStatusFailed, error;
       char limit[64];
       std::snprintf(limit, sizeof limit, "%g", r.limit);
       if (r.killed)
-        status = kStatusTimeout, error = std::string("exceeded the time limit of ") + limit +
-                                         " s and was killed (SIGKILL)";
+        status = kStatusTimeout,
+        error = std::string("exceeded the time limit of ") + limit + " s and was killed (SIGKILL)";
       else if (WIFSIGNALED(wstatus))
         error = std::string("killed by signal ") + std::to_string(WTERMSIG(wstatus)) + " (" +
                 strsignal(WTERMSIG(wstatus)) + "); last log line: " + LastLine(rdir + "/log.txt");
@@ -938,19 +960,20 @@ int RunBench(const BenchOptions& opt) {
         record["status"] = kStatusTimeout;
         char limit[64];
         std::snprintf(limit, sizeof limit, "%g", r.limit);
-        record["error"] = std::string("exceeded the time limit of ") + limit +
-                          " s and was killed (SIGKILL)";
+        record["error"] =
+            std::string("exceeded the time limit of ") + limit + " s and was killed (SIGKILL)";
         // An external command's last words.
         const std::string tail = LastLines(jdir + "/command_stderr.txt");
-        if (!tail.empty()) record["error"] = record["error"].get<std::string>() + "; last stderr lines: " + tail;
+        if (!tail.empty())
+          record["error"] = record["error"].get<std::string>() + "; last stderr lines: " + tail;
       } else if (WIFSIGNALED(wstatus)) {
         record["error"] = std::string("the job was killed by signal ") +
                           std::to_string(WTERMSIG(wstatus)) + " (" + strsignal(WTERMSIG(wstatus)) +
                           "); last log line: " + LastLine(jdir + "/log.txt");
       } else {
         record["error"] = "the job exited with status " +
-                          std::to_string(WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : -1) +
-                          ": " + LastLine(jdir + "/log.txt");
+                          std::to_string(WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : -1) + ": " +
+                          LastLine(jdir + "/log.txt");
       }
     }
     record["context"] = context;
@@ -981,8 +1004,7 @@ int RunBench(const BenchOptions& opt) {
           is_reference ? ReferenceDir(dir, task.address) : dir + "/jobs/" + task.id;
       // Another runner on DIR holds the task: try again later. Once we hold
       // it, a task that runner completed meanwhile is done (not re-run).
-      const int lock_fd =
-          TryLockTask(dir, is_reference ? "reference-" + task.address : task.id);
+      const int lock_fd = TryLockTask(dir, is_reference ? "reference-" + task.address : task.id);
       if (lock_fd < 0) continue;
       bool done_elsewhere = false;
       if (is_reference) {
@@ -1093,11 +1115,11 @@ int RunBench(const BenchOptions& opt) {
                  "nsfg bench %s: %d job(s) in %s: %d ok, %d failed, %d timeout, %d unconverged; "
                  "%d skipped, %d done by another runner; references: %d certified, %d not "
                  "certified, %d unconverged, %d failed, %d timeout\n",
-                 suite.name.c_str(), num_records, Hms(SecondsSince(t0)).c_str(),
-                 counts[kStatusOk], counts[kStatusFailed], counts[kStatusTimeout],
-                 counts[kStatusUnconverged], skipped, elsewhere, counts["reference certified"],
-                 counts["reference not-certified"], counts["reference unconverged"],
-                 counts["reference failed"], counts["reference timeout"]);
+                 suite.name.c_str(), num_records, Hms(SecondsSince(t0)).c_str(), counts[kStatusOk],
+                 counts[kStatusFailed], counts[kStatusTimeout], counts[kStatusUnconverged], skipped,
+                 elsewhere, counts["reference certified"], counts["reference not-certified"],
+                 counts["reference unconverged"], counts["reference failed"],
+                 counts["reference timeout"]);
   std::cout << "wrote " << dir << "/records (" << num_records << " new record(s))\n";
   return 0;
 }

@@ -44,9 +44,8 @@
 // bench/suite.h for the deterministic split by problem.
 #pragma once
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "solvers/solver.h"
 
@@ -62,8 +61,8 @@ struct BenchOptions {
   int shard = 0, num_shards = 0;
   std::string data_dir = "../shared/data";  // plaza1's data root
   bool quiet = false;
-  bool list = false;            // print the shard's job ids, run nothing
-  std::string executable;       // the nsfg program; "" = /proc/self/exe
+  bool list = false;       // print the shard's job ids, run nothing
+  std::string executable;  // the nsfg program; "" = /proc/self/exe
 };
 
 // The {suite_dir} of external labels: the absolute folder of a suite file,

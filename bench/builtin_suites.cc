@@ -108,12 +108,12 @@ json PaperSuite() {
   // and smc only.
   json snl = Generated("sensor-network", "sensor-network", 0);
   snl["reference"] = "nsfg";
-  snl["options"] = {{"nsfg", {{"box", {-1.2, 1.8, -1.2, 1.8}}, {"unreached_prior", "box"}}},
-                    {"ns-uniform", {{"box", {-1.2, 1.8, -1.2, 1.8}}, {"nlive", 1000}, {"dlogz", 0.01}}},
-                    {"smc", {{"box", {-1.2, 1.8, -1.2, 1.8}}}},
-                    {"map-laplace",
-                     {{"box", {-1.2, 1.8, -1.2, 1.8}},
-                      {"map_laplace", {{"init", "box"}, {"num_starts", 10}}}}}};
+  snl["options"] = {
+      {"nsfg", {{"box", {-1.2, 1.8, -1.2, 1.8}}, {"unreached_prior", "box"}}},
+      {"ns-uniform", {{"box", {-1.2, 1.8, -1.2, 1.8}}, {"nlive", 1000}, {"dlogz", 0.01}}},
+      {"smc", {{"box", {-1.2, 1.8, -1.2, 1.8}}}},
+      {"map-laplace",
+       {{"box", {-1.2, 1.8, -1.2, 1.8}}, {"map_laplace", {{"init", "box"}, {"num_starts", 10}}}}}};
   snl["solvers"] = {"ns-uniform", "nsfg", "map-laplace", "smc"};
   problems.push_back(snl);
   // The ambiguous-association problem (the authors' octagon, 28-D).
@@ -181,7 +181,8 @@ nlohmann::json BuiltinSuiteJson(const std::string& name) {
   if (name == "paper") return PaperSuite();
   if (name == "plaza1") return Plaza1Suite();
   if (name == "smoke") return SmokeSuite();
-  throw InputError("unknown suite \"" + name + "\": expected paper, plaza1, smoke or a suite JSON file");
+  throw InputError("unknown suite \"" + name +
+                   "\": expected paper, plaza1, smoke or a suite JSON file");
 }
 
 }  // namespace nsfg

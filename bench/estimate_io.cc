@@ -1,15 +1,14 @@
 #include "bench/estimate_io.h"
 
-#include <filesystem>
-#include <fstream>
+#include <Eigen/Cholesky>
 #include <cctype>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-
-#include <Eigen/Cholesky>
-#include <nlohmann/json.hpp>
 
 #include "problems/core.h"
 #include "problems/internal/format.h"
@@ -209,7 +208,7 @@ GaussianEstimate GaussianFromJson(const nlohmann::json& j, const Layout& layout,
 }
 
 Estimate ReadResultDirJson(const std::string& dir, const Layout& layout, const nlohmann::json& j,
-                            const std::string& json_path) {
+                           const std::string& json_path) {
   Estimate e{dir, "samples", std::nullopt, std::nullopt, std::nullopt};
   const std::vector<std::string> columns = j.at("columns").get<std::vector<std::string>>();
   const std::string npy = dir + "/samples.npy";
@@ -217,8 +216,8 @@ Estimate ReadResultDirJson(const std::string& dir, const Layout& layout, const n
     const Eigen::MatrixXd raw = ReadNpy(npy);
     ExpectFinite(raw, npy);
     if (raw.cols() != static_cast<long>(columns.size()))
-      throw InputError(npy + ": has " + std::to_string(raw.cols()) + " columns, result.json names " +
-                       std::to_string(columns.size()));
+      throw InputError(npy + ": has " + std::to_string(raw.cols()) +
+                       " columns, result.json names " + std::to_string(columns.size()));
     if (raw.rows() > 0) e.samples = Reorder(raw, AlignColumns(columns, layout, npy), layout);
   }
   const nlohmann::json& diag = j.value("diagnostics", nlohmann::json::object());
@@ -228,9 +227,9 @@ Estimate ReadResultDirJson(const std::string& dir, const Layout& layout, const n
   } else if (diag.contains("map") && diag.contains("covariance_xyt")) {
     // A map-laplace result: the MAP and its Laplace covariance in (x, y,
     // theta) coordinates over the result's columns.
-    e.gaussian = GaussianFromColumns(columns, diag["map"].get<std::vector<double>>(),
-                                     diag["covariance_xyt"].get<std::vector<double>>(), layout,
-                                     json_path);
+    e.gaussian =
+        GaussianFromColumns(columns, diag["map"].get<std::vector<double>>(),
+                            diag["covariance_xyt"].get<std::vector<double>>(), layout, json_path);
     e.kind = "gaussian";
   }
   if (!e.samples && !e.gaussian) throw InputError(dir + ": the result holds no samples");
@@ -255,7 +254,6 @@ Estimate ReadResultDir(const std::string& dir, const Layout& layout) {
     throw InputError(json_path + ": unexpected content: " + e.what());
   }
 }
-
 
 std::string Join(const std::vector<std::string>& names) {
   std::string s;
@@ -293,8 +291,10 @@ Estimate ReadTumEstimate(const std::string& path, const std::string& landmarks_p
     }
   }
   if (!others.empty())
-    throw InputError(path + ": a TUM trajectory covers SE2 and R2 variables only; the step also "
-                            "has " + Join(others));
+    throw InputError(path +
+                     ": a TUM trajectory covers SE2 and R2 variables only; the step also "
+                     "has " +
+                     Join(others));
   std::string prefix = prefix_option;
   if (prefix.empty()) {
     std::set<std::string> prefixes;
@@ -340,8 +340,8 @@ Estimate ReadTumEstimate(const std::string& path, const std::string& landmarks_p
                        std::to_string(it->second) + ")");
     if (std::abs(f[3]) > kTumTolerance || std::abs(f[4]) > kTumTolerance ||
         std::abs(f[5]) > kTumTolerance)
-      throw InputError(at + "not planar: tz, qx and qy must be 0 (tolerance 1e-4), got " + tokens[3] + " " +
-                       tokens[4] + " " + tokens[5]);
+      throw InputError(at + "not planar: tz, qx and qy must be 0 (tolerance 1e-4), got " +
+                       tokens[3] + " " + tokens[4] + " " + tokens[5]);
     const double norm = std::sqrt(f[4] * f[4] + f[5] * f[5] + f[6] * f[6] + f[7] * f[7]);
     if (std::abs(norm - 1.0) > kTumTolerance)
       throw InputError(at + "the quaternion's norm is " + internal::FormatDouble(norm) +
@@ -349,8 +349,7 @@ Estimate ReadTumEstimate(const std::string& path, const std::string& landmarks_p
     const std::string key = prefix + std::to_string(stamp);
     const int index = layout.IndexOf(key);
     if (index < 0 || layout.variables()[index].space != Space::kSE2)
-      throw InputError(at + "timestamp " + std::to_string(stamp) + ": the step has no pose " +
-                       key);
+      throw InputError(at + "timestamp " + std::to_string(stamp) + ": the step has no pose " + key);
     const int o = layout.Offset(index);
     point[o] = f[1];
     point[o + 1] = f[2];
@@ -388,8 +387,7 @@ Estimate ReadTumEstimate(const std::string& path, const std::string& landmarks_p
         continue;
       }
       if (tokens.size() != 3)
-        throw InputError(at + "expected 3 fields (name,x,y), got " +
-                         std::to_string(tokens.size()));
+        throw InputError(at + "expected 3 fields (name,x,y), got " + std::to_string(tokens.size()));
       const std::string& name = tokens[0];
       if (auto [it, fresh] = rows.emplace(name, number); !fresh)
         throw InputError(at + "duplicate landmark " + name + " (first on line " +
@@ -455,7 +453,8 @@ Estimate ReadG2oEstimate(const std::string& path, const Layout& layout) {
     }
     const std::string key = std::string(pose ? "X" : "L") + std::to_string(id);
     if (!layout.Has(key))
-      throw InputError(at + tag + " " + t[1] + " is " + key + ", which is not a variable of the step");
+      throw InputError(at + tag + " " + t[1] + " is " + key +
+                       ", which is not a variable of the step");
     const int o = layout.OffsetOf(key);
     const Variable& var = layout.variables()[layout.IndexOf(key)];
     if (var.dimension() != n)
@@ -498,8 +497,8 @@ Estimate ReadG2oEstimate(const std::string& path, const Layout& layout) {
   for (const Variable& v : layout.variables())
     if (!covariance_line.count(v.key)) missing.push_back(v.key);
   if (!missing.empty())
-    throw InputError(path + ": COVARIANCE_* records for some vertices but not for " + Join(missing) +
-                     " (give one for every vertex, or none for a point estimate)");
+    throw InputError(path + ": COVARIANCE_* records for some vertices but not for " +
+                     Join(missing) + " (give one for every vertex, or none for a point estimate)");
   return Estimate{path, "gaussian", std::nullopt, GaussianEstimate{point, cov}, std::nullopt};
 }
 
@@ -547,8 +546,9 @@ Estimate ReadEstimate(const std::string& path, const Layout& layout) {
   if (ext == ".npy") {
     const std::string dir = fs::path(path).parent_path().string();
     if (!fs::exists((dir.empty() ? "." : dir) + "/result.json"))
-      throw InputError(path + ": a .npy file has no column names; pass its result directory "
-                              "(with result.json) or a CSV with a header");
+      throw InputError(path +
+                       ": a .npy file has no column names; pass its result directory "
+                       "(with result.json) or a CSV with a header");
     return ReadResultDir(dir.empty() ? "." : dir, layout);
   }
   // The authors' pair: FILE[.sample] + FILE_ordering.
@@ -568,9 +568,10 @@ Estimate ReadEstimate(const std::string& path, const Layout& layout) {
       break;
     }
   }
-  throw InputError(path + ": unknown estimate format (expected a result directory, .csv, "
-                          ".npy, .json, .g2o (or a file of VERTEX_* records), or the authors' "
-                          "FILE + FILE_ordering pair)");
+  throw InputError(path +
+                   ": unknown estimate format (expected a result directory, .csv, "
+                   ".npy, .json, .g2o (or a file of VERTEX_* records), or the authors' "
+                   "FILE + FILE_ordering pair)");
 }
 
 }  // namespace nsfg::cli

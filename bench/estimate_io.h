@@ -24,11 +24,10 @@
 // estimate, or a Gaussian when every vertex has a marginal covariance.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <optional>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "problems/sample_set.h"
 

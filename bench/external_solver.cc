@@ -40,7 +40,8 @@ std::string Substitute(const std::string& arg, const std::string& where, Value v
     }
     const std::size_t close = arg.find('}', i);
     if (close == std::string::npos)
-      throw InputError(where + ": \"" + arg + "\": a '{' without '}' (placeholders: {problem}, "
+      throw InputError(where + ": \"" + arg +
+                       "\": a '{' without '}' (placeholders: {problem}, "
                        "{step}, {out}, {seed}, {threads}, {job_id}, {suite_dir})");
     const std::string name = arg.substr(i + 1, close - i - 1);
     if (!PlaceholderNames().count(name))
@@ -76,7 +77,8 @@ ExternalSolverSpec ExternalSolverSpec::FromJson(const json& j, const std::string
     throw InputError(f.Where("input") + ": " + e.what());
   }
   f.String("output", &s.output);
-  if (s.output.empty()) throw InputError(f.Where("output") + ": missing (samples, gaussian, tum or g2o)");
+  if (s.output.empty())
+    throw InputError(f.Where("output") + ": missing (samples, gaussian, tum or g2o)");
   if (s.output != "samples" && s.output != "gaussian" && s.output != "tum" && s.output != "g2o")
     throw InputError(f.Where("output") + ": expected samples, gaussian, tum or g2o, got \"" +
                      s.output + "\"");
@@ -130,7 +132,8 @@ CommandOutcome RunExternalCommand(const std::vector<std::string>& argv, const st
   const std::string omp = std::to_string(threads);
   // A pipe closed on exec tells the parent whether exec succeeded.
   int pipefd[2];
-  if (pipe2(pipefd, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  if (pipe2(pipefd, O_CLOEXEC) != 0)
+    throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
   std::fflush(nullptr);
   const auto t0 = std::chrono::steady_clock::now();
   const pid_t parent = getpid();
@@ -195,7 +198,8 @@ cli::Estimate ReadExternalOutput(const std::string& out_dir, const std::string& 
       return cli::Estimate{in("samples.npy"), "samples", s, std::nullopt, std::nullopt};
     }
     if (fs::exists(in("samples.sample"))) return cli::ReadEstimate(in("samples.sample"), layout);
-    throw InputError(out_dir + ": no samples.csv, samples.npy or samples.sample (output \"samples\")");
+    throw InputError(out_dir +
+                     ": no samples.csv, samples.npy or samples.sample (output \"samples\")");
   }
   if (output == "gaussian") {
     if (!fs::exists(in("gaussian.json")))

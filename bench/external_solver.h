@@ -37,10 +37,9 @@
 // record whose error carries the command's last stderr lines.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "bench/estimate_io.h"
 #include "bench/problem_export.h"
@@ -51,10 +50,10 @@ namespace nsfg {
 inline constexpr const char* kExternalSolverName = "external";
 
 struct ExternalSolverSpec {
-  std::vector<std::string> command;       // argv, with placeholders
+  std::vector<std::string> command;  // argv, with placeholders
   ExportFormat input = ExportFormat::kJson;
-  std::string output;                     // "samples", "gaussian", "tum", "g2o"
-  double time_limit_seconds = 0.0;        // 0: the problem's time limit
+  std::string output;               // "samples", "gaussian", "tum", "g2o"
+  double time_limit_seconds = 0.0;  // 0: the problem's time limit
 
   // Reads a definition; throws InputError naming `where` and the field: no
   // or an empty command, a non-string argument, an unknown placeholder, an
@@ -76,9 +75,9 @@ std::vector<std::string> ExpandCommand(const std::vector<std::string>& command,
                                        const ExternalJobPaths& paths, const std::string& where);
 
 struct CommandOutcome {
-  bool started = false;   // exec succeeded
-  int exit_status = -1;   // when it exited
-  int signal = 0;         // when a signal killed it
+  bool started = false;  // exec succeeded
+  int exit_status = -1;  // when it exited
+  int signal = 0;        // when a signal killed it
   double wall_seconds = 0.0;
   std::string stderr_tail;  // its last stderr lines (LastLines)
 };

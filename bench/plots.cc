@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -13,18 +14,16 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
-
-#include "problems/problem_file.h"
 #include "bench/sample_metrics.h"
 #include "problems/core.h"
 #include "problems/factors.h"
 #include "problems/fg_io.h"
 #include "problems/internal/format.h"
+#include "problems/problem_file.h"
 #include "problems/random.h"
 #include "problems/steps.h"
 #include "results/npy.h"
@@ -90,9 +89,8 @@ std::string StepName(int step) { return step < 0 ? "all" : std::to_string(step);
 
 // Distinct colours (Okabe-Ito, then Tableau), cycled.
 const char* Colour(int i) {
-  static const char* colours[] = {"#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9",
-                                  "#D55E00", "#F0E442", "#000000", "#8C564B", "#7F7F7F",
-                                  "#BCBD22", "#17BECF"};
+  static const char* colours[] = {"#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00",
+                                  "#F0E442", "#000000", "#8C564B", "#7F7F7F", "#BCBD22", "#17BECF"};
   return colours[i % 12];
 }
 
@@ -101,7 +99,7 @@ std::string Translucent(int i) { return std::string("#60") + (Colour(i) + 1); }
 
 // The prefixes of the files MakePlots writes (stale ones are removed).
 const char* kPlotPrefixes[] = {"samples_", "corner_", "association_", "runtime_vs_dimension",
-                               "bars", "nsrun_"};
+                               "bars",     "nsrun_"};
 
 struct Runner {
   std::string gnuplot;
@@ -291,8 +289,8 @@ struct ProblemCache {
     auto it = problems.find(r.problem_id);
     if (it != problems.end()) return it->second;
     const std::string path =
-        r.suite_dir + "/" + (r.problem_file.empty() ? "problems/" + r.problem_id + ".fg"
-                                                    : r.problem_file);
+        r.suite_dir + "/" +
+        (r.problem_file.empty() ? "problems/" + r.problem_id + ".fg" : r.problem_file);
     return problems.emplace(r.problem_id, ReadProblemFile(path)).first->second;
   }
 };
@@ -302,15 +300,16 @@ using Polyline = std::vector<Eigen::Vector2d>;
 // Factor drawings on the ground truth, by category.
 enum EdgeKind { kOdometry, kLoop, kRange, kAmbiguous, kAmbiguousLink, kOther, kNumEdgeKinds };
 const char* kEdgeStyle[kNumEdgeKinds] = {
-    "lc rgb 'black' lw 1.5",          "lc rgb '#1F4FD0' lw 1.2",
-    "lc rgb '#D62728' lw 1",          "lc rgb '#7B2FA8' lw 1.6 dt 2",
-    "lc rgb '#7B2FA8' lw 1.2 dt 3",   "lc rgb '#999999' lw 1"};
-const char* kEdgeTitle[kNumEdgeKinds] = {"odometry", "loop closure", "range: circle of the measured radius",
-                                         "ambiguous range", "candidate association", "other factor"};
+    "lc rgb 'black' lw 1.5",        "lc rgb '#1F4FD0' lw 1.2",      "lc rgb '#D62728' lw 1",
+    "lc rgb '#7B2FA8' lw 1.6 dt 2", "lc rgb '#7B2FA8' lw 1.2 dt 3", "lc rgb '#999999' lw 1"};
+const char* kEdgeTitle[kNumEdgeKinds] = {
+    "odometry",        "loop closure",          "range: circle of the measured radius",
+    "ambiguous range", "candidate association", "other factor"};
 
 // A circle of `radius` around `center`, or (arc) +-40 degrees of it around
 // the direction of `toward`.
-Polyline Circle(const Eigen::Vector2d& center, double radius, bool arc, const Eigen::Vector2d& toward) {
+Polyline Circle(const Eigen::Vector2d& center, double radius, bool arc,
+                const Eigen::Vector2d& toward) {
   Polyline line;
   const double mid = std::atan2(toward[1] - center[1], toward[0] - center[0]);
   const int n = arc ? 16 : 72;
@@ -427,7 +426,8 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
     if (const auto* r = dynamic_cast<const SensorRangeFactor*>(raw)) {
       if (!r->observed()) continue;
       if (r->unary()) {
-        if (position(keys[0], &b)) edges[kRange].push_back(Circle(r->anchor(), r->measured_range(), arcs, b));
+        if (position(keys[0], &b))
+          edges[kRange].push_back(Circle(r->anchor(), r->measured_range(), arcs, b));
       } else if (position(keys[0], &a) && position(keys[1], &b)) {
         edges[kRange].push_back(Circle(a, r->measured_range(), arcs, b));
       }
@@ -531,13 +531,16 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
   // The canvas is trimmed to title, panels and legend (at most o.height);
   // the fractions below are of the trimmed canvas.
   const int canvas_h = std::min(
-      o.height, std::max(100, static_cast<int>(std::lround(o.height * (title_h + used_h + legend_h)))));
+      o.height,
+      std::max(100, static_cast<int>(std::lround(o.height * (title_h + used_h + legend_h)))));
   const double stretch = double(o.height) / canvas_h;
   const double t_h = title_h * stretch, l_h = legend_h * stretch;
   used_h = 1.0 - t_h - l_h;
   // Ticks at least ~75 px apart on x and ~45 px on y at the drawn size.
-  const double x_step = NiceStep(range[0], std::max(3, static_cast<int>(range[0] * best_scale / 75.0)));
-  const double y_step = NiceStep(range[1], std::max(3, static_cast<int>(range[1] * best_scale / 45.0)));
+  const double x_step =
+      NiceStep(range[0], std::max(3, static_cast<int>(range[0] * best_scale / 75.0)));
+  const double y_step =
+      NiceStep(range[1], std::max(3, static_cast<int>(range[1] * best_scale / 45.0)));
   std::ostringstream gp;
   gp << Header(o, name, canvas_h) << "set multiplot title " << Q(title) << "\n"
      << "set grid lc rgb '#DDDDDD'\nunset key\n"
@@ -546,7 +549,8 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
      << "set yrange [" << N(plo[1]) << ":" << N(phi[1]) << "]\n"
      << "set xlabel 'x'\nset ylabel 'y'\n";
   bool any_landmark = false;
-  for (const Variable* v : vars) any_landmark |= v->space == Space::kR2 && v->kind == VariableKind::kLandmark;
+  for (const Variable* v : vars)
+    any_landmark |= v->space == Space::kR2 && v->kind == VariableKind::kLandmark;
   const std::string point_title = any_landmark ? "true landmark" : "true position";
   std::string shown;
   for (int p = 0; p < n; ++p) {
@@ -554,7 +558,8 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
     const BenchRecord& r = *panel.record;
     int outside = 0;
     for (std::size_t i = 0; i < panel.xs.size(); ++i)
-      outside += panel.xs[i] < plo[0] || panel.xs[i] > phi[0] || panel.ys[i] < plo[1] || panel.ys[i] > phi[1];
+      outside += panel.xs[i] < plo[0] || panel.xs[i] > phi[0] || panel.ys[i] < plo[1] ||
+                 panel.ys[i] > phi[1];
     // Two lines (solver, then counts) so that narrow panels' titles do not
     // run into each other; a double-quoted gnuplot string for the "\n" (the
     // label is a safe path component: no quotes or backslashes).
@@ -562,9 +567,9 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
                               std::to_string(panel.total) + " samples";
     if (outside > 0) panel_title += ", " + std::to_string(outside) + " off the axes";
     const int col = p % cols, row = p / cols;
-    gp << "set title \"" << panel_title << "\" font ',9'\nset origin " << N(double(col) / cols) << ","
-       << N(1.0 - t_h - used_h * (row + 1) / rows) << "\nset size ratio -1 "
-       << N(1.0 / cols) << "," << N(used_h / rows) << "\nplot ";
+    gp << "set title \"" << panel_title << "\" font ',9'\nset origin " << N(double(col) / cols)
+       << "," << N(1.0 - t_h - used_h * (row + 1) / rows) << "\nset size ratio -1 " << N(1.0 / cols)
+       << "," << N(used_h / rows) << "\nplot ";
     std::string sep;
     // Odometry last, on top of the loop closures that span several poses.
     for (int e : {kLoop, kOther, kRange, kAmbiguous, kAmbiguousLink, kOdometry}) {
@@ -579,14 +584,15 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
     }
     if (!poses.str().empty()) {
       gp << sep << Q(truth_poses)
-         << " using 1:2:3:4 with vectors head filled size screen 0.008,25 lw 2 lc rgb 'red', \\\n     "
+         << " using 1:2:3:4 with vectors head filled size screen 0.008,25 lw 2 lc rgb 'red', \\\n  "
+            "   "
          << Q(truth_poses) << " using 1:2:5 with labels offset 0.8,0.8 font ',8'";
       sep = ", \\\n     ";
     }
     if (!landmarks.str().empty()) {
       gp << sep << Q(truth_landmarks)
-         << " using 1:2 with points pt 13 ps 1.6 lc rgb 'black', \\\n     "
-         << Q(truth_landmarks) << " using 1:2:3 with labels offset 0.8,0.8 font ',8'";
+         << " using 1:2 with points pt 13 ps 1.6 lc rgb 'black', \\\n     " << Q(truth_landmarks)
+         << " using 1:2:3 with labels offset 0.8,0.8 font ',8'";
       sep = ", \\\n     ";
     }
     if (sep.empty()) gp << "NaN";
@@ -604,9 +610,11 @@ std::string SamplePlot(const PlotOptions& o, const std::string& name, const Fact
     sep = ", \\\n     ";
   }
   if (!poses.str().empty())
-    gp << sep << "NaN with lines lw 2 lc rgb 'red' title 'true pose (arrow: heading)'", sep = ", \\\n     ";
+    gp << sep << "NaN with lines lw 2 lc rgb 'red' title 'true pose (arrow: heading)'",
+        sep = ", \\\n     ";
   if (!landmarks.str().empty())
-    gp << sep << "NaN with points pt 13 ps 1.6 lc rgb 'black' title " << Q(point_title), sep = ", \\\n     ";
+    gp << sep << "NaN with points pt 13 ps 1.6 lc rgb 'black' title " << Q(point_title),
+        sep = ", \\\n     ";
   if (per_variable_key && !panels.empty())
     for (const auto& [vi, v] : panels.front().blocks)
       gp << sep << "NaN with points pt 7 ps 1 lc rgb " << Q(Colour(vi)) << " title " << Q(v->key),
@@ -655,12 +663,11 @@ std::vector<Polyline> Contour(const Eigen::MatrixXd& grid, double x0, double dx,
       if (c == 0 || c == 15) continue;
       const Eigen::Vector2d e[4] = {interp(i, j, i + 1, j), interp(i + 1, j, i + 1, j + 1),
                                     interp(i + 1, j + 1, i, j + 1), interp(i, j + 1, i, j)};
-      static const int table[16][4] = {{-1, -1, -1, -1}, {3, 0, -1, -1}, {0, 1, -1, -1},
-                                       {3, 1, -1, -1},   {1, 2, -1, -1}, {3, 0, 1, 2},
-                                       {0, 2, -1, -1},   {3, 2, -1, -1}, {2, 3, -1, -1},
-                                       {0, 2, -1, -1},   {0, 1, 2, 3},   {1, 2, -1, -1},
-                                       {1, 3, -1, -1},   {0, 1, -1, -1}, {3, 0, -1, -1},
-                                       {-1, -1, -1, -1}};
+      static const int table[16][4] = {
+          {-1, -1, -1, -1}, {3, 0, -1, -1}, {0, 1, -1, -1}, {3, 1, -1, -1},
+          {1, 2, -1, -1},   {3, 0, 1, 2},   {0, 2, -1, -1}, {3, 2, -1, -1},
+          {2, 3, -1, -1},   {0, 2, -1, -1}, {0, 1, 2, 3},   {1, 2, -1, -1},
+          {1, 3, -1, -1},   {0, 1, -1, -1}, {3, 0, -1, -1}, {-1, -1, -1, -1}};
       for (int s = 0; s < 4 && table[c][s] >= 0; s += 2)
         segments.push_back({e[table[c][s]], e[table[c][s + 1]]});
     }
@@ -675,7 +682,8 @@ struct CornerSet {
 
 void CornerPlot(const PlotOptions& o, const std::string& name, const std::string& title,
                 const std::vector<std::string>& coord_names, const std::vector<CornerSet>& sets,
-                Runner& runner, const std::string& caption, const std::string& problem_id, int step) {
+                Runner& runner, const std::string& caption, const std::string& problem_id,
+                int step) {
   const int k = static_cast<int>(coord_names.size());
   // Ranges: the central 98 % of every set, but at most one reference span
   // beyond the reference's (a diverging solver must not squash the
@@ -701,8 +709,7 @@ void CornerPlot(const PlotOptions& o, const std::string& name, const std::string
   }
   const int kGrid = 48, kCurve = 160, kBins = 30;
   std::ostringstream gp;
-  gp << Header(o, name)
-     << "set multiplot title " << Q(title) << "\n"
+  gp << Header(o, name) << "set multiplot title " << Q(title) << "\n"
      << "unset key\nset grid lc rgb '#E4E4E4'\nset tics font ',8'\n";
   const double left = 0.08, right = 0.98, bottom = 0.08, top = 0.93;
   const double w = (right - left) / k, h = (top - bottom) / k;
@@ -734,11 +741,12 @@ void CornerPlot(const PlotOptions& o, const std::string& name, const std::string
     }
     const std::string file = name + "_d" + std::to_string(c) + ".dat";
     runner.Write(file, data.str());
-    gp << "set origin " << N(left + c * w) << "," << N(top - (c + 1) * h) << "\nset size "
-       << N(w) << "," << N(h) << "\nset lmargin 0; set rmargin 0; set tmargin 0; set bmargin 0\n"
+    gp << "set origin " << N(left + c * w) << "," << N(top - (c + 1) * h) << "\nset size " << N(w)
+       << "," << N(h) << "\nset lmargin 0; set rmargin 0; set tmargin 0; set bmargin 0\n"
        << "set xrange [" << N(lo[c]) << ":" << N(hi[c]) << "]\nset yrange [0:*]\n"
-       << "set xtics " << N(NiceStep(hi[c] - lo[c], 4)) << " format " << (c == k - 1 ? "'%g'" : "''")
-       << "\nunset ytics\nset xlabel " << Q(c == k - 1 ? coord_names[c] : "") << "\nunset ylabel\n"
+       << "set xtics " << N(NiceStep(hi[c] - lo[c], 4)) << " format "
+       << (c == k - 1 ? "'%g'" : "''") << "\nunset ytics\nset xlabel "
+       << Q(c == k - 1 ? coord_names[c] : "") << "\nunset ylabel\n"
        << "set style fill solid 0.35 noborder\nset boxwidth " << N(bin * 0.95) << "\n"
        << "plot " << Q(file) << " index 0 using 1:2 with boxes lc rgb '#B0B0B0'";
     for (std::size_t s = 0; s < sets.size(); ++s)
@@ -757,8 +765,10 @@ void CornerPlot(const PlotOptions& o, const std::string& name, const std::string
       const double dx = (hi[c] - lo[c]) / (kGrid - 1), dy = (hi[r] - lo[r]) / (kGrid - 1);
       for (std::size_t s = 0; s < sets.size(); ++s) {
         const CornerSet& set = sets[s];
-        std::vector<double> vx(set.coords.col(c).data(), set.coords.col(c).data() + set.coords.rows());
-        std::vector<double> vy(set.coords.col(r).data(), set.coords.col(r).data() + set.coords.rows());
+        std::vector<double> vx(set.coords.col(c).data(),
+                               set.coords.col(c).data() + set.coords.rows());
+        std::vector<double> vy(set.coords.col(r).data(),
+                               set.coords.col(r).data() + set.coords.rows());
         // Scott's rule, capped as on the diagonal (one of 30 bins).
         const double bx = std::min(Bandwidth(vx, 1.0 / 6.0), (hi[c] - lo[c]) / 30);
         const double by = std::min(Bandwidth(vy, 1.0 / 6.0), (hi[r] - lo[r]) / 30);
@@ -766,9 +776,11 @@ void CornerPlot(const PlotOptions& o, const std::string& name, const std::string
         for (std::size_t i = 0; i < vx.size(); ++i) {
           // Only cells within 4 bandwidths contribute.
           const int i0 = std::max(0, static_cast<int>(std::floor((vx[i] - 4 * bx - lo[c]) / dx)));
-          const int i1 = std::min(kGrid - 1, static_cast<int>(std::ceil((vx[i] + 4 * bx - lo[c]) / dx)));
+          const int i1 =
+              std::min(kGrid - 1, static_cast<int>(std::ceil((vx[i] + 4 * bx - lo[c]) / dx)));
           const int j0 = std::max(0, static_cast<int>(std::floor((vy[i] - 4 * by - lo[r]) / dy)));
-          const int j1 = std::min(kGrid - 1, static_cast<int>(std::ceil((vy[i] + 4 * by - lo[r]) / dy)));
+          const int j1 =
+              std::min(kGrid - 1, static_cast<int>(std::ceil((vy[i] + 4 * by - lo[r]) / dy)));
           for (int a = i0; a <= i1; ++a) {
             const double ux = (lo[c] + a * dx - vx[i]) / bx;
             for (int b = j0; b <= j1; ++b) {
@@ -803,13 +815,14 @@ void CornerPlot(const PlotOptions& o, const std::string& name, const std::string
       const std::string cfile = name + "_c" + std::to_string(r) + std::to_string(c) + ".dat";
       runner.Write(pfile, points.str());
       runner.Write(cfile, lines.str());
-      gp << "set origin " << N(left + c * w) << "," << N(top - (r + 1) * h) << "\nset size "
-         << N(w) << "," << N(h) << "\n"
+      gp << "set origin " << N(left + c * w) << "," << N(top - (r + 1) * h) << "\nset size " << N(w)
+         << "," << N(h) << "\n"
          << "set xrange [" << N(lo[c]) << ":" << N(hi[c]) << "]\nset yrange [" << N(lo[r]) << ":"
          << N(hi[r]) << "]\n"
-         << "set xtics " << N(NiceStep(hi[c] - lo[c], 4)) << " format " << (r == k - 1 ? "'%g'" : "''")
-         << "\nset ytics " << N(NiceStep(hi[r] - lo[r], 4)) << " format " << (c == 0 ? "'%g'" : "''")
-         << "\nset xlabel " << Q(r == k - 1 ? coord_names[c] : "") << "\nset ylabel "
+         << "set xtics " << N(NiceStep(hi[c] - lo[c], 4)) << " format "
+         << (r == k - 1 ? "'%g'" : "''") << "\nset ytics " << N(NiceStep(hi[r] - lo[r], 4))
+         << " format " << (c == 0 ? "'%g'" : "''") << "\nset xlabel "
+         << Q(r == k - 1 ? coord_names[c] : "") << "\nset ylabel "
          << Q(c == 0 ? coord_names[r] : "") << "\n"
          << "plot " << Q(pfile) << " using 1:2 with dots lc rgb '#A0A0A0'";
       for (std::size_t s = 0; s < sets.size(); ++s)
@@ -826,15 +839,16 @@ void CornerPlot(const PlotOptions& o, const std::string& name, const std::string
     const double y = top - 0.035 * (s + 1);
     legend << "set arrow from screen 0.70," << N(y) << " to screen 0.74," << N(y)
            << " nohead lw 2.5 lc rgb " << Q(sets[s].colour) << "\n"
-           << "set label " << Q(sets[s].label) << " at screen 0.75," << N(y) << " left font ',10'\n";
+           << "set label " << Q(sets[s].label) << " at screen 0.75," << N(y)
+           << " left font ',10'\n";
   }
   const char* notes[] = {"diagonal: KDE of each set,", "grey bars: reference histogram;",
-                         "below: reference samples (grey dots),", "50 % and 90 % highest-density contours"};
+                         "below: reference samples (grey dots),",
+                         "50 % and 90 % highest-density contours"};
   for (int i = 0; i < 4; ++i)
-    legend << "set label " << Q(notes[i]) << " at screen 0.70," << N(top - 0.035 * (sets.size() + 1) - 0.025 * i)
-           << " left font ',9'\n";
-  legend
-         << "plot NaN notitle\nunset multiplot\n";
+    legend << "set label " << Q(notes[i]) << " at screen 0.70,"
+           << N(top - 0.035 * (sets.size() + 1) - 0.025 * i) << " left font ',9'\n";
+  legend << "plot NaN notitle\nunset multiplot\n";
   runner.Run(name, gp.str() + legend.str(), caption, "corner", problem_id, step);
 }
 
@@ -863,7 +877,8 @@ void CornerForStep(const PlotOptions& o, const std::string& name, const std::str
       spread.push_back({-(var(cx) + var(cy)), i});
     }
     std::sort(spread.begin(), spread.end());
-    for (std::size_t i = 0; i < spread.size() && i < 2; ++i) chosen.push_back(vars[spread[i].second].key);
+    for (std::size_t i = 0; i < spread.size() && i < 2; ++i)
+      chosen.push_back(vars[spread[i].second].key);
     std::sort(chosen.begin(), chosen.end(), [&](const std::string& a, const std::string& b) {
       return ref.Column(a + ".x") < ref.Column(b + ".x");
     });
@@ -888,18 +903,21 @@ void CornerForStep(const PlotOptions& o, const std::string& name, const std::str
   std::vector<CornerSet> sets;
   const bool certified = ReferenceCertified(rdir);
   sets.push_back({certified ? "reference" : "reference (not certified)", "#000000", {}});
-  if (!extract(ref, static_cast<std::uint64_t>(plot_index) * 1024 + 1000, &sets.back().coords)) return;
+  if (!extract(ref, static_cast<std::uint64_t>(plot_index) * 1024 + 1000, &sets.back().coords))
+    return;
   std::string shown;
   for (std::size_t p = 0; p < jobs.size(); ++p) {
     CornerSet set{jobs[p]->solver, Colour(static_cast<int>(sets.size()) - 1), {}};
-    if (!extract(ReadSamples(JobDir(*jobs[p])), static_cast<std::uint64_t>(plot_index) * 1024 + p, &set.coords))
+    if (!extract(ReadSamples(JobDir(*jobs[p])), static_cast<std::uint64_t>(plot_index) * 1024 + p,
+                 &set.coords))
       continue;
     shown += (shown.empty() ? "" : ", ") + set.label;
     sets.push_back(std::move(set));
   }
   std::string vars_text;
   for (const std::string& v : chosen) vars_text += (vars_text.empty() ? "" : ", ") + v;
-  CornerPlot(o, name, "corner plot of " + vars_text + ": " + pid + ", " + where, coords, sets, runner,
+  CornerPlot(o, name, "corner plot of " + vars_text + ": " + pid + ", " + where, coords, sets,
+             runner,
              "Corner plot of " + vars_text + " (" + pid + ", " + where + "): the " +
                  sets.front().label + " against " + (shown.empty() ? "no solver" : shown) +
                  "; 1-D KDEs on the diagonal, 50 % and 90 % highest-density contours below.",
@@ -909,12 +927,13 @@ void CornerForStep(const PlotOptions& o, const std::string& name, const std::str
 // ---------------------------------------------------------------------------
 // (a3) Data-association hypothesis weights.
 
-void AssociationForStep(const PlotOptions& o, const std::string& name, const std::string& pid, int step,
-                        const FactorGraph& graph, const std::string& rdir,
+void AssociationForStep(const PlotOptions& o, const std::string& name, const std::string& pid,
+                        int step, const FactorGraph& graph, const std::string& rdir,
                         const std::vector<const BenchRecord*>& jobs, Runner& runner,
                         const std::string& where) {
   bool any = false;
-  for (const FactorPtr& f : graph.factors()) any |= dynamic_cast<const DataAssociationFactor*>(f.get()) != nullptr;
+  for (const FactorPtr& f : graph.factors())
+    any |= dynamic_cast<const DataAssociationFactor*>(f.get()) != nullptr;
   if (!any) return;
   const Layout layout = graph.MakeLayout();
   const std::vector<std::string> names = layout.ColumnNames();
@@ -939,7 +958,8 @@ void AssociationForStep(const PlotOptions& o, const std::string& name, const std
     sources.push_back({ReferenceCertified(rdir) ? "reference" : "reference (not certified)",
                        AssociationWeightsOfRows(graph, layout, rows)});
   for (const BenchRecord* r : jobs)
-    if (aligned(JobDir(*r), &rows)) sources.push_back({r->solver, AssociationWeightsOfRows(graph, layout, rows)});
+    if (aligned(JobDir(*r), &rows))
+      sources.push_back({r->solver, AssociationWeightsOfRows(graph, layout, rows)});
   if (sources.empty() || sources.front().weights.empty()) return;
   const std::vector<HypothesisWeights>& factors = sources.front().weights;
   std::ostringstream data;
@@ -970,13 +990,15 @@ void AssociationForStep(const PlotOptions& o, const std::string& name, const std
      << Q("data-association hypothesis weights: " + pid + ", " + where) << "\n"
      << "set style data histograms\nset style histogram clustered gap 1\n"
      << "set style fill solid 0.85 border -1\nset boxwidth 0.9\nset yrange [0:1.05]\n"
-     << "set ylabel 'posterior weight of the hypothesis'\nset xlabel 'observer - candidate landmark'\n"
+     << "set ylabel 'posterior weight of the hypothesis'\nset xlabel 'observer - candidate "
+        "landmark'\n"
      << "set xtics rotate by 30 right nomirror font '," << (categories > 24 ? 7 : 9) << "'\n"
      << "set grid ytics lc rgb '#DDDDDD'\nset key top right\nplot ";
   for (std::size_t s = 0; s < sources.size(); ++s)
     gp << (s ? ", \\\n     " : "") << Q(name + ".dat") << " using " << s + 2
-       << (s == 0 ? ":xtic(1)" : "") << " lc rgb " << Q(s == 0 ? "#404040" : Colour(static_cast<int>(s) - 1))
-       << " title " << Q(sources[s].label);
+       << (s == 0 ? ":xtic(1)" : "") << " lc rgb "
+       << Q(s == 0 ? "#404040" : Colour(static_cast<int>(s) - 1)) << " title "
+       << Q(sources[s].label);
   gp << "\n";
   std::string shown;
   for (std::size_t s = 1; s < sources.size(); ++s) shown += (s > 1 ? ", " : "") + sources[s].label;
@@ -1021,9 +1043,10 @@ void SamplePlots(const PlotOptions& o, const std::vector<BenchRecord>& records, 
       chosen = all;
     } else {
       for (int i = 0; i < o.max_steps; ++i) {
-        const int idx = o.max_steps == 1 ? m - 1
-                                          : static_cast<int>(std::lround(double(i) * (m - 1) /
-                                                                         (o.max_steps - 1)));
+        const int idx =
+            o.max_steps == 1
+                ? m - 1
+                : static_cast<int>(std::lround(double(i) * (m - 1) / (o.max_steps - 1)));
         if (chosen.empty() || chosen.back() != all[idx]) chosen.push_back(all[idx]);
       }
     }
@@ -1040,8 +1063,8 @@ void SamplePlots(const PlotOptions& o, const std::vector<BenchRecord>& records, 
         if (!best) continue;
         if (!fs::is_regular_file(JobDir(*best) + "/samples.npy")) {
           if (++missing <= 5)
-            std::cerr << "nsfg plot: " << JobDir(*best) << "/samples.npy: missing, "
-                      << best->job_id << " left out of the sample plot\n";
+            std::cerr << "nsfg plot: " << JobDir(*best) << "/samples.npy: missing, " << best->job_id
+                      << " left out of the sample plot\n";
           continue;
         }
         jobs.push_back(best);
@@ -1053,19 +1076,21 @@ void SamplePlots(const PlotOptions& o, const std::vector<BenchRecord>& records, 
       if (step >= 0) {
         const StepPlan plan = PlanSteps(problem.graph);
         if (step >= plan.num_steps())
-          throw InputError(first.path + ": step " + std::to_string(step) + " is out of range: " +
-                           first.problem_file + " has " + std::to_string(plan.num_steps()) +
-                           " step(s)");
+          throw InputError(first.path + ": step " + std::to_string(step) +
+                           " is out of range: " + first.problem_file + " has " +
+                           std::to_string(plan.num_steps()) + " step(s)");
         graph = StepGraph(problem.graph, plan, step);
       }
       const std::string suffix = SafeName(pid) + "_s" + StepName(step);
       const std::string where = step < 0 ? "the whole graph" : "step " + StepName(step);
-      const std::string detail = pid + ", " + where + " (" + std::to_string(graph.dimension()) + "-D)";
-      const std::string shown = SamplePlot(o, "samples_" + suffix, graph, problem.ground_truth, jobs,
-                                           made, runner, "posterior samples: " + detail);
+      const std::string detail =
+          pid + ", " + where + " (" + std::to_string(graph.dimension()) + "-D)";
+      const std::string shown = SamplePlot(o, "samples_" + suffix, graph, problem.ground_truth,
+                                           jobs, made, runner, "posterior samples: " + detail);
       PlotFile& file = runner.files.back();
       file.caption = "Posterior samples of " + detail +
-                     " over the ground truth and the measurements (shared axes); panels: " + shown + ".";
+                     " over the ground truth and the measurements (shared axes); panels: " + shown +
+                     ".";
       file.problem_id = pid;
       file.step = step;
       // Hybrid NSFG (statistics.hybrid_prior): say which variables were not
@@ -1073,12 +1098,14 @@ void SamplePlots(const PlotOptions& o, const std::vector<BenchRecord>& records, 
       for (const BenchRecord* j : jobs)
         if (j->json.contains("statistics") && j->json["statistics"].contains("hybrid_prior") &&
             j->json["statistics"]["hybrid_prior"].is_object())
-          file.caption +=
-              " " + j->solver + ": hybrid prior, variable(s) " +
-              j->json["statistics"]["hybrid_prior"].value("unreached_variables", nlohmann::json()).dump() +
-              " not reached by the spanning tree are on the " +
-              j->json["statistics"]["hybrid_prior"]["unreached_prior"].value("kind", std::string("?")) +
-              " prior.";
+          file.caption += " " + j->solver + ": hybrid prior, variable(s) " +
+                          j->json["statistics"]["hybrid_prior"]
+                              .value("unreached_variables", nlohmann::json())
+                              .dump() +
+                          " not reached by the spanning tree are on the " +
+                          j->json["statistics"]["hybrid_prior"]["unreached_prior"].value(
+                              "kind", std::string("?")) +
+                          " prior.";
       std::string rdir;
       for (const BenchRecord* r : jobs)
         if (rdir.empty()) rdir = ReferenceDirOf(*r);
@@ -1100,7 +1127,7 @@ struct Series {
 
 struct Anchor {
   std::string label;
-  std::string problem_class;  // "" = the all-classes plot only
+  std::string problem_class;                      // "" = the all-classes plot only
   std::vector<std::pair<double, double>> points;  // (dimension, seconds)
 };
 
@@ -1165,8 +1192,8 @@ void RuntimePlot(const PlotOptions& o, const std::string& name, const std::strin
     gp << (block ? ", \\\n     " : "") << Q(name + ".dat") << " index " << block
        << " using 1:3:4 with filledcurves fc rgb " << Q(Colour(block)) << " notitle, \\\n     "
        << Q(name + ".dat") << " index " << block
-       << " using 1:2 with linespoints pt 7 ps 1 lw 1.5 lc rgb " << Q(Colour(block))
-       << " title " << Q(s.title);
+       << " using 1:2 with linespoints pt 7 ps 1 lw 1.5 lc rgb " << Q(Colour(block)) << " title "
+       << Q(s.title);
     ++block;
   }
   if (block == 0) return;
@@ -1211,11 +1238,13 @@ void RuntimePlots(const PlotOptions& o, const std::vector<BenchRecord>& records,
   }
   std::vector<const Anchor*> all;
   for (const Anchor& a : anchors) all.push_back(&a);
-  RuntimePlot(o, "runtime_vs_dimension", "solve time against dimension, all classes", overall, all,
-              "Mean solve time (log scale, 95 % CI) against the problem dimension, one line per "
-              "solver, over all classes" +
-                  std::string(anchors.empty() ? "." : "; dashed grey: anchor lines (" + o.anchors_file + ")."),
-              runner);
+  RuntimePlot(
+      o, "runtime_vs_dimension", "solve time against dimension, all classes", overall, all,
+      "Mean solve time (log scale, 95 % CI) against the problem dimension, one line per "
+      "solver, over all classes" +
+          std::string(anchors.empty() ? "."
+                                      : "; dashed grey: anchor lines (" + o.anchors_file + ")."),
+      runner);
   for (const std::string& c : classes) {
     if (class_dims[c].size() < 2) continue;
     std::vector<Series> series;
@@ -1262,10 +1291,12 @@ void BarPlot(const PlotOptions& o, const std::vector<BenchRecord>& records, Runn
       {"RMSE against ground truth", "RMSE", false, {"rmse"}},
       {"solve time", "seconds", true, {"solve_seconds", "wall_seconds"}}};
   std::ostringstream gp;
-  gp << Header(o, "bars") << "set multiplot layout 1,2 title " << Q("suite " + table.suite + ": mean and 95 % CI over the ok jobs") << "\n"
+  gp << Header(o, "bars") << "set multiplot layout 1,2 title "
+     << Q("suite " + table.suite + ": mean and 95 % CI over the ok jobs") << "\n"
      << "set style data histograms\nset style histogram errorbars gap 1 lw 1\n"
      << "set style fill solid 0.85 border -1\nset boxwidth 0.9\n"
-     << "set xtics rotate by 25 right nomirror\nset grid ytics lc rgb '#DDDDDD'\nset key top right\n";
+     << "set xtics rotate by 25 right nomirror\nset grid ytics lc rgb '#DDDDDD'\nset key top "
+        "right\n";
   int drawn = 0;
   for (std::size_t p = 0; p < panels.size(); ++p) {
     const BarPanel& panel = panels[p];
@@ -1304,8 +1335,8 @@ void BarPlot(const PlotOptions& o, const std::vector<BenchRecord>& records, Runn
     gp << "plot ";
     for (std::size_t s = 0; s < solvers.size(); ++s)
       gp << (s ? ", \\\n     " : "") << Q(file) << " using " << 2 + 2 * s << ":" << 3 + 2 * s
-         << (s == 0 ? ":xtic(1)" : "") << " lc rgb " << Q(Colour(static_cast<int>(s)))
-         << " title " << Q(solvers[s]);
+         << (s == 0 ? ":xtic(1)" : "") << " lc rgb " << Q(Colour(static_cast<int>(s))) << " title "
+         << Q(solvers[s]);
     gp << "\n";
     ++drawn;
   }
@@ -1348,8 +1379,10 @@ void NsRunPlots(const PlotOptions& o, const std::vector<BenchRecord>& records, R
     const std::string path = JobDir(*chosen) + "/weighted.npy";
     const Eigen::MatrixXd w = ReadNpy(path);
     if (w.cols() < 4)
-      throw InputError(path + ": expected the coordinates then log_weight, log_likelihood, "
-                       "log_volume columns, got " + std::to_string(w.cols()) + " columns");
+      throw InputError(path +
+                       ": expected the coordinates then log_weight, log_likelihood, "
+                       "log_volume columns, got " +
+                       std::to_string(w.cols()) + " columns");
     const int d = static_cast<int>(w.cols()) - 3;
     std::vector<int> order;
     for (int i = 0; i < w.rows(); ++i)
@@ -1386,7 +1419,8 @@ void NsRunPlots(const PlotOptions& o, const std::vector<BenchRecord>& records, R
       l_hi = std::max(l_hi, w(order[k], d + 1));
     }
     const double l_pad = std::max(0.05 * (l_hi - l_lo), 1e-3);
-    const double log_z = chosen->values.count("log_evidence") ? chosen->values.at("log_evidence") : kNaN;
+    const double log_z =
+        chosen->values.count("log_evidence") ? chosen->values.at("log_evidence") : kNaN;
     double log_z_error = kNaN;
     {
       const nlohmann::json::json_pointer p("/statistics/log_evidence_error");
@@ -1402,9 +1436,11 @@ void NsRunPlots(const PlotOptions& o, const std::vector<BenchRecord>& records, R
     for (std::size_t k = shown_from; k < order.size(); ++k) {
       if ((k - shown_from) % stride != 0 && k + 1 != order.size()) continue;
       const int i = order[k];
-      const double so_far = std::isfinite(log_z) ? log_z + std::log(cumulative[k]) : std::log(cumulative[k]);
-      data << N(w(i, d + 2)) << " " << N(w(i, d + 1)) << " " << N(std::exp(w(i, d) - max_log_weight))
-           << " " << N(cumulative[k]) << " " << N(so_far) << "\n";
+      const double so_far =
+          std::isfinite(log_z) ? log_z + std::log(cumulative[k]) : std::log(cumulative[k]);
+      data << N(w(i, d + 2)) << " " << N(w(i, d + 1)) << " "
+           << N(std::exp(w(i, d) - max_log_weight)) << " " << N(cumulative[k]) << " " << N(so_far)
+           << "\n";
     }
     const std::string name = "nsrun_" + SafeName(chosen->job_id);
     runner.Write(name + ".dat", data.str());
@@ -1416,8 +1452,8 @@ void NsRunPlots(const PlotOptions& o, const std::vector<BenchRecord>& records, R
     const std::string dat = Q(name + ".dat");
     std::ostringstream gp;
     gp << Header(o, name) << "set multiplot layout 3,1 title "
-       << Q("nested sampling run: " + chosen->job_id + " (" + std::to_string(w.rows()) +
-            " points" + evidence + "); the first " + std::to_string(shown_from) +
+       << Q("nested sampling run: " + chosen->job_id + " (" + std::to_string(w.rows()) + " points" +
+            evidence + "); the first " + std::to_string(shown_from) +
             " points, before the posterior bulk, are left of the axis")
        << "\nset grid lc rgb '#DDDDDD'\nset lmargin 12\nset rmargin 4\n"
        << "set xrange [" << N(x_left) << ":" << N(x_right) << "]\n"
@@ -1436,19 +1472,20 @@ void NsRunPlots(const PlotOptions& o, const std::vector<BenchRecord>& records, R
          << N(log_z + std::max(1.0, 3 * e)) << "]\nset key right bottom\n"
          << "set style fill transparent solid 0.25 noborder\n"
          << "plot " << dat << " using 1:(" << N(log_z - e) << "):(" << N(log_z + e)
-         << ") with filledcurves lc rgb " << Q(Colour(3)) << " title 'final log Z +- error', \\\n     "
-         << N(log_z) << " with lines dt 2 lc rgb " << Q(Colour(3)) << " notitle, \\\n     " << dat
-         << " using 1:5 with lines lw 1.5 lc rgb " << Q(Colour(5))
-         << " title 'evidence accumulated: log Z + log(cumulative mass)'\n";
+         << ") with filledcurves lc rgb " << Q(Colour(3))
+         << " title 'final log Z +- error', \\\n     " << N(log_z) << " with lines dt 2 lc rgb "
+         << Q(Colour(3)) << " notitle, \\\n     " << dat << " using 1:5 with lines lw 1.5 lc rgb "
+         << Q(Colour(5)) << " title 'evidence accumulated: log Z + log(cumulative mass)'\n";
     } else {
       gp << "set ylabel 'log evidence fraction'\nset yrange [-8:0.5]\nunset key\n"
          << "plot " << dat << " using 1:5 with lines lw 1.5 lc rgb " << Q(Colour(5)) << "\n";
     }
     gp << "unset multiplot\n";
     runner.Run(name, gp.str(),
-               "Nested-sampling run of " + chosen->job_id + " (from weighted.npy), clipped to its "
-               "informative part: log-likelihood, importance weights and cumulative posterior "
-               "mass, and the evidence accumulated, against the log prior volume.",
+               "Nested-sampling run of " + chosen->job_id +
+                   " (from weighted.npy), clipped to its "
+                   "informative part: log-likelihood, importance weights and cumulative posterior "
+                   "mass, and the evidence accumulated, against the log prior volume.",
                "nsrun", chosen->problem_id, chosen->step);
   }
 }
@@ -1481,7 +1518,8 @@ std::vector<PlotFile> MakePlots(const PlotOptions& o) {
         << "Written by `nsfg plot` from " << records.size()
         << " records; every PNG has its gnuplot script (NAME.gp) and data (NAME*.dat) beside "
            "it.\n\n";
-  for (const PlotFile& f : runner.files) index << "- [" << f.png << "](" << f.png << "): " << f.caption << "\n";
+  for (const PlotFile& f : runner.files)
+    index << "- [" << f.png << "](" << f.png << "): " << f.caption << "\n";
   WriteFileAtomically(runner.dir + "/index.md", index.str());
   return runner.files;
 }

@@ -72,21 +72,21 @@
 namespace nsfg {
 
 struct PlotOptions {
-  std::string suite_dir;    // the `nsfg bench --out` directory
-  std::string out_dir;      // default suite_dir/plots
-  int width = 1200;         // pixels of every PNG (sample plots: at most `height` tall)
+  std::string suite_dir;  // the `nsfg bench --out` directory
+  std::string out_dir;    // default suite_dir/plots
+  int width = 1200;       // pixels of every PNG (sample plots: at most `height` tall)
   int height = 800;
-  int max_points = 2000;    // samples drawn per panel
+  int max_points = 2000;  // samples drawn per panel
   int max_sample_plots = 40;
-  int max_steps = 6;        // sample plots per problem
-  std::uint64_t seed = 0;   // of the sample thinning
+  int max_steps = 6;       // sample plots per problem
+  std::uint64_t seed = 0;  // of the sample thinning
   // Variables of the corner plots (x, y of each; at most 3); empty: the two
   // position variables with the largest reference spread.
   std::vector<std::string> corner_variables;
   std::string anchors_file;  // optional runtime anchor lines (see above)
-  std::string gnuplot;      // the program; default: `gnuplot` found on PATH
+  std::string gnuplot;       // the program; default: `gnuplot` found on PATH
 
-  void Validate() const;    // throws std::invalid_argument naming the field
+  void Validate() const;  // throws std::invalid_argument naming the field
 };
 
 struct PlotFile {

@@ -7,10 +7,10 @@
 #include <stdexcept>
 
 #include "problems/factors.h"
+#include "problems/factors/point_observation.h"
 #include "problems/fg_io.h"
 #include "problems/g2o_io.h"
 #include "problems/internal/text_parse.h"
-#include "problems/factors/point_observation.h"
 #include "problems/random.h"
 #include "solvers/tree_split.h"
 
@@ -19,26 +19,35 @@ using nlohmann::json;
 
 const char* ExportFormatName(ExportFormat format) {
   switch (format) {
-    case ExportFormat::kFg: return "fg";
-    case ExportFormat::kG2o: return "g2o";
-    case ExportFormat::kToro: return "toro";
-    case ExportFormat::kJson: return "json";
+    case ExportFormat::kFg:
+      return "fg";
+    case ExportFormat::kG2o:
+      return "g2o";
+    case ExportFormat::kToro:
+      return "toro";
+    case ExportFormat::kJson:
+      return "json";
   }
   return "?";
 }
 
 ExportFormat ParseExportFormat(const std::string& name) {
-  for (ExportFormat f : {ExportFormat::kFg, ExportFormat::kG2o, ExportFormat::kToro, ExportFormat::kJson})
+  for (ExportFormat f :
+       {ExportFormat::kFg, ExportFormat::kG2o, ExportFormat::kToro, ExportFormat::kJson})
     if (name == ExportFormatName(f)) return f;
   throw std::invalid_argument("expected fg, g2o, toro or json, got \"" + name + "\"");
 }
 
 const char* ExportFormatSuffix(ExportFormat format) {
   switch (format) {
-    case ExportFormat::kFg: return ".fg";
-    case ExportFormat::kG2o: return ".g2o";
-    case ExportFormat::kToro: return ".graph";
-    case ExportFormat::kJson: return ".json";
+    case ExportFormat::kFg:
+      return ".fg";
+    case ExportFormat::kG2o:
+      return ".g2o";
+    case ExportFormat::kToro:
+      return ".graph";
+    case ExportFormat::kJson:
+      return ".json";
   }
   return "";
 }
@@ -98,10 +107,12 @@ json NamedParams(const std::string& cls, const std::vector<std::string>& t) {
     return {{"mean", Numbers(t, 1, 3)}, {t[4], Matrix(t, 5, 3)}};
   if (cls == "SE2RelativeGaussianLikelihoodFactor" && size_is(15))
     return {{"measurement", Numbers(t, 2, 3)}, {t[5], Matrix(t, 6, 3)}};
-  if ((cls == "SE2R2RangeGaussianLikelihoodFactor" || cls == "SE2SE2RangeGaussianLikelihoodFactor" ||
-       cls == "R2RangeGaussianLikelihoodFactor") && size_is(4))
+  if ((cls == "SE2R2RangeGaussianLikelihoodFactor" ||
+       cls == "SE2SE2RangeGaussianLikelihoodFactor" || cls == "R2RangeGaussianLikelihoodFactor") &&
+      size_is(4))
     return {{"range", Token(t[2])}, {"sigma", Token(t[3])}};
-  if ((cls == "R2RelativeGaussianLikelihoodFactor" || cls == "SE2R2RelativeGaussianLikelihoodFactor") &&
+  if ((cls == "R2RelativeGaussianLikelihoodFactor" ||
+       cls == "SE2R2RelativeGaussianLikelihoodFactor") &&
       size_is(9))
     return {{"measurement", Numbers(t, 2, 2)}, {t[4], Matrix(t, 5, 2)}};
   if (cls == "UnaryR2GaussianPriorFactor" && size_is(8))
@@ -109,7 +120,8 @@ json NamedParams(const std::string& cls, const std::vector<std::string>& t) {
   if (cls == "UnaryR2RangeGaussianPriorFactor" && size_is(5))
     return {{"center", Numbers(t, 1, 2)}, {"range", Token(t[3])}, {"sigma", Token(t[4])}};
   if (cls == "SE2BearingLikelihoodFactor" && t.size() >= 4 && t.size() <= 6) {
-    json p = {{"bearing", Token(t[2])}, {"sigma", Token(t[3])}, {"min_range", 0.1}, {"max_range", 1.0}};
+    json p = {
+        {"bearing", Token(t[2])}, {"sigma", Token(t[3])}, {"min_range", 0.1}, {"max_range", 1.0}};
     if (t.size() >= 5) p["min_range"] = Token(t[4]);
     if (t.size() >= 6) p["max_range"] = Token(t[5]);
     return p;
@@ -119,10 +131,14 @@ json NamedParams(const std::string& cls, const std::vector<std::string>& t) {
 
 const char* RoleName(FactorRole role) {
   switch (role) {
-    case FactorRole::kUnary: return "unary";
-    case FactorRole::kBinary: return "binary";
-    case FactorRole::kNullHypo: return "null-hypothesis";
-    case FactorRole::kMixture: return "mixture";
+    case FactorRole::kUnary:
+      return "unary";
+    case FactorRole::kBinary:
+      return "binary";
+    case FactorRole::kNullHypo:
+      return "null-hypothesis";
+    case FactorRole::kMixture:
+      return "mixture";
   }
   return "?";
 }
@@ -131,8 +147,8 @@ const char* RoleName(FactorRole role) {
 // that cannot be written with its count and first factor, and what the
 // format holds.
 template <typename Holds>
-void RequireFactors(const FactorGraph& graph, const std::string& format, const std::string& holds_text,
-                    Holds holds) {
+void RequireFactors(const FactorGraph& graph, const std::string& format,
+                    const std::string& holds_text, Holds holds) {
   std::vector<std::string> classes;
   std::map<std::string, std::pair<int, std::string>> seen;  // class -> count, first keys
   for (const FactorPtr& f : graph.factors()) {
@@ -153,7 +169,8 @@ void RequireFactors(const FactorGraph& graph, const std::string& format, const s
 }
 
 bool G2oHolds(const Factor& f) {
-  return dynamic_cast<const SE2BetweenFactor*>(&f) || dynamic_cast<const SE2PointObservationFactor*>(&f) ||
+  return dynamic_cast<const SE2BetweenFactor*>(&f) ||
+         dynamic_cast<const SE2PointObservationFactor*>(&f) ||
          dynamic_cast<const SE2PriorFactor*>(&f) || dynamic_cast<const R2PriorFactor*>(&f);
 }
 
@@ -177,9 +194,10 @@ void CheckToro(const Problem& problem) {
                    const Eigen::VectorXd value = problem.ground_truth.At(first_pose->key);
                    const Pose2& m = p->mean();
                    const Eigen::Matrix3d c = p->noise().covariance();
-                   const bool anchor = value.size() == 3 && value[0] == m.x() && value[1] == m.y() &&
-                                       WrapAngle(value[2]) == WrapAngle(m.theta()) &&
-                                       (c - 0.1 * Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= 1e-12;
+                   const bool anchor =
+                       value.size() == 3 && value[0] == m.x() && value[1] == m.y() &&
+                       WrapAngle(value[2]) == WrapAngle(m.theta()) &&
+                       (c - 0.1 * Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= 1e-12;
                    return anchor && ++priors == 1;
                  });
   for (const Variable& v : graph.variables())
@@ -261,11 +279,12 @@ std::string ExportProblemText(const Problem& problem, ExportFormat format, Expor
       WriteFg(problem, out);
       return out.str();
     case ExportFormat::kG2o:
-      RequireFactors(problem.graph, "g2o",
-                     "g2o holds SE2RelativeGaussianLikelihoodFactor, "
-                     "SE2R2RelativeGaussianLikelihoodFactor, UnarySE2ApproximateGaussianPriorFactor "
-                     "and UnaryR2GaussianPriorFactor",
-                     G2oHolds);
+      RequireFactors(
+          problem.graph, "g2o",
+          "g2o holds SE2RelativeGaussianLikelihoodFactor, "
+          "SE2R2RelativeGaussianLikelihoodFactor, UnarySE2ApproximateGaussianPriorFactor "
+          "and UnaryR2GaussianPriorFactor",
+          G2oHolds);
       WriteG2o(problem, out);
       return out.str();
     case ExportFormat::kToro:
@@ -278,8 +297,8 @@ std::string ExportProblemText(const Problem& problem, ExportFormat format, Expor
   return "";
 }
 
-void WriteProblemExport(const Problem& problem, ExportFormat format, ExportValues values,
-                        int step, const std::string& path) {
+void WriteProblemExport(const Problem& problem, ExportFormat format, ExportValues values, int step,
+                        const std::string& path) {
   WriteFileAtomically(path, ExportProblemText(problem, format, values, step));
 }
 

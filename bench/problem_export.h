@@ -21,9 +21,8 @@
 #pragma once
 
 #include <cstdint>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "problems/factor_graph.h"
 
@@ -59,7 +58,7 @@ std::string ExportProblemText(const Problem& problem, ExportFormat format, Expor
                               int step);
 
 // Writes ExportProblemText atomically to `path`.
-void WriteProblemExport(const Problem& problem, ExportFormat format, ExportValues values,
-                        int step, const std::string& path);
+void WriteProblemExport(const Problem& problem, ExportFormat format, ExportValues values, int step,
+                        const std::string& path);
 
 }  // namespace nsfg

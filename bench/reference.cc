@@ -138,8 +138,8 @@ std::vector<double> CdfEffectiveSizes(const NsThreadedRun& run, const SampleSet&
     for (int q = 0; q < nq; ++q) {
       const int k = c * nq + q;
       const double mean = f_boot.col(k).mean();
-      const double var = std::max(
-          (f_boot.col(k).array() - mean).square().sum() / std::max(nb - 1, 1), 1e-300);
+      const double var =
+          std::max((f_boot.col(k).array() - mean).square().sum() / std::max(nb - 1, 1), 1e-300);
       const double fq = std::clamp(f[k], 1e-6, 1 - 1e-6);
       out[c] = std::min(out[c], fq * (1 - fq) / var);
     }
@@ -195,9 +195,10 @@ void ReferenceOptions::Validate() const {
     if (s != "rwalk" && s != "slice" && s != "auto")
       throw std::invalid_argument("samplers: expected rwalk, slice or auto, got \"" + s + "\"");
   if (solver.solver != "nsfg" && solver.solver != "ns-uniform")
-    throw std::invalid_argument("solver: a reference is built by nested sampling (nsfg or "
-                                "ns-uniform), got \"" +
-                                solver.solver + "\"");
+    throw std::invalid_argument(
+        "solver: a reference is built by nested sampling (nsfg or "
+        "ns-uniform), got \"" +
+        solver.solver + "\"");
   if (solver.association != AssociationMode::kMixture)
     throw std::invalid_argument(
         "association: a reference needs the mixture mode (the evidence route has no single "
@@ -331,7 +332,8 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
         if (Seconds(last_line) < 5.0) return;
         last_line = std::chrono::steady_clock::now();
         std::string line = Format(Seconds(start), 3) + " s:";
-        for (int q = 0; q < num_runs; ++q) line += " | run " + std::to_string(q) + " " + run_state[q];
+        for (int q = 0; q < num_runs; ++q)
+          line += " | run " + std::to_string(q) + " " + run_state[q];
         options.progress(line);
       };
     }
@@ -373,8 +375,8 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
           BootstrapEvidence(ThreadedRun(runs[r]), options.bootstrap_replicates,
                             Rng(options.seed, kBootstrapStream + r)(), true, false, 1);
       run_error[r] = std::max(b.sd, runs[r].log_evidence_error);
-      insertion[r] = TestInsertionIndices(runs[r].insertion_index, runs[r].nlive,
-                                          options.insertion_window);
+      insertion[r] =
+          TestInsertionIndices(runs[r].insertion_index, runs[r].nlive, options.insertion_window);
     });
   }
 
@@ -382,8 +384,8 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
   SolverResult& pooled = ref.pooled;
   pooled.solver = options.solver.solver;
   pooled.status = pooled_status;
-  pooled.message = messages.empty() ? "reference of " + std::to_string(num_runs) + " runs"
-                                    : messages;
+  pooled.message =
+      messages.empty() ? "reference of " + std::to_string(num_runs) + " runs" : messages;
   pooled.seed = options.seed;
   pooled.has_evidence = true;
   for (const SolverResult& r : runs) {
@@ -436,10 +438,10 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     merged.log_likelihood = pooled_thread_logl;
     merged.thread = pooled_threads;
     merged.num_threads = pooled.nlive;
-    bootstrap_error = BootstrapEvidence(merged, options.bootstrap_replicates,
-                                        Rng(options.seed, kBootstrapStream + 999)(), true, false,
-                                        options.threads)
-                          .sd;
+    bootstrap_error =
+        BootstrapEvidence(merged, options.bootstrap_replicates,
+                          Rng(options.seed, kBootstrapStream + 999)(), true, false, options.threads)
+            .sd;
     if (num_runs >= 2) {
       double mean = 0.0, var = 0.0;
       for (const SolverResult& r : runs) mean += r.log_evidence / num_runs;
@@ -448,15 +450,16 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     }
     pooled.log_evidence_error = std::max(spread_error, bootstrap_error);
     pooled.log_evidence_error_simulated = bootstrap_error;
-    const int n = std::max(options.num_samples,
-                           static_cast<int>(std::ceil(w.effective_sample_size)));
+    const int n =
+        std::max(options.num_samples, static_cast<int>(std::ceil(w.effective_sample_size)));
     pooled.samples.layout = pooled.weighted.layout;
     Rng rng(options.seed, kPoolStream);
     std::vector<int> picked = SystematicResample(w.log_weight, n, &rng);
     for (int i = n - 1; i > 0; --i)
       std::swap(picked[i], picked[rng.UniformInt(static_cast<std::uint64_t>(i) + 1)]);
     pooled.samples.samples.resize(n, pooled.samples.layout.dimension());
-    for (int i = 0; i < n; ++i) pooled.samples.samples.row(i) = pooled.weighted.samples.row(picked[i]);
+    for (int i = 0; i < n; ++i)
+      pooled.samples.samples.row(i) = pooled.weighted.samples.row(picked[i]);
     pooled.efficiency =
         pooled.num_calls > 0 ? static_cast<double>(pooled.num_iterations) / pooled.num_calls : 0.0;
   }
@@ -468,9 +471,8 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     const nlohmann::json weights = AssociationWeights(graph, points);
     if (!weights.empty()) pooled.diagnostics["association_weights"] = weights;
   }
-  pooled.diagnostics["reference"] = {{"runs", num_runs},
-                                     {"spread_error", spread_error},
-                                     {"bootstrap_error", bootstrap_error}};
+  pooled.diagnostics["reference"] = {
+      {"runs", num_runs}, {"spread_error", spread_error}, {"bootstrap_error", bootstrap_error}};
 
   // Per-run table.
   for (int r = 0; r < num_runs; ++r) {
@@ -495,9 +497,9 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
 
   // --- Checks ---------------------------------------------------------------
   {
-    ReferenceCheck c = Check("converged",
-                             "every run stopped by its own rule (no budget stop, no failure)",
-                             unconverged, "<=", 0);
+    ReferenceCheck c =
+        Check("converged", "every run stopped by its own rule (no budget stop, no failure)",
+              unconverged, "<=", 0);
     if (!messages.empty()) c.details["runs"] = messages;
     ref.checks.push_back(c);
   }
@@ -589,10 +591,11 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
       for (int q = 0; q < num_runs; ++q)
         if ((t % 2 == 0) == (q == r)) which.push_back(q);
       NsThreadedRun run;
-      for (int q : which) run.Append(runs[q].weighted_log_likelihood, runs[q].weighted_thread, runs[q].nlive);
+      for (int q : which)
+        run.Append(runs[q].weighted_log_likelihood, runs[q].weighted_thread, runs[q].nlive);
       const std::uint64_t seed = Rng(options.seed, kBootstrapStream + 2000 + t)();
-      (t % 2 == 0 ? ess_single[r] : ess_others[r]) = CdfEffectiveSizes(
-          run, t % 2 == 0 ? single[r] : others[r], cuts, kCdfReplicates, seed, 1);
+      (t % 2 == 0 ? ess_single[r] : ess_others[r]) =
+          CdfEffectiveSizes(run, t % 2 == 0 ? single[r] : others[r], cuts, kCdfReplicates, seed, 1);
     });
     for (int r = 0; r < num_runs; ++r) {
       const std::vector<KsResult> ks =
@@ -627,8 +630,8 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
       // Rows per class: at most c2st_samples, at most half of any set's ESS.
       double min_ess = pooled.weighted.EffectiveSampleSize();
       for (int r = 0; r < num_runs; ++r)
-        min_ess = std::min({min_ess, single[r].EffectiveSampleSize(),
-                            others[r].EffectiveSampleSize()});
+        min_ess =
+            std::min({min_ess, single[r].EffectiveSampleSize(), others[r].EffectiveSampleSize()});
       // Floor: the first against the second half of the runs (independent
       // runs, so it includes the run-to-run noise of nested sampling).
       std::vector<int> first_runs, second_runs;
@@ -646,8 +649,8 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
         co.seed = seed;
         co.max_samples_per_class = n;
         co.max_hidden_width = options.c2st_max_hidden_width;
-        accuracy[t] = C2st(ResampleEqualWeights(a, n, seed ^ 1), ResampleEqualWeights(b, n, seed ^ 2),
-                           a.layout, co)
+        accuracy[t] = C2st(ResampleEqualWeights(a, n, seed ^ 1),
+                           ResampleEqualWeights(b, n, seed ^ 2), a.layout, co)
                           .accuracy;
       });
       const double floor = accuracy[num_runs];
@@ -707,8 +710,8 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
       bo.seed = Rng(options.seed, kC2stStream + 1000)();
       const BridgeSamplingResult b = BridgeSamplingEvidence(log_density, pooled.samples, bo);
       if (!b.IsUsable()) {
-        ReferenceCheck c = NotApplicable("bridge_sampling", "bridge sampling did not converge: " +
-                                                                b.message);
+        ReferenceCheck c =
+            NotApplicable("bridge_sampling", "bridge sampling did not converge: " + b.message);
         ref.checks.push_back(c);
       } else {
         const double combined = std::hypot(pooled.log_evidence_error, b.log_evidence_error);
@@ -742,9 +745,9 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
       }
       std::vector<int> first, second;
       for (int r = 0; r < num_runs; ++r) (r < num_runs / 2 ? first : second).push_back(r);
-      const double floor =
-          MaxTotalVariation(ParseAssociationWeights(AssociationWeights(graph, MergedPoints(runs, first))),
-                            ParseAssociationWeights(AssociationWeights(graph, MergedPoints(runs, second))));
+      const double floor = MaxTotalVariation(
+          ParseAssociationWeights(AssociationWeights(graph, MergedPoints(runs, first))),
+          ParseAssociationWeights(AssociationWeights(graph, MergedPoints(runs, second))));
       ReferenceCheck c = Check("association_weights",
                                "hypothesis weights of each run agree with the other runs: "
                                "largest total variation, at most 3 floor + 0.01 (floor: first "

@@ -32,10 +32,9 @@
 //                       weighted two-sample KS p-value above alpha / (R D)
 //                       (Bonferroni over runs and coordinates), with
 //                       effective sizes from a bootstrap of the marginal
-//                       CDFs at the pooled quartiles (threads resampled): the Kish size of the weights
-//                       ignores how nested sampling's volume noise moves
-//                       mass between regions, and overstates the
-//                       information by 10-100x.
+//                       CDFs at the pooled quartiles (threads resampled): the Kish size of the
+//                       weights ignores how nested sampling's volume noise moves mass between
+//                       regions, and overstates the information by 10-100x.
 //  association_weights  graphs with data-association factors: the largest
 //                       total variation of one factor's hypothesis weights
 //                       between a run and the others at most 3 x floor +
@@ -57,10 +56,9 @@
 
 #include <cstdint>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "problems/factor_graph.h"
 #include "solvers/solver.h"

@@ -75,8 +75,8 @@ nlohmann::json ReadCertificate(const std::string& dir) {
                                ? result["statistics"].value("log_evidence", nlohmann::json())
                                : nlohmann::json();
   if (a != b)
-    throw InputError(cert_path + ": field \"log_evidence\" (" + a.dump() +
-                     ") does not match " + dir + "/result.json (" + b.dump() +
+    throw InputError(cert_path + ": field \"log_evidence\" (" + a.dump() + ") does not match " +
+                     dir + "/result.json (" + b.dump() +
                      "): the directory holds parts of two different references");
   return cert;
 }

@@ -15,9 +15,8 @@
 // result.json's is complete.
 #pragma once
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "bench/reference.h"
 #include "problems/factor_graph.h"

@@ -125,8 +125,8 @@ nlohmann::json KsdWithFloor(const FactorGraph& graph, const Layout& layout,
 }
 
 nlohmann::json ReferenceFloors(const FactorGraph& graph, const Layout& layout,
-                               const Eigen::MatrixXd& reference, std::uint64_t seed,
-                               int max_points, C2stOptions c2st) {
+                               const Eigen::MatrixXd& reference, std::uint64_t seed, int max_points,
+                               C2stOptions c2st) {
   nlohmann::json f = {{"seed", seed},
                       {"max_points", max_points},
                       {"mmd2_floor", nullptr},
@@ -152,7 +152,9 @@ nlohmann::json ReferenceFloors(const FactorGraph& graph, const Layout& layout,
   // The other distances of the table between the same two halves.
   f["energy_floor"] = number(NoiseFloor(
       reference,
-      [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) { return EnergyDistance(a, b, layout, o); },
+      [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+        return EnergyDistance(a, b, layout, o);
+      },
       seed));
   f["sliced_w2_floor"] = number(NoiseFloor(
       reference,
@@ -201,8 +203,8 @@ nlohmann::json ReferenceFloors(const FactorGraph& graph, const Layout& layout,
 }
 
 nlohmann::json MaxAssociationTotalVariation(const FactorGraph& graph, const Layout& layout,
-                                           const Eigen::MatrixXd& candidate,
-                                           const Eigen::MatrixXd& reference) {
+                                            const Eigen::MatrixXd& candidate,
+                                            const Eigen::MatrixXd& reference) {
   const std::vector<HypothesisWeights> ref = AssociationWeightsOfRows(graph, layout, reference);
   if (ref.empty()) return nullptr;
   const AssociationWeightError e =

@@ -10,11 +10,10 @@
 //    reference samples with the same kernel.
 #pragma once
 
-#include <cstdint>
-#include <vector>
-
 #include <Eigen/Core>
+#include <cstdint>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "metrics/association.h"
 #include "metrics/c2st.h"
@@ -63,15 +62,15 @@ nlohmann::json KsdWithFloor(const FactorGraph& graph, const Layout& layout,
 //  defined)}. `max_points` rows per side of the O(n²) sums; the C2ST uses
 //  `c2st` (its seed is replaced by `seed`).
 nlohmann::json ReferenceFloors(const FactorGraph& graph, const Layout& layout,
-                               const Eigen::MatrixXd& reference, std::uint64_t seed,
-                               int max_points, C2stOptions c2st);
+                               const Eigen::MatrixXd& reference, std::uint64_t seed, int max_points,
+                               C2stOptions c2st);
 
 // The candidate halves: the largest total variation of the hypothesis
 // weights (null without data-association factors) and the candidate's KSD²
 // (U-statistic) with a fixed IMQ length scale (null if not defined).
 nlohmann::json MaxAssociationTotalVariation(const FactorGraph& graph, const Layout& layout,
-                                           const Eigen::MatrixXd& candidate,
-                                           const Eigen::MatrixXd& reference);
+                                            const Eigen::MatrixXd& candidate,
+                                            const Eigen::MatrixXd& reference);
 nlohmann::json KsdOfCandidate(const FactorGraph& graph, const Layout& layout,
                               const Eigen::MatrixXd& candidate, double length_scale,
                               std::uint64_t seed, int max_points);

@@ -65,7 +65,8 @@ inline std::optional<double> AvailableMemoryBytes() {
     std::getline(meminfo, unit);
     if (key == "MemAvailable:") available = kb * 1024.0;
   }
-  std::ifstream max_file("/sys/fs/cgroup/memory.max"), current_file("/sys/fs/cgroup/memory.current");
+  std::ifstream max_file("/sys/fs/cgroup/memory.max"),
+      current_file("/sys/fs/cgroup/memory.current");
   std::string max_text;
   double current = 0;
   if (max_file >> max_text && max_text != "max" && current_file >> current) {

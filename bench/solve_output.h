@@ -9,9 +9,8 @@
 // result.json last, so an interrupted write never replaces a good result.
 #pragma once
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "solvers/solver.h"
 

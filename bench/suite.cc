@@ -73,8 +73,9 @@ Problem GenerateFromParams(const std::string& kind, const json& params, std::uin
            {"Plaza1_DR.txt", "Plaza1_GT.txt", "Plaza1_TD.txt", "Plaza1_TL.txt"}) {
         const std::string path = o.raw_dir + "/" + name;
         if (!fs::exists(path))
-          throw InputError(path + ": missing (the plaza1 problems need the Plaza1 raw data; "
-                                  "pass --data DIR with DIR/Plaza1/raw/" +
+          throw InputError(path +
+                           ": missing (the plaza1 problems need the Plaza1 raw data; "
+                           "pass --data DIR with DIR/Plaza1/raw/" +
                            name + ")");
       }
       return GeneratePlaza1(o, seed);
@@ -126,7 +127,8 @@ Suite ParseSuite(const json& j, const std::string& origin) {
   std::string schema = kSuiteSchema;
   top.String("schema", &schema);
   if (schema != kSuiteSchema)
-    throw InputError(top.Where("schema") + ": expected \"" + kSuiteSchema + "\", got \"" + schema + "\"");
+    throw InputError(top.Where("schema") + ": expected \"" + kSuiteSchema + "\", got \"" + schema +
+                     "\"");
   top.String("name", &s.name);
   if (!IsSafePathComponent(s.name))
     throw InputError(top.Where("name") + ": " + Quoted(s.name) + " needs a non-empty name of " +
@@ -204,7 +206,8 @@ Suite ParseSuite(const json& j, const std::string& origin) {
       if (p.problem_class.empty()) p.problem_class = p.kind;
       if (p.id.empty()) {
         char buf[32];
-        std::snprintf(buf, sizeof buf, "-s%02llu", static_cast<unsigned long long>(p.generator_seed));
+        std::snprintf(buf, sizeof buf, "-s%02llu",
+                      static_cast<unsigned long long>(p.generator_seed));
         p.id = p.problem_class + buf;
       }
     } else if (f.Has("file")) {
@@ -218,7 +221,8 @@ Suite ParseSuite(const json& j, const std::string& origin) {
     }
     if (!IsSafePathComponent(p.id))
       throw InputError(where + ".id: " + Quoted(p.id) + " needs " + kSafeNameRule);
-    if (!ids.insert(p.id).second) throw InputError(where + ".id: duplicate problem id \"" + p.id + "\"");
+    if (!ids.insert(p.id).second)
+      throw InputError(where + ".id: duplicate problem id \"" + p.id + "\"");
     if (f.Has("steps")) {
       const json& st = f.Raw("steps");
       if (st == "final") {
@@ -227,7 +231,8 @@ Suite ParseSuite(const json& j, const std::string& origin) {
         p.all_steps = true;
         p.steps.clear();
       } else if (st.is_array() && !st.empty() &&
-                 std::all_of(st.begin(), st.end(), [](const json& x) { return x.is_number_integer(); })) {
+                 std::all_of(st.begin(), st.end(),
+                             [](const json& x) { return x.is_number_integer(); })) {
         p.steps = st.get<std::vector<int>>();
       } else {
         f.Fail("steps", "\"final\", \"all\" or a non-empty list of step indices", st);
@@ -248,7 +253,8 @@ Suite ParseSuite(const json& j, const std::string& origin) {
       bool known = false;
       for (const SuiteSolver& sv : s.solvers) known = known || sv.label == l;
       if (!known) throw InputError(where + ".solvers: unknown label \"" + l + "\"");
-      if (!seen.insert(l).second) throw InputError(where + ".solvers: duplicate label \"" + l + "\"");
+      if (!seen.insert(l).second)
+        throw InputError(where + ".solvers: duplicate label \"" + l + "\"");
     }
     if (f.Has("options")) {
       const json& ov = f.Raw("options");
@@ -263,11 +269,15 @@ Suite ParseSuite(const json& j, const std::string& origin) {
     p.reference = has_nsfg ? "nsfg" : "";
     if (problems[i].contains("reference")) {
       const json& r = f.Raw("reference");
-      if (r.is_null()) p.reference = "";
-      else if (r.is_string()) p.reference = r.get<std::string>();
-      else f.Fail("reference", "a solver label, \"\" or null", r);
+      if (r.is_null())
+        p.reference = "";
+      else if (r.is_string())
+        p.reference = r.get<std::string>();
+      else
+        f.Fail("reference", "a solver label, \"\" or null", r);
       if (!p.reference.empty() && !seen.count(p.reference))
-        throw InputError(where + ".reference: \"" + p.reference + "\" is not among the problem's solvers");
+        throw InputError(where + ".reference: \"" + p.reference +
+                         "\" is not among the problem's solvers");
     }
     if (!p.reference.empty() && s.solver(p.reference).external())
       throw InputError(where + ".reference: \"" + p.reference +
@@ -285,8 +295,8 @@ Suite ParseSuite(const json& j, const std::string& origin) {
     f.Done();
     if (!p.reference.empty()) {
       const SuiteSolver& sv = s.solver(p.reference);
-      const json base = p.options.count(p.reference) ? Merge(sv.options, p.options[p.reference])
-                                                     : sv.options;
+      const json base =
+          p.options.count(p.reference) ? Merge(sv.options, p.options[p.reference]) : sv.options;
       CheckOptions(sv.name, Merge(base, p.reference_options), where + ".reference_options");
     }
     if (p.repetitions < 1) throw InputError(where + ".repetitions: must be >= 1");
@@ -323,7 +333,8 @@ Problem BuildSuiteProblem(const SuiteProblem& p, const std::string& data_dir) {
   if (p.source == "file") {
     // As every `nsfg` verb reads files (problems/problem_file.h).
     const std::string& path = p.resolved_file;
-    if (!fs::is_regular_file(path)) throw InputError(path + ": no such file (problem " + p.id + ")");
+    if (!fs::is_regular_file(path))
+      throw InputError(path + ": no such file (problem " + p.id + ")");
     return ReadProblemFile(path);
   }
   return GenerateFromParams(p.kind, p.params, p.generator_seed, data_dir,
@@ -336,8 +347,8 @@ ProblemFacts FactsOf(const Problem& problem) {
   f.num_steps = plan.num_steps();
   for (int k = 0; k < f.num_steps; ++k) {
     const FactorGraph g = StepGraph(problem.graph, plan, k);
-    f.steps.push_back({g.dimension(), g.num_variables(), g.num_factors(),
-                       GraphSha256(g, problem.ground_truth)});
+    f.steps.push_back(
+        {g.dimension(), g.num_variables(), g.num_factors(), GraphSha256(g, problem.ground_truth)});
   }
   return f;
 }
@@ -382,8 +393,9 @@ std::vector<int> StepsOf(const SuiteProblem& p, int n) {
     for (int k : p.steps) {
       const int s = k < 0 ? n + k : k;
       if (s < 0 || s >= n)
-        throw InputError(p.where + ".steps: step " + std::to_string(k) + " is out of range (problem " +
-                         p.id + " has " + std::to_string(n) + " step(s))");
+        throw InputError(p.where + ".steps: step " + std::to_string(k) +
+                         " is out of range (problem " + p.id + " has " + std::to_string(n) +
+                         " step(s))");
       steps.push_back(s);
     }
   }
@@ -496,20 +508,21 @@ json ExpandedSuiteJson(const Suite& suite, const std::vector<ProblemFacts>& fact
                        {"num_variables", s.num_variables},
                        {"num_factors", s.num_factors},
                        {"graph_sha256", s.graph_sha256}});
-    json pj = {{"id", p.id},
-               {"class", p.problem_class},
-               {"source", p.source},
-               {"generator", p.source == "generated"
-                                 ? json{{"kind", p.kind}, {"seed", p.generator_seed}, {"params", p.params}}
-                                 : json(nullptr)},
-               {"source_file", p.source == "file" ? json(p.file) : json(nullptr)},
-               {"file", "problems/" + p.id + ".fg"},
-               {"num_steps", facts[i].num_steps},
-               {"steps", steps},
-               {"reference", p.reference.empty() ? json(nullptr) : json(p.reference)},
-               {"repetitions", p.repetitions},
-               {"time_limit_seconds", p.time_limit_seconds},
-               {"shard_position", i}};
+    json pj = {
+        {"id", p.id},
+        {"class", p.problem_class},
+        {"source", p.source},
+        {"generator", p.source == "generated"
+                          ? json{{"kind", p.kind}, {"seed", p.generator_seed}, {"params", p.params}}
+                          : json(nullptr)},
+        {"source_file", p.source == "file" ? json(p.file) : json(nullptr)},
+        {"file", "problems/" + p.id + ".fg"},
+        {"num_steps", facts[i].num_steps},
+        {"steps", steps},
+        {"reference", p.reference.empty() ? json(nullptr) : json(p.reference)},
+        {"repetitions", p.repetitions},
+        {"time_limit_seconds", p.time_limit_seconds},
+        {"shard_position", i}};
     problems.push_back(pj);
   }
   json solvers = json::object();
@@ -529,16 +542,17 @@ json ExpandedSuiteJson(const Suite& suite, const std::vector<ProblemFacts>& fact
                     {"address", r.address}});
   json js = json::array();
   for (const Job& j : jobs)
-    js.push_back({{"index", j.index},
-                  {"id", j.id},
-                  {"problem", suite.problems[j.problem].id},
-                  {"step", j.step},
-                  {"solver", j.label},
-                  {"repetition", j.repetition},
-                  {"seed", j.seed},
-                  {"time_limit_seconds", j.time_limit_seconds},
-                  {"reference", j.reference_address.empty() ? json(nullptr) : json(j.reference_address)},
-                  {"options", j.options}});
+    js.push_back(
+        {{"index", j.index},
+         {"id", j.id},
+         {"problem", suite.problems[j.problem].id},
+         {"step", j.step},
+         {"solver", j.label},
+         {"repetition", j.repetition},
+         {"seed", j.seed},
+         {"time_limit_seconds", j.time_limit_seconds},
+         {"reference", j.reference_address.empty() ? json(nullptr) : json(j.reference_address)},
+         {"options", j.options}});
   return {{"schema", kSuiteSchema},
           {"name", suite.name},
           {"description", suite.description},

@@ -74,10 +74,9 @@
 
 #include <cstdint>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "bench/reference.h"
 #include "problems/factor_graph.h"
@@ -88,7 +87,7 @@ namespace nsfg {
 
 struct SuiteSolver {
   std::string label;
-  std::string name;          // the solver (SolverOptions::solver), or "external"
+  std::string name;  // the solver (SolverOptions::solver), or "external"
   // JSON options (SolverOptionsFromJson); for an external label its
   // definition (command, input, output, time_limit_seconds;
   // bench/external_solver.h ExternalSolverSpec).
@@ -98,19 +97,19 @@ struct SuiteSolver {
 
 struct SuiteProblem {
   std::string id;
-  std::string where;           // its place in the suite, for errors: "<origin>.problems[i]"
+  std::string where;  // its place in the suite, for errors: "<origin>.problems[i]"
   std::string problem_class;
-  std::string source;          // "generated" or "file"
-  std::string kind;            // generator kind (generated)
+  std::string source;  // "generated" or "file"
+  std::string kind;    // generator kind (generated)
   std::uint64_t generator_seed = 0;
   nlohmann::json params = nlohmann::json::object();
-  std::string file;            // as written in the suite (file problems)
-  std::string resolved_file;   // relative to the suite file's folder
+  std::string file;           // as written in the suite (file problems)
+  std::string resolved_file;  // relative to the suite file's folder
   bool all_steps = false;
-  std::vector<int> steps{-1};  // negative = from the end
-  std::vector<std::string> solvers;            // labels, in order
+  std::vector<int> steps{-1};                     // negative = from the end
+  std::vector<std::string> solvers;               // labels, in order
   std::map<std::string, nlohmann::json> options;  // per-label overrides
-  std::string reference;       // label, or "" for none
+  std::string reference;                          // label, or "" for none
   // Solver options merged over the reference label's for the references
   // (suite-level "reference_options", then the problem's).
   nlohmann::json reference_options = nlohmann::json::object();
@@ -124,7 +123,7 @@ struct Suite {
   std::uint64_t seed = 0;
   std::vector<SuiteSolver> solvers;  // in definition order
   std::vector<SuiteProblem> problems;
-  nlohmann::json definition;         // the suite JSON as given
+  nlohmann::json definition;  // the suite JSON as given
 
   const SuiteSolver& solver(const std::string& label) const;
 };
@@ -144,28 +143,28 @@ struct ProblemFacts {
 struct Job {
   int index = 0;
   std::string id;
-  int problem = 0;               // index into Suite::problems
+  int problem = 0;  // index into Suite::problems
   int step = 0;
-  std::string label;             // solver label
+  std::string label;  // solver label
   int repetition = 0;
   std::uint64_t seed = 0;
   double time_limit_seconds = 600.0;
   std::string reference_address;  // the (problem, step)'s reference; "" if none
-  nlohmann::json options;        // merged JSON options of the label for this problem
+  nlohmann::json options;         // merged JSON options of the label for this problem
 };
 
 // The certified reference of one (problem, step); see the file comment.
 struct SuiteReference {
-  int problem = 0;               // index into Suite::problems
+  int problem = 0;  // index into Suite::problems
   int step = 0;
-  std::string label;             // the reference label
-  std::string solver_name;       // its solver
-  nlohmann::json solver_options; // its merged JSON options for the problem
+  std::string label;              // the reference label
+  std::string solver_name;        // its solver
+  nlohmann::json solver_options;  // its merged JSON options for the problem
   std::uint64_t seed = 0;
   double time_limit_seconds = 0.0;  // ReferenceOptions::time_limit_seconds
   std::string graph_sha256;
-  nlohmann::json options;        // ReferenceAddressOptions of the options
-  std::string address;           // ReferenceAddress(graph_sha256, options)
+  nlohmann::json options;  // ReferenceAddressOptions of the options
+  std::string address;     // ReferenceAddress(graph_sha256, options)
 };
 
 // Names that become paths below a suite directory (the suite name, problem
@@ -176,7 +175,8 @@ struct SuiteReference {
 // skip). '/', '\\', control characters and any non-ASCII byte are refused.
 // ParseSuite enforces it (InputError naming the field); the runner checks
 // job ids again before using one as a path.
-inline constexpr std::size_t kMaxNameLength = 100;  // job ids (two names + step + rep) stay below NAME_MAX 255
+inline constexpr std::size_t kMaxNameLength =
+    100;  // job ids (two names + step + rep) stay below NAME_MAX 255
 inline constexpr const char* kSafeNameRule =
     "1 to 100 characters of [A-Za-z0-9._-], not starting with '.'";
 // Job ids are checked with max_length kMaxJobIdLength.

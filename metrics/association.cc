@@ -16,14 +16,12 @@ std::string Name(const HypothesisWeights& h) {
 
 void CheckWeights(const HypothesisWeights& h, const char* which) {
   if (h.weights.size() != h.observed.size())
-    throw InputError(std::string(which) + " " + Name(h) + ": " +
-                     std::to_string(h.weights.size()) + " weights for " +
-                     std::to_string(h.observed.size()) + " hypotheses");
+    throw InputError(std::string(which) + " " + Name(h) + ": " + std::to_string(h.weights.size()) +
+                     " weights for " + std::to_string(h.observed.size()) + " hypotheses");
   double sum = 0.0;
   for (double w : h.weights) {
     if (!std::isfinite(w) || w < 0.0)
-      throw InputError(std::string(which) + " " + Name(h) +
-                       ": weights must be finite and >= 0");
+      throw InputError(std::string(which) + " " + Name(h) + ": weights must be finite and >= 0");
     sum += w;
   }
   if (std::abs(sum - 1.0) > 1e-6)
@@ -33,9 +31,8 @@ void CheckWeights(const HypothesisWeights& h, const char* which) {
 
 }  // namespace
 
-AssociationWeightError CompareAssociationWeights(
-    const std::vector<HypothesisWeights>& candidate,
-    const std::vector<HypothesisWeights>& reference) {
+AssociationWeightError CompareAssociationWeights(const std::vector<HypothesisWeights>& candidate,
+                                                 const std::vector<HypothesisWeights>& reference) {
   std::map<int, const HypothesisWeights*> by_factor;
   for (const HypothesisWeights& c : candidate) {
     CheckWeights(c, "candidate");
@@ -43,8 +40,7 @@ AssociationWeightError CompareAssociationWeights(
       throw InputError("candidate " + Name(c) + " appears twice");
   }
   if (candidate.size() != reference.size())
-    throw InputError("association weights: the candidate has " +
-                     std::to_string(candidate.size()) +
+    throw InputError("association weights: the candidate has " + std::to_string(candidate.size()) +
                      " data-association factors, the reference " +
                      std::to_string(reference.size()));
   AssociationWeightError out;
@@ -52,8 +48,7 @@ AssociationWeightError CompareAssociationWeights(
     CheckWeights(r, "reference");
     auto it = by_factor.find(r.factor);
     if (it == by_factor.end())
-      throw InputError("association weights: reference " + Name(r) +
-                       " has no candidate weights");
+      throw InputError("association weights: reference " + Name(r) + " has no candidate weights");
     const HypothesisWeights& c = *it->second;
     if (c.observer != r.observer || c.observed != r.observed)
       throw InputError("association weights: " + Name(r) +

@@ -48,8 +48,7 @@ struct AssociationWeightError {
 // if the two lists do not name the same factors, or a factor's observer,
 // observed keys or hypothesis count differ, or weights are negative,
 // non-finite or do not sum to 1 within 1e-6. Empty lists give all zeros.
-AssociationWeightError CompareAssociationWeights(
-    const std::vector<HypothesisWeights>& candidate,
-    const std::vector<HypothesisWeights>& reference);
+AssociationWeightError CompareAssociationWeights(const std::vector<HypothesisWeights>& candidate,
+                                                 const std::vector<HypothesisWeights>& reference);
 
 }  // namespace nsfg

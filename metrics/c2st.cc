@@ -25,8 +25,8 @@ std::vector<int> Permutation(int n, Rng* rng) {
 }
 
 // `n` rows of `m` without replacement, as columns (features x samples).
-Eigen::MatrixXd SubsampleAsColumns(const Eigen::MatrixXd& m, int n,
-                                   std::uint64_t seed, std::uint64_t stream) {
+Eigen::MatrixXd SubsampleAsColumns(const Eigen::MatrixXd& m, int n, std::uint64_t seed,
+                                   std::uint64_t stream) {
   Rng rng(seed, stream);
   const std::vector<int> p = Permutation(static_cast<int>(m.rows()), &rng);
   Eigen::MatrixXd out(m.cols(), n);
@@ -43,8 +43,8 @@ struct Mlp {
   std::array<MatrixF, 6> p;
 
   Mlp(int d, int w, Rng* rng) {
-    const std::array<std::pair<int, int>, 3> shapes = {
-        std::pair{w, d}, std::pair{w, w}, std::pair{1, w}};
+    const std::array<std::pair<int, int>, 3> shapes = {std::pair{w, d}, std::pair{w, w},
+                                                       std::pair{1, w}};
     for (int l = 0; l < 3; ++l) {
       const auto [out, in] = shapes[l];
       // sklearn's Glorot-uniform: factor 6 for ReLU layers, 2 for the
@@ -59,8 +59,7 @@ struct Mlp {
   }
 
   // Logits z (1 x B) of the columns of x, keeping the pre-activations.
-  RowVectorF Forward(const MatrixF& x, MatrixF* z1, MatrixF* h1, MatrixF* z2,
-                     MatrixF* h2) const {
+  RowVectorF Forward(const MatrixF& x, MatrixF* z1, MatrixF* h1, MatrixF* z2, MatrixF* h2) const {
     z1->noalias() = p[0] * x;
     z1->colwise() += p[1].col(0);
     *h1 = z1->cwiseMax(0.0f);
@@ -86,14 +85,12 @@ class Adam {
   void Step(const std::array<MatrixF, 6>& grad, Mlp* net) {
     constexpr float kBeta1 = 0.9f, kBeta2 = 0.999f, kEpsilon = 1e-8f;
     ++t_;
-    const float lr = static_cast<float>(
-        learning_rate_ * std::sqrt(1.0 - std::pow(0.999, t_)) /
-        (1.0 - std::pow(0.9, t_)));
+    const float lr = static_cast<float>(learning_rate_ * std::sqrt(1.0 - std::pow(0.999, t_)) /
+                                        (1.0 - std::pow(0.9, t_)));
     for (int k = 0; k < 6; ++k) {
       m_[k] = kBeta1 * m_[k] + (1.0f - kBeta1) * grad[k];
       v_[k] = kBeta2 * v_[k] + (1.0f - kBeta2) * grad[k].cwiseAbs2();
-      net->p[k].array() -=
-          lr * m_[k].array() / (v_[k].array().sqrt() + kEpsilon);
+      net->p[k].array() -= lr * m_[k].array() / (v_[k].array().sqrt() + kEpsilon);
     }
   }
 
@@ -118,8 +115,8 @@ int CountCorrect(const Mlp& net, const MatrixF& x, const Eigen::VectorXf& y) {
 }
 
 // Trains a fresh MLP on (x, y) and returns it; *epochs = epochs run.
-Mlp Train(const MatrixF& x_all, const Eigen::VectorXf& y_all, int width,
-          const C2stOptions& o, Rng* rng, int* epochs) {
+Mlp Train(const MatrixF& x_all, const Eigen::VectorXf& y_all, int width, const C2stOptions& o,
+          Rng* rng, int* epochs) {
   const int d = static_cast<int>(x_all.rows());
   // sklearn early_stopping: a stratified validation split of the training
   // rows, never trained on.
@@ -204,10 +201,9 @@ Mlp Train(const MatrixF& x_all, const Eigen::VectorXf& y_all, int width,
     NSFG_CHECK(std::isfinite(epoch_loss)) << "C2ST: training loss is not finite";
     // sklearn's _update_no_improvement_count: validation accuracy with
     // early stopping (keeping the best network), else training loss.
-    const double score =
-        o.validation_fraction > 0.0
-            ? -static_cast<double>(CountCorrect(net, x_val, y_val)) / x_val.cols()
-            : epoch_loss;
+    const double score = o.validation_fraction > 0.0
+                             ? -static_cast<double>(CountCorrect(net, x_val, y_val)) / x_val.cols()
+                             : epoch_loss;
     if (score > best - o.tolerance) {
       ++no_improvement;
     } else {
@@ -227,69 +223,51 @@ Mlp Train(const MatrixF& x_all, const Eigen::VectorXf& y_all, int width,
 void C2stOptions::Validate() const {
   if (folds < 2) throw std::invalid_argument("C2stOptions::folds must be >= 2");
   if (max_samples_per_class < folds)
-    throw std::invalid_argument(
-        "C2stOptions::max_samples_per_class must be >= folds");
+    throw std::invalid_argument("C2stOptions::max_samples_per_class must be >= folds");
   if (hidden_width_factor < 1)
-    throw std::invalid_argument(
-        "C2stOptions::hidden_width_factor must be >= 1");
+    throw std::invalid_argument("C2stOptions::hidden_width_factor must be >= 1");
   if (max_hidden_width < 0)
     throw std::invalid_argument("C2stOptions::max_hidden_width must be >= 0");
-  if (max_epochs < 1)
-    throw std::invalid_argument("C2stOptions::max_epochs must be >= 1");
-  if (patience < 0)
-    throw std::invalid_argument("C2stOptions::patience must be >= 0");
+  if (max_epochs < 1) throw std::invalid_argument("C2stOptions::max_epochs must be >= 1");
+  if (patience < 0) throw std::invalid_argument("C2stOptions::patience must be >= 0");
   if (!(validation_fraction >= 0.0 && validation_fraction < 0.5))
-    throw std::invalid_argument(
-        "C2stOptions::validation_fraction must be in [0, 0.5)");
-  if (!(tolerance >= 0.0))
-    throw std::invalid_argument("C2stOptions::tolerance must be >= 0");
+    throw std::invalid_argument("C2stOptions::validation_fraction must be in [0, 0.5)");
+  if (!(tolerance >= 0.0)) throw std::invalid_argument("C2stOptions::tolerance must be >= 0");
   if (!(learning_rate > 0.0) || !std::isfinite(learning_rate))
-    throw std::invalid_argument(
-        "C2stOptions::learning_rate must be finite and > 0");
+    throw std::invalid_argument("C2stOptions::learning_rate must be finite and > 0");
   if (!(l2_penalty >= 0.0) || !std::isfinite(l2_penalty))
-    throw std::invalid_argument(
-        "C2stOptions::l2_penalty must be finite and >= 0");
-  if (batch_size < 1)
-    throw std::invalid_argument("C2stOptions::batch_size must be >= 1");
+    throw std::invalid_argument("C2stOptions::l2_penalty must be finite and >= 0");
+  if (batch_size < 1) throw std::invalid_argument("C2stOptions::batch_size must be >= 1");
 }
 
-C2stResult C2st(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-                const Layout& layout, const C2stOptions& options) {
+C2stResult C2st(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Layout& layout,
+                const C2stOptions& options) {
   options.Validate();
   for (const auto& [m, what] : {std::pair{&a, "candidate"}, {&b, "reference"}}) {
     if (m->cols() != layout.dimension())
-      throw InputError(std::string("C2ST: the ") + what + " has " +
-                       std::to_string(m->cols()) + " columns, the layout has " +
-                       std::to_string(layout.dimension()));
-    NSFG_CHECK(m->allFinite()) << "C2ST: the " << what
-                               << " contains non-finite values";
+      throw InputError(std::string("C2ST: the ") + what + " has " + std::to_string(m->cols()) +
+                       " columns, the layout has " + std::to_string(layout.dimension()));
+    NSFG_CHECK(m->allFinite()) << "C2ST: the " << what << " contains non-finite values";
   }
-  const int n = static_cast<int>(
-      std::min<Eigen::Index>({a.rows(), b.rows(),
-                              static_cast<Eigen::Index>(
-                                  options.max_samples_per_class)}));
+  const int n = static_cast<int>(std::min<Eigen::Index>(
+      {a.rows(), b.rows(), static_cast<Eigen::Index>(options.max_samples_per_class)}));
   if (n < options.folds)
     throw InputError("C2ST needs at least " + std::to_string(options.folds) +
                      " samples in each set, got " + std::to_string(n));
-  const Eigen::MatrixXd xa =
-      SubsampleAsColumns(EmbedCircular(a, layout, 1.0), n, options.seed, 21);
-  const Eigen::MatrixXd xb =
-      SubsampleAsColumns(EmbedCircular(b, layout, 1.0), n, options.seed, 22);
+  const Eigen::MatrixXd xa = SubsampleAsColumns(EmbedCircular(a, layout, 1.0), n, options.seed, 21);
+  const Eigen::MatrixXd xb = SubsampleAsColumns(EmbedCircular(b, layout, 1.0), n, options.seed, 22);
   const int d = static_cast<int>(xa.rows());
 
   // z-score by the reference (sbibm); sample standard deviation.
   const Eigen::VectorXd mean = xb.rowwise().mean();
   Eigen::VectorXd scale(d);
   for (int k = 0; k < d; ++k) {
-    const double sd = std::sqrt((xb.row(k).array() - mean[k]).square().sum() /
-                                std::max(1, n - 1));
+    const double sd = std::sqrt((xb.row(k).array() - mean[k]).square().sum() / std::max(1, n - 1));
     scale[k] = sd > 1e-12 * (1.0 + std::abs(mean[k])) ? 1.0 / sd : 1.0;
   }
   MatrixF x(d, 2 * n);
-  x.leftCols(n) =
-      ((xa.colwise() - mean).array().colwise() * scale.array()).matrix().cast<float>();
-  x.rightCols(n) =
-      ((xb.colwise() - mean).array().colwise() * scale.array()).matrix().cast<float>();
+  x.leftCols(n) = ((xa.colwise() - mean).array().colwise() * scale.array()).matrix().cast<float>();
+  x.rightCols(n) = ((xb.colwise() - mean).array().colwise() * scale.array()).matrix().cast<float>();
   Eigen::VectorXf y(2 * n);
   y.head(n).setOnes();  // candidate = class 1
   y.tail(n).setZero();
@@ -331,9 +309,9 @@ C2stResult C2st(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
                                      test.size());
   }
   // sbibm averages the folds' scores; the folds are (nearly) equal in size.
-  result.accuracy = std::accumulate(result.fold_accuracies.begin(),
-                                    result.fold_accuracies.end(), 0.0) /
-                    options.folds;
+  result.accuracy =
+      std::accumulate(result.fold_accuracies.begin(), result.fold_accuracies.end(), 0.0) /
+      options.folds;
   result.mean_epochs = total_epochs / options.folds;
   return result;
 }

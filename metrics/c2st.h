@@ -127,7 +127,7 @@ struct C2stResult {
 // equal-weight rows; resample weighted sets first). Needs at least `folds`
 // rows in each set; throws InputError otherwise or on a column count that
 // does not match the layout, NSFG_CHECK on non-finite entries.
-C2stResult C2st(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-                const Layout& layout, const C2stOptions& options = {});
+C2stResult C2st(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Layout& layout,
+                const C2stOptions& options = {});
 
 }  // namespace nsfg

@@ -14,28 +14,25 @@
 namespace nsfg {
 namespace {
 
-void CheckColumns(const Eigen::MatrixXd& m, const Layout& layout,
-                  const char* what) {
+void CheckColumns(const Eigen::MatrixXd& m, const Layout& layout, const char* what) {
   if (m.cols() != layout.dimension()) {
     throw InputError(std::string(what) + " has " + std::to_string(m.cols()) +
-                     " columns, the layout has " +
-                     std::to_string(layout.dimension()));
+                     " columns, the layout has " + std::to_string(layout.dimension()));
   }
   NSFG_CHECK(m.allFinite()) << what << " contains non-finite values";
 }
 
 // At most `max_rows` rows, chosen without replacement by a partial
 // Fisher-Yates shuffle; the input itself if it is small enough.
-Eigen::MatrixXd Subsample(const Eigen::MatrixXd& m, int max_rows,
-                          std::uint64_t seed, std::uint64_t stream) {
+Eigen::MatrixXd Subsample(const Eigen::MatrixXd& m, int max_rows, std::uint64_t seed,
+                          std::uint64_t stream) {
   const int n = static_cast<int>(m.rows());
   if (n <= max_rows) return m;
   Rng rng(seed, stream);
   std::vector<int> index(n);
   std::iota(index.begin(), index.end(), 0);
   for (int i = 0; i < max_rows; ++i) {
-    const int j =
-        i + static_cast<int>(rng.UniformInt(static_cast<std::uint64_t>(n - i)));
+    const int j = i + static_cast<int>(rng.UniformInt(static_cast<std::uint64_t>(n - i)));
     std::swap(index[i], index[j]);
   }
   Eigen::MatrixXd out(max_rows, m.cols());
@@ -46,27 +43,24 @@ Eigen::MatrixXd Subsample(const Eigen::MatrixXd& m, int max_rows,
 // Embedded, subsampled copy used by the O(n^2) statistics.
 Eigen::MatrixXd Prepare(const Eigen::MatrixXd& m, const Layout& layout,
                         const DistanceOptions& options, std::uint64_t stream) {
-  return EmbedCircular(Subsample(m, options.max_points, options.seed, stream),
-                       layout, options.circular_scale);
+  return EmbedCircular(Subsample(m, options.max_points, options.seed, stream), layout,
+                       options.circular_scale);
 }
 
-double SquaredDistance(const Eigen::MatrixXd& a, int i,
-                       const Eigen::MatrixXd& b, int j) {
+double SquaredDistance(const Eigen::MatrixXd& a, int i, const Eigen::MatrixXd& b, int j) {
   return (a.row(i) - b.row(j)).squaredNorm();
 }
 
 // Sum over pairs of f(|x_i - y_j|^2); `within` skips i == j and counts each
 // unordered pair twice (f is symmetric), so it equals the sum over i != j.
 template <typename F>
-double PairSum(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, bool within,
-               F f) {
+double PairSum(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, bool within, F f) {
   double sum = 0.0;
   const int n = static_cast<int>(x.rows());
   const int m = static_cast<int>(y.rows());
   if (within) {
     for (int i = 0; i < n; ++i) {
-      for (int j = i + 1; j < n; ++j)
-        sum += 2.0 * f(SquaredDistance(x, i, x, j));
+      for (int j = i + 1; j < n; ++j) sum += 2.0 * f(SquaredDistance(x, i, x, j));
     }
   } else {
     for (int i = 0; i < n; ++i) {
@@ -76,12 +70,10 @@ double PairSum(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, bool within,
   return sum;
 }
 
-double MmdSquaredU(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-                   double bandwidth) {
+double MmdSquaredU(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double bandwidth) {
   const double n = static_cast<double>(a.rows());
   const double m = static_cast<double>(b.rows());
-  if (n < 2 || m < 2)
-    throw InputError("MMD needs at least 2 samples in each set");
+  if (n < 2 || m < 2) throw InputError("MMD needs at least 2 samples in each set");
   const double inv_two_h2 = 1.0 / (2.0 * bandwidth * bandwidth);
   auto k = [inv_two_h2](double d2) { return std::exp(-d2 * inv_two_h2); };
   const double kaa = PairSum(a, a, true, k) / (n * (n - 1.0));
@@ -93,28 +85,23 @@ double MmdSquaredU(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
 }  // namespace
 
 void DistanceOptions::Validate() const {
-  if (max_points < 2)
-    throw std::invalid_argument("DistanceOptions::max_points must be >= 2");
+  if (max_points < 2) throw std::invalid_argument("DistanceOptions::max_points must be >= 2");
   if (!(bandwidth >= 0.0) || !std::isfinite(bandwidth)) {
-    throw std::invalid_argument(
-        "DistanceOptions::bandwidth must be finite and >= 0");
+    throw std::invalid_argument("DistanceOptions::bandwidth must be finite and >= 0");
   }
   if (num_projections < 1) {
-    throw std::invalid_argument(
-        "DistanceOptions::num_projections must be >= 1");
+    throw std::invalid_argument("DistanceOptions::num_projections must be >= 1");
   }
   if (!(circular_scale > 0.0) || !std::isfinite(circular_scale)) {
-    throw std::invalid_argument(
-        "DistanceOptions::circular_scale must be finite and > 0");
+    throw std::invalid_argument("DistanceOptions::circular_scale must be finite and > 0");
   }
 }
 
-Eigen::MatrixXd EmbedCircular(const Eigen::MatrixXd& samples,
-                              const Layout& layout, double circular_scale) {
+Eigen::MatrixXd EmbedCircular(const Eigen::MatrixXd& samples, const Layout& layout,
+                              double circular_scale) {
   CheckColumns(samples, layout, "samples");
   int out_cols = 0;
-  for (int c = 0; c < layout.dimension(); ++c)
-    out_cols += layout.IsCircularCoordinate(c) ? 2 : 1;
+  for (int c = 0; c < layout.dimension(); ++c) out_cols += layout.IsCircularCoordinate(c) ? 2 : 1;
   Eigen::MatrixXd out(samples.rows(), out_cols);
   int o = 0;
   for (int c = 0; c < layout.dimension(); ++c) {
@@ -128,10 +115,8 @@ Eigen::MatrixXd EmbedCircular(const Eigen::MatrixXd& samples,
   return out;
 }
 
-Eigen::MatrixXd ResampleEqualWeights(const SampleSet& samples, int n,
-                                     std::uint64_t seed) {
-  if (samples.size() == 0 || n < 1)
-    throw InputError("ResampleEqualWeights: empty input or output");
+Eigen::MatrixXd ResampleEqualWeights(const SampleSet& samples, int n, std::uint64_t seed) {
+  if (samples.size() == 0 || n < 1) throw InputError("ResampleEqualWeights: empty input or output");
   const Eigen::VectorXd w = samples.NormalizedWeights();
   Rng rng(seed, 3);
   // Systematic resampling: points (u + k)/n against the cumulative weights.
@@ -153,8 +138,7 @@ double MedianPairwiseDistance(const Eigen::MatrixXd& pooled) {
   std::vector<double> d;
   d.reserve(static_cast<std::size_t>(n) * (n - 1) / 2);
   for (int i = 0; i < n; ++i) {
-    for (int j = i + 1; j < n; ++j)
-      d.push_back(std::sqrt(SquaredDistance(pooled, i, pooled, j)));
+    for (int j = i + 1; j < n; ++j) d.push_back(std::sqrt(SquaredDistance(pooled, i, pooled, j)));
   }
   // Lower median for an even count (as numpy's median would average; the
   // difference is immaterial for a bandwidth).
@@ -163,8 +147,8 @@ double MedianPairwiseDistance(const Eigen::MatrixXd& pooled) {
   return d[mid];
 }
 
-MmdResult Mmd(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-              const Layout& layout, const DistanceOptions& options) {
+MmdResult Mmd(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Layout& layout,
+              const DistanceOptions& options) {
   options.Validate();
   CheckColumns(a, layout, "candidate");
   CheckColumns(b, layout, "reference");
@@ -175,20 +159,18 @@ MmdResult Mmd(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
   if (result.bandwidth <= 0.0) {
     Eigen::MatrixXd pooled(ea.rows() + eb.rows(), ea.cols());
     pooled << ea, eb;
-    result.bandwidth = MedianPairwiseDistance(
-        Subsample(pooled, options.max_points, options.seed, 4));
+    result.bandwidth =
+        MedianPairwiseDistance(Subsample(pooled, options.max_points, options.seed, 4));
     if (!(result.bandwidth > 0.0)) {
-      throw InputError(
-          "median heuristic bandwidth is 0 (all samples identical)");
+      throw InputError("median heuristic bandwidth is 0 (all samples identical)");
     }
   }
   result.mmd2 = MmdSquaredU(ea, eb, result.bandwidth);
   return result;
 }
 
-double AuthorsMmd(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-                  const Layout& layout, double bandwidth,
-                  const DistanceOptions& options) {
+double AuthorsMmd(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Layout& layout,
+                  double bandwidth, const DistanceOptions& options) {
   if (!(bandwidth > 0.0) || !std::isfinite(bandwidth)) {
     throw std::invalid_argument("AuthorsMmd: bandwidth must be finite and > 0");
   }
@@ -197,8 +179,8 @@ double AuthorsMmd(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
   return std::sqrt(std::max(0.0, Mmd(a, b, layout, o).mmd2));
 }
 
-double EnergyDistance(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-                      const Layout& layout, const DistanceOptions& options) {
+double EnergyDistance(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Layout& layout,
+                      const DistanceOptions& options) {
   options.Validate();
   CheckColumns(a, layout, "candidate");
   CheckColumns(b, layout, "reference");
@@ -207,8 +189,7 @@ double EnergyDistance(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
   const double n = static_cast<double>(ea.rows());
   const double m = static_cast<double>(eb.rows());
   const bool u = options.energy_u_statistic;
-  if (n < (u ? 2 : 1) || m < (u ? 2 : 1))
-    throw InputError("energy distance: too few samples");
+  if (n < (u ? 2 : 1) || m < (u ? 2 : 1)) throw InputError("energy distance: too few samples");
   auto norm = [](double d2) { return std::sqrt(d2); };
   const double ab = PairSum(ea, eb, false, norm) / (n * m);
   const double aa = PairSum(ea, ea, true, norm) / (u ? n * (n - 1.0) : n * n);
@@ -239,9 +220,8 @@ double Wasserstein2Squared1d(std::vector<double> a, std::vector<double> b) {
   return sum / (static_cast<double>(n) * static_cast<double>(m));
 }
 
-double SlicedWasserstein2Squared(const Eigen::MatrixXd& a,
-                                 const Eigen::MatrixXd& b, const Layout& layout,
-                                 const DistanceOptions& options) {
+double SlicedWasserstein2Squared(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                                 const Layout& layout, const DistanceOptions& options) {
   options.Validate();
   CheckColumns(a, layout, "candidate");
   CheckColumns(b, layout, "reference");
@@ -274,8 +254,7 @@ double KolmogorovSurvival(double lambda) {
   if (lambda < 1.18) {
     const double y = -kPi * kPi / (8.0 * lambda * lambda);
     double s = 0.0;
-    for (int k = 1; k <= 6; ++k)
-      s += std::exp((2.0 * k - 1.0) * (2.0 * k - 1.0) * y);
+    for (int k = 1; k <= 6; ++k) s += std::exp((2.0 * k - 1.0) * (2.0 * k - 1.0) * y);
     return std::clamp(1.0 - std::sqrt(kTwoPi) / lambda * s, 0.0, 1.0);
   }
   double s = 0.0;
@@ -287,8 +266,7 @@ double KolmogorovSurvival(double lambda) {
   return std::clamp(2.0 * s, 0.0, 1.0);
 }
 
-std::vector<KsResult> MarginalKs(const Eigen::MatrixXd& a,
-                                 const Eigen::MatrixXd& b,
+std::vector<KsResult> MarginalKs(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
                                  const Layout& layout) {
   CheckColumns(a, layout, "candidate");
   CheckColumns(b, layout, "reference");
@@ -311,8 +289,7 @@ std::vector<KsResult> MarginalKs(const Eigen::MatrixXd& a,
       const double v = std::min(x[i], y[j]);
       while (i < n && x[i] == v) ++i;
       while (j < m && y[j] == v) ++j;
-      d = std::max(
-          d, std::abs(static_cast<double>(i) / n - static_cast<double>(j) / m));
+      d = std::max(d, std::abs(static_cast<double>(i) / n - static_cast<double>(j) / m));
     }
     const double ne = static_cast<double>(n) * m / (n + m);
     const double sqrt_ne = std::sqrt(ne);
@@ -386,8 +363,7 @@ double NoiseFloor(const Eigen::MatrixXd& reference, const SampleMetric& metric,
   std::vector<int> index(n);
   std::iota(index.begin(), index.end(), 0);
   for (int i = n - 1; i > 0; --i) {
-    std::swap(index[i],
-              index[rng.UniformInt(static_cast<std::uint64_t>(i) + 1)]);
+    std::swap(index[i], index[rng.UniformInt(static_cast<std::uint64_t>(i) + 1)]);
   }
   const int half = n / 2;
   Eigen::MatrixXd first(half, reference.cols()), second(half, reference.cols());

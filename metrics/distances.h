@@ -69,13 +69,12 @@ struct DistanceOptions {
 // Replaces each circular column theta of `samples` by two columns
 // s cos theta, s sin theta (in place of the original column, order kept).
 // Cost O(N D).
-Eigen::MatrixXd EmbedCircular(const Eigen::MatrixXd& samples,
-                              const Layout& layout, double circular_scale);
+Eigen::MatrixXd EmbedCircular(const Eigen::MatrixXd& samples, const Layout& layout,
+                              double circular_scale);
 
 // `n` equal-weight rows drawn from a weighted set by systematic resampling
 // (Kitagawa 1996) with one uniform from Rng(seed). Cost O(N + n).
-Eigen::MatrixXd ResampleEqualWeights(const SampleSet& samples, int n,
-                                     std::uint64_t seed);
+Eigen::MatrixXd ResampleEqualWeights(const SampleSet& samples, int n, std::uint64_t seed);
 
 // Median heuristic bandwidth: median of the pairwise Euclidean distances of
 // the rows of `pooled` (already embedded). Cost O(n^2 D + n^2 log n).
@@ -92,22 +91,20 @@ struct MmdResult {
 //             - 2/(nm) sum_{i,j} k(a_i, b_j)
 // after embedding and subsampling; bandwidth from options (median heuristic
 // by default). Needs >= 2 rows in each input. Cost O((n+m)^2 D).
-MmdResult Mmd(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-              const Layout& layout, const DistanceOptions& options = {});
+MmdResult Mmd(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Layout& layout,
+              const DistanceOptions& options = {});
 
 // The authors' MMD (docs/MODEL.md §9.3, src/utils/Statistics.py): within-set
 // means exclude the diagonal, the cross mean does not, each kernel is
 // normalised by its value at 0 (so k(x,x) = 1, which is the kernel used
 // here) and the result is square-rooted: sqrt(max(MMD^2_u, 0)) with the given
 // bandwidth h (> 0). Same cost as Mmd.
-double AuthorsMmd(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-                  const Layout& layout, double bandwidth,
-                  const DistanceOptions& options = {});
+double AuthorsMmd(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Layout& layout,
+                  double bandwidth, const DistanceOptions& options = {});
 
 // Energy distance 2 E|A - B| - E|A - A'| - E|B - B'| (Euclidean norms in the
 // embedded space), U- or V-statistic per options. Cost O((n+m)^2 D).
-double EnergyDistance(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-                      const Layout& layout,
+double EnergyDistance(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Layout& layout,
                       const DistanceOptions& options = {});
 
 // Squared sliced Wasserstein-2 distance
@@ -117,9 +114,8 @@ double EnergyDistance(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
 // squared difference of the empirical quantile functions, so unequal sizes
 // are handled by quantile matching. All rows are used (no subsampling).
 // Cost O(L (n + m)(D + log(n + m))).
-double SlicedWasserstein2Squared(const Eigen::MatrixXd& a,
-                                 const Eigen::MatrixXd& b, const Layout& layout,
-                                 const DistanceOptions& options = {});
+double SlicedWasserstein2Squared(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
+                                 const Layout& layout, const DistanceOptions& options = {});
 
 // Exact 1-D W2^2 between two empirical distributions (inputs need not be
 // sorted). Cost O((n + m) log(n + m)).
@@ -135,8 +131,7 @@ struct KsResult {
 // wrapped to [-pi, pi)) and its asymptotic p-value Q_KS(lambda) with
 // lambda = (sqrt(ne) + 0.12 + 0.11/sqrt(ne)) D, ne = nm/(n+m) (Numerical
 // Recipes §14.3.3). All rows are used. Cost O(D (n + m) log(n + m)).
-std::vector<KsResult> MarginalKs(const Eigen::MatrixXd& a,
-                                 const Eigen::MatrixXd& b,
+std::vector<KsResult> MarginalKs(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
                                  const Layout& layout);
 
 // Two-sample Kolmogorov-Smirnov test of every coordinate between two
@@ -159,14 +154,12 @@ double KolmogorovSurvival(double lambda);
 
 // A metric between two equal-weight sample matrices (over a fixed layout,
 // captured by the caller).
-using SampleMetric =
-    std::function<double(const Eigen::MatrixXd&, const Eigen::MatrixXd&)>;
+using SampleMetric = std::function<double(const Eigen::MatrixXd&, const Eigen::MatrixXd&)>;
 
 // The metric's value between two disjoint random halves of the reference
 // (random permutation from Rng(seed, 7)): what a perfect candidate with half
 // the reference's size would score. Report candidate scores relative to it.
 // Needs >= 4 rows. Cost: one metric call on halves.
-double NoiseFloor(const Eigen::MatrixXd& reference, const SampleMetric& metric,
-                  std::uint64_t seed);
+double NoiseFloor(const Eigen::MatrixXd& reference, const SampleMetric& metric, std::uint64_t seed);
 
 }  // namespace nsfg

@@ -51,8 +51,7 @@ struct NeesReport {
 
 // NEES of the ground truth. Cost O(D^3) (Cholesky).
 NeesReport Nees(const Eigen::VectorXd& mean, const Eigen::MatrixXd& covariance,
-                const Layout& layout, const Values& truth,
-                double confidence = 0.95);
+                const Layout& layout, const Values& truth, double confidence = 0.95);
 
 // Weighted mean over the reference samples of log N(x_i; mu, Sigma)
 // (normalised density, angles wrapped): a cross-entropy, higher is better;
@@ -74,10 +73,9 @@ GaussianMoments MomentMatch(const SampleSet& samples);
 // Closed-form KL(N0 || N1) =
 //   1/2 [ tr(S1^-1 S0) + d^T S1^-1 d - D + log det S1 - log det S0 ],
 // d = mu1 - mu0 (angles wrapped per layout). Cost O(D^3).
-double GaussianKl(const Eigen::VectorXd& mean0,
-                  const Eigen::MatrixXd& covariance0,
-                  const Eigen::VectorXd& mean1,
-                  const Eigen::MatrixXd& covariance1, const Layout& layout);
+double GaussianKl(const Eigen::VectorXd& mean0, const Eigen::MatrixXd& covariance0,
+                  const Eigen::VectorXd& mean1, const Eigen::MatrixXd& covariance1,
+                  const Layout& layout);
 
 // KL(N_ref || N(mu, Sigma)) with N_ref the Gaussian moment-matched to the
 // reference samples (MomentMatch). This is NOT KL(p_ref || N) of the

@@ -9,8 +9,7 @@
 
 namespace nsfg {
 
-void DiscreteUniformKs(const int* indices, int count, int n, double* statistic,
-                       double* p_value) {
+void DiscreteUniformKs(const int* indices, int count, int n, double* statistic, double* p_value) {
   *statistic = 0.0;
   *p_value = 1.0;
   if (count <= 0) return;
@@ -31,19 +30,16 @@ void DiscreteUniformKs(const int* indices, int count, int n, double* statistic,
   *p_value = KolmogorovSurvival((sqrt_n + 0.12 + 0.11 / sqrt_n) * d);
 }
 
-InsertionIndexTest TestInsertionIndices(const std::vector<int>& indices,
-                                        int nlive, int window) {
+InsertionIndexTest TestInsertionIndices(const std::vector<int>& indices, int nlive, int window) {
   if (nlive < 2)
     throw std::invalid_argument("insertion index test: nlive must be >= 2, got " +
                                 std::to_string(nlive));
-  if (window < 0)
-    throw std::invalid_argument("insertion index test: window must be >= 0");
+  if (window < 0) throw std::invalid_argument("insertion index test: window must be >= 0");
   for (std::size_t i = 0; i < indices.size(); ++i) {
     if (indices[i] < 0 || indices[i] >= nlive)
-      throw std::invalid_argument("insertion index test: index " + std::to_string(i) +
-                                  " is " + std::to_string(indices[i]) +
-                                  ", outside [0, nlive = " + std::to_string(nlive) +
-                                  ")");
+      throw std::invalid_argument("insertion index test: index " + std::to_string(i) + " is " +
+                                  std::to_string(indices[i]) +
+                                  ", outside [0, nlive = " + std::to_string(nlive) + ")");
   }
   InsertionIndexTest t;
   t.nlive = nlive;
@@ -65,8 +61,7 @@ InsertionIndexTest TestInsertionIndices(const std::vector<int>& indices,
       t.worst_window = w;
     }
   }
-  if (t.num_windows > 0)
-    t.window_p_value = std::min(1.0, t.num_windows * t.min_window_p_value);
+  if (t.num_windows > 0) t.window_p_value = std::min(1.0, t.num_windows * t.min_window_p_value);
   return t;
 }
 

@@ -50,12 +50,10 @@ struct InsertionIndexTest {
 // Requires nlive >= 2, every index in [0, nlive) (std::invalid_argument
 // otherwise) and window >= 1 (0 means nlive). An empty index list gives
 // p-values 1.
-InsertionIndexTest TestInsertionIndices(const std::vector<int>& indices,
-                                        int nlive, int window = 0);
+InsertionIndexTest TestInsertionIndices(const std::vector<int>& indices, int nlive, int window = 0);
 
 // One-sample KS statistic of integer data against the discrete uniform
 // distribution on {0, ..., n - 1}, and its asymptotic p-value.
-void DiscreteUniformKs(const int* indices, int count, int n, double* statistic,
-                       double* p_value);
+void DiscreteUniformKs(const int* indices, int count, int n, double* statistic, double* p_value);
 
 }  // namespace nsfg

@@ -12,8 +12,7 @@ namespace {
 // The truth vector of a layout variable, or InputError naming the key.
 const Eigen::VectorXd& TruthOf(const Values& truth, const Variable& variable) {
   if (!truth.Has(variable.key)) {
-    throw InputError("ground truth has no value for variable '" + variable.key +
-                     "'");
+    throw InputError("ground truth has no value for variable '" + variable.key + "'");
   }
   const Eigen::VectorXd& value = truth.At(variable.key);
   if (value.size() < variable.dimension()) {
@@ -24,15 +23,12 @@ const Eigen::VectorXd& TruthOf(const Values& truth, const Variable& variable) {
   return value;
 }
 
-bool HasTranslation(Space space) {
-  return space == Space::kSE2 || space == Space::kR2;
-}
+bool HasTranslation(Space space) { return space == Space::kSE2 || space == Space::kR2; }
 
 // Shared core: `mean_xy(offset)` gives the estimated x (offset) or y (offset+1)
 // and `heading(offset)` the estimated heading of the coordinate at offset.
 template <typename MeanFn, typename HeadingFn>
-RmseReport Assemble(const Layout& layout, const Values& truth, MeanFn mean,
-                    HeadingFn heading) {
+RmseReport Assemble(const Layout& layout, const Values& truth, MeanFn mean, HeadingFn heading) {
   RmseReport report;
   double sum_sq = 0.0;
   double heading_sum_sq = 0.0;
@@ -52,11 +48,9 @@ RmseReport Assemble(const Layout& layout, const Values& truth, MeanFn mean,
     ++report.num_translation_variables;
     if (variable.space == Space::kSE2) {
       const double h = heading(off + 2);
-      NSFG_CHECK(std::isfinite(h))
-          << "non-finite mean heading for variable " << variable.key;
+      NSFG_CHECK(std::isfinite(h)) << "non-finite mean heading for variable " << variable.key;
       error.heading_error_radians = std::abs(WrapAngle(h - t[2]));
-      heading_sum_sq +=
-          error.heading_error_radians * error.heading_error_radians;
+      heading_sum_sq += error.heading_error_radians * error.heading_error_radians;
       ++report.num_heading_variables;
     }
     report.variables.push_back(std::move(error));
@@ -65,8 +59,7 @@ RmseReport Assemble(const Layout& layout, const Values& truth, MeanFn mean,
     report.rmse = std::sqrt(sum_sq / (2.0 * report.num_translation_variables));
   }
   if (report.num_heading_variables > 0) {
-    report.heading_rmse_radians =
-        std::sqrt(heading_sum_sq / report.num_heading_variables);
+    report.heading_rmse_radians = std::sqrt(heading_sum_sq / report.num_heading_variables);
   }
   return report;
 }
@@ -76,10 +69,8 @@ RmseReport Assemble(const Layout& layout, const Values& truth, MeanFn mean,
 RmseReport Rmse(const SampleSet& samples, const Values& truth) {
   if (samples.size() == 0) throw InputError("Rmse: the sample set is empty");
   if (samples.samples.cols() != samples.layout.dimension()) {
-    throw InputError("Rmse: samples have " +
-                     std::to_string(samples.samples.cols()) +
-                     " columns, the layout has " +
-                     std::to_string(samples.layout.dimension()));
+    throw InputError("Rmse: samples have " + std::to_string(samples.samples.cols()) +
+                     " columns, the layout has " + std::to_string(samples.layout.dimension()));
   }
   const Eigen::VectorXd w = samples.NormalizedWeights();
   const Eigen::MatrixXd& s = samples.samples;
@@ -93,12 +84,10 @@ RmseReport Rmse(const SampleSet& samples, const Values& truth) {
   return Assemble(samples.layout, truth, mean, heading);
 }
 
-RmseReport RmseOfPoint(const Eigen::VectorXd& estimate, const Layout& layout,
-                       const Values& truth) {
+RmseReport RmseOfPoint(const Eigen::VectorXd& estimate, const Layout& layout, const Values& truth) {
   if (estimate.size() != layout.dimension()) {
-    throw InputError(
-        "RmseOfPoint: estimate has " + std::to_string(estimate.size()) +
-        " coordinates, the layout has " + std::to_string(layout.dimension()));
+    throw InputError("RmseOfPoint: estimate has " + std::to_string(estimate.size()) +
+                     " coordinates, the layout has " + std::to_string(layout.dimension()));
   }
   auto value = [&](int col) { return estimate[col]; };
   return Assemble(layout, truth, value, value);

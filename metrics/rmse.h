@@ -65,7 +65,6 @@ RmseReport Rmse(const SampleSet& samples, const Values& truth);
 // The same metric for one point (e.g. a MAP estimate, docs/MODEL.md §9.1
 // step 4): `estimate` is a flat vector over `layout`. The heading error is
 // simply |wrap(theta - theta*)|.
-RmseReport RmseOfPoint(const Eigen::VectorXd& estimate, const Layout& layout,
-                       const Values& truth);
+RmseReport RmseOfPoint(const Eigen::VectorXd& estimate, const Layout& layout, const Values& truth);
 
 }  // namespace nsfg

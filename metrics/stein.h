@@ -84,17 +84,14 @@ struct KsdResult {
 
 // The Stein kernel u(x, y) above for one pair (exposed for tests).
 double SteinKernel(const Eigen::VectorXd& x, const Eigen::VectorXd& score_x,
-                   const Eigen::VectorXd& y, const Eigen::VectorXd& score_y,
-                   const Layout& layout, double length_scale,
-                   const SteinOptions& options = {});
+                   const Eigen::VectorXd& y, const Eigen::VectorXd& score_y, const Layout& layout,
+                   double length_scale, const SteinOptions& options = {});
 
 // KSD of `samples` (N x layout.dimension(), equal weights) whose score
 // grad log p at row i is `scores` row i. Needs >= 2 rows; throws InputError
 // on mismatched shapes, NSFG_CHECK on non-finite entries.
-KsdResult KernelSteinDiscrepancy(const Eigen::MatrixXd& samples,
-                                 const Eigen::MatrixXd& scores,
-                                 const Layout& layout,
-                                 const SteinOptions& options = {});
+KsdResult KernelSteinDiscrepancy(const Eigen::MatrixXd& samples, const Eigen::MatrixXd& scores,
+                                 const Layout& layout, const SteinOptions& options = {});
 
 // KernelSteinDiscrepancy with the score computed by the caller's `score(x, gradient)`
 // (x and gradient of length layout.dimension(), e.g. a FlatEvaluator's log
@@ -103,9 +100,7 @@ KsdResult KernelSteinDiscrepancy(const Eigen::MatrixXd& samples,
 // NSFG_CHECK fails if a gradient is not finite (e.g. a sample outside the
 // support), naming the row.
 using ScoreFunction = std::function<void(const double* x, double* gradient)>;
-KsdResult KernelSteinDiscrepancyOfScore(const Eigen::MatrixXd& samples,
-                                        const ScoreFunction& score,
-                                        const Layout& layout,
-                                        const SteinOptions& options = {});
+KsdResult KernelSteinDiscrepancyOfScore(const Eigen::MatrixXd& samples, const ScoreFunction& score,
+                                        const Layout& layout, const SteinOptions& options = {});
 
 }  // namespace nsfg

@@ -15,8 +15,7 @@ namespace nsfg {
 // Malformed user input. The message is complete and user-facing.
 class InputError : public std::runtime_error {
  public:
-  explicit InputError(const std::string& message)
-      : std::runtime_error(message) {}
+  explicit InputError(const std::string& message) : std::runtime_error(message) {}
 };
 
 // A violated internal invariant (a bug in nsfg, not in the input).
@@ -36,9 +35,7 @@ class CheckThrower {
   }
   CheckThrower(const CheckThrower&) = delete;
   CheckThrower& operator=(const CheckThrower&) = delete;
-  [[noreturn]] ~CheckThrower() noexcept(false) {
-    throw CheckError(stream_.str());
-  }
+  [[noreturn]] ~CheckThrower() noexcept(false) { throw CheckError(stream_.str()); }
   template <typename T>
   CheckThrower& operator<<(const T& value) {
     stream_ << value;
@@ -52,7 +49,7 @@ class CheckThrower {
 }  // namespace internal
 }  // namespace nsfg
 
-#define NSFG_CHECK(condition)                                         \
-  if (condition) {                                                    \
-  } else /* NOLINT */                                                 \
+#define NSFG_CHECK(condition) \
+  if (condition) {            \
+  } else /* NOLINT */         \
     ::nsfg::internal::CheckThrower(__FILE__, __LINE__, #condition)

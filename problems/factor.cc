@@ -24,8 +24,7 @@ bool Factor::MapResidual(const double* const*, double*, double* const*) const {
   return false;
 }
 
-void Factor::Generate(int child, const double*, const double* const*,
-                      double*) const {
+void Factor::Generate(int child, const double*, const double* const*, double*) const {
   NSFG_CHECK(false) << TypeName() << " cannot generate variable slot " << child;
 }
 

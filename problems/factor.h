@@ -39,11 +39,11 @@
 //    likelihood to target the exact factor-graph posterior.
 #pragma once
 
+#include <ceres/jet.h>  // header-only forward-mode AD type (no Ceres library link)
+
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <ceres/jet.h>  // header-only forward-mode AD type (no Ceres library link)
 
 #include "problems/values.h"
 
@@ -51,10 +51,10 @@ namespace nsfg {
 
 // Classification used by the spanning-tree split (docs/MODEL.md §4.2).
 enum class FactorRole {
-  kUnary,        // priors: roots of the tree
-  kBinary,       // ordinary binary factors: tree edges or likelihood
-  kNullHypo,     // BinaryFactorWithNullHypo: tree edges only after kBinary
-  kMixture,      // ambiguous data association: always likelihood
+  kUnary,     // priors: roots of the tree
+  kBinary,    // ordinary binary factors: tree edges or likelihood
+  kNullHypo,  // BinaryFactorWithNullHypo: tree edges only after kBinary
+  kMixture,   // ambiguous data association: always likelihood
 };
 
 // The most keys one factor may have: evaluators pass a factor's coordinate
@@ -135,9 +135,7 @@ class Factor {
   // (0, 1); x[j] for j != child are the parents (x[child] is not read).
   virtual void Generate(int child, const double* u, const double* const* x,
                         double* child_out) const;
-  virtual double LogTreeCorrection(int /*child*/, const double* const* /*x*/) const {
-    return 0.0;
-  }
+  virtual double LogTreeCorrection(int /*child*/, const double* const* /*x*/) const { return 0.0; }
   // Whether LogTreeCorrection can be non-zero (false for Gaussian rules).
   virtual bool HasTreeCorrection() const { return false; }
 

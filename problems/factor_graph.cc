@@ -11,8 +11,7 @@
 namespace nsfg {
 
 void FactorGraph::AddVariable(const Variable& variable) {
-  if (index_.count(variable.key))
-    throw InputError("duplicate variable name " + variable.key);
+  if (index_.count(variable.key)) throw InputError("duplicate variable name " + variable.key);
   index_.emplace(variable.key, num_variables());
   variables_.push_back(variable);
 }

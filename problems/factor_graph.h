@@ -4,11 +4,10 @@
 #pragma once
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <unordered_map>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "problems/core.h"
 #include "problems/factor.h"
@@ -17,9 +16,9 @@
 namespace nsfg {
 
 struct Connectivity {
-  bool connected = true;       // one component (an empty graph is connected)
+  bool connected = true;  // one component (an empty graph is connected)
   int num_components = 0;
-  bool has_prior = false;      // some unary factor exists
+  bool has_prior = false;  // some unary factor exists
   // Variables of components that contain no unary factor (nothing anchors
   // them: NSFG cannot root a spanning tree there).
   std::vector<Key> unanchored;

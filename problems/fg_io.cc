@@ -71,7 +71,8 @@ Problem ReadFg(std::istream& in, const std::string& path) {
       Variable v;
       v.key = line[3];
       if (!ParseVariableKind(line[1], &v.kind))
-        line.Fail("unknown variable kind \"" + line[1] + "\" (expected Pose, Landmark or Measurement)");
+        line.Fail("unknown variable kind \"" + line[1] +
+                  "\" (expected Pose, Landmark or Measurement)");
       if (!ParseSpace(line[2], &v.space))
         line.Fail("unknown variable space \"" + line[2] + "\" (expected SE2, R2, R1 or Bearing2D)");
       const int d = v.dimension();

@@ -16,10 +16,10 @@
 #include <vector>
 
 #include "problems/factors.h"
+#include "problems/factors/point_observation.h"
 #include "problems/fg_io.h"
 #include "problems/internal/format.h"
 #include "problems/internal/text_parse.h"
-#include "problems/factors/point_observation.h"
 #include "problems/math.h"
 
 namespace nsfg {
@@ -261,7 +261,8 @@ void ParseToroRecord(const Record& r, ParsedFile* file) {
   if (tag.rfind("VERTEX_", 0) == 0 || tag.rfind("EDGE_", 0) == 0 || tag == "FIX")
     r.Fail("unknown TORO record type \"" + tag +
            "\" (a g2o record: read the file as g2o, suffix .g2o)");
-  r.Fail("unknown TORO record type \"" + tag + "\" (supported: VERTEX2, EDGE2, EQUIV; VERTEX, EDGE)");
+  r.Fail("unknown TORO record type \"" + tag +
+         "\" (supported: VERTEX2, EDGE2, EQUIV; VERTEX, EDGE)");
 }
 
 [[noreturn]] void FailAt(const std::string& path, int line, const std::string& message) {
@@ -386,7 +387,8 @@ void ApplyToroEquivalences(ParsedFile* file, const std::string& path) {
       const Eigen::Matrix3d c1x = 0.5 * (sum + sum.transpose());
       int parallel = -1;
       for (std::size_t i = 0; i < edges.size(); ++i)
-        if (alive[i] && edges[i].id1 == v1 && edges[i].id2 == e2.id2) parallel = static_cast<int>(i);
+        if (alive[i] && edges[i].id1 == v1 && edges[i].id2 == e2.id2)
+          parallel = static_cast<int>(i);
       if (parallel < 0) {
         e2.id1 = v1;
         e2.measured = t1x;

@@ -5,11 +5,10 @@
 // normaliser -0.5 log det(2 pi Sigma).
 #pragma once
 
-#include <string>
-
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
+#include <string>
 
 #include "problems/core.h"
 #include "problems/math.h"
@@ -36,11 +35,9 @@ class GaussianNoise {
     Eigen::LLT<Matrix> llt(0.5 * (information + information.transpose()));
     noise.sqrt_information_ = llt.matrixU();
     Eigen::SelfAdjointEigenSolver<Matrix> eig(covariance);
-    noise.sqrt_covariance_ = eig.eigenvectors() *
-                             eig.eigenvalues().cwiseSqrt().asDiagonal() *
+    noise.sqrt_covariance_ = eig.eigenvectors() * eig.eigenvalues().cwiseSqrt().asDiagonal() *
                              eig.eigenvectors().transpose();
-    noise.log_normalizer_ =
-        -0.5 * (N * kLogTwoPi + eig.eigenvalues().array().log().sum());
+    noise.log_normalizer_ = -0.5 * (N * kLogTwoPi + eig.eigenvalues().array().log().sum());
     return noise;
   }
 

@@ -4,12 +4,11 @@
 #include <array>
 #include <cmath>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <utility>
-
-#include <nlohmann/json.hpp>
 
 #include "problems/factors.h"
 #include "problems/internal/generator_params.h"
@@ -65,7 +64,6 @@ enum Stream : std::uint64_t {
   kSelectionStream = 3,
   kOrderStream = 4,
 };
-
 
 nlohmann::json Metadata(const char* kind, nlohmann::json parameters, std::uint64_t seed) {
   nlohmann::json meta = nlohmann::json::object();
@@ -198,23 +196,23 @@ void AddLandmark(Problem* p, const Key& key, const Point2& truth) {
 
 void AddPrior(Problem* p, MeasurementSampler* m, const Key& key, const Pose2& truth,
               const Eigen::Vector3d& sigmas) {
-  p->graph.AddFactor(FactorPtr(
-      SE2PriorFactor::Create(key, m->PriorMean(truth, sigmas), Covariance(sigmas))));
+  p->graph.AddFactor(
+      FactorPtr(SE2PriorFactor::Create(key, m->PriorMean(truth, sigmas), Covariance(sigmas))));
 }
 
 void AddRelative(Problem* p, MeasurementSampler* m, const Key& ki, const Key& kj,
                  const Eigen::Vector3d& sigmas) {
   const Pose2 xi = p->ground_truth.PoseAt(ki), xj = p->ground_truth.PoseAt(kj);
-  p->graph.AddFactor(std::make_shared<SE2BetweenFactor>(
-      ki, kj, Xyt(m->Relative(xi, xj, sigmas)), Covariance(sigmas)));
+  p->graph.AddFactor(std::make_shared<SE2BetweenFactor>(ki, kj, Xyt(m->Relative(xi, xj, sigmas)),
+                                                        Covariance(sigmas)));
 }
 
 double TrueDistance(const Problem& p, const Key& a, const Key& b) {
   return (p.ground_truth.PointAt(a) - p.ground_truth.PointAt(b)).norm();
 }
 
-void AddRange(Problem* p, MeasurementSampler* m, RangeFactor::Kind kind, const Key& a,
-              const Key& b, double sigma) {
+void AddRange(Problem* p, MeasurementSampler* m, RangeFactor::Kind kind, const Key& a, const Key& b,
+              double sigma) {
   const double r = m->Range(TrueDistance(*p, a, b), sigma);
   p->graph.AddFactor(std::make_shared<RangeFactor>(kind, a, b, r, sigma));
 }
@@ -448,8 +446,8 @@ Problem GenerateSensorNetwork(const SensorNetworkOptions& o, std::uint64_t seed)
       const double y = observed ? sampler.Range(d, o.range_sigma) : 0.0;
       const int w = observed ? 1 : 0;
       if (j >= U) {
-        p.graph.AddFactor(std::make_shared<SensorRangeFactor>(
-            std::to_string(i), position[j], y, o.range_sigma, w, o.detection_scale));
+        p.graph.AddFactor(std::make_shared<SensorRangeFactor>(std::to_string(i), position[j], y,
+                                                              o.range_sigma, w, o.detection_scale));
       } else {
         p.graph.AddFactor(std::make_shared<SensorRangeFactor>(
             std::to_string(i), std::to_string(j), y, o.range_sigma, w, o.detection_scale));
@@ -630,12 +628,12 @@ void AmbiguousRangeParams(O& o, V&& field) {
 
 }  // namespace
 
-#define NSFG_GENERATOR_PARAMS(Options, List)                                             \
-  nlohmann::json Options::ToJson() const {                                               \
-    return internal::WriteParams(*this, [](auto& o, auto&& f) { List(o, f); });          \
-  }                                                                                      \
-  Options Options::FromJson(const nlohmann::json& params, const std::string& where) {    \
-    return internal::ParamsFromJson<Options>(                                            \
+#define NSFG_GENERATOR_PARAMS(Options, List)                                                 \
+  nlohmann::json Options::ToJson() const {                                                   \
+    return internal::WriteParams(*this, [](auto& o, auto&& f) { List(o, f); });              \
+  }                                                                                          \
+  Options Options::FromJson(const nlohmann::json& params, const std::string& where) {        \
+    return internal::ParamsFromJson<Options>(                                                \
         params, where, [](auto& o, auto&& f) { List(o, f); }, [](JsonFields&, Options&) {}); \
   }
 NSFG_GENERATOR_PARAMS(PoseGraphOptions, PoseGraphParams)

@@ -46,11 +46,10 @@
 // (problems/internal/generator_params.h).
 #pragma once
 
-#include <cstdint>
-#include <vector>
-
 #include <Eigen/Core>
+#include <cstdint>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "problems/factor_graph.h"
 #include "problems/pose2.h"
@@ -75,7 +74,7 @@ struct PoseGraphOptions {
   Eigen::Vector3d prior_sigmas{1.0, 1.0, 0.05};
   // Of odometry and loop closures: diag(1, 1, 0.04).
   Eigen::Vector3d odometry_sigmas{1.0, 1.0, 0.2};
-  bool noise_free = false;              // measurements equal the truth
+  bool noise_free = false;  // measurements equal the truth
   void Validate() const;
   nlohmann::json ToJson() const;
   static PoseGraphOptions FromJson(const nlohmann::json& params, const std::string& where);
@@ -97,13 +96,13 @@ Problem GeneratePoseGraph(const PoseGraphOptions& options, std::uint64_t seed);
 // then per k: odometry X_{k-1} X_k, ranges X_k-L*. Defaults = the paper's
 // 14-D SingleRobotRangeOnly (4 poses, 1 landmark, Pr 1, Od 3, Rg 4).
 struct RangeOnlyOptions {
-  int num_poses = 4;                 // >= 1
-  int num_landmarks = 1;             // >= 1, at most the vertices outside the area
-  int first_vertex = 2;              // lowest vertex index of the robot area, >= 1
-  int area_vertices = 3;             // robot area side in vertices, >= 2
-  double cell_scale = 20.0;          // > 0
-  double range_probability = 1.0;    // per (pose, landmark), in [0, 1]
-  double range_sigma = 2.0;          // > 0
+  int num_poses = 4;               // >= 1
+  int num_landmarks = 1;           // >= 1, at most the vertices outside the area
+  int first_vertex = 2;            // lowest vertex index of the robot area, >= 1
+  int area_vertices = 3;           // robot area side in vertices, >= 2
+  double cell_scale = 20.0;        // > 0
+  double range_probability = 1.0;  // per (pose, landmark), in [0, 1]
+  double range_sigma = 2.0;        // > 0
   // (x, y, theta) std-devs: odometry 20 * (0.01, 0.002, 0.001) ->
   // diag(0.04, 0.0016, 0.0004); prior diag(0.01, 0.01, 0.0004).
   Eigen::Vector3d odometry_sigmas{0.2, 0.04, 0.02};
@@ -128,14 +127,14 @@ Problem GenerateRangeOnly(const RangeOnlyOptions& options, std::uint64_t seed);
 // prior A0; odometry of A, then B, ...; ranges grouped by t, pairs in order.
 // Defaults = the paper's 54-D MultiRobotRangeOnly (Pr 1, Od 15, RR 18).
 struct MultiRobotRangeOptions {
-  int num_robots = 3;                // 1..10, named A..J
-  int num_poses = 6;                 // per robot, >= 1
-  int grid_size = 4;                 // >= 2
-  double cell_scale = 20.0;          // > 0
-  double range_probability = 1.0;    // per pair and time, in [0, 1]
-  double range_sigma = 2.0;          // > 0
-  Eigen::Vector3d prior_sigmas{1.0, 1.0, 0.05};      // diag(1, 1, 0.0025)
-  Eigen::Vector3d odometry_sigmas{1.0, 1.0, 0.2};    // diag(1, 1, 0.04)
+  int num_robots = 3;                              // 1..10, named A..J
+  int num_poses = 6;                               // per robot, >= 1
+  int grid_size = 4;                               // >= 2
+  double cell_scale = 20.0;                        // > 0
+  double range_probability = 1.0;                  // per pair and time, in [0, 1]
+  double range_sigma = 2.0;                        // > 0
+  Eigen::Vector3d prior_sigmas{1.0, 1.0, 0.05};    // diag(1, 1, 0.0025)
+  Eigen::Vector3d odometry_sigmas{1.0, 1.0, 0.2};  // diag(1, 1, 0.04)
   bool noise_free = false;
   void Validate() const;
   nlohmann::json ToJson() const;
@@ -156,11 +155,11 @@ Problem GenerateMultiRobotRange(const MultiRobotRangeOptions& options, std::uint
 // for an anchor, the binary factor for a sensor. Defaults: 8-D, 8 unary +
 // 6 binary factors, one batch step (the names do not group, §6.2).
 struct SensorNetworkOptions {
-  int num_unknown = 4;               // >= 1
-  int num_anchors = 2;               // >= 0
-  bool random_layout = false;        // force uniform positions for 4 + 2 too
-  double range_sigma = 0.02;         // > 0
-  double detection_scale = 0.3;      // R, > 0
+  int num_unknown = 4;           // >= 1
+  int num_anchors = 2;           // >= 0
+  bool random_layout = false;    // force uniform positions for 4 + 2 too
+  double range_sigma = 0.02;     // > 0
+  double detection_scale = 0.3;  // R, > 0
   bool noise_free = false;
   void Validate() const;
   nlohmann::json ToJson() const;
@@ -192,15 +191,15 @@ struct AmbiguousRangeOptions {
   enum class Selection { kFirst, kRandom };
   enum class ObservedOrder { kLandmarkOrder, kTrueFirst };
 
-  int num_poses = 8;                             // >= 1
-  double side_length = 20.0;                     // > 0
-  double turn_radians = kPi / 4.0;               // finite
+  int num_poses = 8;                // >= 1
+  double side_length = 20.0;        // > 0
+  double turn_radians = kPi / 4.0;  // finite
   std::vector<Point2> landmarks{{0.0, 14.142135623730951}, {0.0, 34.14213562373095}};
-  double ambiguous_fraction = 4.0 / 7.0;         // in [0, 1]
+  double ambiguous_fraction = 4.0 / 7.0;  // in [0, 1]
   Selection selection = Selection::kFirst;
   ObservedOrder observed_order = ObservedOrder::kLandmarkOrder;
-  int num_components = 0;                        // 0 = all landmarks; else 2..#landmarks
-  double range_sigma = 2.0;                      // > 0
+  int num_components = 0;    // 0 = all landmarks; else 2..#landmarks
+  double range_sigma = 2.0;  // > 0
   Eigen::Vector3d prior_sigmas{0.01, 0.001, 0.0001};
   Eigen::Vector3d odometry_sigmas{0.2, 0.04, 0.02};
   bool noise_free = false;

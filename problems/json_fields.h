@@ -11,13 +11,12 @@
 // <json, shortened>" or "<where>.<key>: unknown field".
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "problems/core.h"
 
@@ -46,9 +45,9 @@ class JsonFields {
   void Double(const std::string& key, double* out);
   void Bool(const std::string& key, bool* out);
   void String(const std::string& key, std::string* out);
-  void Vec3(const std::string& key, Eigen::Vector3d* out);    // [x, y, theta]
+  void Vec3(const std::string& key, Eigen::Vector3d* out);  // [x, y, theta]
   void Numbers(const std::string& key, std::size_t count, const std::string& what,
-               std::vector<double>* out);                    // exactly `count` numbers
+               std::vector<double>* out);  // exactly `count` numbers
   void Ints(const std::string& key, const std::string& what, std::vector<int>* out);
 
   [[noreturn]] void Fail(const std::string& key, const std::string& expected,

@@ -30,8 +30,7 @@ std::string KeyList(const Factor& f) {
 
 std::string FactorName(const FactorGraph& graph, int i) {
   const Factor& f = *graph.factors()[i];
-  return "factor #" + std::to_string(i) + " " + f.TypeName() + " on " +
-         KeyList(f);
+  return "factor #" + std::to_string(i) + " " + f.TypeName() + " on " + KeyList(f);
 }
 
 // The first index k at which an unpivoted Cholesky factorisation of j finds
@@ -52,41 +51,35 @@ int FirstBadPivot(const Eigen::MatrixXd& j) {
 
 // Cholesky J = L L^T with a diagnosis of failure: the unanchored variables
 // (Connectivity) if any, else the variable of the first bad pivot.
-Eigen::LLT<Eigen::MatrixXd> FactorOrThrow(const Eigen::MatrixXd& j,
-                                          const FactorGraph& graph,
-                                          const Layout& layout,
-                                          const std::string& who) {
+Eigen::LLT<Eigen::MatrixXd> FactorOrThrow(const Eigen::MatrixXd& j, const FactorGraph& graph,
+                                          const Layout& layout, const std::string& who) {
   Eigen::LLT<Eigen::MatrixXd> llt(j);
   bool ok = j.allFinite() && llt.info() == Eigen::Success;
   if (ok) {
     // A tiny pivot relative to J's diagonal is a numerically singular J
     // (an unanchored component factors with pivots ~ 1e-16 J_ii).
     const Eigen::MatrixXd& l = llt.matrixLLT();
-    for (int i = 0; i < j.rows() && ok; ++i)
-      ok = l(i, i) * l(i, i) > 1e-10 * j(i, i);
+    for (int i = 0; i < j.rows() && ok; ++i) ok = l(i, i) * l(i, i) > 1e-10 * j(i, i);
   }
   if (ok) return llt;
   const Connectivity c = graph.AnalyzeConnectivity();
   std::string message =
-      who +
-      ": improper posterior: the information matrix is not positive definite";
+      who + ": improper posterior: the information matrix is not positive definite";
   if (!c.unanchored.empty()) {
     message += "; no prior factor in the component of:";
     for (const Key& k : c.unanchored) message += " " + k;
   } else if (const int bad = j.allFinite() ? FirstBadPivot(j) : -1; bad >= 0) {
     int v = 0;
     while (v + 1 < layout.num_variables() && layout.Offset(v + 1) <= bad) ++v;
-    message +=
-        "; first non-positive pivot at variable " + layout.variables()[v].key;
+    message += "; first non-positive pivot at variable " + layout.variables()[v].key;
   }
   throw InputError(message);
 }
 
 // Fills mean, covariance and log det from J and the right-hand side h (one
 // step of iterative refinement on J mu = h).
-void SolveInformation(const Eigen::LLT<Eigen::MatrixXd>& llt,
-                      const Eigen::MatrixXd& j, const Eigen::VectorXd& h,
-                      GaussianTruth* out) {
+void SolveInformation(const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::MatrixXd& j,
+                      const Eigen::VectorXd& h, GaussianTruth* out) {
   const int d = static_cast<int>(j.rows());
   out->mean = llt.solve(h);
   out->mean += llt.solve(h - j * out->mean);
@@ -101,9 +94,8 @@ void SolveInformation(const Eigen::LLT<Eigen::MatrixXd>& llt,
 // Whitened residual and its Jacobian (rows: residual, columns: the factor's
 // coordinates in key order) by forward-mode AD of F::ResidualT.
 template <int kDim, int kRes, typename F>
-void Linearize(const F& f, const double* const* x, const int* dims,
-               int num_keys, Eigen::Matrix<double, kRes, 1>* r,
-               Eigen::Matrix<double, kRes, kDim>* jac) {
+void Linearize(const F& f, const double* const* x, const int* dims, int num_keys,
+               Eigen::Matrix<double, kRes, 1>* r, Eigen::Matrix<double, kRes, kDim>* jac) {
   using J = ceres::Jet<double, kDim>;
   J jets[kDim];
   const J* pointers[2];
@@ -123,18 +115,16 @@ void Linearize(const F& f, const double* const* x, const int* dims,
 // Accumulates G^T G and G^T r of one factor into the dense system, G the
 // factor's Jacobian with its columns scattered to the layout offsets.
 template <int kDim, int kRes>
-void Scatter(const Eigen::Matrix<double, kRes, 1>& r,
-             const Eigen::Matrix<double, kRes, kDim>& g,
-             const std::vector<int>& offsets, const int* dims,
-             Eigen::MatrixXd* h, Eigen::VectorXd* grad, double* cost) {
+void Scatter(const Eigen::Matrix<double, kRes, 1>& r, const Eigen::Matrix<double, kRes, kDim>& g,
+             const std::vector<int>& offsets, const int* dims, Eigen::MatrixXd* h,
+             Eigen::VectorXd* grad, double* cost) {
   const Eigen::Matrix<double, kDim, kDim> gtg = g.transpose() * g;
   const Eigen::Matrix<double, kDim, 1> gtr = g.transpose() * r;
   int ci = 0;
   for (std::size_t a = 0; a < offsets.size(); ++a) {
     int cj = 0;
     for (std::size_t b = 0; b < offsets.size(); ++b) {
-      h->block(offsets[a], offsets[b], dims[a], dims[b]) +=
-          gtg.block(ci, cj, dims[a], dims[b]);
+      h->block(offsets[a], offsets[b], dims[a], dims[b]) += gtg.block(ci, cj, dims[a], dims[b]);
       cj += dims[b];
     }
     grad->segment(offsets[a], dims[a]) += gtr.segment(ci, dims[a]);
@@ -144,9 +134,8 @@ void Scatter(const Eigen::Matrix<double, kRes, 1>& r,
 }
 
 // Gauss-Newton system sum_f G^T G, sum_f G^T r at x; returns 0.5 sum |r|^2.
-double BuildSystem(const FactorGraph& graph, const Layout& layout,
-                   const Eigen::VectorXd& x, Eigen::MatrixXd* h,
-                   Eigen::VectorXd* grad) {
+double BuildSystem(const FactorGraph& graph, const Layout& layout, const Eigen::VectorXd& x,
+                   Eigen::MatrixXd* h, Eigen::VectorXd* grad) {
   const int d = layout.dimension();
   h->setZero(d, d);
   grad->setZero(d);
@@ -193,8 +182,7 @@ double BuildSystem(const FactorGraph& graph, const Layout& layout,
 // --- Generator helpers
 // ----------------------------------------------------------
 
-[[noreturn]] void Invalid(const std::string& field,
-                          const std::string& message) {
+[[noreturn]] void Invalid(const std::string& field, const std::string& message) {
   throw std::invalid_argument(field + " " + message);
 }
 
@@ -216,21 +204,16 @@ constexpr std::uint64_t kNoiseStream = 1;  // as problems/generators.h
 bool IsLinearGaussian(const FactorGraph& graph, std::string* reason) {
   for (const Variable& v : graph.variables())
     if (v.space != Space::kR2) {
-      if (reason)
-        *reason =
-            "variable " + v.key + " is " + SpaceName(v.space) + ", not R2";
+      if (reason) *reason = "variable " + v.key + " is " + SpaceName(v.space) + ", not R2";
       return false;
     }
   for (int i = 0; i < graph.num_factors(); ++i) {
     const Factor* f = graph.factors()[i].get();
-    if (dynamic_cast<const R2PriorFactor*>(f) ||
-        dynamic_cast<const R2BetweenFactor*>(f))
-      continue;
+    if (dynamic_cast<const R2PriorFactor*>(f) || dynamic_cast<const R2BetweenFactor*>(f)) continue;
     if (reason)
-      *reason =
-          FactorName(graph, i) +
-          " is not linear-Gaussian in R^2 (only UnaryR2GaussianPriorFactor and "
-          "R2RelativeGaussianLikelihoodFactor are)";
+      *reason = FactorName(graph, i) +
+                " is not linear-Gaussian in R^2 (only UnaryR2GaussianPriorFactor and "
+                "R2RelativeGaussianLikelihoodFactor are)";
     return false;
   }
   return true;
@@ -238,8 +221,7 @@ bool IsLinearGaussian(const FactorGraph& graph, std::string* reason) {
 
 GaussianTruth ExactLinearGaussianPosterior(const FactorGraph& graph) {
   std::string reason;
-  if (!IsLinearGaussian(graph, &reason))
-    throw InputError("linear-gaussian: " + reason);
+  if (!IsLinearGaussian(graph, &reason)) throw InputError("linear-gaussian: " + reason);
   GaussianTruth out;
   out.layout = graph.MakeLayout();
   out.method = "exact";
@@ -290,33 +272,27 @@ GaussianTruth ExactLinearGaussianPosterior(const FactorGraph& graph) {
     for (int a = 0; a < row.num_keys; ++a) {
       h.segment<2>(row.offset[a]) += row.sign[a] * wb;
       for (int c = 0; c < row.num_keys; ++c)
-        j.block<2, 2>(row.offset[a], row.offset[c]) +=
-            row.sign[a] * row.sign[c] * w;
+        j.block<2, 2>(row.offset[a], row.offset[c]) += row.sign[a] * row.sign[c] * w;
     }
   }
-  const Eigen::LLT<Eigen::MatrixXd> llt =
-      FactorOrThrow(j, graph, out.layout, "linear-gaussian");
+  const Eigen::LLT<Eigen::MatrixXd> llt = FactorOrThrow(j, graph, out.layout, "linear-gaussian");
   SolveInformation(llt, j, h, &out);
 
   // Eq. (1): log p~(mu) from the residuals at the mean.
   double log_p = 0.0;
   for (const Row& row : rows) {
     Eigen::Vector2d e = -row.b;
-    for (int a = 0; a < row.num_keys; ++a)
-      e += row.sign[a] * out.mean.segment<2>(row.offset[a]);
+    for (int a = 0; a < row.num_keys; ++a) e += row.sign[a] * out.mean.segment<2>(row.offset[a]);
     log_p += row.log_normalizer - 0.5 * (row.u * e).squaredNorm();
   }
   out.log_evidence = log_p + 0.5 * d * kLogTwoPi + 0.5 * out.log_det_covariance;
   if (!std::isfinite(out.log_evidence))
-    throw InputError(
-        "linear-gaussian: non-finite log evidence (log p~(mean) = " +
-        Str(log_p) + ", log det covariance = " + Str(out.log_det_covariance) +
-        ")");
+    throw InputError("linear-gaussian: non-finite log evidence (log p~(mean) = " + Str(log_p) +
+                     ", log det covariance = " + Str(out.log_det_covariance) + ")");
   return out;
 }
 
-GaussianTruth LaplaceGaussianPosterior(const FactorGraph& graph,
-                                       const Values& initial,
+GaussianTruth LaplaceGaussianPosterior(const FactorGraph& graph, const Values& initial,
                                        const LaplaceTruthOptions& options) {
   if (options.max_iterations < 1)
     throw std::invalid_argument("max_iterations must be >= 1, got " +
@@ -328,8 +304,7 @@ GaussianTruth LaplaceGaussianPosterior(const FactorGraph& graph,
   const int d = layout.dimension();
   if (d == 0) throw InputError("laplace truth: the graph has no variables");
   for (const Variable& v : layout.variables())
-    if (!initial.Has(v.key))
-      throw InputError("laplace truth: no initial value for " + v.key);
+    if (!initial.Has(v.key)) throw InputError("laplace truth: no initial value for " + v.key);
   Eigen::VectorXd x = layout.Flatten(initial);
   auto wrap = [&](Eigen::VectorXd* v) {
     for (int i = 0; i < d; ++i)
@@ -342,22 +317,19 @@ GaussianTruth LaplaceGaussianPosterior(const FactorGraph& graph,
   bool converged = false;
   for (int it = 0; it < options.max_iterations && !converged; ++it) {
     BuildSystem(graph, layout, x, &h, &grad);
-    const Eigen::LLT<Eigen::MatrixXd> llt =
-        FactorOrThrow(h, graph, layout, "laplace truth");
+    const Eigen::LLT<Eigen::MatrixXd> llt = FactorOrThrow(h, graph, layout, "laplace truth");
     const Eigen::VectorXd step = -llt.solve(grad);
     x += step;
     wrap(&x);
     out.iterations = it + 1;
-    converged = step.cwiseAbs().maxCoeff() <=
-                options.step_tolerance * (1.0 + x.cwiseAbs().maxCoeff());
+    converged =
+        step.cwiseAbs().maxCoeff() <= options.step_tolerance * (1.0 + x.cwiseAbs().maxCoeff());
   }
   if (!converged)
-    throw std::runtime_error(
-        "laplace truth: Gauss-Newton did not converge in " +
-        std::to_string(options.max_iterations) + " iterations");
+    throw std::runtime_error("laplace truth: Gauss-Newton did not converge in " +
+                             std::to_string(options.max_iterations) + " iterations");
   BuildSystem(graph, layout, x, &h, &grad);
-  const Eigen::LLT<Eigen::MatrixXd> llt =
-      FactorOrThrow(h, graph, layout, "laplace truth");
+  const Eigen::LLT<Eigen::MatrixXd> llt = FactorOrThrow(h, graph, layout, "laplace truth");
   out.mean = x;
   out.covariance = llt.solve(Eigen::MatrixXd::Identity(d, d));
   out.covariance = 0.5 * (out.covariance + out.covariance.transpose());
@@ -369,17 +341,14 @@ GaussianTruth LaplaceGaussianPosterior(const FactorGraph& graph,
   const double log_p = evaluator.LogPosterior(x.data());
   out.log_evidence = log_p + 0.5 * d * kLogTwoPi + 0.5 * out.log_det_covariance;
   if (!std::isfinite(out.log_evidence))
-    throw InputError("laplace truth: non-finite log evidence (log p~(MAP) = " +
-                     Str(log_p) + ")");
+    throw InputError("laplace truth: non-finite log evidence (log p~(MAP) = " + Str(log_p) + ")");
   return out;
 }
 
 // --- Generator
 // ----------------------------------------------------------------------
 
-const char* LinearGaussianSpaceName(Space space) {
-  return space == Space::kSE2 ? "se2" : "r2";
-}
+const char* LinearGaussianSpaceName(Space space) { return space == Space::kSE2 ? "se2" : "r2"; }
 
 Space ParseLinearGaussianSpace(const std::string& name) {
   if (name == "r2") return Space::kR2;
@@ -388,14 +357,10 @@ Space ParseLinearGaussianSpace(const std::string& name) {
 }
 
 void LinearGaussianOptions::Validate() const {
-  if (num_poses < 1)
-    Invalid("num_poses",
-            "must be at least 1, got " + std::to_string(num_poses));
+  if (num_poses < 1) Invalid("num_poses", "must be at least 1, got " + std::to_string(num_poses));
   if (space != Space::kR2 && space != Space::kSE2)
     Invalid("space", std::string("must be r2 or se2, got ") + SpaceName(space));
-  if (grid_size < 2)
-    Invalid("grid_size",
-            "must be at least 2, got " + std::to_string(grid_size));
+  if (grid_size < 2) Invalid("grid_size", "must be at least 2, got " + std::to_string(grid_size));
   RequirePositive(cell_scale, "cell_scale");
   if (!(loop_fraction >= 0.0 && loop_fraction <= 1.0))
     Invalid("loop_fraction", "must be in [0, 1], got " + Str(loop_fraction));
@@ -404,8 +369,7 @@ void LinearGaussianOptions::Validate() const {
   RequirePositive(rotation_sigma, "rotation_sigma");
 }
 
-Problem GenerateLinearGaussian(const LinearGaussianOptions& o,
-                               std::uint64_t seed) {
+Problem GenerateLinearGaussian(const LinearGaussianOptions& o, std::uint64_t seed) {
   o.Validate();
   // The skeleton: the pose-graph generator's walk and loop pairs (its
   // geometry and existence streams), noise-free so that none of its noise
@@ -419,9 +383,7 @@ Problem GenerateLinearGaussian(const LinearGaussianOptions& o,
   const Problem skeleton = GeneratePoseGraph(pg, seed);
 
   Rng noise(seed, kNoiseStream);
-  auto draw = [&](double sigma) {
-    return o.noise_free ? 0.0 : sigma * noise.Normal();
-  };
+  auto draw = [&](double sigma) { return o.noise_free ? 0.0 : sigma * noise.Normal(); };
   Problem p;
   const bool se2 = o.space == Space::kSE2;
   for (const Variable& v : skeleton.graph.variables()) {
@@ -433,25 +395,21 @@ Problem GenerateLinearGaussian(const LinearGaussianOptions& o,
       p.ground_truth.SetPoint(v.key, truth.translation());
     }
   }
-  const Eigen::Matrix2d c_prior =
-      o.prior_sigma * o.prior_sigma * Eigen::Matrix2d::Identity();
-  const Eigen::Matrix2d c_rel =
-      o.odometry_sigma * o.odometry_sigma * Eigen::Matrix2d::Identity();
+  const Eigen::Matrix2d c_prior = o.prior_sigma * o.prior_sigma * Eigen::Matrix2d::Identity();
+  const Eigen::Matrix2d c_rel = o.odometry_sigma * o.odometry_sigma * Eigen::Matrix2d::Identity();
   for (const FactorPtr& f : skeleton.graph.factors()) {
     if (f->num_keys() == 1) {  // the prior on X0
       const Key& k = f->keys()[0];
       if (se2) {
-        const Eigen::Vector3d e(draw(o.prior_sigma), draw(o.prior_sigma),
-                                draw(o.rotation_sigma));
-        const Pose2 mean =
-            skeleton.ground_truth.PoseAt(k).Compose(Pose2::Exp(e));
+        const Eigen::Vector3d e(draw(o.prior_sigma), draw(o.prior_sigma), draw(o.rotation_sigma));
+        const Pose2 mean = skeleton.ground_truth.PoseAt(k).Compose(Pose2::Exp(e));
         const Eigen::Vector3d s(o.prior_sigma, o.prior_sigma, o.rotation_sigma);
-        p.graph.AddFactor(FactorPtr(
-            SE2PriorFactor::Create(k, mean, s.cwiseProduct(s).asDiagonal())));
+        p.graph.AddFactor(
+            FactorPtr(SE2PriorFactor::Create(k, mean, s.cwiseProduct(s).asDiagonal())));
       } else {
         const Eigen::Vector2d e(draw(o.prior_sigma), draw(o.prior_sigma));
-        p.graph.AddFactor(std::make_shared<R2PriorFactor>(
-            k, p.ground_truth.PointAt(k) + e, "covariance", c_prior));
+        p.graph.AddFactor(std::make_shared<R2PriorFactor>(k, p.ground_truth.PointAt(k) + e,
+                                                          "covariance", c_prior));
       }
     } else {
       const Key& ki = f->keys()[0];
@@ -459,20 +417,16 @@ Problem GenerateLinearGaussian(const LinearGaussianOptions& o,
       if (se2) {
         const Eigen::Vector3d e(draw(o.odometry_sigma), draw(o.odometry_sigma),
                                 draw(o.rotation_sigma));
-        const Pose2 exact = skeleton.ground_truth.PoseAt(ki).Between(
-            skeleton.ground_truth.PoseAt(kj));
+        const Pose2 exact =
+            skeleton.ground_truth.PoseAt(ki).Between(skeleton.ground_truth.PoseAt(kj));
         const Pose2 m = exact.Compose(Pose2::Exp(e));
-        const Eigen::Vector3d s(o.odometry_sigma, o.odometry_sigma,
-                                o.rotation_sigma);
+        const Eigen::Vector3d s(o.odometry_sigma, o.odometry_sigma, o.rotation_sigma);
         p.graph.AddFactor(std::make_shared<SE2BetweenFactor>(
-            ki, kj, Eigen::Vector3d(m.x(), m.y(), m.theta()),
-            s.cwiseProduct(s).asDiagonal()));
+            ki, kj, Eigen::Vector3d(m.x(), m.y(), m.theta()), s.cwiseProduct(s).asDiagonal()));
       } else {
         const Eigen::Vector2d e(draw(o.odometry_sigma), draw(o.odometry_sigma));
-        const Eigen::Vector2d m =
-            p.ground_truth.PointAt(kj) - p.ground_truth.PointAt(ki) + e;
-        p.graph.AddFactor(
-            std::make_shared<R2BetweenFactor>(ki, kj, m, "covariance", c_rel));
+        const Eigen::Vector2d m = p.ground_truth.PointAt(kj) - p.ground_truth.PointAt(ki) + e;
+        p.graph.AddFactor(std::make_shared<R2BetweenFactor>(ki, kj, m, "covariance", c_rel));
       }
     }
   }

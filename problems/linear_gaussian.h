@@ -46,8 +46,8 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "problems/factor_graph.h"
@@ -65,7 +65,7 @@ struct GaussianTruth {
   Eigen::MatrixXd covariance;       // posterior covariance J^-1
   double log_det_covariance = 0.0;  // log det J^-1 (from the Cholesky factor)
   std::string method;               // "exact" or "laplace"
-  int iterations = 0;  // Gauss-Newton iterations (laplace; 0 for exact)
+  int iterations = 0;               // Gauss-Newton iterations (laplace; 0 for exact)
 };
 
 // Whether ExactLinearGaussianPosterior applies to `graph`: every variable is
@@ -101,8 +101,7 @@ struct LaplaceTruthOptions {
 // value, or a Hessian that is not positive definite; std::runtime_error if
 // Gauss-Newton does not converge within max_iterations (a truth helper must
 // not return an unconverged value).
-GaussianTruth LaplaceGaussianPosterior(const FactorGraph& graph,
-                                       const Values& initial,
+GaussianTruth LaplaceGaussianPosterior(const FactorGraph& graph, const Values& initial,
                                        const LaplaceTruthOptions& options = {});
 
 // --- The `linear-gaussian` generator ----------------------------------------
@@ -127,27 +126,22 @@ GaussianTruth LaplaceGaussianPosterior(const FactorGraph& graph,
 // "parameters": {every field, space as "r2" | "se2"}, "seed",
 // "schema_version"}.
 struct LinearGaussianOptions {
-  int num_poses = 15;        // >= 1 (default: 30-D in R2)
-  Space space = Space::kR2;  // kR2 or kSE2
-  int grid_size = 4;         // grid vertices per side, >= 2
-  double cell_scale = 20.0;  // vertex spacing, > 0
-  double loop_fraction =
-      1.0;  // per pose k >= 2, probability of a loop closure, in [0, 1]
-  double prior_sigma =
-      1.0;  // translation std-dev (x and y) of the prior on X0, > 0
-  double odometry_sigma =
-      1.0;  // translation std-dev of odometry and loop closures, > 0
-  double rotation_sigma =
-      1e-4;  // SE2 only: heading std-dev of every factor (radians), > 0
-  bool noise_free = false;  // measurements equal the truth
-  void Validate() const;    // throws std::invalid_argument naming the field
+  int num_poses = 15;            // >= 1 (default: 30-D in R2)
+  Space space = Space::kR2;      // kR2 or kSE2
+  int grid_size = 4;             // grid vertices per side, >= 2
+  double cell_scale = 20.0;      // vertex spacing, > 0
+  double loop_fraction = 1.0;    // per pose k >= 2, probability of a loop closure, in [0, 1]
+  double prior_sigma = 1.0;      // translation std-dev (x and y) of the prior on X0, > 0
+  double odometry_sigma = 1.0;   // translation std-dev of odometry and loop closures, > 0
+  double rotation_sigma = 1e-4;  // SE2 only: heading std-dev of every factor (radians), > 0
+  bool noise_free = false;       // measurements equal the truth
+  void Validate() const;         // throws std::invalid_argument naming the field
   // As the generators' ToJson / FromJson (problems/generators.h); `space`
   // as "r2" | "se2".
   nlohmann::json ToJson() const;
   static LinearGaussianOptions FromJson(const nlohmann::json& params, const std::string& where);
 };
-Problem GenerateLinearGaussian(const LinearGaussianOptions& options,
-                               std::uint64_t seed);
+Problem GenerateLinearGaussian(const LinearGaussianOptions& options, std::uint64_t seed);
 
 inline constexpr const char* kLinearGaussianKind = "linear-gaussian";
 

@@ -1,22 +1,20 @@
 #include "problems/plaza1.h"
 
-#include "problems/internal/text_parse.h"
-
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
 #include <utility>
 
-#include <nlohmann/json.hpp>
-
 #include "problems/core.h"
 #include "problems/factors.h"
 #include "problems/internal/generator_params.h"
+#include "problems/internal/text_parse.h"
 #include "problems/random.h"
 
 namespace nsfg {
@@ -92,7 +90,7 @@ int NearestRow(const std::vector<Plaza1RawData::GroundTruth>& gt, double t) {
 }
 
 struct SyncedRange {
-  int index;    // into raw.ranges
+  int index;  // into raw.ranges
   int gt_row;
   int tag_row;  // into raw.tags
   double true_distance;
@@ -126,9 +124,9 @@ bool IsMoving(const Plaza1RawData::Increment& inc) {
 
 Eigen::Matrix3d Plaza1OdometryUnitCovariance() {
   Eigen::Matrix3d c;
-  c << 0.00022371480809277693, 2.078301032452787e-05, -6.580718418176142e-07,
-      2.078301032452787e-05, 0.0001888997021315209, -4.981695496724356e-07,
-      -6.580718418176142e-07, -4.981695496724356e-07, 5.431968715708465e-05;
+  c << 0.00022371480809277693, 2.078301032452787e-05, -6.580718418176142e-07, 2.078301032452787e-05,
+      0.0001888997021315209, -4.981695496724356e-07, -6.580718418176142e-07, -4.981695496724356e-07,
+      5.431968715708465e-05;
   return c;
 }
 
@@ -173,14 +171,13 @@ Plaza1RawData ReadPlaza1Raw(const std::string& dir) {
   const std::vector<Row> gt = ReadTable(gt_path, {"time", "x", "y", "heading"});
   for (const Row& r : gt) {
     if (!raw.ground_truth.empty() && !(r.values[0] > raw.ground_truth.back().time))
-      throw InputError(gt_path + ":" + std::to_string(r.line) +
-                       ": times must increase, got " + std::to_string(r.values[0]) +
-                       " after " + std::to_string(raw.ground_truth.back().time));
+      throw InputError(gt_path + ":" + std::to_string(r.line) + ": times must increase, got " +
+                       std::to_string(r.values[0]) + " after " +
+                       std::to_string(raw.ground_truth.back().time));
     raw.ground_truth.push_back({r.values[0], Pose2(r.values[1], r.values[2], r.values[3])});
   }
 
-  const std::vector<Row> dr =
-      ReadTable(dr_path, {"time", "travelled distance", "heading change"});
+  const std::vector<Row> dr = ReadTable(dr_path, {"time", "travelled distance", "heading change"});
   if (dr.size() + 1 != gt.size())
     throw InputError(dr_path + ": expected " + std::to_string(gt.size() - 1) +
                      " rows (one per Plaza1_GT.txt row after the first), got " +
@@ -248,8 +245,7 @@ Plaza1RangeCalibration CalibratePlaza1Ranges(const Plaza1RawData& raw,
 Problem BuildPlaza1(const Plaza1RawData& raw, const Plaza1Options& o, std::uint64_t seed) {
   o.Validate();
   NSFG_CHECK(raw.odometry.size() + 1 == raw.ground_truth.size()) << "inconsistent raw data";
-  const Plaza1RangeCalibration calibration =
-      CalibratePlaza1Ranges(raw, o.sync_tolerance_seconds);
+  const Plaza1RangeCalibration calibration = CalibratePlaza1Ranges(raw, o.sync_tolerance_seconds);
   const double slope = o.calibrate_ranges ? calibration.slope : 0.0;
   const double intercept = o.calibrate_ranges ? calibration.intercept : 0.0;
   const std::vector<SyncedRange> synced = SyncRanges(raw, o.sync_tolerance_seconds);
@@ -265,8 +261,8 @@ Problem BuildPlaza1(const Plaza1RawData& raw, const Plaza1Options& o, std::uint6
   std::vector<bool> forced(o.num_poses, false);
   for (int k : o.ambiguous_poses) forced[k] = true;
 
-  std::vector<int> pose_rows;          // GT row of each pose
-  std::vector<int> landmark_order;     // tag rows, in declaration order
+  std::vector<int> pose_rows;       // GT row of each pose
+  std::vector<int> landmark_order;  // tag rows, in declaration order
   std::vector<bool> declared(num_tags, false);
   std::vector<FactorPtr> factors;
   std::vector<std::vector<double>> pending(num_tags);  // corrected ranges of the last pose
@@ -313,8 +309,8 @@ Problem BuildPlaza1(const Plaza1RawData& raw, const Plaza1Options& o, std::uint6
             "SE2R2RangeGaussianLikelihoodFactor", std::vector<double>{z},
             std::vector<double>{o.range_sigma}));
       } else {
-        factors.push_back(std::make_shared<RangeFactor>(RangeFactor::Kind::kSE2R2, pose,
-                                                        lmk_key(t), z, o.range_sigma));
+        factors.push_back(std::make_shared<RangeFactor>(RangeFactor::Kind::kSE2R2, pose, lmk_key(t),
+                                                        z, o.range_sigma));
       }
       pending[t].clear();
     }
@@ -326,8 +322,7 @@ Problem BuildPlaza1(const Plaza1RawData& raw, const Plaza1Options& o, std::uint6
     const double s[3] = {1e-4, 1e-5, 1e-6};
     const Eigen::Matrix3d prior_cov =
         Eigen::Vector3d(s[0] * s[0], s[1] * s[1], s[2] * s[2]).asDiagonal();
-    factors.push_back(
-        FactorPtr(SE2PriorFactor::Create("X0", raw.ground_truth[0].pose, prior_cov)));
+    factors.push_back(FactorPtr(SE2PriorFactor::Create("X0", raw.ground_truth[0].pose, prior_cov)));
   }
   Pose2 accumulated;
   int num_accumulated = 0;
@@ -375,8 +370,8 @@ Problem BuildPlaza1(const Plaza1RawData& raw, const Plaza1Options& o, std::uint6
     flush();
     if (static_cast<int>(pose_rows.size()) < o.num_poses)
       throw InputError(raw.dir + ": the Plaza1 raw data give only " +
-                       std::to_string(pose_rows.size()) + " poses, fewer than num_poses = " +
-                       std::to_string(o.num_poses));
+                       std::to_string(pose_rows.size()) +
+                       " poses, fewer than num_poses = " + std::to_string(o.num_poses));
   }
   for (int k : o.ambiguous_poses)
     if (std::find(eligible_poses.begin(), eligible_poses.end(), k) == eligible_poses.end())

@@ -87,12 +87,11 @@
 // times) name the file and line too.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "problems/factor_graph.h"
 #include "problems/pose2.h"
@@ -110,14 +109,14 @@ struct Plaza1Options {
   // Folder with Plaza1_{DR,GT,TD,TL}.txt. The default is relative to the
   // working directory (the repository root in this project's layout).
   std::string raw_dir = "../shared/data/Plaza1/raw";
-  int num_poses = 29;                  // keep X0..X{n-1}; >= 1
-  double ambiguous_fraction = 0.0;     // in [0, 1]
+  int num_poses = 29;               // keep X0..X{n-1}; >= 1
+  double ambiguous_fraction = 0.0;  // in [0, 1]
   // Explicit ambiguous poses (indices k of X_k); when non-empty it replaces
   // the random draw. Each must be eligible, else std::invalid_argument.
   std::vector<int> ambiguous_poses;
-  int range_subsample = 4;             // use every n-th GT row with a range; >= 1
-  double sync_tolerance_seconds = 0.1; // > 0
-  bool calibrate_ranges = true;        // the authors' linear bias correction
+  int range_subsample = 4;                 // use every n-th GT row with a range; >= 1
+  double sync_tolerance_seconds = 0.1;     // > 0
+  bool calibrate_ranges = true;            // the authors' linear bias correction
   double range_sigma = kPlaza1RangeSigma;  // > 0
   void Validate() const;
   // Every field but raw_dir (which comes from `--data`, not from a suite),
@@ -147,7 +146,7 @@ struct Plaza1RawData {
   std::vector<GroundTruth> ground_truth;
   std::vector<Increment> odometry;  // odometry[j]: GT row j -> j + 1
   std::vector<Range> ranges;
-  std::vector<Tag> tags;            // TL file order
+  std::vector<Tag> tags;  // TL file order
   std::string dir;
 };
 

@@ -11,9 +11,8 @@
 // sin, cos, floor) can flow through the same code as doubles.
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 #include "problems/math.h"
 
@@ -27,8 +26,7 @@ class Pose2T {
   using Matrix2 = Eigen::Matrix<T, 2, 2>;
 
   Pose2T() : t_(T(0), T(0)), theta_(T(0)) {}
-  Pose2T(const T& x, const T& y, const T& theta)
-      : t_(x, y), theta_(WrapAngle(theta)) {}
+  Pose2T(const T& x, const T& y, const T& theta) : t_(x, y), theta_(WrapAngle(theta)) {}
   Pose2T(const Vector2& t, const T& theta) : t_(t), theta_(WrapAngle(theta)) {}
 
   // From a flat (x, y, theta) array (theta is wrapped).
@@ -53,9 +51,7 @@ class Pose2T {
   }
   Pose2T operator*(const Pose2T& other) const { return Compose(other); }
 
-  Pose2T Inverse() const {
-    return Pose2T(-(Rotation().transpose() * t_), -theta_);
-  }
+  Pose2T Inverse() const { return Pose2T(-(Rotation().transpose() * t_), -theta_); }
 
   // this^-1 * other: `other` expressed in this pose's frame.
   Pose2T Between(const Pose2T& other) const { return Inverse().Compose(other); }

@@ -53,18 +53,24 @@ ProblemFormat DetectProblemFormat(const std::string& path) {
   const FirstRecord r = Sniff(path);
   if (r.found && r.known) return r.format;
   switch (G2oFormatFromPath(path)) {
-    case G2oFormat::kG2o: return ProblemFormat::kG2o;
-    case G2oFormat::kToro: return ProblemFormat::kToro;
-    case G2oFormat::kAuto: break;
+    case G2oFormat::kG2o:
+      return ProblemFormat::kG2o;
+    case G2oFormat::kToro:
+      return ProblemFormat::kToro;
+    case G2oFormat::kAuto:
+      break;
   }
   return ProblemFormat::kFg;
 }
 
 const char* ProblemFormatName(ProblemFormat format) {
   switch (format) {
-    case ProblemFormat::kFg: return "fg";
-    case ProblemFormat::kG2o: return "g2o";
-    case ProblemFormat::kToro: return "toro";
+    case ProblemFormat::kFg:
+      return "fg";
+    case ProblemFormat::kG2o:
+      return "g2o";
+    case ProblemFormat::kToro:
+      return "toro";
   }
   return "?";
 }
@@ -75,15 +81,23 @@ Problem ReadProblemFile(const std::string& path) {
   const FirstRecord first = Sniff(path);
   // Content no format claims, in a file whose suffix names none either.
   if (first.found && !first.known && G2oFormatFromPath(path) == G2oFormat::kAuto)
-    throw InputError(path + ":" + std::to_string(first.line) + ": the content matches no problem "
-                     "format: the first record \"" + first.tag + "\" is none of .fg (Variable, "
+    throw InputError(path + ":" + std::to_string(first.line) +
+                     ": the content matches no problem "
+                     "format: the first record \"" +
+                     first.tag +
+                     "\" is none of .fg (Variable, "
                      "Factor), g2o (VERTEX_SE2, VERTEX_XY, EDGE_SE2, EDGE_SE2_XY, "
                      "EDGE_PRIOR_SE2, EDGE_PRIOR_XY, FIX) or TORO (VERTEX2, EDGE2, EQUIV)");
   G2oOptions g2o;
   switch (DetectProblemFormat(path)) {
-    case ProblemFormat::kFg: return ReadFgFile(path);
-    case ProblemFormat::kG2o: g2o.format = G2oFormat::kG2o; break;
-    case ProblemFormat::kToro: g2o.format = G2oFormat::kToro; break;
+    case ProblemFormat::kFg:
+      return ReadFgFile(path);
+    case ProblemFormat::kG2o:
+      g2o.format = G2oFormat::kG2o;
+      break;
+    case ProblemFormat::kToro:
+      g2o.format = G2oFormat::kToro;
+      break;
   }
   return ReadG2oFile(path, g2o);
 }

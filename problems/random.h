@@ -33,9 +33,7 @@ class Rng {
   }
 
   static constexpr result_type min() { return 0; }
-  static constexpr result_type max() {
-    return std::numeric_limits<result_type>::max();
-  }
+  static constexpr result_type max() { return std::numeric_limits<result_type>::max(); }
 
   result_type operator()() {
     const std::uint64_t result = Rotl(s_[1] * 5, 7) * 9;
@@ -53,9 +51,7 @@ class Rng {
   double Uniform() { return static_cast<double>((*this)() >> 11) * 0x1.0p-53; }
 
   // Uniform on the open interval (0, 1): safe to pass to a quantile function.
-  double UniformOpen() {
-    return (static_cast<double>((*this)() >> 11) + 0.5) * 0x1.0p-53;
-  }
+  double UniformOpen() { return (static_cast<double>((*this)() >> 11) + 0.5) * 0x1.0p-53; }
 
   // Uniform on [lo, hi).
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
@@ -86,9 +82,7 @@ class Rng {
   double Normal(double mean, double stddev) { return mean + stddev * Normal(); }
 
  private:
-  static std::uint64_t Rotl(std::uint64_t x, int k) {
-    return (x << k) | (x >> (64 - k));
-  }
+  static std::uint64_t Rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
   std::uint64_t s_[4];
   bool has_spare_ = false;
   double spare_ = 0.0;

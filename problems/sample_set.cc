@@ -10,8 +10,8 @@ namespace nsfg {
 Eigen::VectorXd SampleSet::NormalizedWeights() const {
   const int n = size();
   if (equal_weights()) return Eigen::VectorXd::Constant(n, n > 0 ? 1.0 / n : 0.0);
-  NSFG_CHECK(log_weights.size() == n) << "log_weights has " << log_weights.size()
-                                       << " entries for " << n << " samples";
+  NSFG_CHECK(log_weights.size() == n)
+      << "log_weights has " << log_weights.size() << " entries for " << n << " samples";
   const double norm = LogSumExp(log_weights.data(), n);
   NSFG_CHECK(std::isfinite(norm)) << "log-weights do not normalise (log-sum-exp " << norm << ")";
   return (log_weights.array() - norm).exp().matrix();

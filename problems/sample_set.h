@@ -5,9 +5,8 @@
 // with log-sum-exp by `NormalizedWeights`.
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "problems/values.h"
 

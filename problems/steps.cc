@@ -70,8 +70,7 @@ std::vector<int> StepPlan::FactorsUpTo(int step) const {
 }
 
 StepPlan PlanSteps(const FactorGraph& graph, int incremental_step) {
-  if (incremental_step < 1)
-    throw std::invalid_argument("incremental_step must be >= 1");
+  if (incremental_step < 1) throw std::invalid_argument("incremental_step must be >= 1");
   // 1. Poses, robots in order of first appearance, times.
   std::vector<char> robots;
   std::map<char, std::map<long, Key>> poses;  // robot -> time -> key

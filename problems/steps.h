@@ -27,8 +27,8 @@ struct StepPlan {
   // the step adds. Step k solves the union of steps 0..k.
   std::vector<std::vector<Key>> new_variables;
   std::vector<std::vector<int>> new_factors;
-  bool grouped = true;       // false: one batch step
-  std::string note;          // why the file is not grouped, or ""
+  bool grouped = true;                 // false: one batch step
+  std::string note;                    // why the file is not grouped, or ""
   std::vector<Key> dropped_variables;  // never observed landmarks (§6.1)
   std::vector<int> dropped_factors;    // their priors
 

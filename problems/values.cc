@@ -8,10 +8,14 @@ namespace nsfg {
 
 int SpaceDimension(Space space) {
   switch (space) {
-    case Space::kSE2: return 3;
-    case Space::kR2: return 2;
-    case Space::kR1: return 1;
-    case Space::kBearing2D: return 1;
+    case Space::kSE2:
+      return 3;
+    case Space::kR2:
+      return 2;
+    case Space::kR1:
+      return 1;
+    case Space::kBearing2D:
+      return 1;
   }
   return 0;
 }
@@ -22,10 +26,14 @@ bool IsCircular(Space space, int index) {
 
 const char* SpaceName(Space space) {
   switch (space) {
-    case Space::kSE2: return "SE2";
-    case Space::kR2: return "R2";
-    case Space::kR1: return "R1";
-    case Space::kBearing2D: return "Bearing2D";
+    case Space::kSE2:
+      return "SE2";
+    case Space::kR2:
+      return "R2";
+    case Space::kR1:
+      return "R1";
+    case Space::kBearing2D:
+      return "Bearing2D";
   }
   return "?";
 }
@@ -42,16 +50,19 @@ bool ParseSpace(const std::string& name, Space* space) {
 
 const char* VariableKindName(VariableKind kind) {
   switch (kind) {
-    case VariableKind::kPose: return "Pose";
-    case VariableKind::kLandmark: return "Landmark";
-    case VariableKind::kMeasurement: return "Measurement";
+    case VariableKind::kPose:
+      return "Pose";
+    case VariableKind::kLandmark:
+      return "Landmark";
+    case VariableKind::kMeasurement:
+      return "Measurement";
   }
   return "?";
 }
 
 bool ParseVariableKind(const std::string& name, VariableKind* kind) {
-  for (VariableKind k : {VariableKind::kPose, VariableKind::kLandmark,
-                         VariableKind::kMeasurement}) {
+  for (VariableKind k :
+       {VariableKind::kPose, VariableKind::kLandmark, VariableKind::kMeasurement}) {
     if (name == VariableKindName(k)) {
       *kind = k;
       return true;
@@ -62,10 +73,14 @@ bool ParseVariableKind(const std::string& name, VariableKind* kind) {
 
 std::vector<std::string> CoordinateNames(Space space) {
   switch (space) {
-    case Space::kSE2: return {"x", "y", "theta"};
-    case Space::kR2: return {"x", "y"};
-    case Space::kR1: return {"x"};
-    case Space::kBearing2D: return {"theta"};
+    case Space::kSE2:
+      return {"x", "y", "theta"};
+    case Space::kR2:
+      return {"x", "y"};
+    case Space::kR1:
+      return {"x"};
+    case Space::kBearing2D:
+      return {"theta"};
   }
   return {};
 }

@@ -8,11 +8,10 @@
 // per-variable coordinate order is always x, y[, theta].
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <unordered_map>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "problems/pose2.h"
 
@@ -54,8 +53,8 @@ class Values {
   bool Has(const Key& key) const { return index_.count(key) > 0; }
   // Throws std::out_of_range naming the key if absent.
   const Eigen::VectorXd& At(const Key& key) const;
-  Pose2 PoseAt(const Key& key) const;     // needs 3 coordinates
-  Point2 PointAt(const Key& key) const;   // first 2 coordinates
+  Pose2 PoseAt(const Key& key) const;    // needs 3 coordinates
+  Point2 PointAt(const Key& key) const;  // first 2 coordinates
 
   const std::vector<Key>& keys() const { return keys_; }
   std::size_t size() const { return keys_.size(); }

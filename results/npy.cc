@@ -63,7 +63,8 @@ Eigen::MatrixXd ReadNpy(const std::string& path) {
   if (header.find("'<f8'") == std::string::npos)
     throw InputError(path + ": only little-endian float64 (<f8) .npy files are supported");
   const bool fortran = header.find("'fortran_order': True") != std::string::npos;
-  const std::size_t open = header.find('('), close = header.find(')', open == std::string::npos ? 0 : open);
+  const std::size_t open = header.find('('),
+                    close = header.find(')', open == std::string::npos ? 0 : open);
   if (open == std::string::npos || close == std::string::npos)
     throw InputError(path + ": .npy header has no shape");
   std::string shape = header.substr(open + 1, close - open - 1);
@@ -83,14 +84,14 @@ Eigen::MatrixXd ReadNpy(const std::string& path) {
       static_cast<std::size_t>(file_size - static_cast<std::streamoff>(prefix + header_len)) /
       sizeof(double);
   if (cols != 0 && static_cast<std::size_t>(rows) > available / static_cast<std::size_t>(cols))
-    throw InputError(path + ": truncated .npy data (the shape needs more numbers than the file holds)");
+    throw InputError(path +
+                     ": truncated .npy data (the shape needs more numbers than the file holds)");
   Eigen::MatrixXd m(rows, cols);
   std::vector<double> data(static_cast<std::size_t>(rows * cols));
   if (!in.read(reinterpret_cast<char*>(data.data()), sizeof(double) * data.size()))
     throw InputError(path + ": truncated .npy data");
   for (long r = 0; r < rows; ++r)
-    for (long c = 0; c < cols; ++c)
-      m(r, c) = fortran ? data[c * rows + r] : data[r * cols + c];
+    for (long c = 0; c < cols; ++c) m(r, c) = fortran ? data[c * rows + r] : data[r * cols + c];
   return m;
 }
 

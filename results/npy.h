@@ -2,9 +2,8 @@
 // that samples load with numpy.load in one line.
 #pragma once
 
-#include <string>
-
 #include <Eigen/Core>
+#include <string>
 
 namespace nsfg {
 

@@ -85,33 +85,61 @@ void FindNonFinite(const nlohmann::json& j, const std::string& where,
   if (j.is_object())
     for (const auto& [k, v] : j.items()) FindNonFinite(v, where + "/" + k, out);
   if (j.is_array())
-    for (std::size_t i = 0; i < j.size(); ++i) FindNonFinite(j[i], where + "/" + std::to_string(i), out);
+    for (std::size_t i = 0; i < j.size(); ++i)
+      FindNonFinite(j[i], where + "/" + std::to_string(i), out);
 }
 
 }  // namespace
 
 std::vector<std::string> RecordSchemaProblems(const nlohmann::json& record) {
-  static const char* const kRequired[] = {
-      "/schema", "/context", "/suite", "/job_id", "/job_index",
-      "/problem/id", "/problem/class", "/problem/source", "/problem/generator", "/problem/file",
-      "/problem/step", "/problem/dimension", "/problem/num_variables", "/problem/num_factors",
-      "/solver/label", "/solver/name", "/solver/options",
-      "/repetition", "/seed", "/threads", "/status", "/error", "/time_limit_seconds",
-      "/wall_seconds",
-      "/statistics/solver_status", "/statistics/solve_seconds", "/statistics/log_evidence",
-      "/statistics/log_evidence_error", "/statistics/num_samples", "/statistics/num_calls",
-      "/statistics/num_iterations", "/statistics/efficiency", "/statistics/ess",
-      "/statistics/rhat_max", "/statistics/divergences",
-      "/metrics/truth", "/metrics/reference", "/artifacts/job_dir"};
+  static const char* const kRequired[] = {"/schema",
+                                          "/context",
+                                          "/suite",
+                                          "/job_id",
+                                          "/job_index",
+                                          "/problem/id",
+                                          "/problem/class",
+                                          "/problem/source",
+                                          "/problem/generator",
+                                          "/problem/file",
+                                          "/problem/step",
+                                          "/problem/dimension",
+                                          "/problem/num_variables",
+                                          "/problem/num_factors",
+                                          "/solver/label",
+                                          "/solver/name",
+                                          "/solver/options",
+                                          "/repetition",
+                                          "/seed",
+                                          "/threads",
+                                          "/status",
+                                          "/error",
+                                          "/time_limit_seconds",
+                                          "/wall_seconds",
+                                          "/statistics/solver_status",
+                                          "/statistics/solve_seconds",
+                                          "/statistics/log_evidence",
+                                          "/statistics/log_evidence_error",
+                                          "/statistics/num_samples",
+                                          "/statistics/num_calls",
+                                          "/statistics/num_iterations",
+                                          "/statistics/efficiency",
+                                          "/statistics/ess",
+                                          "/statistics/rhat_max",
+                                          "/statistics/divergences",
+                                          "/metrics/truth",
+                                          "/metrics/reference",
+                                          "/artifacts/job_dir"};
   static const char* const kTruth[] = {"/rmse", "/heading_error", "/per_variable", "/nees"};
-  static const char* const kReference[] = {"/address",  "/mmd2",      "/mmd2_floor",
-                                           "/energy",  "/sliced_w2", "/ks_max",
-                                           "/c2st",    "/association_weight_error"};
+  static const char* const kReference[] = {
+      "/address",   "/mmd2",   "/mmd2_floor", "/energy",
+      "/sliced_w2", "/ks_max", "/c2st",       "/association_weight_error"};
   std::vector<std::string> out;
   for (const char* p : kRequired)
     if (!record.contains(nlohmann::json::json_pointer(p))) out.push_back(p);
   const auto truth = nlohmann::json::json_pointer("/metrics/truth");
-  if (record.contains(truth) && !record[truth].is_object()) out.push_back("/metrics/truth (not an object)");
+  if (record.contains(truth) && !record[truth].is_object())
+    out.push_back("/metrics/truth (not an object)");
   if (record.contains(truth) && record[truth].is_object())
     for (const char* p : kTruth)
       if (!record[truth].contains(nlohmann::json::json_pointer(p)))

@@ -12,10 +12,9 @@
 // one DIR at the same time.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace nsfg {
 

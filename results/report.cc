@@ -22,8 +22,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The distances to the reference, in TableMetrics order.
 const std::vector<std::string>& DistanceKeys() {
-  static const std::vector<std::string> keys = {"mmd2", "energy", "sliced_w2", "ks_max",
-                                                "c2st", "ksd2", "association_weight_error"};
+  static const std::vector<std::string> keys = {
+      "mmd2", "energy", "sliced_w2", "ks_max", "c2st", "ksd2", "association_weight_error"};
   return keys;
 }
 bool IsDistance(const std::string& key) {
@@ -101,18 +101,26 @@ std::string Title(const std::string& key) {
 // One line of explanation per column, shown as the header's tooltip and
 // in the legend.
 std::string MetricHelp(const std::string& key) {
-  if (key == "rmse") return "RMSE of the sample mean (map-laplace: of the MAP) against the ground truth";
+  if (key == "rmse")
+    return "RMSE of the sample mean (map-laplace: of the MAP) against the ground truth";
   if (key == "heading_error") return "heading RMSE against the ground truth (radians)";
   if (key == "solve_seconds") return "the solver's own time";
   if (key == "wall_seconds") return "the job process's wall time (solve, metrics, I/O)";
   if (key == "log_evidence") return "log evidence reported by the solver";
-  if (key == "mmd2") return "unbiased MMD² to the reference (Gaussian kernel); a U-statistic, so values around 0, negative ones included, mean no detectable difference";
+  if (key == "mmd2")
+    return "unbiased MMD² to the reference (Gaussian kernel); a U-statistic, so values around 0, "
+           "negative ones included, mean no detectable difference";
   if (key == "energy") return "energy distance to the reference (no floor recorded)";
-  if (key == "sliced_w2") return "sliced Wasserstein-2 distance to the reference, in length units (no floor recorded)";
+  if (key == "sliced_w2")
+    return "sliced Wasserstein-2 distance to the reference, in length units (no floor recorded)";
   if (key == "ks_max") return "largest marginal two-sample KS statistic (no floor recorded)";
-  if (key == "c2st") return "classifier two-sample test accuracy: 0.5 = indistinguishable, 1 = disjoint";
-  if (key == "ksd2") return "kernel Stein discrepancy² against the problem's own score (U-statistic: negative values are noise around 0); its floor is the reference's own KSD²";
-  if (key == "association_weight_error") return "largest total variation of data-association hypothesis weights against the reference";
+  if (key == "c2st")
+    return "classifier two-sample test accuracy: 0.5 = indistinguishable, 1 = disjoint";
+  if (key == "ksd2")
+    return "kernel Stein discrepancy² against the problem's own score (U-statistic: negative "
+           "values are noise around 0); its floor is the reference's own KSD²";
+  if (key == "association_weight_error")
+    return "largest total variation of data-association hypothesis weights against the reference";
   return "";
 }
 
@@ -305,10 +313,14 @@ class Page {
   void Summary() {
     int ok = 0, failed = 0, timeout = 0, unconverged = 0;
     for (const BenchRecord& r : in_.records) {
-      if (r.status == "ok") ++ok;
-      else if (r.status == "failed") ++failed;
-      else if (r.status == "timeout") ++timeout;
-      else ++unconverged;
+      if (r.status == "ok")
+        ++ok;
+      else if (r.status == "failed")
+        ++failed;
+      else if (r.status == "timeout")
+        ++timeout;
+      else
+        ++unconverged;
     }
     std::vector<std::string> problems, solvers;
     for (const BenchRecord& r : in_.records) {
@@ -328,17 +340,21 @@ class Page {
     out_ << "<table id=\"summary-table\">\n<tbody>\n"
          << "<tr><th>records</th><td class=\"num\">" << in_.records.size() << "</td></tr>\n"
          << "<tr><th>ok</th><td class=\"num\">" << ok << "</td></tr>\n"
-         << "<tr><th>failed</th><td class=\"num" << (failed ? " far" : "") << "\">" << failed << "</td></tr>\n"
-         << "<tr><th>timeout</th><td class=\"num" << (timeout ? " far" : "") << "\">" << timeout << "</td></tr>\n"
-         << "<tr><th>unconverged</th><td class=\"num" << (unconverged ? " close" : "") << "\">" << unconverged << "</td></tr>\n"
+         << "<tr><th>failed</th><td class=\"num" << (failed ? " far" : "") << "\">" << failed
+         << "</td></tr>\n"
+         << "<tr><th>timeout</th><td class=\"num" << (timeout ? " far" : "") << "\">" << timeout
+         << "</td></tr>\n"
+         << "<tr><th>unconverged</th><td class=\"num" << (unconverged ? " close" : "") << "\">"
+         << unconverged << "</td></tr>\n"
          << "<tr><th>problems</th><td>" << problems.size() << ": ";
     for (std::size_t i = 0; i < problems.size(); ++i)
       out_ << (i ? ", " : "") << "<a href=\"#" << ProblemAnchor(problems[i]) << "\">"
            << HtmlEscape(problems[i]) << "</a>";
     out_ << "</td></tr>\n<tr><th>solvers</th><td>";
-    for (std::size_t i = 0; i < solvers.size(); ++i) out_ << (i ? ", " : "") << HtmlEscape(solvers[i]);
-    out_ << "</td></tr>\n<tr><th>references</th><td>" << in_.references.size() << ": "
-         << certified << " certified, " << not_certified << " not certified, " << broken
+    for (std::size_t i = 0; i < solvers.size(); ++i)
+      out_ << (i ? ", " : "") << HtmlEscape(solvers[i]);
+    out_ << "</td></tr>\n<tr><th>references</th><td>" << in_.references.size() << ": " << certified
+         << " certified, " << not_certified << " not certified, " << broken
          << " failed or incomplete</td></tr>\n</tbody>\n</table>\n";
     out_ << "<p class=\"note\">Colours of the distances to the reference, each compared with its "
             "noise floor (the same metric between two halves of the reference, what a correct "
@@ -370,7 +386,8 @@ class Page {
   void Classes() {
     out_ << "<section id=\"classes\">\n<h2>Results by class</h2>\n";
     std::vector<std::string> other, distances;
-    for (const std::string& k : table_.metric_keys) (IsDistance(k) ? distances : other).push_back(k);
+    for (const std::string& k : table_.metric_keys)
+      (IsDistance(k) ? distances : other).push_back(k);
     int index = 0;
     for (std::size_t i = 0; i < table_.rows.size();) {
       std::size_t j = i;
@@ -381,10 +398,12 @@ class Page {
       const std::string id = "class-table-" + std::to_string(index++);
       out_ << "<h3>" << HtmlEscape(first.problem_class)
            << (first.params.empty() ? "" : " (" + HtmlEscape(first.params) + ")") << ", "
-           << StepText(first.step) << (first.dimension.empty() ? "" : " (" + first.dimension + "-D)")
+           << StepText(first.step)
+           << (first.dimension.empty() ? "" : " (" + first.dimension + "-D)")
            << "</h3>\n<table class=\"sortable results\" id=\"" << id << "\" data-class=\""
-           << HtmlEscape(first.problem_class) << "\">\n<thead><tr>" << Th("solver") << Th("ok", "", true)
-           << Th("failed", "", true) << Th("timeout", "", true) << Th("unconv.", "unconverged: stopped by a budget", true);
+           << HtmlEscape(first.problem_class) << "\">\n<thead><tr>" << Th("solver")
+           << Th("ok", "", true) << Th("failed", "", true) << Th("timeout", "", true)
+           << Th("unconv.", "unconverged: stopped by a budget", true);
       for (const std::string& k : other) out_ << Th(Title(k), MetricHelp(k), true);
       for (const std::string& k : distances) {
         out_ << Th(Title(k), MetricHelp(k), true);
@@ -395,7 +414,8 @@ class Page {
       for (std::size_t r = i; r < j; ++r) {
         const TableRow& row = table_.rows[r];
         const std::vector<const BenchRecord*> recs = RowRecords(row);
-        out_ << "<tr><td>" << HtmlEscape(row.solver) << "</td>" << NumCell(row.num_ok, std::to_string(row.num_ok))
+        out_ << "<tr><td>" << HtmlEscape(row.solver) << "</td>"
+             << NumCell(row.num_ok, std::to_string(row.num_ok))
              << NumCell(row.num_failed, std::to_string(row.num_failed))
              << NumCell(row.num_timeout, std::to_string(row.num_timeout))
              << NumCell(row.num_unconverged, std::to_string(row.num_unconverged));
@@ -420,7 +440,9 @@ class Page {
           } else {
             out_ << DistanceCell(k, it->second.mean, floor, CellText(row, it->second));
           }
-          if (!FloorField(k).empty()) out_ << "<td class=\"num floor\"" << SortValue(floor.value) << ">" << Num(floor.value) << "</td>";
+          if (!FloorField(k).empty())
+            out_ << "<td class=\"num floor\"" << SortValue(floor.value) << ">" << Num(floor.value)
+                 << "</td>";
         }
         out_ << "</tr>\n";
       }
@@ -464,7 +486,9 @@ class Page {
       for (const SummaryTable::MissingReference& m : table_.missing_references)
         out_ << "<li>" << HtmlEscape(m.problem_id) << ", " << StepText(m.step) << ": "
              << HtmlEscape(m.reason)
-             << (m.address.empty() ? "" : " (<a href=\"#" + ReferenceAnchor(m.address) + "\">reference</a>)")
+             << (m.address.empty()
+                     ? ""
+                     : " (<a href=\"#" + ReferenceAnchor(m.address) + "\">reference</a>)")
              << "</li>\n";
       out_ << "</ul>\n";
     }
@@ -473,7 +497,8 @@ class Page {
 
   void References() {
     out_ << "<section id=\"references\">\n<h2>Reference certificates</h2>\n";
-    if (in_.references.empty()) out_ << "<p>No references in this suite directory.</p>\n";
+    if (in_.references.empty())
+      out_ << "<p>No references in this suite directory.</p>\n";
     else
       out_ << "<p class=\"note\">Each reference pools independent nested-sampling runs and checks "
               "them against each other; a check passes when <i>statistic comparison threshold</i> "
@@ -484,8 +509,8 @@ class Page {
            << "\" data-address=\"" << HtmlEscape(ref.address) << "\" data-status=\""
            << HtmlEscape(status) << "\">\n<h3>"
            << (ref.problem_id.empty() ? "(unknown problem)"
-                                      : "<a href=\"#" + StepAnchor(ref.problem_id, ref.step) + "\">" +
-                                            HtmlEscape(ref.problem_id) + "</a>")
+                                      : "<a href=\"#" + StepAnchor(ref.problem_id, ref.step) +
+                                            "\">" + HtmlEscape(ref.problem_id) + "</a>")
            << ", " << StepText(ref.step) << " " << Badge(status == "certified", "certified", status)
            << "</h3>\n<p class=\"mono\">references/" << HtmlEscape(ref.address) << "</p>\n";
       const json& c = ref.certificate;
@@ -495,9 +520,9 @@ class Page {
           for (const json& f : c["failed_checks"])
             if (f.is_string()) failed_checks.push_back(f.get<std::string>());
         out_ << "<p>log Z = " << Num(NumberAt(c, "/log_evidence"), 5) << " ± "
-             << Num(NumberAt(c, "/log_evidence_error"), 2) << "; "
-             << Int(NumberAt(c, "/num_runs")) << " runs, " << Int(NumberAt(c, "/num_samples"))
-             << " samples, " << Int(NumberAt(c, "/num_calls")) << " likelihood calls, "
+             << Num(NumberAt(c, "/log_evidence_error"), 2) << "; " << Int(NumberAt(c, "/num_runs"))
+             << " runs, " << Int(NumberAt(c, "/num_samples")) << " samples, "
+             << Int(NumberAt(c, "/num_calls")) << " likelihood calls, "
              << Num(NumberAt(c, "/wall_seconds")) << " s";
         if (!failed_checks.empty()) {
           out_ << "; failed checks: ";
@@ -526,34 +551,40 @@ class Page {
           }
         out_ << "</tbody>\n</table>\n";
         if (c.contains("runs") && c["runs"].is_array() && !c["runs"].empty()) {
-          out_ << "<details><summary>" << c["runs"].size() << " runs</summary>\n<table>\n<thead><tr>"
-               << Th("seed") << Th("sampler") << Th("status") << Th("log Z", "", true)
-               << Th("error", "", true) << Th("calls", "", true) << Th("seconds", "", true)
-               << Th("insertion p", "", true) << "</tr></thead>\n<tbody>\n";
+          out_ << "<details><summary>" << c["runs"].size()
+               << " runs</summary>\n<table>\n<thead><tr>" << Th("seed") << Th("sampler")
+               << Th("status") << Th("log Z", "", true) << Th("error", "", true)
+               << Th("calls", "", true) << Th("seconds", "", true) << Th("insertion p", "", true)
+               << "</tr></thead>\n<tbody>\n";
           for (const json& run : c["runs"]) {
-            out_ << "<tr><td class=\"mono\">" << HtmlEscape(run.contains("seed") ? run["seed"].dump() : "")
-                 << "</td><td>" << HtmlEscape(run.value("sampler", std::string())) << "</td><td>"
+            out_ << "<tr><td class=\"mono\">"
+                 << HtmlEscape(run.contains("seed") ? run["seed"].dump() : "") << "</td><td>"
+                 << HtmlEscape(run.value("sampler", std::string())) << "</td><td>"
                  << HtmlEscape(run.value("status", std::string())) << "</td><td class=\"num\">"
                  << Num(NumberAt(run, "/log_evidence"), 5) << "</td><td class=\"num\">"
-                 << Num(NumberAt(run, "/log_evidence_error_bootstrap"), 2) << "</td><td class=\"num\">"
-                 << Int(NumberAt(run, "/num_calls")) << "</td><td class=\"num\">"
-                 << Num(NumberAt(run, "/wall_seconds")) << "</td><td class=\"num\">"
-                 << Num(NumberAt(run, "/insertion_p_value")) << "</td></tr>\n";
+                 << Num(NumberAt(run, "/log_evidence_error_bootstrap"), 2)
+                 << "</td><td class=\"num\">" << Int(NumberAt(run, "/num_calls"))
+                 << "</td><td class=\"num\">" << Num(NumberAt(run, "/wall_seconds"))
+                 << "</td><td class=\"num\">" << Num(NumberAt(run, "/insertion_p_value"))
+                 << "</td></tr>\n";
           }
           out_ << "</tbody>\n</table>\n</details>\n";
         }
       } else if (ref.failure.is_object()) {
-        out_ << "<p>The build did not finish (" << HtmlEscape(ref.failure.value("status", std::string("failed")))
+        out_ << "<p>The build did not finish ("
+             << HtmlEscape(ref.failure.value("status", std::string("failed")))
              << "): " << HtmlEscape(ref.failure.value("error", std::string())) << "</p>\n";
       } else {
         out_ << "<p>No certificate.json: the build has not finished.</p>\n";
       }
       if (ref.floors.is_object()) {
-        out_ << "<p class=\"note\">Noise floors (floors.json): MMD² " << Num(NumberAt(ref.floors, "/mmd2_floor"))
-             << ", C2ST " << Num(NumberAt(ref.floors, "/c2st_floor")) << " (binomial sd "
-             << Num(NumberAt(ref.floors, "/c2st_floor_binomial_sd"), 2) << "), KSD² of the reference "
-             << Num(NumberAt(ref.floors, "/ksd2_reference")) << " (null s.e. "
-             << Num(NumberAt(ref.floors, "/ksd_reference_null_standard_error"), 2) << ")";
+        out_ << "<p class=\"note\">Noise floors (floors.json): MMD² "
+             << Num(NumberAt(ref.floors, "/mmd2_floor")) << ", C2ST "
+             << Num(NumberAt(ref.floors, "/c2st_floor")) << " (binomial sd "
+             << Num(NumberAt(ref.floors, "/c2st_floor_binomial_sd"), 2)
+             << "), KSD² of the reference " << Num(NumberAt(ref.floors, "/ksd2_reference"))
+             << " (null s.e. " << Num(NumberAt(ref.floors, "/ksd_reference_null_standard_error"), 2)
+             << ")";
         const double a = NumberAt(ref.floors, "/association_weight_error_floor");
         if (std::isfinite(a)) out_ << ", association weights " << Num(a);
         out_ << ".</p>\n";
@@ -566,8 +597,8 @@ class Page {
   void Figure(const ReportFigure& f) {
     out_ << "<figure class=\"figure\" data-kind=\"" << HtmlEscape(f.kind) << "\"><a href=\""
          << HtmlEscape(f.file) << "\"><img src=\"" << HtmlEscape(f.file) << "\" alt=\""
-         << HtmlEscape(f.caption) << "\" loading=\"eager\"></a><figcaption>" << HtmlEscape(f.caption)
-         << "</figcaption></figure>\n";
+         << HtmlEscape(f.caption) << "\" loading=\"eager\"></a><figcaption>"
+         << HtmlEscape(f.caption) << "</figcaption></figure>\n";
   }
 
   void SuiteFigures() {
@@ -599,11 +630,13 @@ class Page {
         }
       out_ << "<section class=\"problem\" id=\"" << ProblemAnchor(pid) << "\">\n<h3>Problem "
            << HtmlEscape(pid) << "</h3>\n<p>class " << HtmlEscape(any->problem_class);
-      if (!any->problem_file.empty()) out_ << ", file <code>" << HtmlEscape(any->problem_file) << "</code>";
+      if (!any->problem_file.empty())
+        out_ << ", file <code>" << HtmlEscape(any->problem_file) << "</code>";
       const std::string kind = StringAt(any->json, "/problem/generator/kind");
       if (!kind.empty())
         out_ << ", generated by <code>" << HtmlEscape(kind) << "</code> (seed "
-             << HtmlEscape(any->json.at(json::json_pointer("/problem/generator/seed")).dump()) << ")";
+             << HtmlEscape(any->json.at(json::json_pointer("/problem/generator/seed")).dump())
+             << ")";
       out_ << "</p>\n";
       for (int step : steps[pid]) ProblemStep(pid, step);
       out_ << "</section>\n";
@@ -630,17 +663,20 @@ class Page {
     const std::string id = StepAnchor(pid, step);
     out_ << "<section class=\"problem-step\" id=\"" << id << "\">\n<h4>" << HtmlEscape(pid) << ", "
          << StepText(step);
-    if (!jobs.empty() && jobs.front()->dimension >= 0) out_ << " (" << jobs.front()->dimension << "-D)";
+    if (!jobs.empty() && jobs.front()->dimension >= 0)
+      out_ << " (" << jobs.front()->dimension << "-D)";
     out_ << "</h4>\n";
     if (!address.empty()) {
       const auto it = refs_.find(address);
       const std::string status = it == refs_.end() ? "missing" : ReferenceStatusOf(*it->second);
-      out_ << "<p>Reference: <a href=\"#" << ReferenceAnchor(address) << "\">" << HtmlEscape(address.substr(0, 12))
-           << "…</a> " << Badge(status == "certified", "certified", status) << "</p>\n";
+      out_ << "<p>Reference: <a href=\"#" << ReferenceAnchor(address) << "\">"
+           << HtmlEscape(address.substr(0, 12)) << "…</a> "
+           << Badge(status == "certified", "certified", status) << "</p>\n";
     }
     out_ << "<table class=\"sortable jobs\" id=\"jobs-" << id << "\">\n<thead><tr>" << Th("job")
          << Th("solver") << Th("status") << Th("RMSE", MetricHelp("rmse"), true)
-         << Th("solve (s)", MetricHelp("solve_seconds"), true) << Th("log Z", MetricHelp("log_evidence"), true);
+         << Th("solve (s)", MetricHelp("solve_seconds"), true)
+         << Th("log Z", MetricHelp("log_evidence"), true);
     for (const std::string& k : distances) {
       out_ << Th(Title(k), MetricHelp(k), true);
       if (!FloorField(k).empty()) out_ << Th(k == "ksd2" ? "KSD² ref." : "floor", "", true);
@@ -653,15 +689,20 @@ class Page {
       };
       const double log_z = value("log_evidence");
       const double log_z_error = NumberAt(r->json, "/statistics/log_evidence_error");
-      out_ << "<tr><td><code>" << HtmlEscape(r->job_id) << "</code></td><td>" << HtmlEscape(r->solver)
-           << "</td><td class=\"status-" << IdOf(r->status) << "\">" << HtmlEscape(r->status) << "</td>"
-           << NumCell(value("rmse"), Num(value("rmse")))
+      out_ << "<tr><td><code>" << HtmlEscape(r->job_id) << "</code></td><td>"
+           << HtmlEscape(r->solver) << "</td><td class=\"status-" << IdOf(r->status) << "\">"
+           << HtmlEscape(r->status) << "</td>" << NumCell(value("rmse"), Num(value("rmse")))
            << NumCell(value("solve_seconds"), Num(value("solve_seconds")))
-           << NumCell(log_z, std::isfinite(log_z) ? Num(log_z, 5) + (std::isfinite(log_z_error) ? " ± " + Num(log_z_error, 2) : "") : "–");
+           << NumCell(log_z,
+                      std::isfinite(log_z)
+                          ? Num(log_z, 5) +
+                                (std::isfinite(log_z_error) ? " ± " + Num(log_z_error, 2) : "")
+                          : "–");
       for (const std::string& k : distances) {
         const Floor f = FloorOf(*r, k, refs_);
         out_ << DistanceCell(k, value(k), f, Num(value(k)));
-        if (!FloorField(k).empty()) out_ << "<td class=\"num floor\"" << SortValue(f.value) << ">" << Num(f.value) << "</td>";
+        if (!FloorField(k).empty())
+          out_ << "<td class=\"num floor\"" << SortValue(f.value) << ">" << Num(f.value) << "</td>";
       }
       std::string note = r->error;
       if (note.empty()) note = StringAt(r->json, "/statistics/message");
@@ -680,7 +721,8 @@ class Page {
                           "num_cpus", "date", "schema_version"})
       if (c.is_object() && c.contains(k))
         out_ << "<tr><th>" << k << "</th><td class=\"mono\">"
-             << HtmlEscape(c[k].is_string() ? c[k].get<std::string>() : c[k].dump()) << "</td></tr>\n";
+             << HtmlEscape(c[k].is_string() ? c[k].get<std::string>() : c[k].dump())
+             << "</td></tr>\n";
     if (c.is_object() && c.contains("dependencies") && c["dependencies"].is_object())
       for (const auto& [k, v] : c["dependencies"].items())
         out_ << "<tr><th>" << HtmlEscape(k) << "</th><td class=\"mono\">"
@@ -706,7 +748,8 @@ class Page {
     }
     std::sort(dates.begin(), dates.end());
     if (!dates.empty())
-      out_ << "<p>Jobs ran from " << HtmlEscape(dates.front()) << " to " << HtmlEscape(dates.back()) << ".</p>\n";
+      out_ << "<p>Jobs ran from " << HtmlEscape(dates.front()) << " to " << HtmlEscape(dates.back())
+           << ".</p>\n";
     for (std::size_t i = 0; i < blocks.size(); ++i) {
       out_ << "<h3>Records" << (blocks.size() > 1 ? " (context " + std::to_string(i + 1) + ")" : "")
            << ": " << blocks[i].second << " jobs</h3>\n";
@@ -732,12 +775,23 @@ std::string HtmlEscape(const std::string& s) {
   out.reserve(s.size());
   for (char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -745,10 +799,14 @@ std::string HtmlEscape(const std::string& s) {
 
 const char* ClosenessName(Closeness c) {
   switch (c) {
-    case Closeness::kIndistinguishable: return "indistinguishable";
-    case Closeness::kClose: return "close";
-    case Closeness::kFar: return "far";
-    case Closeness::kNoFloor: return "no-floor";
+    case Closeness::kIndistinguishable:
+      return "indistinguishable";
+    case Closeness::kClose:
+      return "close";
+    case Closeness::kFar:
+      return "far";
+    case Closeness::kNoFloor:
+      return "no-floor";
   }
   return "no-floor";
 }
@@ -761,8 +819,7 @@ std::string FloorField(const std::string& metric) {
   return "";
 }
 
-Closeness CompareWithFloor(const std::string& metric, double value, double floor,
-                           double floor_sd) {
+Closeness CompareWithFloor(const std::string& metric, double value, double floor, double floor_sd) {
   if (!std::isfinite(value) || !std::isfinite(floor) || FloorField(metric).empty())
     return Closeness::kNoFloor;
   const bool sd_known = std::isfinite(floor_sd) && floor_sd > 0;
@@ -822,12 +879,13 @@ ReportInput ReadReportInput(const std::string& suite_dir) {
   }
   auto rank = [&](const ReportReference& r) {
     const auto it = problem_rank.find(r.problem_id);
-    return std::make_tuple(it == problem_rank.end() ? std::numeric_limits<long long>::max()
-                                                    : it->second,
-                           r.problem_id, r.step, r.address);
+    return std::make_tuple(
+        it == problem_rank.end() ? std::numeric_limits<long long>::max() : it->second, r.problem_id,
+        r.step, r.address);
   };
-  std::stable_sort(in.references.begin(), in.references.end(),
-                   [&](const ReportReference& a, const ReportReference& b) { return rank(a) < rank(b); });
+  std::stable_sort(
+      in.references.begin(), in.references.end(),
+      [&](const ReportReference& a, const ReportReference& b) { return rank(a) < rank(b); });
   return in;
 }
 

@@ -33,10 +33,9 @@
 #pragma once
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "results/table.h"
 
@@ -63,8 +62,8 @@ struct ReportReference {
 
 struct ReportInput {
   std::string suite_dir;
-  std::vector<BenchRecord> records;  // ReadBenchRecords order
-  nlohmann::json suite;              // DIR/suite.json, or null
+  std::vector<BenchRecord> records;         // ReadBenchRecords order
+  nlohmann::json suite;                     // DIR/suite.json, or null
   std::vector<ReportReference> references;  // sorted by (problem order, step, address)
   std::vector<ReportFigure> figures;        // in drawing order
   nlohmann::json report_context;            // the context of the `nsfg report` run

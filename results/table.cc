@@ -81,11 +81,9 @@ std::optional<double> OptionalNumber(const nlohmann::json& j, const std::string&
   const nlohmann::json* v = Find(j, pointer);
   if (!v || v->is_null()) return std::nullopt;
   if (!v->is_number())
-    throw InputError(path + ": field " + pointer + ": expected a number or null, got " +
-                     v->dump());
+    throw InputError(path + ": field " + pointer + ": expected a number or null, got " + v->dump());
   const double x = v->get<double>();
-  if (!std::isfinite(x))
-    throw InputError(path + ": field " + pointer + ": not a finite number");
+  if (!std::isfinite(x)) throw InputError(path + ": field " + pointer + ": not a finite number");
   return x;
 }
 
@@ -122,8 +120,7 @@ double IncompleteBeta(double a, double b, double x) {
 
 // Removes the sign of a printed zero ("-0.00" -> "0.00").
 std::string Unsign(std::string s) {
-  if (!s.empty() && s[0] == '-' && s.find_first_not_of("-0.") == std::string::npos)
-    s.erase(0, 1);
+  if (!s.empty() && s[0] == '-' && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
   return s;
 }
 
@@ -162,14 +159,27 @@ std::string LatexEscape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '\\': out += "\\textbackslash{}"; break;
-      case '&': case '%': case '$': case '#': case '_': case '{': case '}':
+      case '\\':
+        out += "\\textbackslash{}";
+        break;
+      case '&':
+      case '%':
+      case '$':
+      case '#':
+      case '_':
+      case '{':
+      case '}':
         out += '\\';
         out += c;
         break;
-      case '~': out += "\\textasciitilde{}"; break;
-      case '^': out += "\\textasciicircum{}"; break;
-      default: out += c;
+      case '~':
+        out += "\\textasciitilde{}";
+        break;
+      case '^':
+        out += "\\textasciicircum{}";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -251,8 +261,9 @@ std::string HybridPriorDescription(const nlohmann::json& h) {
   if (p.value("kind", std::string()) == "box" && p.contains("box")) {
     const nlohmann::json& b = p["box"];
     prior = "the uniform box [" + num(b.value("x_min", nlohmann::json())) + ", " +
-            num(b.value("x_max", nlohmann::json())) + "] x [" + num(b.value("y_min", nlohmann::json())) +
-            ", " + num(b.value("y_max", nlohmann::json())) + "]";
+            num(b.value("x_max", nlohmann::json())) + "] x [" +
+            num(b.value("y_min", nlohmann::json())) + ", " +
+            num(b.value("y_max", nlohmann::json())) + "]";
   } else if (p.value("kind", std::string()) == "gaussian") {
     prior = "the Gaussian with mean " + p.value("mean", nlohmann::json()).dump() + " and sigma " +
             num(p.value("sigma", nlohmann::json()));
@@ -346,8 +357,8 @@ std::vector<BenchRecord> ReadBenchRecords(const std::vector<std::string>& dirs) 
                          " (records of different suites cannot share a table)");
       const auto [it, inserted] = job_files.emplace(r.job_id, path);
       if (!inserted)
-        throw InputError(path + ": job_id \"" + r.job_id + "\" is also recorded in " +
-                         it->second + " (the same shard merged twice?)");
+        throw InputError(path + ": job_id \"" + r.job_id + "\" is also recorded in " + it->second +
+                         " (the same shard merged twice?)");
       records.push_back(std::move(r));
     }
   }
@@ -370,8 +381,10 @@ double StudentT975(int dof) {
   double lo = 0.0, hi = 100.0;
   for (int i = 0; i < 200 && hi - lo > 1e-13; ++i) {
     const double t = 0.5 * (lo + hi);
-    if (IncompleteBeta(a, 0.5, dof / (dof + t * t)) > 0.05) lo = t;
-    else hi = t;
+    if (IncompleteBeta(a, 0.5, dof / (dof + t * t)) > 0.05)
+      lo = t;
+    else
+      hi = t;
   }
   return 0.5 * (lo + hi);
 }
@@ -475,7 +488,8 @@ SummaryTable Summarize(const std::vector<BenchRecord>& records) {
     const std::string& params = labels[i];
     lower(class_rank, r.problem_class, r.job_index);
     lower(solver_rank, r.solver, r.job_index);
-    auto [pit, pinserted] = params_rank.emplace(std::make_pair(r.problem_class, params), r.job_index);
+    auto [pit, pinserted] =
+        params_rank.emplace(std::make_pair(r.problem_class, params), r.job_index);
     if (!pinserted) pit->second = std::min(pit->second, r.job_index);
 
     Group& g = groups[{r.problem_class, params, r.step, r.solver}];
@@ -489,9 +503,9 @@ SummaryTable Summarize(const std::vector<BenchRecord>& records) {
       for (const auto& [key, v] : r.values) g.values[key].push_back(v);
       for (const auto& [key, v] : r.floors) g.floors[key].push_back(v);
     } else {
-      (r.status == "failed"      ? g.row.num_failed
-       : r.status == "timeout"   ? g.row.num_timeout
-                                 : g.row.num_unconverged) += 1;
+      (r.status == "failed"    ? g.row.num_failed
+       : r.status == "timeout" ? g.row.num_timeout
+                               : g.row.num_unconverged) += 1;
       table.not_ok.push_back({r.job_id, r.status, r.error});
     }
     if (const nlohmann::json* h = Find(r.json, "/statistics/hybrid_prior"); h && h->is_object()) {
@@ -618,9 +632,10 @@ std::string FormatMarkdown(const SummaryTable& t) {
   for (const TableRow& r : t.rows) {
     out << "| " << MarkdownCell(ClassLabel(r)) << " | " << StepLabel(r.step) << " | "
         << MarkdownCell(r.solver) << " | " << (r.dimension.empty() ? "-" : r.dimension) << " | "
-        << r.num_ok << " | " << r.num_failed << " | " << r.num_timeout << " | "
-        << r.num_unconverged << " |";
-    for (const std::string& k : columns) out << " " << Cell(r, k, " ± ", "-", false, &negative) << " |";
+        << r.num_ok << " | " << r.num_failed << " | " << r.num_timeout << " | " << r.num_unconverged
+        << " |";
+    for (const std::string& k : columns)
+      out << " " << Cell(r, k, " ± ", "-", false, &negative) << " |";
     floors |= !r.floors.empty();
     out << "\n";
   }
@@ -664,8 +679,8 @@ std::string FormatCsv(const SummaryTable& t) {
   }
   out << "\n";
   for (const TableRow& r : t.rows) {
-    out << CsvField(t.suite) << "," << CsvField(r.problem_class) << "," << CsvField(r.params)
-        << "," << (r.step < 0 ? "" : std::to_string(r.step)) << "," << CsvField(r.solver) << ","
+    out << CsvField(t.suite) << "," << CsvField(r.problem_class) << "," << CsvField(r.params) << ","
+        << (r.step < 0 ? "" : std::to_string(r.step)) << "," << CsvField(r.solver) << ","
         << r.dimension << "," << r.num_ok << "," << r.num_failed << "," << r.num_timeout << ","
         << r.num_unconverged;
     for (const std::string& k : t.metric_keys) {
@@ -703,7 +718,8 @@ std::string FormatLatex(const SummaryTable& t) {
     out << LatexEscape(ClassLabel(r)) << " & " << StepLabel(r.step) << " & "
         << LatexEscape(r.solver) << " & " << (r.dimension.empty() ? "--" : r.dimension) << " & "
         << r.num_ok << "/" << (r.num_ok + r.num_failed + r.num_timeout + r.num_unconverged);
-    for (const std::string& k : columns) out << " & " << Cell(r, k, " \\pm ", "--", true, &negative);
+    for (const std::string& k : columns)
+      out << " & " << Cell(r, k, " \\pm ", "--", true, &negative);
     out << " \\\\\n";
   }
   out << "\\bottomrule\n\\end{tabular}\n";

@@ -36,11 +36,10 @@
 #pragma once
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "results/record.h"
 
@@ -86,15 +85,15 @@ struct BenchRecord {
   std::string problem_id;
   std::string problem_class;
   nlohmann::json params = nlohmann::json::object();  // problem.generator.params
-  int step = -1;                                    // -1: whole graph (null)
+  int step = -1;                                     // -1: whole graph (null)
   int dimension = -1;
   std::string problem_file;  // relative to the suite directory
   std::string solver;        // solver.label
   int repetition = 0;
-  std::string status;        // ok | failed | timeout | unconverged
+  std::string status;  // ok | failed | timeout | unconverged
   std::string error;
-  std::string job_dir;       // artifacts.job_dir, relative to the suite directory
-  std::string suite_dir;     // the directory the record was read from
+  std::string job_dir;           // artifacts.job_dir, relative to the suite directory
+  std::string suite_dir;         // the directory the record was read from
   std::string reference_job_id;  // metrics.reference.job_id or ""
   // metrics.reference_status (present when the problem's reference is not
   // certified and the record therefore has no reference metrics), or null.

@@ -2,6 +2,8 @@
 // the estimator, its error and the treatment of headings.
 #include "solvers/bridge_sampling.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -9,9 +11,6 @@
 #include <numeric>
 #include <stdexcept>
 #include <vector>
-
-#include <Eigen/Cholesky>
-#include <Eigen/Core>
 
 #include "solvers/internal/ziggurat.h"
 #include "solvers/mcmc_diagnostics.h"
@@ -22,9 +21,7 @@ namespace {
 // Sample variance (ddof 1) and mean of v.
 void MeanAndVariance(const Eigen::VectorXd& v, double* mean, double* variance) {
   *mean = v.mean();
-  *variance = v.size() > 1
-                  ? (v.array() - *mean).square().sum() / (v.size() - 1.0)
-                  : 0.0;
+  *variance = v.size() > 1 ? (v.array() - *mean).square().sum() / (v.size() - 1.0) : 0.0;
 }
 
 double Median(std::vector<double> v) {
@@ -49,8 +46,7 @@ double SeriesEss(const Eigen::VectorXd& series) {
 // Group id of every row of `rows`: equal ids for bitwise-equal rows,
 // numbered in order of first occurrence.
 std::vector<int> DuplicateGroups(const Eigen::MatrixXd& rows, int* num_groups) {
-  const int n = static_cast<int>(rows.rows()),
-            d = static_cast<int>(rows.cols());
+  const int n = static_cast<int>(rows.rows()), d = static_cast<int>(rows.cols());
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
   auto less = [&](int a, int b) {
@@ -65,8 +61,7 @@ std::vector<int> DuplicateGroups(const Eigen::MatrixXd& rows, int* num_groups) {
   for (int i = 0; i < n;) {
     int j = i + 1;
     while (j < n && !less(order[i], order[j])) ++j;
-    for (int t = i; t < j; ++t)
-      first[order[t]] = order[i];  // stable: order[i] is the first
+    for (int t = i; t < j; ++t) first[order[t]] = order[i];  // stable: order[i] is the first
     i = j;
   }
   std::vector<int> group(n, -1), id_of_first(n, -1);
@@ -80,8 +75,7 @@ std::vector<int> DuplicateGroups(const Eigen::MatrixXd& rows, int* num_groups) {
 }
 
 // N^2 / sum_u k_u^2 over the groups u of the given rows (k_u = rows of u).
-double DuplicateEss(const std::vector<int>& groups_of_rows, int num_groups,
-                    int* num_unique) {
+double DuplicateEss(const std::vector<int>& groups_of_rows, int num_groups, int* num_unique) {
   std::vector<double> count(num_groups, 0.0);
   for (int g : groups_of_rows) count[g] += 1.0;
   double sum_k2 = 0.0;
@@ -134,8 +128,7 @@ class Proposal {
   // log g0(x): normal -1/2 delta^2; t -(nu + d)/2 log(1 + delta^2 / nu),
   // delta^2 = (x - m)^T S^-1 (x - m), plus the log normaliser.
   double LogDensity(const Eigen::VectorXd& x) const {
-    const Eigen::VectorXd z =
-        chol_.triangularView<Eigen::Lower>().solve(x - mean_);
+    const Eigen::VectorXd z = chol_.triangularView<Eigen::Lower>().solve(x - mean_);
     const double delta2 = z.squaredNorm();
     if (kind_ == BridgeProposal::kNormal) return log_norm_ - 0.5 * delta2;
     return log_norm_ - 0.5 * (dof_ + dimension()) * std::log1p(delta2 / dof_);
@@ -169,8 +162,7 @@ bool InHeadingBox(const Eigen::VectorXd& x, const std::vector<int>& headings) {
 }
 
 double Seconds(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 }  // namespace
@@ -212,11 +204,9 @@ void BridgeSamplingOptions::Validate() const {
   auto fail = [](const std::string& what) {
     throw std::invalid_argument("BridgeSamplingOptions." + what);
   };
-  if (!(dof > 0.0) || !std::isfinite(dof))
-    fail("dof must be a finite number > 0");
+  if (!(dof > 0.0) || !std::isfinite(dof)) fail("dof must be a finite number > 0");
   if (num_proposal_draws < 0) fail("num_proposal_draws must be >= 0 (0 = N1)");
-  if (!(tolerance > 0.0) || !std::isfinite(tolerance))
-    fail("tolerance must be > 0");
+  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) fail("tolerance must be > 0");
   if (max_iterations < 1) fail("max_iterations must be >= 1");
   if (truncation_draws < 1) fail("truncation_draws must be >= 1");
   if (!(min_truncation_mass > 0.0 && min_truncation_mass <= 1.0))
@@ -239,32 +229,31 @@ nlohmann::json BridgeSamplingResult::ToJson() const {
   auto num = [](double v) {
     return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
   };
-  nlohmann::json j = {
-      {"method", "bridge_sampling"},
-      {"status", ToString(status)},
-      {"message", message},
-      {"log_evidence", num(log_evidence)},
-      {"log_evidence_error", num(log_evidence_error)},
-      {"relative_mse", num(relative_mse)},
-      {"relative_mse_proposal", num(relative_mse_proposal)},
-      {"relative_mse_posterior", num(relative_mse_posterior)},
-      {"iterations", iterations},
-      {"proposal", ToString(proposal)},
-      {"num_fit", num_fit},
-      {"n1", n1},
-      {"n2", n2},
-      {"effective_n1", num(effective_n1)},
-      {"effective_n1_error", num(effective_n1_error)},
-      {"effective_n1_autocorrelation", num(effective_n1_autocorrelation)},
-      {"effective_n1_f2_autocorrelation", num(effective_n1_f2_autocorrelation)},
-      {"effective_n1_unique_rows", num(effective_n1_unique_rows)},
-      {"num_unique_rows", num_unique_rows},
-      {"num_headings", num_headings},
-      {"log_truncation_mass", num(log_truncation_mass)},
-      {"truncation_relative_variance", num(truncation_relative_variance)},
-      {"proposal_attempts", proposal_attempts},
-      {"num_log_density_calls", num_log_density_calls},
-      {"wall_seconds", wall_seconds}};
+  nlohmann::json j = {{"method", "bridge_sampling"},
+                      {"status", ToString(status)},
+                      {"message", message},
+                      {"log_evidence", num(log_evidence)},
+                      {"log_evidence_error", num(log_evidence_error)},
+                      {"relative_mse", num(relative_mse)},
+                      {"relative_mse_proposal", num(relative_mse_proposal)},
+                      {"relative_mse_posterior", num(relative_mse_posterior)},
+                      {"iterations", iterations},
+                      {"proposal", ToString(proposal)},
+                      {"num_fit", num_fit},
+                      {"n1", n1},
+                      {"n2", n2},
+                      {"effective_n1", num(effective_n1)},
+                      {"effective_n1_error", num(effective_n1_error)},
+                      {"effective_n1_autocorrelation", num(effective_n1_autocorrelation)},
+                      {"effective_n1_f2_autocorrelation", num(effective_n1_f2_autocorrelation)},
+                      {"effective_n1_unique_rows", num(effective_n1_unique_rows)},
+                      {"num_unique_rows", num_unique_rows},
+                      {"num_headings", num_headings},
+                      {"log_truncation_mass", num(log_truncation_mass)},
+                      {"truncation_relative_variance", num(truncation_relative_variance)},
+                      {"proposal_attempts", proposal_attempts},
+                      {"num_log_density_calls", num_log_density_calls},
+                      {"wall_seconds", wall_seconds}};
   if (proposal == BridgeProposal::kStudentT) j["dof"] = dof;
   return j;
 }
@@ -272,8 +261,8 @@ nlohmann::json BridgeSamplingResult::ToJson() const {
 std::string BridgeSamplingResult::BriefReport() const {
   char buf[512];
   if (status == BridgeStatus::kFailed) {
-    std::snprintf(buf, sizeof(buf), "bridge sampling failed (%s proposal): %s",
-                  ToString(proposal), message.c_str());
+    std::snprintf(buf, sizeof(buf), "bridge sampling failed (%s proposal): %s", ToString(proposal),
+                  message.c_str());
     return buf;
   }
   std::string kind = ToString(proposal);
@@ -283,39 +272,37 @@ std::string BridgeSamplingResult::BriefReport() const {
                 "log Z = %.4f +- %.4f (bridge sampling, %s proposal; N1 %d, "
                 "effective %.0f; N2 %d; "
                 "%d iterations, %s)",
-                log_evidence, log_evidence_error, kind.c_str(), n1,
-                effective_n1_error, n2, iterations, ToString(status));
+                log_evidence, log_evidence_error, kind.c_str(), n1, effective_n1_error, n2,
+                iterations, ToString(status));
   return buf;
 }
 
-BridgeSamplingResult BridgeSamplingEvidence(
-    const LogDensityFunction& log_density, const SampleSet& posterior,
-    const BridgeSamplingOptions& options, Rng* rng) {
+BridgeSamplingResult BridgeSamplingEvidence(const LogDensityFunction& log_density,
+                                            const SampleSet& posterior,
+                                            const BridgeSamplingOptions& options, Rng* rng) {
   options.Validate();
   const auto start = std::chrono::steady_clock::now();
   const int n = posterior.size();
   const int d = posterior.layout.dimension();
   if (posterior.samples.cols() != d)
     throw std::invalid_argument("posterior: samples have " +
-                                std::to_string(posterior.samples.cols()) +
-                                " columns, the layout " + std::to_string(d));
+                                std::to_string(posterior.samples.cols()) + " columns, the layout " +
+                                std::to_string(d));
   if (!posterior.equal_weights())
     throw std::invalid_argument(
         "posterior: bridge sampling needs equal-weight samples (resample "
         "weighted points first)");
-  if (d < 1)
-    throw std::invalid_argument("posterior: the layout has no coordinates");
+  if (d < 1) throw std::invalid_argument("posterior: the layout has no coordinates");
   if (n < 2 * (d + 2))
-    throw std::invalid_argument(
-        "posterior: " + std::to_string(n) + " rows; bridge sampling needs " +
-        "at least 2 (D + 2) = " + std::to_string(2 * (d + 2)));
+    throw std::invalid_argument("posterior: " + std::to_string(n) +
+                                " rows; bridge sampling needs " +
+                                "at least 2 (D + 2) = " + std::to_string(2 * (d + 2)));
   if (!posterior.samples.allFinite())
     throw std::invalid_argument("posterior: samples contain non-finite values");
 
   BridgeSamplingResult result;
   result.proposal = options.proposal;
-  result.dof =
-      options.proposal == BridgeProposal::kStudentT ? options.dof : 0.0;
+  result.dof = options.proposal == BridgeProposal::kStudentT ? options.dof : 0.0;
   // Split: whole groups of repeated rows, in order of first occurrence, go
   // to the fitting set until it holds n / 2 rows; the rest (in row order)
   // enter the iteration. A row shared by both halves would make g depend on
@@ -323,8 +310,7 @@ BridgeSamplingResult BridgeSamplingEvidence(
   // (by ~ its number of parameters / num_fit in log g on average), which
   // biases log Z low.
   int num_groups = 0;
-  const std::vector<int> group =
-      DuplicateGroups(posterior.samples, &num_groups);
+  const std::vector<int> group = DuplicateGroups(posterior.samples, &num_groups);
   std::vector<int> group_size(num_groups, 0);
   for (int g : group) ++group_size[g];
   std::vector<bool> group_fits(num_groups, false);
@@ -334,17 +320,14 @@ BridgeSamplingResult BridgeSamplingEvidence(
     num_fit += group_size[g];
   }
   std::vector<int> fit_rows, iter_rows;
-  for (int i = 0; i < n; ++i)
-    (group_fits[group[i]] ? fit_rows : iter_rows).push_back(i);
+  for (int i = 0; i < n; ++i) (group_fits[group[i]] ? fit_rows : iter_rows).push_back(i);
   const int n1 = n - num_fit;
   if (num_fit < d + 2 || n1 < d + 2)
-    throw std::invalid_argument(
-        "posterior: " + std::to_string(num_groups) +
-        " distinct rows split into " + std::to_string(num_fit) + " and " +
-        std::to_string(n1) +
-        "; both halves need at least D + 2 = " + std::to_string(d + 2));
-  const int n2 =
-      options.num_proposal_draws > 0 ? options.num_proposal_draws : n1;
+    throw std::invalid_argument("posterior: " + std::to_string(num_groups) +
+                                " distinct rows split into " + std::to_string(num_fit) + " and " +
+                                std::to_string(n1) +
+                                "; both halves need at least D + 2 = " + std::to_string(d + 2));
+  const int n2 = options.num_proposal_draws > 0 ? options.num_proposal_draws : n1;
   result.num_fit = num_fit;
   result.n1 = n1;
   result.n2 = n2;
@@ -386,8 +369,7 @@ BridgeSamplingResult BridgeSamplingEvidence(
   // Fit g0 to the fitting rows.
   const Eigen::VectorXd mean = fit.colwise().mean().transpose();
   const Eigen::MatrixXd centered = fit.rowwise() - mean.transpose();
-  const Eigen::MatrixXd covariance =
-      centered.transpose() * centered / (num_fit - 1.0);
+  const Eigen::MatrixXd covariance = centered.transpose() * centered / (num_fit - 1.0);
   Eigen::MatrixXd scale = covariance;
   if (options.proposal == BridgeProposal::kStudentT && options.dof > 2.0)
     scale *= (options.dof - 2.0) / options.dof;
@@ -409,8 +391,7 @@ BridgeSamplingResult BridgeSamplingEvidence(
       for (int b = 0; b < h; ++b) sh(a, b) = scale(headings[a], headings[b]);
     }
     const Proposal marginal(options.proposal, options.dof, mh, sh);
-    NSFG_CHECK(marginal.ok())
-        << "heading block of a positive-definite scale is not";
+    NSFG_CHECK(marginal.ok()) << "heading block of a positive-definite scale is not";
     std::vector<int> all(h);
     std::iota(all.begin(), all.end(), 0);
     std::int64_t hits = 0;
@@ -425,8 +406,7 @@ BridgeSamplingResult BridgeSamplingEvidence(
                   " of its mass in the heading domain [-pi, pi) (below "
                   "min_truncation_mass)");
     log_mass = std::log(p);
-    result.truncation_relative_variance =
-        (1.0 - p) / (p * options.truncation_draws);
+    result.truncation_relative_variance = (1.0 - p) / (p * options.truncation_draws);
   }
   result.log_truncation_mass = log_mass;
 
@@ -439,8 +419,7 @@ BridgeSamplingResult BridgeSamplingEvidence(
     q12[i] = g0.LogDensity(iter_tangent.row(i).transpose()) - log_mass;
   }
   const std::int64_t max_attempts =
-      static_cast<std::int64_t>(std::ceil(20.0 * n2 / std::exp(log_mass))) +
-      1000;
+      static_cast<std::int64_t>(std::ceil(20.0 * n2 / std::exp(log_mass))) + 1000;
   Eigen::VectorXd y, x(d);
   for (int j = 0; j < n2; ++j) {
     do {
@@ -460,33 +439,28 @@ BridgeSamplingResult BridgeSamplingEvidence(
   result.num_log_density_calls = n1 + n2;
   for (int i = 0; i < n1; ++i)
     if (std::isnan(q11[i]) || !(q11[i] > kNegInf))
-      return fail("the log density is " + std::to_string(q11[i]) +
-                  " at posterior row " + std::to_string(iter_rows[i]) +
-                  ": the samples are not from its support");
+      return fail("the log density is " + std::to_string(q11[i]) + " at posterior row " +
+                  std::to_string(iter_rows[i]) + ": the samples are not from its support");
   for (int j = 0; j < n2; ++j)
     if (std::isnan(q21[j]) || q21[j] == std::numeric_limits<double>::infinity())
-      return fail("the log density is " + std::to_string(q21[j]) +
-                  " at proposal draw " + std::to_string(j));
+      return fail("the log density is " + std::to_string(q21[j]) + " at proposal draw " +
+                  std::to_string(j));
 
   // Effective size of the iteration half.
   std::vector<int> iter_groups;
   for (int i : iter_rows) iter_groups.push_back(group[i]);
-  result.effective_n1_unique_rows =
-      DuplicateEss(iter_groups, num_groups, &result.num_unique_rows);
+  result.effective_n1_unique_rows = DuplicateEss(iter_groups, num_groups, &result.num_unique_rows);
   std::vector<double> column_ess;
-  for (int k = 0; k < d; ++k)
-    column_ess.push_back(SeriesEss(iter_tangent.col(k)));
+  for (int k = 0; k < d; ++k) column_ess.push_back(SeriesEss(iter_tangent.col(k)));
   result.effective_n1_autocorrelation = Median(column_ess);
-  const double neff =
-      std::min({static_cast<double>(n1), result.effective_n1_autocorrelation,
-                result.effective_n1_unique_rows});
+  const double neff = std::min({static_cast<double>(n1), result.effective_n1_autocorrelation,
+                                result.effective_n1_unique_rows});
   result.effective_n1 = neff;
 
   // The iterative scheme on the log scale: log l1, log l2 shifted by lstar.
   const Eigen::VectorXd l1 = q11 - q12, l2 = q21 - q22;
   const double lstar = Median(std::vector<double>(l1.data(), l1.data() + n1));
-  const double log_s1 = std::log(neff / (neff + n2)),
-               log_s2 = std::log(n2 / (neff + n2));
+  const double log_s1 = std::log(neff / (neff + n2)), log_s2 = std::log(n2 / (neff + n2));
   std::vector<double> log_num(n2), log_den(n1);
   double log_r = 0.0;  // r0 = 1, relative to exp(lstar)
   bool converged = false;
@@ -495,19 +469,15 @@ BridgeSamplingResult BridgeSamplingEvidence(
     ++it;
     for (int j = 0; j < n2; ++j) {
       const double a = l2[j] - lstar;
-      log_num[j] =
-          a == kNegInf ? kNegInf : a - LogAddExp(log_s1 + a, log_s2 + log_r);
+      log_num[j] = a == kNegInf ? kNegInf : a - LogAddExp(log_s1 + a, log_s2 + log_r);
     }
-    for (int i = 0; i < n1; ++i)
-      log_den[i] = -LogAddExp(log_s1 + l1[i] - lstar, log_s2 + log_r);
-    const double log_r_new = std::log(static_cast<double>(n1) / n2) +
-                             LogSumExp(log_num) - LogSumExp(log_den);
+    for (int i = 0; i < n1; ++i) log_den[i] = -LogAddExp(log_s1 + l1[i] - lstar, log_s2 + log_r);
+    const double log_r_new =
+        std::log(static_cast<double>(n1) / n2) + LogSumExp(log_num) - LogSumExp(log_den);
     if (!std::isfinite(log_r_new))
-      return fail(
-          "the bridge iteration produced log r = " + std::to_string(log_r_new) +
-          " (no proposal draw has positive density)");
-    const double criterion =
-        std::abs(1.0 - std::exp(log_r - log_r_new));  // |r - r_old| / r
+      return fail("the bridge iteration produced log r = " + std::to_string(log_r_new) +
+                  " (no proposal draw has positive density)");
+    const double criterion = std::abs(1.0 - std::exp(log_r - log_r_new));  // |r - r_old| / r
     log_r = log_r_new;
     if (criterion < options.tolerance) {
       converged = true;
@@ -522,9 +492,7 @@ BridgeSamplingResult BridgeSamplingEvidence(
   Eigen::VectorXd f1(n2), f2(n1);
   for (int j = 0; j < n2; ++j) {
     const double lp = q21[j] - log_z;
-    f1[j] = lp == kNegInf
-                ? 0.0
-                : std::exp(lp - LogAddExp(log_s1 + lp, log_s2 + q22[j]));
+    f1[j] = lp == kNegInf ? 0.0 : std::exp(lp - LogAddExp(log_s1 + lp, log_s2 + q22[j]));
   }
   for (int i = 0; i < n1; ++i) {
     const double lp = q11[i] - log_z;
@@ -539,8 +507,7 @@ BridgeSamplingResult BridgeSamplingEvidence(
   MeanAndVariance(f2, &m2, &v2);
   result.relative_mse_proposal = v1 / (n2 * m1 * m1);
   result.relative_mse_posterior = v2 / (result.effective_n1_error * m2 * m2);
-  result.relative_mse = result.relative_mse_proposal +
-                        result.relative_mse_posterior +
+  result.relative_mse = result.relative_mse_proposal + result.relative_mse_posterior +
                         result.truncation_relative_variance;
   result.log_evidence_error = std::sqrt(result.relative_mse);
   if (!std::isfinite(result.relative_mse))
@@ -554,44 +521,38 @@ BridgeSamplingResult BridgeSamplingEvidence(
     result.message = "converged in " + std::to_string(it) + " iterations";
   } else {
     result.status = BridgeStatus::kMaxIterations;
-    result.message = "not converged: max_iterations (" +
-                     std::to_string(options.max_iterations) +
+    result.message = "not converged: max_iterations (" + std::to_string(options.max_iterations) +
                      ") reached; log_evidence is the last iterate";
   }
   result.wall_seconds = Seconds(start);
   return result;
 }
 
-BridgeSamplingResult BridgeSamplingEvidence(
-    const LogDensityFunction& log_density, const SampleSet& posterior,
-    const BridgeSamplingOptions& options) {
+BridgeSamplingResult BridgeSamplingEvidence(const LogDensityFunction& log_density,
+                                            const SampleSet& posterior,
+                                            const BridgeSamplingOptions& options) {
   Rng rng(options.seed, /*stream=*/0xB41D6E);
   return BridgeSamplingEvidence(log_density, posterior, options, &rng);
 }
 
-BridgeSamplingResult BridgeSamplingEvidence(
-    const FactorGraph& graph, const SampleSet& posterior,
-    const BridgeSamplingOptions& options) {
+BridgeSamplingResult BridgeSamplingEvidence(const FactorGraph& graph, const SampleSet& posterior,
+                                            const BridgeSamplingOptions& options) {
   const Layout& layout = posterior.layout;
   if (layout.num_variables() != graph.num_variables())
-    throw std::invalid_argument(
-        "posterior: the layout has " + std::to_string(layout.num_variables()) +
-        " variables, the graph " + std::to_string(graph.num_variables()));
+    throw std::invalid_argument("posterior: the layout has " +
+                                std::to_string(layout.num_variables()) + " variables, the graph " +
+                                std::to_string(graph.num_variables()));
   for (const Variable& v : graph.variables()) {
     const int i = layout.IndexOf(v.key);
-    if (i < 0)
-      throw std::invalid_argument("posterior: the layout lacks variable " +
-                                  v.key);
+    if (i < 0) throw std::invalid_argument("posterior: the layout lacks variable " + v.key);
     if (layout.variables()[i].space != v.space)
       throw std::invalid_argument("posterior: variable " + v.key + " is " +
-                                  SpaceName(layout.variables()[i].space) +
-                                  " in the layout, " + SpaceName(v.space) +
-                                  " in the graph");
+                                  SpaceName(layout.variables()[i].space) + " in the layout, " +
+                                  SpaceName(v.space) + " in the graph");
   }
   const FlatEvaluator evaluator(graph, layout);
-  return BridgeSamplingEvidence(
-      [&](const double* x) { return evaluator.LogPosterior(x); }, posterior,
-      options);
+  return BridgeSamplingEvidence([&](const double* x) { return evaluator.LogPosterior(x); },
+                                posterior, options);
 }
 
 }  // namespace nsfg

@@ -88,9 +88,8 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "problems/factor_graph.h"
 #include "problems/math.h"
@@ -195,18 +194,17 @@ using LogDensityFunction = std::function<double(const double*)>;
 // fewer than D + 2 rows; an algorithmic failure (a singular fitted
 // covariance, non-finite densities, no proposal mass in the heading box) is
 // a kFailed status with a message, never an exception.
-BridgeSamplingResult BridgeSamplingEvidence(
-    const LogDensityFunction& log_density, const SampleSet& posterior,
-    const BridgeSamplingOptions& options, Rng* rng);
+BridgeSamplingResult BridgeSamplingEvidence(const LogDensityFunction& log_density,
+                                            const SampleSet& posterior,
+                                            const BridgeSamplingOptions& options, Rng* rng);
 // The same with Rng(options.seed).
-BridgeSamplingResult BridgeSamplingEvidence(
-    const LogDensityFunction& log_density, const SampleSet& posterior,
-    const BridgeSamplingOptions& options);
+BridgeSamplingResult BridgeSamplingEvidence(const LogDensityFunction& log_density,
+                                            const SampleSet& posterior,
+                                            const BridgeSamplingOptions& options);
 // The graph's evidence log ∫ prod_f f(x) dx (FlatEvaluator::LogPosterior over
 // posterior.layout, whose variables must be the graph's, by name and space,
 // in any order; std::invalid_argument otherwise), with Rng(options.seed).
-BridgeSamplingResult BridgeSamplingEvidence(
-    const FactorGraph& graph, const SampleSet& posterior,
-    const BridgeSamplingOptions& options);
+BridgeSamplingResult BridgeSamplingEvidence(const FactorGraph& graph, const SampleSet& posterior,
+                                            const BridgeSamplingOptions& options);
 
 }  // namespace nsfg

@@ -1,10 +1,10 @@
 #include "solvers/map_laplace.h"
 
-#include <CLI/CLI.hpp>
 #include <ceres/autodiff_manifold.h>
 #include <ceres/ceres.h>
 #include <ceres/covariance.h>
 
+#include <CLI/CLI.hpp>
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
@@ -27,8 +27,7 @@ namespace nsfg {
 namespace {
 
 // Stream ids of this solver's generators.
-constexpr std::uint64_t kInitStream =
-    (1ULL << 63) + 101;  // per start: + start index
+constexpr std::uint64_t kInitStream = (1ULL << 63) + 101;  // per start: + start index
 constexpr std::uint64_t kSampleStream = (1ULL << 63) + 100;
 
 // SE(2) right-plus manifold: Plus(x, d) = x * Exp(d), Minus(y, x) = Log(x^-1
@@ -42,8 +41,7 @@ struct Se2RightPlus {
   }
   template <typename T>
   bool Minus(const T* y, const T* x, T* y_minus_x) const {
-    const Eigen::Matrix<T, 3, 1> d =
-        Pose2T<T>::FromArray(y).Minus(Pose2T<T>::FromArray(x));
+    const Eigen::Matrix<T, 3, 1> d = Pose2T<T>::FromArray(y).Minus(Pose2T<T>::FromArray(x));
     for (int i = 0; i < 3; ++i) y_minus_x[i] = d[i];
     return true;
   }
@@ -69,8 +67,7 @@ SolverStatus FromTermination(ceres::TerminationType t) {
 }
 
 double Seconds(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 }  // namespace
@@ -88,15 +85,12 @@ void MapLaplaceOptions::Validate() const {
     throw std::invalid_argument("map_laplace.num_samples: must be >= 0, got " +
                                 std::to_string(num_samples));
   if (max_iterations < 1)
-    throw std::invalid_argument(
-        "map_laplace.max_iterations: must be >= 1, got " +
-        std::to_string(max_iterations));
-  if (!(function_tolerance >= 0.0) || !(gradient_tolerance >= 0.0) ||
-      !(parameter_tolerance >= 0.0))
+    throw std::invalid_argument("map_laplace.max_iterations: must be >= 1, got " +
+                                std::to_string(max_iterations));
+  if (!(function_tolerance >= 0.0) || !(gradient_tolerance >= 0.0) || !(parameter_tolerance >= 0.0))
     throw std::invalid_argument("map_laplace.*_tolerance: must be >= 0");
   if (init == "values" && initial_values.size() == 0)
-    throw std::invalid_argument(
-        "map_laplace.initial_values: init \"values\" needs initial values");
+    throw std::invalid_argument("map_laplace.initial_values: init \"values\" needs initial values");
 }
 
 nlohmann::json MapLaplaceOptions::ToJson() const {
@@ -109,8 +103,7 @@ nlohmann::json MapLaplaceOptions::ToJson() const {
           {"parameter_tolerance", parameter_tolerance}};
 }
 
-SolverResult SolveMapLaplace(const FactorGraph& graph,
-                             const SolverOptions& options) {
+SolverResult SolveMapLaplace(const FactorGraph& graph, const SolverOptions& options) {
   const auto start_time = std::chrono::steady_clock::now();
   const MapLaplaceOptions& mo = options.map_laplace;
   mo.Validate();
@@ -133,8 +126,7 @@ SolverResult SolveMapLaplace(const FactorGraph& graph,
   }
   for (const FactorPtr& f : graph.factors()) {
     std::vector<double*> ptrs;
-    for (const Key& k : f->keys())
-      ptrs.push_back(x.data() + layout.OffsetOf(k));
+    for (const Key& k : f->keys()) ptrs.push_back(x.data() + layout.OffsetOf(k));
     problem.AddResidualBlock(MakeCost(*f).release(), nullptr, ptrs);
   }
 
@@ -166,10 +158,8 @@ SolverResult SolveMapLaplace(const FactorGraph& graph,
   // Dense QR is the most robust for the benchmark's sizes; large graphs use
   // sparse Cholesky of the normal equations.
   const bool sparse =
-      dim > 600 &&
-      ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE);
-  solver_options.linear_solver_type =
-      sparse ? ceres::SPARSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
+      dim > 600 && ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE);
+  solver_options.linear_solver_type = sparse ? ceres::SPARSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
   solver_options.max_num_iterations = mo.max_iterations;
   solver_options.function_tolerance = mo.function_tolerance;
   solver_options.gradient_tolerance = mo.gradient_tolerance;
@@ -197,8 +187,7 @@ SolverResult SolveMapLaplace(const FactorGraph& graph,
     starts.push_back({{"init", kind},
                       {"initial_cost", summary.initial_cost},
                       {"final_cost", summary.final_cost},
-                      {"termination", ceres::TerminationTypeToString(
-                                          summary.termination_type)}});
+                      {"termination", ceres::TerminationTypeToString(summary.termination_type)}});
     if (summary.IsSolutionUsable() && std::isfinite(summary.final_cost) &&
         summary.final_cost < best_cost) {
       best_cost = summary.final_cost;
@@ -210,8 +199,7 @@ SolverResult SolveMapLaplace(const FactorGraph& graph,
   r.diagnostics["starts"] = starts;
   r.diagnostics["init"] = mo.init;
   if (mo.init == "values") r.diagnostics["init_from_values"] = true;
-  r.diagnostics["linear_solver"] =
-      sparse ? "SPARSE_NORMAL_CHOLESKY" : "DENSE_QR";
+  r.diagnostics["linear_solver"] = sparse ? "SPARSE_NORMAL_CHOLESKY" : "DENSE_QR";
   r.diagnostics["se2_manifold"] = "right-plus x*Exp(d)";
   if (best_start < 0) {
     r.status = SolverStatus::kFailed;
@@ -233,18 +221,16 @@ SolverResult SolveMapLaplace(const FactorGraph& graph,
   std::string method;
   {
     ceres::Covariance::Options co;
-    co.algorithm_type =
-        ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)
-            ? ceres::SPARSE_QR
-            : ceres::DENSE_SVD;
+    co.algorithm_type = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)
+                            ? ceres::SPARSE_QR
+                            : ceres::DENSE_SVD;
     co.num_threads = options.threads;
     ceres::Covariance covariance(co);
     const std::vector<const double*> const_blocks(blocks.begin(), blocks.end());
     if (dim > 0 && covariance.Compute(const_blocks, &problem)) {
       // Row-major output; sigma is symmetric, so the Eigen storage order
       // does not matter.
-      if (covariance.GetCovarianceMatrixInTangentSpace(const_blocks,
-                                                       sigma.data()))
+      if (covariance.GetCovarianceMatrixInTangentSpace(const_blocks, sigma.data()))
         method = "ceres";
     }
   }
@@ -264,13 +250,11 @@ SolverResult SolveMapLaplace(const FactorGraph& graph,
     }
     Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
     for (int row = 0; row < crs.num_rows; ++row)
-      for (int k = crs.rows[row]; k < crs.rows[row + 1]; ++k)
-        jac(row, crs.cols[k]) = crs.values[k];
+      for (int k = crs.rows[row]; k < crs.rows[row + 1]; ++k) jac(row, crs.cols[k]) = crs.values[k];
     const Eigen::MatrixXd h = jac.transpose() * jac;
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(h);
     const Eigen::VectorXd lambda = eig.eigenvalues();
-    const double lambda_max =
-        lambda.size() ? std::max(lambda.maxCoeff(), 0.0) : 0.0;
+    const double lambda_max = lambda.size() ? std::max(lambda.maxCoeff(), 0.0) : 0.0;
     const double tol = lambda_max * 1e-12 * std::max(1, dim);
     Eigen::VectorXd inv = Eigen::VectorXd::Zero(dim);
     int rank = 0;
@@ -279,8 +263,7 @@ SolverResult SolveMapLaplace(const FactorGraph& graph,
         inv[i] = 1.0 / lambda[i];
         ++rank;
       }
-    sigma =
-        eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
+    sigma = eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
     method = "svd-pseudo-inverse";
     singular = rank < dim;
     r.diagnostics["hessian_rank"] = rank;
@@ -299,8 +282,7 @@ SolverResult SolveMapLaplace(const FactorGraph& graph,
   {
     std::vector<double> flat(static_cast<std::size_t>(dim) * dim);
     for (int i = 0; i < dim; ++i)
-      for (int j = 0; j < dim; ++j)
-        flat[static_cast<std::size_t>(i) * dim + j] = sigma(i, j);
+      for (int j = 0; j < dim; ++j) flat[static_cast<std::size_t>(i) * dim + j] = sigma(i, j);
     r.diagnostics["covariance"] = flat;
   }
   {
@@ -335,18 +317,15 @@ SolverResult SolveMapLaplace(const FactorGraph& graph,
     const double log_det = lambda.array().log().sum();
     r.has_evidence = true;
     r.log_evidence = log_p + 0.5 * dim * kLogTwoPi + 0.5 * log_det;
-    r.log_evidence_error =
-        0.0;  // an approximation, not an estimate with a standard error
+    r.log_evidence_error = 0.0;  // an approximation, not an estimate with a standard error
     r.diagnostics["log_det_covariance"] = log_det;
   } else {
     r.has_evidence = false;
-    r.diagnostics["evidence_note"] =
-        "Laplace evidence undefined (singular Hessian or -inf at MAP)";
+    r.diagnostics["evidence_note"] = "Laplace evidence undefined (singular Hessian or -inf at MAP)";
   }
 
   // --- Samples: e ~ N(0, Sigma) with Sigma = U diag(lambda) U^T. ---
-  const Eigen::MatrixXd root =
-      eig.eigenvectors() * lambda.cwiseMax(0.0).cwiseSqrt().asDiagonal();
+  const Eigen::MatrixXd root = eig.eigenvectors() * lambda.cwiseMax(0.0).cwiseSqrt().asDiagonal();
   Rng rng(options.seed, kSampleStream);
   r.samples.layout = layout;
   r.samples.samples.resize(mo.num_samples, dim);
@@ -358,8 +337,7 @@ SolverResult SolveMapLaplace(const FactorGraph& graph,
       const int off = layout.Offset(v);
       const Variable& var = layout.variables()[v];
       if (var.space == Space::kSE2) {
-        const Pose2 p =
-            Pose2::FromArray(x.data() + off).Plus(e.segment<3>(off));
+        const Pose2 p = Pose2::FromArray(x.data() + off).Plus(e.segment<3>(off));
         r.samples.samples(n, off) = p.x();
         r.samples.samples(n, off + 1) = p.y();
         r.samples.samples(n, off + 2) = p.theta();
@@ -409,7 +387,10 @@ const SolverEntry& MapLaplaceSolverEntry() {
       "map-laplace",
       "Ceres Levenberg-Marquardt MAP, Laplace covariance and samples (data association as "
       "max-mixture; the authors' GTSAM baseline)",
-      &MapLaplaceFromJson, &MapLaplaceToJson, &MapLaplaceValidate, &AddMapLaplaceFlags,
+      &MapLaplaceFromJson,
+      &MapLaplaceToJson,
+      &MapLaplaceValidate,
+      &AddMapLaplaceFlags,
       &SolveMapLaplace};
   return entry;
 }

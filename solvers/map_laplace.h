@@ -110,7 +110,6 @@ struct MapLaplaceOptions {
 
 // The solver; options.map_laplace holds its settings, options.seed the seed,
 // options.threads Ceres' thread count.
-SolverResult SolveMapLaplace(const FactorGraph& graph,
-                             const SolverOptions& options);
+SolverResult SolveMapLaplace(const FactorGraph& graph, const SolverOptions& options);
 
 }  // namespace nsfg

@@ -30,8 +30,8 @@ std::vector<double> Flat(const Eigen::MatrixXd& m) {
 
 void CheckShape(const Eigen::MatrixXd& draws) {
   NSFG_CHECK(draws.rows() >= 4 && draws.cols() >= 1)
-      << "MCMC diagnostics need >= 4 draws per chain and >= 1 chain, got " << draws.rows()
-      << " x " << draws.cols();
+      << "MCMC diagnostics need >= 4 draws per chain and >= 1 chain, got " << draws.rows() << " x "
+      << draws.cols();
 }
 
 }  // namespace
@@ -91,8 +91,7 @@ double Ess(const Eigen::MatrixXd& chains) {
   // Mean over chains of the biased autocovariance at lag t.
   auto acov = [&](long t) {
     double s = 0.0;
-    for (long c = 0; c < m; ++c)
-      s += centered.col(c).head(n - t).dot(centered.col(c).tail(n - t));
+    for (long c = 0; c < m; ++c) s += centered.col(c).head(n - t).dot(centered.col(c).tail(n - t));
     return s / (static_cast<double>(n) * m);
   };
   const double mean_var = acov(0) * n / (n - 1.0);
@@ -177,16 +176,19 @@ ChainDiagnostics DiagnoseChains(const std::vector<Eigen::MatrixXd>& chains) {
   out.min_bulk_ess = out.min_tail_ess = std::numeric_limits<double>::infinity();
   Eigen::MatrixXd draws(n, static_cast<long>(chains.size()));
   for (long j = 0; j < d; ++j) {
-    for (std::size_t m = 0; m < chains.size(); ++m) draws.col(static_cast<long>(m)) = chains[m].col(j);
+    for (std::size_t m = 0; m < chains.size(); ++m)
+      draws.col(static_cast<long>(m)) = chains[m].col(j);
     const double r = SplitRhat(draws), b = BulkEss(draws), t = TailEss(draws);
     out.split_rhat.push_back(r);
     out.bulk_ess.push_back(b);
     out.tail_ess.push_back(t);
     // NaN (a constant coordinate) propagates into the summaries.
-    out.max_split_rhat = std::isnan(r) || std::isnan(out.max_split_rhat) ? kNaN
-                                                                          : std::max(out.max_split_rhat, r);
-    out.min_bulk_ess = std::isnan(b) || std::isnan(out.min_bulk_ess) ? kNaN : std::min(out.min_bulk_ess, b);
-    out.min_tail_ess = std::isnan(t) || std::isnan(out.min_tail_ess) ? kNaN : std::min(out.min_tail_ess, t);
+    out.max_split_rhat =
+        std::isnan(r) || std::isnan(out.max_split_rhat) ? kNaN : std::max(out.max_split_rhat, r);
+    out.min_bulk_ess =
+        std::isnan(b) || std::isnan(out.min_bulk_ess) ? kNaN : std::min(out.min_bulk_ess, b);
+    out.min_tail_ess =
+        std::isnan(t) || std::isnan(out.min_tail_ess) ? kNaN : std::min(out.min_tail_ess, t);
   }
   return out;
 }

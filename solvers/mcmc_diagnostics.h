@@ -28,11 +28,10 @@
 // only as far as Geyer's sequence needs them.
 #pragma once
 
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 namespace nsfg {
 

@@ -40,9 +40,7 @@ constexpr double kMinScale = 1e-10;
 constexpr double kMaxSliceScaleStep = 5.0;
 constexpr double kMaxSliceScale = 100.0;
 
-inline double EffectiveLogL(double logl) {
-  return logl <= kLogLFloor ? kNegInf : logl;
-}
+inline double EffectiveLogL(double logl) { return logl <= kLogLFloor ? kNegInf : logl; }
 
 std::string FormatPoint(const double* u, int d) {
   std::ostringstream os;
@@ -63,8 +61,7 @@ std::string FormatLogL(double v) {
   return os.str();
 }
 
-[[noreturn]] void InvalidOption(const std::string& field,
-                                const std::string& what) {
+[[noreturn]] void InvalidOption(const std::string& field, const std::string& what) {
   throw std::invalid_argument("NestedSamplerOptions." + field + " " + what);
 }
 
@@ -100,11 +97,9 @@ class PointStore {
       const int count = static_cast<int>(u_[b].size()) / dim_;
       const int row = static_cast<int>(b) * kBlock;
       u->middleRows(row, count) =
-          Eigen::Map<const Eigen::MatrixXd>(u_[b].data(), dim_, count)
-              .transpose();
+          Eigen::Map<const Eigen::MatrixXd>(u_[b].data(), dim_, count).transpose();
       x->middleRows(row, count) =
-          Eigen::Map<const Eigen::MatrixXd>(x_[b].data(), dim_, count)
-              .transpose();
+          Eigen::Map<const Eigen::MatrixXd>(x_[b].data(), dim_, count).transpose();
     }
   }
 
@@ -118,8 +113,7 @@ class PointStore {
 
 class Sampler {
  public:
-  Sampler(const NestedSamplerProblem& problem,
-          const NestedSamplerOptions& options)
+  Sampler(const NestedSamplerProblem& problem, const NestedSamplerOptions& options)
       : problem_(problem),
         options_(options),
         d_(problem.dim),
@@ -128,13 +122,10 @@ class Sampler {
         dead_(problem.dim) {
     slices_ = options.slices > 0 ? options.slices : std::max(5, d_ + 3);
     constexpr std::int64_t kUnlimited = std::numeric_limits<std::int64_t>::max();
-    max_iterations_ =
-        options.max_iterations > 0 ? options.max_iterations : kUnlimited;
+    max_iterations_ = options.max_iterations > 0 ? options.max_iterations : kUnlimited;
     max_calls_ = options.max_calls > 0 ? options.max_calls : kUnlimited;
-    floor_moves_ =
-        options.method == LrpsMethod::kRwalk ? options.walks : slices_;
-    cap_moves_ = options.max_moves > 0 ? options.max_moves
-                                       : std::max(floor_moves_, 10 * (d_ + 3));
+    floor_moves_ = options.method == LrpsMethod::kRwalk ? options.walks : slices_;
+    cap_moves_ = options.max_moves > 0 ? options.max_moves : std::max(floor_moves_, 10 * (d_ + 3));
     cap_moves_ = std::max(cap_moves_, floor_moves_);
     moves_ = ScaledMoves(floor_moves_);
     UpdateIntervalCalls();
@@ -159,8 +150,8 @@ class Sampler {
     }
     gaussian_coords_ = config.gaussian_coords;
     // As FitBound: the correlation shrinkage applies only in the cube.
-    leave_one_out_ = options.leave_one_out_whitening &&
-                     !(options.shrink_bound_correlations && !config.gaussian);
+    leave_one_out_ =
+        options.leave_one_out_whitening && !(options.shrink_bound_correlations && !config.gaussian);
     for (int w = 0; w < pool_.num_threads(); ++w) {
       workers_.push_back(std::make_unique<internal::ProposalWorker>(config));
     }
@@ -192,22 +183,17 @@ class Sampler {
   void UpdateIntervalCalls() {
     double interval = options_.update_interval;
     if (interval <= 0.0) {
-      interval = options_.method == LrpsMethod::kRwalk ? 0.15 * moves_
-                                                       : 0.9 * moves_;
+      interval = options_.method == LrpsMethod::kRwalk ? 0.15 * moves_ : 0.9 * moves_;
     }
-    update_interval_calls_ =
-        std::max<std::int64_t>(1, std::llround(interval * n_));
+    update_interval_calls_ = std::max<std::int64_t>(1, std::llround(interval * n_));
   }
   void RecordDeath(int worst);
   void ReportProgress(double delta_logz);
   void Finalize(bool include_live);
-  void SimulateShrinkage(const std::vector<double>& logl,
-                         const std::vector<double>& log_x,
+  void SimulateShrinkage(const std::vector<double>& logl, const std::vector<double>& log_x,
                          const std::vector<int>& divisor, int num_dead);
   double Elapsed() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                         start_time_)
-        .count();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time_).count();
   }
   // True (status_ and message_ set) if the call or time budget is spent.
   bool BudgetSpent() {
@@ -216,8 +202,7 @@ class Sampler {
       message_ = "reached max_calls = " + std::to_string(max_calls_);
       return true;
     }
-    if (options_.time_limit_seconds > 0.0 &&
-        Elapsed() >= options_.time_limit_seconds) {
+    if (options_.time_limit_seconds > 0.0 && Elapsed() >= options_.time_limit_seconds) {
       status_ = NestedSamplerStatus::kTimeLimit;
       std::ostringstream os;
       os << "reached time_limit_seconds = " << options_.time_limit_seconds;
@@ -311,8 +296,7 @@ NestedSamplerResult Sampler::Run() {
   result_.dim = d_;
   result_.nlive = n_;
   result_.seed = options_.seed;
-  const int progress_interval =
-      options_.progress_interval > 0 ? options_.progress_interval : n_;
+  const int progress_interval = options_.progress_interval > 0 ? options_.progress_interval : n_;
 
   if (!InitLivePoints()) {
     Finalize(/*include_live=*/false);
@@ -325,14 +309,11 @@ NestedSamplerResult Sampler::Run() {
     const double lmin = heap_.front().first;
     const double lmax = lmax_;
     // log(Z + L_max X) - log Z; infinite while Z = 0.
-    delta_logz =
-        log_z_ == kNegInf
-            ? std::numeric_limits<double>::infinity()
-            : LogAddExp(log_z_, EffectiveLogL(lmax) + log_volume_) - log_z_;
+    delta_logz = log_z_ == kNegInf ? std::numeric_limits<double>::infinity()
+                                   : LogAddExp(log_z_, EffectiveLogL(lmax) + log_volume_) - log_z_;
     if (delta_logz < options_.dlogz) {
       status_ = NestedSamplerStatus::kConverged;
-      message_ =
-          "converged: delta log Z = " + FormatLogL(delta_logz) + " < dlogz";
+      message_ = "converged: delta log Z = " + FormatLogL(delta_logz) + " < dlogz";
       break;
     }
     if (niter_ >= max_iterations_) {
@@ -387,8 +368,7 @@ bool Sampler::InitLivePoints() {
   std::vector<ProposalResult> results(n_);
   pool_.ParallelFor(n_, [&](int i, int w) {
     workers_[w]->EvaluatePoint(&live_u_[static_cast<std::size_t>(i) * d_],
-                               &live_x_[static_cast<std::size_t>(i) * d_],
-                               &results[i]);
+                               &live_x_[static_cast<std::size_t>(i) * d_], &results[i]);
   });
   for (int i = 0; i < n_; ++i) {
     ncall_ += results[i].ncall;
@@ -400,9 +380,9 @@ bool Sampler::InitLivePoints() {
       std::rethrow_exception(r.error);
     }
     if (r.outcome == ProposalOutcome::kNonFinite) {
-      Fail("log_likelihood returned " + FormatLogL(r.bad_logl) +
-           " at initial live point " + std::to_string(i) + ", u = " +
-           FormatPoint(&live_u_[static_cast<std::size_t>(i) * d_], d_));
+      Fail("log_likelihood returned " + FormatLogL(r.bad_logl) + " at initial live point " +
+           std::to_string(i) +
+           ", u = " + FormatPoint(&live_u_[static_cast<std::size_t>(i) * d_], d_));
       return false;
     }
     live_logl_[i] = std::max(r.logl, kLogLFloor);
@@ -424,17 +404,14 @@ bool Sampler::NextReplacement(double logl_star, int* slot) {
   while (true) {
     while (batch_next_ < batch_size_) {
       const int j = batch_next_++;
-      if (batch_[j].outcome == ProposalOutcome::kOk &&
-          batch_[j].logl > logl_star) {
+      if (batch_[j].outcome == ProposalOutcome::kOk && batch_[j].logl > logl_star) {
         *slot = j;
         return true;
       }
     }
     if (BudgetSpent()) return false;
     if (failed_batches >= kMaxFailedBatches) {
-      Fail(std::string(options_.method == LrpsMethod::kRwalk
-                           ? "random walk"
-                           : "slice sampler") +
+      Fail(std::string(options_.method == LrpsMethod::kRwalk ? "random walk" : "slice sampler") +
            " is stuck: every proposal of " + std::to_string(failed_batches) +
            " consecutive batches gave up at log L* = " + FormatLogL(logl_star));
       return false;
@@ -451,8 +428,7 @@ bool Sampler::NextReplacement(double logl_star, int* slot) {
 
 void Sampler::MaybeUpdateBound() {
   if (!bound_active_) {
-    const double efficiency =
-        static_cast<double>(niter_) / static_cast<double>(ncall_);
+    const double efficiency = static_cast<double>(niter_) / static_cast<double>(ncall_);
     if (ncall_ > options_.first_update_calls * n_ &&
         efficiency < options_.first_update_efficiency) {
       bound_active_ = true;
@@ -471,14 +447,12 @@ void Sampler::FitBound() {
   // shrink_bound_correlations); in the Gaussian space it only mis-whitens
   // the walks (30-D pose graph: slice 1 - rho 0.49 / dim with, 0.75 / dim
   // without it).
-  mo.shrink_correlations =
-      options_.shrink_bound_correlations && gaussian_coords_.empty();
+  mo.shrink_correlations = options_.shrink_bound_correlations && gaussian_coords_.empty();
   // dynesty's pointvol = X / nlive: the prior volume is the Lebesgue volume
   // only in the cube; in the Gaussian space the split rule runs without this
   // floor.
-  mo.log_point_volume = gaussian_coords_.empty()
-                            ? log_volume_ - std::log(static_cast<double>(n_))
-                            : kNegInf;
+  mo.log_point_volume =
+      gaussian_coords_.empty() ? log_volume_ - std::log(static_cast<double>(n_)) : kNegInf;
   const Eigen::Map<const Eigen::MatrixXd> points(live_u_.data(), d_, n_);
   ellipsoids_ = internal::BoundingEllipsoids(points, mo);
   const double log_enlarge = std::log(options_.enlarge);
@@ -516,8 +490,8 @@ bool Sampler::GenerateBatch(double logl_star) {
     }
     if (eligible_.empty()) {
       if (logl_star <= kLogLFloor) {
-        Fail("no point with a finite log-likelihood found after " +
-             std::to_string(ncall_) + " calls");
+        Fail("no point with a finite log-likelihood found after " + std::to_string(ncall_) +
+             " calls");
       } else {
         Fail(
             "likelihood plateau: no live point has log L above the "
@@ -543,9 +517,8 @@ bool Sampler::GenerateBatch(double logl_star) {
   proposal_counter_ += static_cast<std::uint64_t>(q);
   pool_.ParallelFor(q, [&](int j, int w) {
     Rng rng(options_.seed, base + static_cast<std::uint64_t>(j));
-    workers_[w]->Propose(
-        context, &rng, &batch_u_[static_cast<std::size_t>(j) * d_],
-        &batch_x_[static_cast<std::size_t>(j) * d_], &batch_[j]);
+    workers_[w]->Propose(context, &rng, &batch_u_[static_cast<std::size_t>(j) * d_],
+                         &batch_x_[static_cast<std::size_t>(j) * d_], &batch_[j]);
   });
   batch_size_ = q;
   batch_next_ = 0;
@@ -560,8 +533,7 @@ bool Sampler::GenerateBatch(double logl_star) {
     }
     if (batch_[j].outcome == ProposalOutcome::kNonFinite) {
       Fail("log_likelihood returned " + FormatLogL(batch_[j].bad_logl) +
-           " at u = " +
-           FormatPoint(&batch_u_[static_cast<std::size_t>(j) * d_], d_) +
+           " at u = " + FormatPoint(&batch_u_[static_cast<std::size_t>(j) * d_], d_) +
            " (iteration " + std::to_string(niter_ + 1) + ")");
       batch_size_ = 0;
       return false;
@@ -572,8 +544,7 @@ bool Sampler::GenerateBatch(double logl_star) {
     AdaptScale();
     if (!(scale_ >= kMinScale)) {
       Fail("proposal scale collapsed to " + FormatLogL(scale_) +
-           " at log L* = " + FormatLogL(logl_star) +
-           " (likelihood constraint cannot be sampled)");
+           " at log L* = " + FormatLogL(logl_star) + " (likelihood constraint cannot be sampled)");
       batch_size_ = 0;
       return false;
     }
@@ -612,10 +583,9 @@ void Sampler::AdaptScale() {
     }
     if (moves > 0) {
       const double extra = static_cast<double>(ncall - moves) / moves;
-      const double factor =
-          extra > 0.0 ? std::clamp((kTargetProposals - 1.0) / extra, 1.0 / kMaxSliceScaleStep,
-                                   kMaxSliceScaleStep)
-                      : kMaxSliceScaleStep;
+      const double factor = extra > 0.0 ? std::clamp((kTargetProposals - 1.0) / extra,
+                                                     1.0 / kMaxSliceScaleStep, kMaxSliceScaleStep)
+                                        : kMaxSliceScaleStep;
       scale_ = std::min(scale_ * factor, kMaxSliceScale);
     }
   } else {
@@ -626,9 +596,9 @@ void Sampler::AdaptScale() {
       ncontract += batch_[j].ncontract;
     }
     if (ncontract > 0) {
-      const double factor = std::clamp(
-          static_cast<double>(nexpand) / (2.0 * static_cast<double>(ncontract)),
-          1.0 / kMaxSliceScaleStep, kMaxSliceScaleStep);
+      const double factor =
+          std::clamp(static_cast<double>(nexpand) / (2.0 * static_cast<double>(ncontract)),
+                     1.0 / kMaxSliceScaleStep, kMaxSliceScaleStep);
       scale_ = std::min(scale_ * factor, kMaxSliceScale);
     } else if (nexpand > 0) {
       scale_ = std::min(scale_ * kMaxSliceScaleStep, kMaxSliceScale);
@@ -705,8 +675,8 @@ void Sampler::AdaptWork() {
       }
     }
   }
-  const double clamped = std::clamp(needed, static_cast<double>(floor_moves_),
-                                    static_cast<double>(cap_moves_));
+  const double clamped =
+      std::clamp(needed, static_cast<double>(floor_moves_), static_cast<double>(cap_moves_));
   moves_ = ScaledMoves(static_cast<int>(clamped));
   UpdateIntervalCalls();
 }
@@ -715,8 +685,7 @@ void Sampler::RecordDeath(int worst) {
   const double logl = live_logl_[worst];
   const double l_eff = EffectiveLogL(logl);
   // Trapezoid: (L_(i-1) + L_i) (X_(i-1) - X_i) / 2, X_(i-1) = exp(log_volume_).
-  const double log_wt =
-      LogAddExp(logl_prev_, l_eff) + log_volume_ + log_half_dvol_;
+  const double log_wt = LogAddExp(logl_prev_, l_eff) + log_volume_ + log_half_dvol_;
   log_z_ = LogAddExp(log_z_, log_wt);
   logl_prev_ = l_eff;
   ++niter_;
@@ -752,9 +721,8 @@ void Sampler::Finalize(bool include_live) {
   res.num_ellipsoids = static_cast<int>(ellipsoids_.size());
   res.final_scale = scale_;
   res.final_moves = moves_;
-  res.mean_moves = bound_proposals_ > 0
-                       ? static_cast<double>(bound_moves_) / bound_proposals_
-                       : 0.0;
+  res.mean_moves =
+      bound_proposals_ > 0 ? static_cast<double>(bound_moves_) / bound_proposals_ : 0.0;
   res.lag1_correlation = bound_proposals_ > 0 ? lag1_correlation_ : 0.0;
   res.sweep_logl_correlation = sweep_logl_correlation_;
 
@@ -764,9 +732,8 @@ void Sampler::Finalize(bool include_live) {
   if (include_live) {
     live_order.resize(n_);
     std::iota(live_order.begin(), live_order.end(), 0);
-    std::stable_sort(live_order.begin(), live_order.end(), [&](int a, int b) {
-      return live_logl_[a] < live_logl_[b];
-    });
+    std::stable_sort(live_order.begin(), live_order.end(),
+                     [&](int a, int b) { return live_logl_[a] < live_logl_[b]; });
   }
   const int num_live = static_cast<int>(live_order.size());
   const int total = num_dead + num_live;
@@ -792,8 +759,7 @@ void Sampler::Finalize(bool include_live) {
     }
     logl[i] = EffectiveLogL(live_logl_[src]);
     // Expected uniform order statistics: X_final (1 - (k+1)/(n+1)).
-    log_x[i + 1] =
-        log_x_final + std::log1p(-static_cast<double>(k + 1) / (n_ + 1));
+    log_x[i + 1] = log_x_final + std::log1p(-static_cast<double>(k + 1) / (n_ + 1));
     divisor[i] = n_ - k;
   }
   // The result is in the unit cube whatever the LRPS space.
@@ -810,8 +776,7 @@ void Sampler::Finalize(bool include_live) {
   std::vector<double> log_dvol(total), log_wt(total);
   double prev = kNegInf;
   for (int i = 0; i < total; ++i) {
-    log_dvol[i] = std::log(0.5) + log_x[i] +
-                  std::log1p(-std::exp(log_x[i + 1] - log_x[i]));
+    log_dvol[i] = std::log(0.5) + log_x[i] + std::log1p(-std::exp(log_x[i + 1] - log_x[i]));
     log_wt[i] = LogAddExp(prev, logl[i]) + log_dvol[i];
     prev = logl[i];
   }
@@ -849,8 +814,7 @@ void Sampler::Finalize(bool include_live) {
     Rng rng(options_.seed, kNestedSamplerResampleStream);
     res.equal_weight_indices = SystematicResample(res.log_weight, total, &rng);
     for (int i = total - 1; i > 0; --i) {
-      const int j =
-          static_cast<int>(rng.UniformInt(static_cast<std::uint64_t>(i) + 1));
+      const int j = static_cast<int>(rng.UniformInt(static_cast<std::uint64_t>(i) + 1));
       std::swap(res.equal_weight_indices[i], res.equal_weight_indices[j]);
     }
     res.equal_weight_x.resize(total, d_);
@@ -873,8 +837,7 @@ void Sampler::Finalize(bool include_live) {
 // point. A leading block of dead points whose nominal terms are below
 // exp(-35) of Z (relative contribution < 1e-15 each) is skipped with a single
 // Gamma(block, 1) draw for its total shrinkage.
-void Sampler::SimulateShrinkage(const std::vector<double>& logl,
-                                const std::vector<double>& log_x,
+void Sampler::SimulateShrinkage(const std::vector<double>& logl, const std::vector<double>& log_x,
                                 const std::vector<int>& divisor, int num_dead) {
   const int total = static_cast<int>(logl.size());
   if (total == 0) return;
@@ -885,8 +848,7 @@ void Sampler::SimulateShrinkage(const std::vector<double>& logl,
   for (int i = 1; i < total; ++i) {
     const double hi = l_at(i + 1), lo = l_at(i - 1);
     if (hi == kNegInf || !(hi > lo)) continue;
-    log_c[i - 1] =
-        log_half + hi + (lo == kNegInf ? 0.0 : std::log1p(-std::exp(lo - hi)));
+    log_c[i - 1] = log_half + hi + (lo == kNegInf ? 0.0 : std::log1p(-std::exp(lo - hi)));
   }
   const double log_a1 = log_half + l_at(1);
   const double log_an = log_half + LogAddExp(l_at(total - 1), l_at(total));
@@ -899,9 +861,8 @@ void Sampler::SimulateShrinkage(const std::vector<double>& logl,
          !(log_c[prefix] + log_x[prefix + 1] - shift > kNegligible)) {
     ++prefix;
   }
-  if (prefix < 64) prefix = 0;  // not worth a Gamma draw
-  const int window =
-      std::max(total - 1 - prefix, 0);  // terms i = prefix+1..N-1
+  if (prefix < 64) prefix = 0;                         // not worth a Gamma draw
+  const int window = std::max(total - 1 - prefix, 0);  // terms i = prefix+1..N-1
 
   std::vector<double> inv_divisor(total);
   for (int i = 0; i < total; ++i) inv_divisor[i] = 1.0 / divisor[i];
@@ -909,19 +870,16 @@ void Sampler::SimulateShrinkage(const std::vector<double>& logl,
   std::vector<double> sim(draws, 0.0);
   std::vector<Eigen::ArrayXd> buffers(workers_.size(), Eigen::ArrayXd(window));
   pool_.ParallelFor(draws, [&](int draw, int worker) {
-    Rng rng(options_.seed, kNestedSamplerShrinkageStreamBase +
-                               static_cast<std::uint64_t>(draw));
+    Rng rng(options_.seed, kNestedSamplerShrinkageStreamBase + static_cast<std::uint64_t>(draw));
     Eigen::ArrayXd& terms = buffers[worker];
     double lx = prefix > 0 ? -internal::GammaVariate(prefix, &rng) / n_ : 0.0;
     for (int i = prefix + 1; i <= total; ++i) {
       lx -= internal::ZigguratExponential(&rng) * inv_divisor[i - 1];
       if (i < total) terms[i - prefix - 1] = log_c[i - 1] + lx - shift;
     }
-    double acc = std::exp(log_a1 - shift) + terms.exp().sum() -
-                 std::exp(log_an + lx - shift);
+    double acc = std::exp(log_a1 - shift) + terms.exp().sum() - std::exp(log_an + lx - shift);
     // acc > 0 in exact arithmetic; guard against rounding.
-    sim[draw] =
-        shift + std::log(std::max(acc, std::numeric_limits<double>::min()));
+    sim[draw] = shift + std::log(std::max(acc, std::numeric_limits<double>::min()));
   });
   double mean = 0.0;
   for (double v : sim) mean += v;
@@ -936,9 +894,12 @@ void Sampler::SimulateShrinkage(const std::vector<double>& logl,
 
 const char* LrpsSpaceName(LrpsSpace space) {
   switch (space) {
-    case LrpsSpace::kCube: return "cube";
-    case LrpsSpace::kGaussian: return "gaussian";
-    default: return "auto";
+    case LrpsSpace::kCube:
+      return "cube";
+    case LrpsSpace::kGaussian:
+      return "gaussian";
+    default:
+      return "auto";
   }
 }
 
@@ -961,30 +922,25 @@ void NestedSamplerOptions::Validate() const {
     InvalidOption("dlogz", "must be finite and > 0" + Got(dlogz));
   }
   if (max_iterations < 0) {
-    InvalidOption("max_iterations",
-                  "must be >= 0 (0 = no limit)" + Got(max_iterations));
+    InvalidOption("max_iterations", "must be >= 0 (0 = no limit)" + Got(max_iterations));
   }
   if (max_calls < 0) {
     InvalidOption("max_calls", "must be >= 0 (0 = no limit)" + Got(max_calls));
   }
   if (!(time_limit_seconds >= 0.0) || !std::isfinite(time_limit_seconds)) {
     InvalidOption("time_limit_seconds",
-                  "must be finite and >= 0 (0 = no limit)" +
-                      Got(time_limit_seconds));
+                  "must be finite and >= 0 (0 = no limit)" + Got(time_limit_seconds));
   }
   if (method != LrpsMethod::kRwalk && method != LrpsMethod::kSlice) {
     InvalidOption("method", "is not a valid LrpsMethod");
   }
-  if (space != LrpsSpace::kAuto && space != LrpsSpace::kCube &&
-      space != LrpsSpace::kGaussian) {
+  if (space != LrpsSpace::kAuto && space != LrpsSpace::kCube && space != LrpsSpace::kGaussian) {
     InvalidOption("space", "is not a valid LrpsSpace");
   }
   if (walks < 1) InvalidOption("walks", "must be >= 1" + Got(walks));
-  if (slices < 0)
-    InvalidOption("slices", "must be >= 0 (0 = auto)" + Got(slices));
+  if (slices < 0) InvalidOption("slices", "must be >= 0 (0 = auto)" + Got(slices));
   if (!(target_correlation > 0.0 && target_correlation < 1.0)) {
-    InvalidOption("target_correlation",
-                  "must be in (0, 1)" + Got(target_correlation));
+    InvalidOption("target_correlation", "must be in (0, 1)" + Got(target_correlation));
   }
   if (max_moves < 0) {
     InvalidOption("max_moves", "must be >= 0 (0 = auto)" + Got(max_moves));
@@ -996,16 +952,13 @@ void NestedSamplerOptions::Validate() const {
     InvalidOption("enlarge", "must be finite and >= 1" + Got(enlarge));
   }
   if (!(update_interval >= 0.0) || !std::isfinite(update_interval)) {
-    InvalidOption("update_interval",
-                  "must be finite and >= 0 (0 = auto)" + Got(update_interval));
+    InvalidOption("update_interval", "must be finite and >= 0 (0 = auto)" + Got(update_interval));
   }
   if (!(first_update_calls >= 0.0) || !std::isfinite(first_update_calls)) {
-    InvalidOption("first_update_calls",
-                  "must be finite and >= 0" + Got(first_update_calls));
+    InvalidOption("first_update_calls", "must be finite and >= 0" + Got(first_update_calls));
   }
   if (!(first_update_efficiency >= 0.0 && first_update_efficiency <= 1.0)) {
-    InvalidOption("first_update_efficiency",
-                  "must be in [0, 1]" + Got(first_update_efficiency));
+    InvalidOption("first_update_efficiency", "must be in [0, 1]" + Got(first_update_efficiency));
   }
   if (!(vol_dec > 0.0 && vol_dec <= 1.0)) {
     InvalidOption("vol_dec", "must be in (0, 1]" + Got(vol_dec));
@@ -1013,14 +966,12 @@ void NestedSamplerOptions::Validate() const {
   if (!(vol_check >= 1.0) || !std::isfinite(vol_check)) {
     InvalidOption("vol_check", "must be finite and >= 1" + Got(vol_check));
   }
-  if (queue_size < 1)
-    InvalidOption("queue_size", "must be >= 1" + Got(queue_size));
+  if (queue_size < 1) InvalidOption("queue_size", "must be >= 1" + Got(queue_size));
   if (threads < 1 || threads > 1024) {
     InvalidOption("threads", "must be in [1, 1024]" + Got(threads));
   }
   if (num_shrinkage_draws < 0) {
-    InvalidOption("num_shrinkage_draws",
-                  "must be >= 0" + Got(num_shrinkage_draws));
+    InvalidOption("num_shrinkage_draws", "must be >= 0" + Got(num_shrinkage_draws));
   }
   if (progress_interval < 0) {
     InvalidOption("progress_interval", "must be >= 0" + Got(progress_interval));
@@ -1029,12 +980,10 @@ void NestedSamplerOptions::Validate() const {
 
 void NestedSamplerProblem::Validate() const {
   if (dim < 1) {
-    throw std::invalid_argument("NestedSamplerProblem.dim must be >= 1" +
-                                Got(dim));
+    throw std::invalid_argument("NestedSamplerProblem.dim must be >= 1" + Got(dim));
   }
   if (!prior_transform) {
-    throw std::invalid_argument(
-        "NestedSamplerProblem.prior_transform is empty");
+    throw std::invalid_argument("NestedSamplerProblem.prior_transform is empty");
   }
   if (!log_likelihood) {
     throw std::invalid_argument("NestedSamplerProblem.log_likelihood is empty");
@@ -1042,8 +991,7 @@ void NestedSamplerProblem::Validate() const {
   std::vector<int> sorted = periodic;
   std::sort(sorted.begin(), sorted.end());
   for (std::size_t i = 0; i < sorted.size(); ++i) {
-    if (sorted[i] < 0 || sorted[i] >= dim ||
-        (i > 0 && sorted[i] == sorted[i - 1])) {
+    if (sorted[i] < 0 || sorted[i] >= dim || (i > 0 && sorted[i] == sorted[i - 1])) {
       throw std::invalid_argument(
           "NestedSamplerProblem.periodic must hold distinct indices in [0, "
           "dim)" +
@@ -1074,11 +1022,10 @@ std::string NestedSamplerResult::BriefReport() const {
                 "NestedSampler %s: log Z = %.4f +- %.4f (simulated %.4f), H = "
                 "%.3f, niter = %lld, ncall = %lld, eff = %.2f %%, ESS = %.0f, "
                 "%.3f s",
-                ToString(status), log_evidence, log_evidence_error,
-                log_evidence_error_simulated, information,
-                static_cast<long long>(num_iterations),
-                static_cast<long long>(num_calls), 100.0 * efficiency,
-                effective_sample_size, wall_seconds);
+                ToString(status), log_evidence, log_evidence_error, log_evidence_error_simulated,
+                information, static_cast<long long>(num_iterations),
+                static_cast<long long>(num_calls), 100.0 * efficiency, effective_sample_size,
+                wall_seconds);
   std::string s(buf);
   if (status == NestedSamplerStatus::kFailed) s += " (" + message + ")";
   return s;
@@ -1092,14 +1039,13 @@ NestedSamplerResult RunNestedSampler(const NestedSamplerProblem& problem,
   return sampler.Run();
 }
 
-std::vector<int> SystematicResample(const std::vector<double>& log_weights,
-                                    int num_samples, Rng* rng) {
+std::vector<int> SystematicResample(const std::vector<double>& log_weights, int num_samples,
+                                    Rng* rng) {
   NSFG_CHECK(num_samples >= 0) << "num_samples = " << num_samples;
   NSFG_CHECK(rng != nullptr) << "null rng";
   const double log_total = LogSumExp(log_weights);
   NSFG_CHECK(std::isfinite(log_total))
-      << "systematic resampling needs a finite total weight, log sum = "
-      << log_total;
+      << "systematic resampling needs a finite total weight, log sum = " << log_total;
   const int n = static_cast<int>(log_weights.size());
   std::vector<double> cumulative(n);
   double sum = 0.0;

@@ -193,10 +193,10 @@ LrpsSpace ResolveLrpsSpace(LrpsSpace space, int dim);
 
 // Snapshot passed to `NestedSamplerOptions::progress`.
 struct NestedSamplerProgress {
-  std::int64_t iteration = 0;       // dead points so far
-  std::int64_t num_calls = 0;       // likelihood calls so far (incl. initial)
-  double log_evidence = kNegInf;    // running log Z of the dead points
-  double delta_log_evidence = 0.0;  // log(Z + L_max X) - log Z
+  std::int64_t iteration = 0;                 // dead points so far
+  std::int64_t num_calls = 0;                 // likelihood calls so far (incl. initial)
+  double log_evidence = kNegInf;              // running log Z of the dead points
+  double delta_log_evidence = 0.0;            // log(Z + L_max X) - log Z
   double log_likelihood_threshold = kNegInf;  // L* of the last dead point
   double log_volume = 0.0;                    // log X after the last dead point
   double efficiency = 0.0;                    // iteration / num_calls
@@ -393,8 +393,7 @@ const char* ToString(NestedSamplerStatus status);
 // uses stream k (k < 2^62).
 inline constexpr std::uint64_t kNestedSamplerInitStream = 1ULL << 62;
 inline constexpr std::uint64_t kNestedSamplerResampleStream = (1ULL << 62) + 1;
-inline constexpr std::uint64_t kNestedSamplerShrinkageStreamBase =
-    (1ULL << 62) + (1ULL << 32);
+inline constexpr std::uint64_t kNestedSamplerShrinkageStreamBase = (1ULL << 62) + (1ULL << 32);
 
 struct NestedSamplerResult {
   NestedSamplerStatus status = NestedSamplerStatus::kFailed;
@@ -460,8 +459,8 @@ struct NestedSamplerResult {
   std::vector<int> thread;
   // For every replacement (iteration i = 1..num_iterations whose new point
   // was accepted), the insertion index of the new point: the number of the
-  // other nlive - 1 live points with a strictly lower log L. Under a perfect likelihood-restricted sampler it is uniform on
-  // {0, ..., nlive - 1} (Fowlie, Handley & Su 2020, MNRAS 497, 5256); a
+  // other nlive - 1 live points with a strictly lower log L. Under a perfect likelihood-restricted
+  // sampler it is uniform on {0, ..., nlive - 1} (Fowlie, Handley & Su 2020, MNRAS 497, 5256); a
   // sampler that does not decorrelate inserts too close to its start.
   std::vector<int> insertion_index;
 
@@ -493,8 +492,8 @@ NestedSamplerResult RunNestedSampler(const NestedSamplerProblem& problem,
 // index whose cumulative weight exceeds it (in increasing index order; shuffle
 // if order matters). Each index appears floor(N w_i) or ceil(N w_i) times.
 // Requires a finite logsumexp (NSFG_CHECK) and num_samples >= 0.
-std::vector<int> SystematicResample(const std::vector<double>& log_weights,
-                                    int num_samples, Rng* rng);
+std::vector<int> SystematicResample(const std::vector<double>& log_weights, int num_samples,
+                                    Rng* rng);
 
 // Kish's effective sample size (sum w)^2 / sum w^2 of the weights
 // exp(log_weights); 0 if all are -inf.

@@ -19,9 +19,8 @@ namespace {
 std::vector<int> DeathOrder(const NsThreadedRun& run) {
   std::vector<int> order(run.log_likelihood.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return run.log_likelihood[a] < run.log_likelihood[b];
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return run.log_likelihood[a] < run.log_likelihood[b]; });
   return order;
 }
 
@@ -53,8 +52,8 @@ void NsThreadedRun::Validate() const {
                                 std::to_string(thread.size()));
   for (std::size_t i = 0; i < thread.size(); ++i) {
     if (thread[i] < 0 || thread[i] >= num_threads)
-      throw std::invalid_argument("NsThreadedRun: thread[" + std::to_string(i) + "] = " +
-                                  std::to_string(thread[i]) + " outside [0, " +
+      throw std::invalid_argument("NsThreadedRun: thread[" + std::to_string(i) +
+                                  "] = " + std::to_string(thread[i]) + " outside [0, " +
                                   std::to_string(num_threads) + ")");
     const double l = log_likelihood[i];
     if (std::isnan(l) || l == std::numeric_limits<double>::infinity())
@@ -219,8 +218,7 @@ NsBootstrap BootstrapEvidence(const NsThreadedRun& run, int replicates, std::uin
 std::vector<std::vector<double>> BootstrapWeights(const NsThreadedRun& run, int replicates,
                                                   std::uint64_t seed, int threads) {
   run.Validate();
-  if (replicates < 1)
-    throw std::invalid_argument("BootstrapWeights: replicates must be >= 1");
+  if (replicates < 1) throw std::invalid_argument("BootstrapWeights: replicates must be >= 1");
   const SortedRun s = Sort(run);
   const int total = static_cast<int>(s.logl.size());
   std::vector<std::vector<double>> out(replicates, std::vector<double>(total, 0.0));

@@ -79,8 +79,8 @@ NsRunWeights ComputeRunWeights(const NsThreadedRun& run);
 
 struct NsBootstrap {
   int replicates = 0;
-  double mean = 0.0;  // of log Z over replicates
-  double sd = 0.0;    // the bootstrap error of log Z
+  double mean = 0.0;                 // of log Z over replicates
+  double sd = 0.0;                   // the bootstrap error of log Z
   std::vector<double> log_evidence;  // per replicate
 };
 
@@ -90,8 +90,7 @@ struct NsBootstrap {
 // from Rng(seed, replicate); parallel over `threads` workers, the result
 // does not depend on their number. O(replicates N) after one sort.
 NsBootstrap BootstrapEvidence(const NsThreadedRun& run, int replicates, std::uint64_t seed,
-                              bool resample_threads = true, bool jitter = false,
-                              int threads = 1);
+                              bool resample_threads = true, bool jitter = false, int threads = 1);
 
 // `replicates` bootstrap replicates of the points' normalised posterior
 // weights (threads resampled, expected volumes; a point whose thread is

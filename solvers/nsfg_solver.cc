@@ -6,7 +6,6 @@
 #include "solvers/nsfg_solver.h"
 
 #include <CLI/CLI.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,7 +21,6 @@
 namespace nsfg {
 namespace {
 
-
 // Stream ids of the solver's own generators (the nested sampler uses
 // streams below 2^62 for proposals and its reserved ones above).
 constexpr std::uint64_t kDirectStream = (1ULL << 63) + 1;
@@ -34,11 +32,16 @@ double Seconds(std::chrono::steady_clock::time_point start) {
 
 SolverStatus FromNested(NestedSamplerStatus s) {
   switch (s) {
-    case NestedSamplerStatus::kConverged: return SolverStatus::kConverged;
-    case NestedSamplerStatus::kMaxIterations: return SolverStatus::kMaxIterations;
-    case NestedSamplerStatus::kMaxCalls: return SolverStatus::kMaxCalls;
-    case NestedSamplerStatus::kTimeLimit: return SolverStatus::kTimeLimit;
-    case NestedSamplerStatus::kFailed: return SolverStatus::kFailed;
+    case NestedSamplerStatus::kConverged:
+      return SolverStatus::kConverged;
+    case NestedSamplerStatus::kMaxIterations:
+      return SolverStatus::kMaxIterations;
+    case NestedSamplerStatus::kMaxCalls:
+      return SolverStatus::kMaxCalls;
+    case NestedSamplerStatus::kTimeLimit:
+      return SolverStatus::kTimeLimit;
+    case NestedSamplerStatus::kFailed:
+      return SolverStatus::kFailed;
   }
   return SolverStatus::kFailed;
 }
@@ -62,8 +65,8 @@ SolverResult RunNested(const Model& model, const SolverOptions& options) {
   r.samples.samples = ns.equal_weight_x;
   r.weighted.layout = model.layout();
   r.weighted.samples = ns.x;
-  r.weighted.log_weights = Eigen::Map<const Eigen::VectorXd>(ns.log_weight.data(),
-                                                             static_cast<long>(ns.log_weight.size()));
+  r.weighted.log_weights = Eigen::Map<const Eigen::VectorXd>(
+      ns.log_weight.data(), static_cast<long>(ns.log_weight.size()));
   r.weighted_log_likelihood = ns.log_likelihood;
   r.weighted_log_volume = ns.log_volume;
   r.weighted_thread = ns.thread;
@@ -273,8 +276,8 @@ SolverResult SolveNsfgEvidence(const FactorGraph& graph, const SolverOptions& op
     for (std::size_t m = 0; m < mixtures.size(); ++m) {
       choice[m] = rest % sizes[m];
       rest /= sizes[m];
-      log_prior += std::log(
-          static_cast<const DataAssociationFactor&>(*graph.factors()[mixtures[m]]).weight(choice[m]));
+      log_prior += std::log(static_cast<const DataAssociationFactor&>(*graph.factors()[mixtures[m]])
+                                .weight(choice[m]));
     }
     SolverOptions sub = options;
     sub.association = AssociationMode::kMixture;
@@ -290,21 +293,22 @@ SolverResult SolveNsfgEvidence(const FactorGraph& graph, const SolverOptions& op
     likelihood_seconds += r.likelihood_seconds;
     const double lw = log_prior + r.log_evidence;
     log_weights.push_back(lw);
-    per_combination.push_back({{"choice", choice},
-                               {"log_prior", log_prior},
-                               {"log_evidence", r.log_evidence},
-                               {"log_evidence_error", r.log_evidence_error},
-                               {"unreached_variables", r.diagnostics["prior"]["unreached_variables"]},
-                               {"seed", sub.seed}});
+    per_combination.push_back(
+        {{"choice", choice},
+         {"log_prior", log_prior},
+         {"log_evidence", r.log_evidence},
+         {"log_evidence_error", r.log_evidence_error},
+         {"unreached_variables", r.diagnostics["prior"]["unreached_variables"]},
+         {"seed", sub.seed}});
     runs.push_back(std::move(r));
   }
   const double log_z = LogSumExp(log_weights);
   SolverResult out;
   out.seed = options.seed;
   out.status = worst;
-  out.message = messages.empty() ? "evidence route over " + std::to_string(total) +
-                                       " association combinations"
-                                 : messages;
+  out.message = messages.empty()
+                    ? "evidence route over " + std::to_string(total) + " association combinations"
+                    : messages;
   out.has_evidence = true;
   out.log_evidence = log_z;
   // Errors of independent runs combine with the posterior combination weights.
@@ -439,13 +443,15 @@ void AddNestedSamplingFlags(SolverFlags* flags) {
                   "slice: moves per new point (fixed) or their floor (adaptive); "
                   "0 = max(5, dim + 3)")
       ->capture_default_str();
-  app->add_flag_callback("--slice-step-out", [&n]() { n.slice_step_out = true; },
-                         "slice: step the window's ends out until outside the slice (dynesty's "
-                         "rslice, ~3-4 calls per move) instead of only shrinking it (~1.3-2)");
-  app->add_flag_callback("--fixed-work", [&n]() { n.adaptive_work = false; },
-                         "Fixed work per point (exactly --walks / --slices moves) instead of the "
-                         "adaptive rule (moves from the measured decorrelation, --walks / --slices "
-                         "as the floor)");
+  app->add_flag_callback(
+      "--slice-step-out", [&n]() { n.slice_step_out = true; },
+      "slice: step the window's ends out until outside the slice (dynesty's "
+      "rslice, ~3-4 calls per move) instead of only shrinking it (~1.3-2)");
+  app->add_flag_callback(
+      "--fixed-work", [&n]() { n.adaptive_work = false; },
+      "Fixed work per point (exactly --walks / --slices moves) instead of the "
+      "adaptive rule (moves from the measured decorrelation, --walks / --slices "
+      "as the floor)");
   app->add_option("--work-factor", n.work_factor,
                   "Multiply the moves per new point (e.g. 2 to check that log Z is converged)")
       ->capture_default_str();
@@ -592,8 +598,12 @@ NestedSamplerOptions NestedOptionsOf(const SolverOptions& options, int dim) {
   nested.seed = options.seed;
   nested.threads = options.threads;
   switch (ParseSamplerChoice(options.sampler)) {
-    case SamplerChoice::kRwalk: nested.method = LrpsMethod::kRwalk; break;
-    case SamplerChoice::kSlice: nested.method = LrpsMethod::kSlice; break;
+    case SamplerChoice::kRwalk:
+      nested.method = LrpsMethod::kRwalk;
+      break;
+    case SamplerChoice::kSlice:
+      nested.method = LrpsMethod::kSlice;
+      break;
     case SamplerChoice::kAuto:
       nested.method = dim > kAutoSliceDimension ? LrpsMethod::kSlice : LrpsMethod::kRwalk;
       break;
@@ -618,7 +628,11 @@ const SolverEntry& NsfgSolverEntry() {
       "nsfg",
       "nested sampling for factor graphs: the spanning-tree prior, the other factors as the "
       "likelihood (paper Algorithm 1; hybrid prior for variables the tree cannot reach)",
-      &NsfgFromJson, &NsfgToJson, &NsfgValidate, &AddNsfgFlags, &SolveNsfg};
+      &NsfgFromJson,
+      &NsfgToJson,
+      &NsfgValidate,
+      &AddNsfgFlags,
+      &SolveNsfg};
   return entry;
 }
 
@@ -626,7 +640,11 @@ const SolverEntry& NsUniformSolverEntry() {
   static const SolverEntry entry{
       "ns-uniform",
       "NS(UnifPr): nested sampling with a uniform --box prior, every factor in the likelihood",
-      nullptr, &NsUniformToJson, &NsUniformValidate, nullptr, &SolveNsUniform};
+      nullptr,
+      &NsUniformToJson,
+      &NsUniformValidate,
+      nullptr,
+      &SolveNsUniform};
   return entry;
 }
 

@@ -1,7 +1,6 @@
 #include "solvers/nuts.h"
 
 #include <CLI/CLI.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -449,8 +448,10 @@ SolverResult SolveNuts(const FactorGraph& graph, const SolverOptions& options) {
   const int dim = layout.dimension();
   std::unique_ptr<NsfgModel> model;
   std::unique_ptr<UniformPriorModel> box_model;
-  if (no.init == "box") box_model = std::make_unique<UniformPriorModel>(graph, options.box);
-  else if (no.init != "values") model = std::make_unique<NsfgModel>(graph, NsfgTarget::kExact);
+  if (no.init == "box")
+    box_model = std::make_unique<UniformPriorModel>(graph, options.box);
+  else if (no.init != "values")
+    model = std::make_unique<NsfgModel>(graph, NsfgTarget::kExact);
   Eigen::VectorXd given;
   if (no.init == "values") given = layout.Flatten(no.initial_values);
 
@@ -465,8 +466,11 @@ SolverResult SolveNuts(const FactorGraph& graph, const SolverOptions& options) {
       std::copy(given.data(), given.data() + dim, x);
       return;
     }
-    if (no.init == "box") v = BoxPoint(*box_model, rng);
-    else v = no.init == "tree-prior" ? TreePriorPoint(*model, rng) : DeadReckoningPoint(*model, graph, rng);
+    if (no.init == "box")
+      v = BoxPoint(*box_model, rng);
+    else
+      v = no.init == "tree-prior" ? TreePriorPoint(*model, rng)
+                                  : DeadReckoningPoint(*model, graph, rng);
     std::copy(v.begin(), v.end(), x);
   };
   const NutsResult nuts = RunNuts(problem, no, options.seed, options.threads);
@@ -479,7 +483,8 @@ SolverResult SolveNuts(const FactorGraph& graph, const SolverOptions& options) {
   if (!nuts.ok) {
     r.status = SolverStatus::kFailed;
     r.message = nuts.message;
-    r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    r.wall_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return r;
   }
   const int n = no.draws;
@@ -600,7 +605,11 @@ const SolverEntry& NutsSolverEntry() {
       "nuts",
       "No-U-Turn sampler on the full log posterior with AD gradients (Stan's multinomial NUTS "
       "and windowed warm-up, chains in parallel)",
-      &NutsFromJson, &NutsToJson, &NutsValidate, &AddNutsFlags, &SolveNuts};
+      &NutsFromJson,
+      &NutsToJson,
+      &NutsValidate,
+      &AddNutsFlags,
+      &SolveNuts};
   return entry;
 }
 

@@ -55,13 +55,12 @@
 // max_tree_depth 10.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "problems/factor_graph.h"
 #include "problems/random.h"
@@ -111,12 +110,12 @@ struct NutsChain {
   std::string message;
   double step_size = 0.0;  // after warm-up
   Eigen::VectorXd inverse_metric;
-  int divergences = 0;         // kept draws
-  int warmup_divergences = 0;  // warm-up
+  int divergences = 0;            // kept draws
+  int warmup_divergences = 0;     // warm-up
   double mean_accept_stat = 0.0;  // kept draws
   double mean_tree_depth = 0.0;
   int max_tree_depth_seen = 0;
-  int max_depth_hits = 0;  // kept draws that stopped at max_tree_depth
+  int max_depth_hits = 0;          // kept draws that stopped at max_tree_depth
   std::int64_t num_gradients = 0;  // every log-density call, warm-up included
   std::vector<int> tree_depth;     // per kept draw
 };

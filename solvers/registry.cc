@@ -1,7 +1,6 @@
 #include "solvers/registry.h"
 
 #include <CLI/CLI.hpp>
-
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -9,11 +8,11 @@
 namespace nsfg {
 
 // Each entry is defined beside its solver.
-const SolverEntry& NsfgSolverEntry();       // solvers/nsfg_solver.cc
-const SolverEntry& NsUniformSolverEntry();  // solvers/nsfg_solver.cc
-const SolverEntry& MapLaplaceSolverEntry(); // solvers/map_laplace.cc
-const SolverEntry& SmcSolverEntry();        // solvers/smc.cc
-const SolverEntry& NutsSolverEntry();       // solvers/nuts.cc
+const SolverEntry& NsfgSolverEntry();        // solvers/nsfg_solver.cc
+const SolverEntry& NsUniformSolverEntry();   // solvers/nsfg_solver.cc
+const SolverEntry& MapLaplaceSolverEntry();  // solvers/map_laplace.cc
+const SolverEntry& SmcSolverEntry();         // solvers/smc.cc
+const SolverEntry& NutsSolverEntry();        // solvers/nuts.cc
 
 const std::vector<const SolverEntry*>& SolverRegistry() {
   static const std::vector<const SolverEntry*> entries = {

@@ -22,10 +22,9 @@
 
 #include <functional>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "problems/factor_graph.h"
 #include "problems/json_fields.h"

@@ -1,14 +1,12 @@
 #include "solvers/smc.h"
 
 #include <CLI/CLI.hpp>
-
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
-
-#include <Eigen/Cholesky>
-#include <Eigen/Dense>
 
 #include "problems/math.h"
 #include "problems/random.h"
@@ -382,7 +380,11 @@ const SolverEntry& SmcSolverEntry() {
       "smc",
       "likelihood-tempered sequential Monte Carlo from the NS(UnifPr) --box prior (the PyMC SMC "
       "baseline)",
-      &SmcFromJson, &SmcToJson, &SmcValidate, &AddSmcFlags, &SolveSmc};
+      &SmcFromJson,
+      &SmcToJson,
+      &SmcValidate,
+      &AddSmcFlags,
+      &SolveSmc};
   return entry;
 }
 

@@ -30,13 +30,12 @@
 // results are bit-identical for any thread count.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "problems/factor_graph.h"
 
@@ -75,12 +74,12 @@ struct SmcProblem {
 };
 
 struct SmcStage {
-  double beta = 0.0;            // after the stage
+  double beta = 0.0;             // after the stage
   double log_mean_weight = 0.0;  // log mean of the incremental weights
-  double ess = 0.0;             // Kish ESS of the incremental weights
-  int steps = 0;                // MH steps
-  double acceptance = 0.0;      // mean acceptance over the steps
-  double scale_factor = 1.0;    // adaptive factor c used in the stage
+  double ess = 0.0;              // Kish ESS of the incremental weights
+  int steps = 0;                 // MH steps
+  double acceptance = 0.0;       // mean acceptance over the steps
+  double scale_factor = 1.0;     // adaptive factor c used in the stage
 };
 
 struct SmcResult {
@@ -95,8 +94,8 @@ struct SmcResult {
 };
 
 // Runs the sampler; seed and threads as SolverOptions'.
-SmcResult RunSmc(const SmcProblem& problem, const SmcOptions& options,
-                 std::uint64_t seed, int threads);
+SmcResult RunSmc(const SmcProblem& problem, const SmcOptions& options, std::uint64_t seed,
+                 int threads);
 
 // The "smc" solver over a graph: every factor in the likelihood, the
 // uniform box prior options.box (UniformPriorModel).

@@ -13,11 +13,16 @@ namespace nsfg {
 
 const char* ToString(SolverStatus status) {
   switch (status) {
-    case SolverStatus::kConverged: return "converged";
-    case SolverStatus::kMaxIterations: return "max_iterations";
-    case SolverStatus::kMaxCalls: return "max_calls";
-    case SolverStatus::kTimeLimit: return "time_limit";
-    case SolverStatus::kFailed: return "failed";
+    case SolverStatus::kConverged:
+      return "converged";
+    case SolverStatus::kMaxIterations:
+      return "max_iterations";
+    case SolverStatus::kMaxCalls:
+      return "max_calls";
+    case SolverStatus::kTimeLimit:
+      return "time_limit";
+    case SolverStatus::kFailed:
+      return "failed";
   }
   return "?";
 }
@@ -35,9 +40,11 @@ void SolverOptions::Validate() const {
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string("sampler: ") + e.what());
   }
-  if (threads < 1) throw std::invalid_argument("threads: must be >= 1, got " + std::to_string(threads));
+  if (threads < 1)
+    throw std::invalid_argument("threads: must be >= 1, got " + std::to_string(threads));
   if (direct_samples < 0)
-    throw std::invalid_argument("direct_samples: must be >= 0, got " + std::to_string(direct_samples));
+    throw std::invalid_argument("direct_samples: must be >= 0, got " +
+                                std::to_string(direct_samples));
   if (max_association_combinations < 1)
     throw std::invalid_argument("max_association_combinations: must be >= 1");
   if (association == AssociationMode::kEvidence && solver != "nsfg")

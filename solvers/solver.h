@@ -36,10 +36,9 @@
 
 #include <cstdint>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "problems/factor_graph.h"
 #include "problems/sample_set.h"

@@ -14,10 +14,18 @@ TreeSplit SplitSpanningTree(const FactorGraph& graph, bool allow_unreached) {
   std::vector<int> unary, null_hypo, mixture, binary;
   for (int i = 0; i < graph.num_factors(); ++i) {
     switch (graph.factors()[i]->Role()) {
-      case FactorRole::kUnary: unary.push_back(i); break;
-      case FactorRole::kNullHypo: null_hypo.push_back(i); break;
-      case FactorRole::kMixture: mixture.push_back(i); break;
-      case FactorRole::kBinary: binary.push_back(i); break;
+      case FactorRole::kUnary:
+        unary.push_back(i);
+        break;
+      case FactorRole::kNullHypo:
+        null_hypo.push_back(i);
+        break;
+      case FactorRole::kMixture:
+        mixture.push_back(i);
+        break;
+      case FactorRole::kBinary:
+        binary.push_back(i);
+        break;
     }
   }
   TreeSplit split;
@@ -94,9 +102,11 @@ TreeSplit SplitSpanningTree(const FactorGraph& graph, bool allow_unreached) {
     const Connectivity c = graph.AnalyzeConnectivity();
     throw InputError(prefix + std::to_string(unreached.size()) +
                      " variable(s) cannot be reached from a prior through factors that can "
-                     "generate them (" + names + ")" +
-                     (c.connected ? "" : "; the graph is disconnected (" +
-                                             std::to_string(c.num_components) + " components)"));
+                     "generate them (" +
+                     names + ")" +
+                     (c.connected ? ""
+                                  : "; the graph is disconnected (" +
+                                        std::to_string(c.num_components) + " components)"));
   }
   split.likelihood.insert(split.likelihood.end(), queue.begin(), queue.end());
   split.likelihood.insert(split.likelihood.end(), mixture.begin(), mixture.end());
@@ -105,9 +115,12 @@ TreeSplit SplitSpanningTree(const FactorGraph& graph, bool allow_unreached) {
 
 const char* UnreachedPriorKindName(UnreachedPrior::Kind kind) {
   switch (kind) {
-    case UnreachedPrior::Kind::kNone: return "none";
-    case UnreachedPrior::Kind::kBox: return "box";
-    case UnreachedPrior::Kind::kGaussian: return "gaussian";
+    case UnreachedPrior::Kind::kNone:
+      return "none";
+    case UnreachedPrior::Kind::kBox:
+      return "box";
+    case UnreachedPrior::Kind::kGaussian:
+      return "gaussian";
   }
   return "?";
 }
@@ -133,8 +146,9 @@ void UnreachedPrior::Validate() const {
   }
   if (kind == Kind::kGaussian) {
     if (!(std::isfinite(sigma) && sigma > 0.0))
-      throw std::invalid_argument("unreached_sigma: the Gaussian prior needs a finite sigma > 0, got " +
-                                  std::to_string(sigma));
+      throw std::invalid_argument(
+          "unreached_sigma: the Gaussian prior needs a finite sigma > 0, got " +
+          std::to_string(sigma));
     if (!(std::isfinite(mean_x) && std::isfinite(mean_y)))
       throw std::invalid_argument("unreached_mean: the Gaussian prior needs a finite mean");
   }
@@ -219,8 +233,9 @@ double NsfgModel::UnreachedLogVolume() const {
   const UniformBox& b = unreached_prior_.box;
   double log_volume = 0.0;
   for (const auto& [i, kind] : unreached_coords_)
-    log_volume += kind == 2 ? std::log(kTwoPi)
-                            : kind == 1 ? std::log(b.y_max - b.y_min) : std::log(b.x_max - b.x_min);
+    log_volume += kind == 2   ? std::log(kTwoPi)
+                  : kind == 1 ? std::log(b.y_max - b.y_min)
+                              : std::log(b.x_max - b.x_min);
   return log_volume;
 }
 

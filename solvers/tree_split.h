@@ -16,10 +16,9 @@
 // instead of looping forever (a component with no prior, §4.5).
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "problems/factor_graph.h"
 #include "problems/random.h"
@@ -98,7 +97,6 @@ struct UnreachedPrior {
 const char* UnreachedPriorKindName(UnreachedPrior::Kind kind);
 UnreachedPrior::Kind ParseUnreachedPriorKind(const std::string& name);
 
-
 // NsfgTarget (exact or the authors') and its names: solvers/types.h.
 
 // The hypercube transform and log-likelihood of NSFG over a fixed layout
@@ -152,7 +150,7 @@ class NsfgModel {
   NsfgTarget target_;
   Layout layout_;
   TreeSplit split_;
-  std::vector<Step> tree_;        // roots then edges
+  std::vector<Step> tree_;  // roots then edges
   std::vector<Step> likelihood_;
   UnreachedPrior unreached_prior_;
   // Per coordinate of the unreached variables: offset and kind (0 = x-like,

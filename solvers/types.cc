@@ -33,9 +33,12 @@ AssociationMode ParseAssociationMode(const std::string& name) {
 
 const char* SamplerChoiceName(SamplerChoice sampler) {
   switch (sampler) {
-    case SamplerChoice::kAuto: return "auto";
-    case SamplerChoice::kRwalk: return "rwalk";
-    case SamplerChoice::kSlice: return "slice";
+    case SamplerChoice::kAuto:
+      return "auto";
+    case SamplerChoice::kRwalk:
+      return "rwalk";
+    case SamplerChoice::kSlice:
+      return "slice";
   }
   return "?";
 }
@@ -49,10 +52,14 @@ SamplerChoice ParseSamplerChoice(const std::string& name) {
 
 const char* InitMethodName(InitMethod init) {
   switch (init) {
-    case InitMethod::kDeadReckoning: return "dead-reckoning";
-    case InitMethod::kTreePrior: return "tree-prior";
-    case InitMethod::kBox: return "box";
-    case InitMethod::kValues: return "values";
+    case InitMethod::kDeadReckoning:
+      return "dead-reckoning";
+    case InitMethod::kTreePrior:
+      return "tree-prior";
+    case InitMethod::kBox:
+      return "box";
+    case InitMethod::kValues:
+      return "values";
   }
   return "?";
 }

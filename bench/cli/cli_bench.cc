@@ -18,13 +18,15 @@ void AddBenchCommand(CLI::App& app) {
       "bench",
       "Run a benchmark suite (problems x solvers x repetitions) into a suite directory of "
       "job records (bench/RECORDS.md). SUITE: paper (default), plaza1, smoke or a suite JSON file");
-  bench->add_option("suite", o->suite, "Built-in suite name or suite JSON file")->capture_default_str();
-  bench->add_option("--out", o->out, "Suite directory (created; required unless --list)");
-  bench->add_option("--threads", o->threads,
-                    "Cores to use: threads / job-threads jobs run at once")
+  bench->add_option("suite", o->suite, "Built-in suite name or suite JSON file")
       ->capture_default_str();
-  bench->add_option("--job-threads", o->job_threads,
-                    "Solver threads per job (nested sampling gives the same numbers for any value; map-laplace and smc may not)")
+  bench->add_option("--out", o->out, "Suite directory (created; required unless --list)");
+  bench->add_option("--threads", o->threads, "Cores to use: threads / job-threads jobs run at once")
+      ->capture_default_str();
+  bench
+      ->add_option("--job-threads", o->job_threads,
+                   "Solver threads per job (nested sampling gives the same numbers for any value; "
+                   "map-laplace and smc may not)")
       ->capture_default_str();
   bench->add_flag("--resume", o->resume,
                   "Skip jobs whose record is ok, re-run failed, timed-out and missing ones");
@@ -58,8 +60,8 @@ void AddBenchCommand(CLI::App& app) {
   });
 
   auto address = std::make_shared<std::string>();
-  CLI::App* ref = app.add_subcommand("bench-reference",
-                                     "Build one reference of a suite directory (internal)");
+  CLI::App* ref =
+      app.add_subcommand("bench-reference", "Build one reference of a suite directory (internal)");
   ref->group("");  // hidden: started by `nsfg bench`
   ref->add_option("dir", *dir, "Suite directory")->required();
   ref->add_option("address", *address, "Reference address (suite.json references)")->required();

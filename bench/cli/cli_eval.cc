@@ -2,13 +2,12 @@
 // against reference samples and the problem's ground truth.
 #include "bench/cli/cli_eval.h"
 
+#include <Eigen/Cholesky>
 #include <cstdio>
 #include <filesystem>
-#include <limits>
 #include <iostream>
+#include <limits>
 #include <memory>
-
-#include <Eigen/Cholesky>
 #include <nlohmann/json.hpp>
 
 #include "bench/cli/cli_common.h"
@@ -43,9 +42,9 @@ struct EvalCli {
   int gaussian_samples = 5000;
   bool no_c2st = false;
   int c2st_max_samples = C2stOptions().max_samples_per_class;
-  std::string landmarks;   // TUM candidate: CSV name,x,y of the R2 variables
-  std::string tum_prefix;  // TUM candidate: pose-name prefix ("" = inferred)
-  bool tum = false;        // read the candidate as TUM whatever its suffix
+  std::string landmarks;           // TUM candidate: CSV name,x,y of the R2 variables
+  std::string tum_prefix;          // TUM candidate: pose-name prefix ("" = inferred)
+  bool tum = false;                // read the candidate as TUM whatever its suffix
   bool allow_uncertified = false;  // accept a reference directory that is not certified
 };
 
@@ -64,7 +63,8 @@ nlohmann::json ReferenceCertificateStatus(const std::string& path, bool allow_un
   const nlohmann::json failed = cert.value("failed_checks", nlohmann::json::array());
   if (!certified && !allow_uncertified) {
     std::string names;
-    for (const nlohmann::json& c : failed) names += (names.empty() ? "" : ", ") + c.get<std::string>();
+    for (const nlohmann::json& c : failed)
+      names += (names.empty() ? "" : ", ") + c.get<std::string>();
     throw InputError(path + "/certificate.json: the reference is not certified (failed checks: " +
                      (names.empty() ? "none listed" : names) +
                      "); pass --allow-uncertified to score against it anyway");
@@ -72,7 +72,8 @@ nlohmann::json ReferenceCertificateStatus(const std::string& path, bool allow_un
   return {{"reference_directory", true},
           {"certified", certified},
           {"failed_checks", failed},
-          {"note", certified ? "certified reference" : "reference NOT certified (--allow-uncertified)"}};
+          {"note",
+           certified ? "certified reference" : "reference NOT certified (--allow-uncertified)"}};
 }
 
 nlohmann::json RmseJson(const RmseReport& r) {
@@ -101,13 +102,15 @@ int RunEval(const EvalCli& cli) {
     graph = StepGraph(problem.graph, plan, cli.step);
   }
   const Layout layout = graph.MakeLayout();
-  const nlohmann::json certificate = ReferenceCertificateStatus(cli.reference, cli.allow_uncertified);
+  const nlohmann::json certificate =
+      ReferenceCertificateStatus(cli.reference, cli.allow_uncertified);
   const Estimate ref = ReadEstimate(cli.reference, layout);
   if (!ref.samples) throw InputError(cli.reference + ": the reference must hold samples");
   const bool tum = cli.tum || fs::path(cli.candidate).extension() == ".tum";
   if (!tum && (!cli.landmarks.empty() || !cli.tum_prefix.empty()))
-    throw InputError("--landmarks and --tum-prefix apply to a TUM candidate only (suffix .tum or "
-                     "--tum)");
+    throw InputError(
+        "--landmarks and --tum-prefix apply to a TUM candidate only (suffix .tum or "
+        "--tum)");
   const Estimate cand = tum ? ReadTumEstimate(cli.candidate, cli.landmarks, layout, cli.tum_prefix)
                             : ReadEstimate(cli.candidate, layout);
 
@@ -124,7 +127,8 @@ int RunEval(const EvalCli& cli) {
   j["problem"] = {{"file", cli.problem},
                   {"step", cli.step >= 0 ? nlohmann::json(cli.step) : nlohmann::json(nullptr)},
                   {"dimension", layout.dimension()}};
-  j["reference"] = {{"path", cli.reference}, {"num_samples", ref.samples->size()},
+  j["reference"] = {{"path", cli.reference},
+                    {"num_samples", ref.samples->size()},
                     {"rmse", RmseJson(Rmse(*ref.samples, problem.ground_truth))},
                     {"certificate", certificate}};
   j["candidate"] = {{"path", cli.candidate}, {"kind", cand.kind}};
@@ -142,13 +146,14 @@ int RunEval(const EvalCli& cli) {
     const GaussianEstimate& g = *cand.gaussian;
     j["candidate"]["rmse"] = RmseJson(RmseOfPoint(g.mean, layout, problem.ground_truth));
     const NeesReport nees = Nees(g.mean, g.covariance, layout, problem.ground_truth);
-    j["gaussian"] = {{"nees", nees.nees},
-                     {"nees_dof", nees.dof},
-                     {"nees_lower_95", nees.lower},
-                     {"nees_upper_95", nees.upper},
-                     {"nees_consistent", nees.consistent},
-                     {"reference_mean_log_density", MeanLogDensity(*ref.samples, g.mean, g.covariance)},
-                     {"moment_matched_kl", MomentMatchedKl(*ref.samples, g.mean, g.covariance)}};
+    j["gaussian"] = {
+        {"nees", nees.nees},
+        {"nees_dof", nees.dof},
+        {"nees_lower_95", nees.lower},
+        {"nees_upper_95", nees.upper},
+        {"nees_consistent", nees.consistent},
+        {"reference_mean_log_density", MeanLogDensity(*ref.samples, g.mean, g.covariance)},
+        {"moment_matched_kl", MomentMatchedKl(*ref.samples, g.mean, g.covariance)}};
     if (!cand.samples) {
       cand_rows = DrawGaussian(g, layout, cli.gaussian_samples, cli.seed);
       j["candidate"]["num_samples"] = cli.gaussian_samples;
@@ -194,16 +199,18 @@ int RunEval(const EvalCli& cli) {
   // Distribution distances, each beside its noise floor (the reference
   // split in two halves).
   const std::vector<std::pair<std::string, SampleMetric>> metrics = {
-      {"mmd2", [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-         return Mmd(a, b, layout, dopt).mmd2;
-       }},
-      {"energy_distance", [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+      {"mmd2", [&](const Eigen::MatrixXd& a,
+                   const Eigen::MatrixXd& b) { return Mmd(a, b, layout, dopt).mmd2; }},
+      {"energy_distance",
+       [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
          return EnergyDistance(a, b, layout, dopt);
        }},
-      {"sliced_w2_squared", [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+      {"sliced_w2_squared",
+       [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
          return SlicedWasserstein2Squared(a, b, layout, dopt);
        }},
-      {"max_marginal_ks", [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+      {"max_marginal_ks",
+       [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
          double m = 0.0;
          for (const KsResult& k : MarginalKs(a, b, layout)) m = std::max(m, k.statistic);
          return m;
@@ -247,7 +254,8 @@ int Report(const EvalCli& cli, const nlohmann::json& j) {
               cert["note"].get<std::string>().c_str(),
               failed.empty() ? "" : (" (failed checks: " + failed + ")").c_str());
   std::printf("| metric | candidate | reference / noise floor |\n| --- | --- | --- |\n");
-  std::printf("| RMSE (translation) | %.4g | %.4g |\n", j["candidate"]["rmse"]["rmse"].get<double>(),
+  std::printf("| RMSE (translation) | %.4g | %.4g |\n",
+              j["candidate"]["rmse"]["rmse"].get<double>(),
               j["reference"]["rmse"]["rmse"].get<double>());
   if (j["distances"].is_null()) {
     std::printf("| distribution distances, C2ST | %s | |\n",
@@ -269,7 +277,8 @@ int Report(const EvalCli& cli, const nlohmann::json& j) {
                 k["null_standard_error"].get<double>(), k["ksd2_u"].get<double>(),
                 k["reference_ksd2_u"].get<double>());
   } else if (j.contains("ksd")) {
-    std::printf("| kernel Stein discrepancy | %s | |\n", j["ksd"]["error"].get<std::string>().c_str());
+    std::printf("| kernel Stein discrepancy | %s | |\n",
+                j["ksd"]["error"].get<std::string>().c_str());
   }
   if (j.contains("association_weights")) {
     const auto& a = j["association_weights"];
@@ -306,7 +315,8 @@ void AddEvalCommand(CLI::App& app) {
       "eval", "Score an estimate (samples or a Gaussian) against reference samples");
   eval->add_option("--problem", cli->problem, "The problem's factor-graph file (ground truth)")
       ->required();
-  eval->add_option("--step", cli->step, "Time step K of the problem")->check(CLI::NonNegativeNumber);
+  eval->add_option("--step", cli->step, "Time step K of the problem")
+      ->check(CLI::NonNegativeNumber);
   eval->add_option("--reference", cli->reference,
                    "Reference samples: a reference directory (`nsfg reference`, or a suite's "
                    "references/<address>), a result directory, .csv, or the authors' FILE + "
@@ -320,19 +330,21 @@ void AddEvalCommand(CLI::App& app) {
       ->required();
   eval->add_flag("--json", cli->json, "Print JSON instead of the table");
   eval->add_option("--out", cli->out, "Also write the JSON to this file");
-  eval->add_option("--seed", cli->seed, "Seed for subsampling and projections")->capture_default_str();
+  eval->add_option("--seed", cli->seed, "Seed for subsampling and projections")
+      ->capture_default_str();
   eval->add_option("--max-points", cli->max_points, "Rows used by the O(n^2) distances")
       ->capture_default_str();
-  eval->add_flag("--no-c2st", cli->no_c2st, "Skip the classifier two-sample test (its MLP costs ~1 s)");
-  eval->add_option("--c2st-max-samples", cli->c2st_max_samples,
-                   "Rows per class used by the C2ST")
+  eval->add_flag("--no-c2st", cli->no_c2st,
+                 "Skip the classifier two-sample test (its MLP costs ~1 s)");
+  eval->add_option("--c2st-max-samples", cli->c2st_max_samples, "Rows per class used by the C2ST")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   eval->add_flag("--tum", cli->tum, "Read CAND as a TUM trajectory (automatic for .tum)");
   eval->add_option("--landmarks", cli->landmarks,
                    "TUM candidate: CSV with header name,x,y for the R2 variables");
-  eval->add_option("--tum-prefix", cli->tum_prefix,
-                   "TUM candidate: timestamp k is pose PREFIXk (default: the poses' common prefix)");
+  eval->add_option(
+      "--tum-prefix", cli->tum_prefix,
+      "TUM candidate: timestamp k is pose PREFIXk (default: the poses' common prefix)");
   eval->callback([cli]() {
     const int code = RunEval(*cli);
     if (code != 0) throw CLI::RuntimeError(code);

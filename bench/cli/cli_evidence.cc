@@ -8,9 +8,8 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "bench/cli/cli_common.h"
 #include "bench/estimate_io.h"
@@ -50,8 +49,7 @@ nlohmann::json SolverEvidence(const std::string& path) {
     throw InputError(result.string() + ": not JSON: " + e.what());
   }
   const nlohmann::json& s = j.value("statistics", nlohmann::json::object());
-  if (!s.contains("log_evidence") || !s["log_evidence"].is_number())
-    return nullptr;
+  if (!s.contains("log_evidence") || !s["log_evidence"].is_number()) return nullptr;
   nlohmann::json out = {{"solver", j.value("solver", std::string("unknown"))},
                         {"log_evidence", s["log_evidence"].get<double>()},
                         {"log_evidence_error", nullptr}};
@@ -63,8 +61,7 @@ nlohmann::json SolverEvidence(const std::string& path) {
 int RunEvidence(const EvidenceCli& cli) {
   BridgeSamplingOptions options;
   if (!ParseBridgeProposal(cli.proposal, &options.proposal))
-    throw InputError("--proposal: expected normal or student-t, got '" +
-                     cli.proposal + "'");
+    throw InputError("--proposal: expected normal or student-t, got '" + cli.proposal + "'");
   options.dof = cli.dof;
   options.seed = cli.seed;
   options.Validate();
@@ -75,9 +72,8 @@ int RunEvidence(const EvidenceCli& cli) {
     const StepPlan plan = PlanSteps(problem.graph);
     if (cli.step >= plan.num_steps())
       throw InputError(cli.problem + ": --step " + std::to_string(cli.step) +
-                       " is out of range: the file has " +
-                       std::to_string(plan.num_steps()) + " step(s), 0.." +
-                       std::to_string(plan.num_steps() - 1));
+                       " is out of range: the file has " + std::to_string(plan.num_steps()) +
+                       " step(s), 0.." + std::to_string(plan.num_steps() - 1));
     graph = StepGraph(problem.graph, plan, cli.step);
   }
   const Layout layout = graph.MakeLayout();
@@ -95,25 +91,21 @@ int RunEvidence(const EvidenceCli& cli) {
   nlohmann::json j;
   j["context"] = ContextBlock();
   j["problem"] = {{"file", cli.problem},
-                  {"step", cli.step >= 0 ? nlohmann::json(cli.step)
-                                         : nlohmann::json(nullptr)},
+                  {"step", cli.step >= 0 ? nlohmann::json(cli.step) : nlohmann::json(nullptr)},
                   {"dimension", layout.dimension()}};
-  j["samples"] = {{"path", cli.samples},
-                  {"num_samples", estimate.samples->size()}};
+  j["samples"] = {{"path", cli.samples}, {"num_samples", estimate.samples->size()}};
   j["options"] = options.ToJson();
   j["bridge_sampling"] = r.ToJson();
   const nlohmann::json solver = SolverEvidence(cli.samples);
   j["solver_evidence"] = solver;
   if (solver.is_object() && r.status != BridgeStatus::kFailed) {
     const double diff = r.log_evidence - solver["log_evidence"].get<double>();
-    const double solver_err = solver["log_evidence_error"].is_number()
-                                  ? solver["log_evidence_error"].get<double>()
-                                  : 0.0;
+    const double solver_err =
+        solver["log_evidence_error"].is_number() ? solver["log_evidence_error"].get<double>() : 0.0;
     const double sigma = std::hypot(r.log_evidence_error, solver_err);
-    j["difference"] = {
-        {"bridge_minus_solver", diff},
-        {"combined_sigma", sigma},
-        {"difference_in_combined_sigmas", sigma > 0 ? diff / sigma : 0.0}};
+    j["difference"] = {{"bridge_minus_solver", diff},
+                       {"combined_sigma", sigma},
+                       {"difference_in_combined_sigmas", sigma > 0 ? diff / sigma : 0.0}};
   }
   if (!cli.out.empty()) WriteFileAtomically(cli.out, j.dump(2) + "\n");
   if (cli.json) {
@@ -123,13 +115,11 @@ int RunEvidence(const EvidenceCli& cli) {
     if (r.status == BridgeStatus::kMaxIterations)
       std::printf("NOT CONVERGED: %s\n", r.message.c_str());
     if (solver.is_object()) {
-      std::printf("log Z = %.4f +- %.4f (%s, %s/result.json)\n",
-                  solver["log_evidence"].get<double>(),
-                  solver["log_evidence_error"].is_number()
-                      ? solver["log_evidence_error"].get<double>()
-                      : 0.0,
-                  solver["solver"].get<std::string>().c_str(),
-                  cli.samples.c_str());
+      std::printf(
+          "log Z = %.4f +- %.4f (%s, %s/result.json)\n", solver["log_evidence"].get<double>(),
+          solver["log_evidence_error"].is_number() ? solver["log_evidence_error"].get<double>()
+                                                   : 0.0,
+          solver["solver"].get<std::string>().c_str(), cli.samples.c_str());
       if (j.contains("difference"))
         std::printf(
             "difference (bridge - solver) = %.4f = %.2f combined sigma "
@@ -139,8 +129,7 @@ int RunEvidence(const EvidenceCli& cli) {
             j["difference"]["combined_sigma"].get<double>());
     }
   }
-  if (r.status == BridgeStatus::kFailed)
-    std::cerr << "nsfg: " << r.BriefReport() << "\n";
+  if (r.status == BridgeStatus::kFailed) std::cerr << "nsfg: " << r.BriefReport() << "\n";
   return r.IsUsable() ? 0 : 3;
 }
 
@@ -148,14 +137,11 @@ int RunEvidence(const EvidenceCli& cli) {
 
 void AddEvidenceCommand(CLI::App& app) {
   auto cli = std::make_shared<EvidenceCli>();
-  CLI::App* cmd =
-      app.add_subcommand("evidence",
-                         "Bridge-sampling log Z from posterior samples (an "
-                         "independent check of a solver)");
-  cmd->add_option("--problem", cli->problem, "The problem's factor-graph file")
-      ->required();
-  cmd->add_option("--step", cli->step, "Time step K of the problem")
-      ->check(CLI::NonNegativeNumber);
+  CLI::App* cmd = app.add_subcommand("evidence",
+                                     "Bridge-sampling log Z from posterior samples (an "
+                                     "independent check of a solver)");
+  cmd->add_option("--problem", cli->problem, "The problem's factor-graph file")->required();
+  cmd->add_option("--step", cli->step, "Time step K of the problem")->check(CLI::NonNegativeNumber);
   cmd->add_option("--samples", cli->samples,
                   "Posterior samples: a result directory of nsfg solve, .csv, "
                   "or the authors' "
@@ -164,11 +150,9 @@ void AddEvidenceCommand(CLI::App& app) {
   cmd->add_option("--proposal", cli->proposal,
                   "Proposal fitted to half the samples: normal or student-t")
       ->capture_default_str();
-  cmd->add_option("--dof", cli->dof,
-                  "Degrees of freedom of the student-t proposal")
+  cmd->add_option("--dof", cli->dof, "Degrees of freedom of the student-t proposal")
       ->capture_default_str();
-  cmd->add_option("--seed", cli->seed, "Seed of the proposal draws")
-      ->capture_default_str();
+  cmd->add_option("--seed", cli->seed, "Seed of the proposal draws")->capture_default_str();
   cmd->add_flag("--json", cli->json, "Print JSON instead of text");
   cmd->add_option("--out", cli->out, "Also write the JSON to this file");
   cmd->callback([cli]() {

@@ -64,7 +64,8 @@ void AddExportCommand(CLI::App& app) {
   auto cli = std::make_shared<ExportCli>();
   CLI::App* e = app.add_subcommand(
       "export", "Write a problem (or one time step) as .fg, g2o, TORO or JSON for other programs");
-  e->add_option("file", cli->path, "Problem file (.fg, g2o, TORO; recognised by content)")->required();
+  e->add_option("file", cli->path, "Problem file (.fg, g2o, TORO; recognised by content)")
+      ->required();
   e->add_option("--step", cli->step, "Export the graph of time step K (0-based)")
       ->check(CLI::NonNegativeNumber);
   e->add_option("--format", cli->format, "fg, g2o, toro or json (docs/FORMATS.md §7)")->required();
@@ -72,7 +73,8 @@ void AddExportCommand(CLI::App& app) {
   e->add_flag("--initial", cli->initial,
               "Write the dead-reckoning initial values instead of the ground truth (what an "
               "external estimator of a suite gets)");
-  e->add_option("--seed", cli->seed, "Seed of --initial (a new landmark's point on its first range circle)")
+  e->add_option("--seed", cli->seed,
+                "Seed of --initial (a new landmark's point on its first range circle)")
       ->capture_default_str();
   e->callback([cli]() {
     const int code = RunExport(*cli);

@@ -124,8 +124,7 @@ void AddMultiRobot(CLI::App* generate) {
   sub->add_option("--num-poses", o->num_poses, "Poses per robot")->capture_default_str();
   sub->add_option("--grid-size", o->grid_size, "Grid vertices per side")->capture_default_str();
   sub->add_option("--cell-scale", o->cell_scale, "Vertex spacing")->capture_default_str();
-  sub->add_option("--range-probability", o->range_probability,
-                  "Probability of each pairwise range")
+  sub->add_option("--range-probability", o->range_probability, "Probability of each pairwise range")
       ->capture_default_str();
   sub->add_option("--range-sigma", o->range_sigma, "Range std-dev")->capture_default_str();
   auto prior = std::make_shared<Sigmas>(sub, "--prior-sigmas", "Prior on A0", o->prior_sigmas);
@@ -286,9 +285,10 @@ void AddLinearGaussian(CLI::App* generate) {
 }  // namespace
 
 void AddGenerateCommand(CLI::App& app) {
-  CLI::App* generate = app.add_subcommand(
-      "generate", "Write a generated benchmark problem as an .fg file: nsfg generate <kind> "
-                  "--seed S --out FILE [options]");
+  CLI::App* generate =
+      app.add_subcommand("generate",
+                         "Write a generated benchmark problem as an .fg file: nsfg generate <kind> "
+                         "--seed S --out FILE [options]");
   generate->require_subcommand(1);
   AddPoseGraph(generate);
   AddRangeOnly(generate);

@@ -4,14 +4,13 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
-#include <sstream>
 #include <memory>
-
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "bench/cli/cli_common.h"
-#include "problems/problem_file.h"
 #include "problems/linear_gaussian.h"
+#include "problems/problem_file.h"
 #include "problems/steps.h"
 
 namespace nsfg::cli {
@@ -143,7 +142,8 @@ int RunInfo(const InfoOptions& options) {
 void AddInfoCommand(CLI::App& app) {
   auto options = std::make_shared<InfoOptions>();
   CLI::App* info = app.add_subcommand(
-      "info", "Describe a factor graph: variables, dimension, factors by type, steps, connectivity");
+      "info",
+      "Describe a factor graph: variables, dimension, factors by type, steps, connectivity");
   info->add_option("file", options->path, "Factor-graph file (.fg, .g2o or TORO .graph)")
       ->required();
   info->add_option("--step", options->step, "Describe the graph of time step K (0-based)")

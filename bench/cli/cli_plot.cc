@@ -38,10 +38,10 @@ void AddPlotCommand(CLI::App& app) {
       "Draw PNG plots of a benchmark suite directory with gnuplot: posterior samples over the "
       "ground truth, corner plots, association weights, runtime vs dimension, RMSE/runtime "
       "bars, nested-sampling runs");
-  plot->add_option("dir", o.suite_dir, "Suite directory written by `nsfg bench --out`")
-      ->required();
-  plot->add_option("--out", o.out_dir, "Folder for the PNGs, scripts, data and index.md "
-                                       "(default DIR/plots)");
+  plot->add_option("dir", o.suite_dir, "Suite directory written by `nsfg bench --out`")->required();
+  plot->add_option("--out", o.out_dir,
+                   "Folder for the PNGs, scripts, data and index.md "
+                   "(default DIR/plots)");
   plot->add_option("--size", cli->size, "WIDTH,HEIGHT of every PNG in pixels (default 1200,800)")
       ->delimiter(',')
       ->expected(2);

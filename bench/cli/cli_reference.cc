@@ -38,7 +38,9 @@ int OneReference(ReferenceCli& cli, const Problem& problem, const FactorGraph& g
                  int num_steps, const std::string& dir) {
   ReferenceOptions o = cli.options;
   if (!cli.quiet) {
-    o.progress = [](const std::string& message) { std::cerr << "nsfg reference: " << message << "\n"; };
+    o.progress = [](const std::string& message) {
+      std::cerr << "nsfg reference: " << message << "\n";
+    };
   }
   // Variables the spanning tree cannot reach (e.g. a sensor with only
   // "unobserved" relations) get the hybrid NSFG prior (--unreached-prior,
@@ -72,9 +74,9 @@ int OneReference(ReferenceCli& cli, const Problem& problem, const FactorGraph& g
   nlohmann::json options_json = o.ToJson();
   WriteReferenceDirectory(dir, ref, problem_json, options_json);
 
-  std::cout << (ref.certified ? "certified" : "NOT CERTIFIED") << ": log Z = "
-            << ref.pooled.log_evidence << " +- " << ref.pooled.log_evidence_error << " ("
-            << ref.runs.size() << " runs, " << ref.pooled.samples.size() << " samples, "
+  std::cout << (ref.certified ? "certified" : "NOT CERTIFIED")
+            << ": log Z = " << ref.pooled.log_evidence << " +- " << ref.pooled.log_evidence_error
+            << " (" << ref.runs.size() << " runs, " << ref.pooled.samples.size() << " samples, "
             << ref.wall_seconds << " s); wrote " << dir << "/certificate.json\n";
   if (ref.pooled.status == SolverStatus::kFailed) {
     std::cerr << "nsfg reference: a run failed: " << ref.pooled.message << "\n";
@@ -95,16 +97,20 @@ int OneReference(ReferenceCli& cli, const Problem& problem, const FactorGraph& g
 int RunReference(ReferenceCli& cli) {
   ReferenceOptions& o = cli.options;
   o.solver.nested.space = ParseLrpsSpace(cli.space);
-  if (cli.target == "exact") o.solver.target = NsfgTarget::kExact;
-  else if (cli.target == "authors") o.solver.target = NsfgTarget::kAuthors;
-  else throw std::invalid_argument("--target: expected exact or authors, got \"" + cli.target + "\"");
+  if (cli.target == "exact")
+    o.solver.target = NsfgTarget::kExact;
+  else if (cli.target == "authors")
+    o.solver.target = NsfgTarget::kAuthors;
+  else
+    throw std::invalid_argument("--target: expected exact or authors, got \"" + cli.target + "\"");
   if (!cli.box.empty()) {
     if (cli.box.size() != 4) throw std::invalid_argument("--box: expected xmin,xmax,ymin,ymax");
     o.solver.box = UniformBox{cli.box[0], cli.box[1], cli.box[2], cli.box[3]};
     o.solver.box_given = true;
   }
   if (!cli.unreached_mean.empty()) {
-    if (cli.unreached_mean.size() != 2) throw std::invalid_argument("--unreached-mean: expected x,y");
+    if (cli.unreached_mean.size() != 2)
+      throw std::invalid_argument("--unreached-mean: expected x,y");
     o.solver.unreached_mean_x = cli.unreached_mean[0];
     o.solver.unreached_mean_y = cli.unreached_mean[1];
   }
@@ -128,8 +134,8 @@ int RunReference(ReferenceCli& cli) {
   int worst = 0;
   for (int k = 0; k < plan.num_steps(); ++k) {
     const FactorGraph graph = StepGraph(problem.graph, plan, k);
-    const int code =
-        OneReference(cli, problem, graph, k, plan.num_steps(), cli.out + "/step_" + std::to_string(k));
+    const int code = OneReference(cli, problem, graph, k, plan.num_steps(),
+                                  cli.out + "/step_" + std::to_string(k));
     // Failure (3) outranks unconverged (4) and not certified (5) in the
     // combined status only by being reported first; any non-zero stays.
     if (worst == 0 || code == kExitSolverFailed) worst = code == 0 ? worst : code;
@@ -174,14 +180,17 @@ void AddReferenceCommand(CLI::App& app) {
                   "(z = Phi^-1(u), prior N(0, I)) or cube (the unit hypercube, as dynesty)")
       ->check(CLI::IsMember({"auto", "cube", "gaussian"}))
       ->capture_default_str();
-  sub->add_option("--walks", cli->options.solver.nested.walks, "rwalk: steps per new point (fixed) or their floor (adaptive)")
+  sub->add_option("--walks", cli->options.solver.nested.walks,
+                  "rwalk: steps per new point (fixed) or their floor (adaptive)")
       ->capture_default_str();
-  sub->add_option("--slices", cli->options.solver.nested.slices,
-                  "slice: moves per new point (fixed) or their floor (adaptive); 0 = max(5, dim + 3)")
+  sub->add_option(
+         "--slices", cli->options.solver.nested.slices,
+         "slice: moves per new point (fixed) or their floor (adaptive); 0 = max(5, dim + 3)")
       ->capture_default_str();
-  sub->add_flag_callback("--fixed-work", [cli]() { cli->options.solver.nested.adaptive_work = false; },
-                  "Fixed work per point (exactly --walks / --slices moves) instead of the adaptive "
-                  "rule (moves from the measured decorrelation, --walks / --slices as the floor)");
+  sub->add_flag_callback(
+      "--fixed-work", [cli]() { cli->options.solver.nested.adaptive_work = false; },
+      "Fixed work per point (exactly --walks / --slices moves) instead of the adaptive "
+      "rule (moves from the measured decorrelation, --walks / --slices as the floor)");
   sub->add_option("--work-factor", cli->options.solver.nested.work_factor,
                   "Multiply the moves per new point (e.g. 2 to check that log Z is converged)")
       ->capture_default_str();

@@ -44,8 +44,7 @@ int RunReport(ReportCli& cli) {
   const std::string index = out + "/index.html";
   WriteFileAtomically(index, RenderReportHtml(input));
   std::cout << "wrote " << index << " (" << input.records.size() << " records, "
-            << input.references.size() << " references, " << input.figures.size()
-            << " figures)\n";
+            << input.references.size() << " references, " << input.figures.size() << " figures)\n";
   return 0;
 }
 
@@ -61,8 +60,10 @@ void AddReportCommand(CLI::App& app) {
       "per-problem sections with figures, run context");
   report->add_option("dir", o.suite_dir, "Suite directory written by `nsfg bench --out`")
       ->required();
-  report->add_option("--out", cli->out, "Report folder: index.html and figures/ (default DIR/report)");
-  report->add_option("--size", cli->size, "WIDTH,HEIGHT of the figures in pixels (default 1200,800)")
+  report->add_option("--out", cli->out,
+                     "Report folder: index.html and figures/ (default DIR/report)");
+  report
+      ->add_option("--size", cli->size, "WIDTH,HEIGHT of the figures in pixels (default 1200,800)")
       ->delimiter(',')
       ->expected(2);
   report->add_option("--max-points", o.max_points, "Samples drawn per solver panel (default 2000)");
@@ -70,9 +71,10 @@ void AddReportCommand(CLI::App& app) {
                      "At most this many posterior-sample plots (default 40)");
   report->add_option("--max-steps", o.max_steps,
                      "Sample plots per problem solved at several steps (default 6)");
-  report->add_option("--corner-variables", o.corner_variables,
-                     "Variables of the corner plots, e.g. L0,X3 (default: the two with the widest "
-                     "reference posterior)")
+  report
+      ->add_option("--corner-variables", o.corner_variables,
+                   "Variables of the corner plots, e.g. L0,X3 (default: the two with the widest "
+                   "reference posterior)")
       ->delimiter(',');
   report->add_option("--anchors", o.anchors_file,
                      "JSON file of anchor lines for the runtime plot (see `nsfg plot --help`)");

@@ -109,8 +109,9 @@ void AddSolveCommand(CLI::App& app) {
   auto cli = std::make_shared<SolveCli>();
   CLI::App* solve = app.add_subcommand(
       "solve", "Solve a factor graph (or one time step) and write result.json and samples");
-  solve->add_option("file", cli->path,
-                    "Factor-graph file: .fg, g2o or TORO (by suffix, else by content)")
+  solve
+      ->add_option("file", cli->path,
+                   "Factor-graph file: .fg, g2o or TORO (by suffix, else by content)")
       ->required();
   solve->add_option("--out", cli->out, "Output directory")->required();
   std::string solvers_help = "The solver: " + SolverNamesText() + ":";

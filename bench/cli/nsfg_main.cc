@@ -7,9 +7,8 @@
 // it converged (`nsfg solve`, `nsfg reference`); 5 a reference that ran but
 // is not certified (`nsfg reference`); 130 interrupted (`nsfg bench`); 1 an
 // internal error (a bug: please report it).
-#include <iostream>
-
 #include <CLI/CLI.hpp>
+#include <iostream>
 
 #include "bench/cli/cli_bench.h"
 #include "bench/cli/cli_eval.h"

@@ -5,19 +5,19 @@
 //
 // Whole-graph cases read ../shared/data when present (NSFG_SHARED_DATA env
 // var or the default relative path); absent files skip those cases.
+#include <benchmark/benchmark.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <string>
 
-#include <benchmark/benchmark.h>
-
 #include "problems/factor_graph.h"
 #include "problems/factors.h"
 #include "problems/fg_io.h"
 #include "problems/generators.h"
-#include "problems/steps.h"
 #include "problems/random.h"
+#include "problems/steps.h"
 #include "solvers/tree_split.h"
 
 namespace nsfg {
@@ -136,8 +136,7 @@ void RunGraph(benchmark::State& state, const std::string& relative, int fallback
 
 // NSFG's hypercube transform (the spanning tree) and likelihood (the rest,
 // with the exact-target corrections) on the whole graph.
-void RunNsfg(benchmark::State& state, const std::string& relative, int fallback,
-             bool transform) {
+void RunNsfg(benchmark::State& state, const std::string& relative, int fallback, bool transform) {
   const Problem p = LoadGraph(relative, fallback);
   if (p.graph.num_variables() == 0) {
     state.SkipWithError(("missing " + SharedData() + "/" + relative).c_str());

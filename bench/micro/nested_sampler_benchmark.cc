@@ -81,8 +81,8 @@ void BM_BoundingEllipsoids(benchmark::State& state) {
     points.col(j) = (points.col(j) * 0.05).array() + 0.5;
   }
   internal::MultiEllipsoidOptions mo;
-  mo.log_point_volume = internal::LogUnitBallVolume(dim) +
-                        dim * std::log(0.05) - std::log(static_cast<double>(n));
+  mo.log_point_volume =
+      internal::LogUnitBallVolume(dim) + dim * std::log(0.05) - std::log(static_cast<double>(n));
   mo.shrink_correlations = true;
   for (auto _ : state) {
     benchmark::DoNotOptimize(internal::BoundingEllipsoids(points, mo));

@@ -10,9 +10,8 @@ using internal::FormatDouble;
 using internal::RequireFinite;
 using internal::RequirePositive;
 
-SE2BearingFactor::SE2BearingFactor(Key key1, Key key2, double bearing,
-                                   double sigma, double min_range,
-                                   double max_range, int num_range_fields)
+SE2BearingFactor::SE2BearingFactor(Key key1, Key key2, double bearing, double sigma,
+                                   double min_range, double max_range, int num_range_fields)
     : GaussianFactor({std::move(key1), std::move(key2)}),
       bearing_(bearing),
       min_range_(min_range),
@@ -26,8 +25,8 @@ SE2BearingFactor::SE2BearingFactor(Key key1, Key key2, double bearing,
 }
 
 std::string SE2BearingFactor::FgFields() const {
-  std::string out = keys()[0] + " " + keys()[1] + " " + FormatDouble(bearing_) +
-                    " " + FormatDouble(noise_.sigma());
+  std::string out = keys()[0] + " " + keys()[1] + " " + FormatDouble(bearing_) + " " +
+                    FormatDouble(noise_.sigma());
   if (num_range_fields_ >= 1) {
     out += ' ';
     out += FormatDouble(min_range_);
@@ -52,10 +51,8 @@ std::vector<FactorClass> SE2BearingFactor::FgClasses() {
         extra >= 1 ? line.Number(6, "min_range") : 0.1,
         extra >= 2 ? line.Number(7, "max_range") : 1.0, extra);
   };
-  return {{"SE2BearingLikelihoodFactor",
-           parse,
-           nullptr,
-           {"X0 X1 0.3 0.2", "X1 X2 -0.5 0.3 0.5 4"}}};
+  return {
+      {"SE2BearingLikelihoodFactor", parse, nullptr, {"X0 X1 0.3 0.2", "X1 X2 -0.5 0.3 0.5 4"}}};
 }
 
 }  // namespace nsfg

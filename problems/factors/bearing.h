@@ -1,10 +1,9 @@
 // 3.11 The relative-heading factor (docs/MODEL.md §3.11).
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "problems/factors/factor_class.h"
 #include "problems/factors/gaussian_factor.h"
@@ -19,15 +18,13 @@ namespace nsfg {
 // .fg: X1 X2 b sigma [min_range [max_range]]
 class SE2BearingFactor : public GaussianFactor<SE2BearingFactor, ScalarNoise> {
  public:
-  SE2BearingFactor(Key key1, Key key2, double bearing, double sigma,
-                   double min_range, double max_range, int num_range_fields);
+  SE2BearingFactor(Key key1, Key key2, double bearing, double sigma, double min_range,
+                   double max_range, int num_range_fields);
   static std::vector<FactorClass> FgClasses();
 
   const char* TypeName() const override { return "SE2BearingLikelihoodFactor"; }
   FactorRole Role() const override { return FactorRole::kBinary; }
-  std::vector<Space> KeySpaces() const override {
-    return {Space::kSE2, Space::kSE2};
-  }
+  std::vector<Space> KeySpaces() const override { return {Space::kSE2, Space::kSE2}; }
 
   template <typename T>
   Eigen::Matrix<T, 1, 1> Error(const T* const* x) const {

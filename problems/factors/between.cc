@@ -12,8 +12,7 @@ using internal::RequireFinite;
 
 // --- SE2BetweenFactor ------------------------------------------------------
 
-SE2BetweenFactor::SE2BetweenFactor(Key key_i, Key key_j,
-                                   const Eigen::Vector3d& measured_xyt,
+SE2BetweenFactor::SE2BetweenFactor(Key key_i, Key key_j, const Eigen::Vector3d& measured_xyt,
                                    const Eigen::Matrix3d& covariance)
     : GaussianFactor({std::move(key_i), std::move(key_j)}),
       measured_raw_(measured_xyt),
@@ -25,10 +24,9 @@ SE2BetweenFactor::SE2BetweenFactor(Key key_i, Key key_j,
   noise_ = GaussianNoise<3>::FromCovariance(covariance, "covariance");
 }
 
-void SE2BetweenFactor::Generate(int child, const double* u,
-                                const double* const* x, double* out) const {
-  const Pose2 step =
-      measured_.Compose(Pose2::Exp(noise_.Color(internal::Quantiles3(u))));
+void SE2BetweenFactor::Generate(int child, const double* u, const double* const* x,
+                                double* out) const {
+  const Pose2 step = measured_.Compose(Pose2::Exp(noise_.Color(internal::Quantiles3(u))));
   if (child == 1) {
     Pose2::FromArray(x[0]).Compose(step).ToArray(out);
   } else {
@@ -38,8 +36,8 @@ void SE2BetweenFactor::Generate(int child, const double* u,
 }
 
 std::string SE2BetweenFactor::FgFields() const {
-  return keys()[0] + " " + keys()[1] + " " + FormatDoubles(measured_raw_) +
-         " covariance " + MatrixFields<3>(covariance_raw_);
+  return keys()[0] + " " + keys()[1] + " " + FormatDoubles(measured_raw_) + " covariance " +
+         MatrixFields<3>(covariance_raw_);
 }
 
 std::vector<FactorClass> SE2BetweenFactor::FgClasses() {
@@ -48,19 +46,15 @@ std::vector<FactorClass> SE2BetweenFactor::FgClasses() {
     line.Keyword(7, "covariance");
     return std::make_shared<SE2BetweenFactor>(
         line[2], line[3],
-        Eigen::Vector3d(line.Number(4, "dx"), line.Number(5, "dy"),
-                        line.Number(6, "dtheta")),
+        Eigen::Vector3d(line.Number(4, "dx"), line.Number(5, "dy"), line.Number(6, "dtheta")),
         line.Matrix<3>(8, "covariance"));
   };
-  auto component =
-      [](const Key& key1, const Key& key2, const std::vector<double>& z,
-         const std::vector<double>& sigma) -> std::unique_ptr<Factor> {
-    internal::CheckComponentFields("SE2RelativeGaussianLikelihoodFactor", z,
-                                   sigma, 3,
+  auto component = [](const Key& key1, const Key& key2, const std::vector<double>& z,
+                      const std::vector<double>& sigma) -> std::unique_ptr<Factor> {
+    internal::CheckComponentFields("SE2RelativeGaussianLikelihoodFactor", z, sigma, 3,
                                    "a standard deviation or a 3x3 covariance");
-    return std::make_unique<SE2BetweenFactor>(
-        key1, key2, Eigen::Vector3d(z[0], z[1], z[2]),
-        internal::ComponentCovariance<3>(sigma));
+    return std::make_unique<SE2BetweenFactor>(key1, key2, Eigen::Vector3d(z[0], z[1], z[2]),
+                                              internal::ComponentCovariance<3>(sigma));
   };
   return {{"SE2RelativeGaussianLikelihoodFactor",
            parse,
@@ -71,10 +65,8 @@ std::vector<FactorClass> SE2BetweenFactor::FgClasses() {
 
 // --- R2BetweenFactor ---------------------------------------------------------
 
-R2BetweenFactor::R2BetweenFactor(Key key1, Key key2,
-                                 const Eigen::Vector2d& measured,
-                                 const std::string& matrix_keyword,
-                                 const Eigen::Matrix2d& matrix)
+R2BetweenFactor::R2BetweenFactor(Key key1, Key key2, const Eigen::Vector2d& measured,
+                                 const std::string& matrix_keyword, const Eigen::Matrix2d& matrix)
     : GaussianFactor({std::move(key1), std::move(key2)}),
       measured_(measured),
       keyword_(matrix_keyword),
@@ -82,13 +74,12 @@ R2BetweenFactor::R2BetweenFactor(Key key1, Key key2,
   RequireFinite(measured[0], "dx");
   RequireFinite(measured[1], "dy");
   if (keyword_ != "covariance" && keyword_ != "precision")
-    throw InputError("expected \"covariance\" or \"precision\", got \"" +
-                     keyword_ + "\"");
+    throw InputError("expected \"covariance\" or \"precision\", got \"" + keyword_ + "\"");
   noise_ = internal::NoiseFrom<2>(keyword_, matrix);
 }
 
-void R2BetweenFactor::Generate(int child, const double* u,
-                               const double* const* x, double* out) const {
+void R2BetweenFactor::Generate(int child, const double* u, const double* const* x,
+                               double* out) const {
   const Eigen::Vector2d e = noise_.Color(internal::Quantiles2(u));
   const double sign = child == 1 ? 1.0 : -1.0;
   const double* parent = x[1 - child];
@@ -97,8 +88,8 @@ void R2BetweenFactor::Generate(int child, const double* u,
 }
 
 std::string R2BetweenFactor::FgFields() const {
-  return keys()[0] + " " + keys()[1] + " " + FormatDoubles(measured_) + " " +
-         keyword_ + " " + MatrixFields<2>(matrix_raw_);
+  return keys()[0] + " " + keys()[1] + " " + FormatDoubles(measured_) + " " + keyword_ + " " +
+         MatrixFields<2>(matrix_raw_);
 }
 
 std::vector<FactorClass> R2BetweenFactor::FgClasses() {
@@ -106,28 +97,22 @@ std::vector<FactorClass> R2BetweenFactor::FgClasses() {
     line.ExpectFields(9, "var1 var2 dx dy covariance|precision <4 numbers>");
     const std::string& kw = line[6];
     if (kw != "covariance" && kw != "precision")
-      line.Fail("expected keyword \"covariance\" or \"precision\", got \"" +
-                kw + "\"");
+      line.Fail("expected keyword \"covariance\" or \"precision\", got \"" + kw + "\"");
     return std::make_shared<R2BetweenFactor>(
-        line[2], line[3],
-        Eigen::Vector2d(line.Number(4, "dx"), line.Number(5, "dy")), kw,
+        line[2], line[3], Eigen::Vector2d(line.Number(4, "dx"), line.Number(5, "dy")), kw,
         line.Matrix<2>(7, kw));
   };
-  auto component =
-      [](const Key& key1, const Key& key2, const std::vector<double>& z,
-         const std::vector<double>& sigma) -> std::unique_ptr<Factor> {
-    internal::CheckComponentFields("R2RelativeGaussianLikelihoodFactor", z,
-                                   sigma, 2,
+  auto component = [](const Key& key1, const Key& key2, const std::vector<double>& z,
+                      const std::vector<double>& sigma) -> std::unique_ptr<Factor> {
+    internal::CheckComponentFields("R2RelativeGaussianLikelihoodFactor", z, sigma, 2,
                                    "a standard deviation or a 2x2 covariance");
-    return std::make_unique<R2BetweenFactor>(
-        key1, key2, Eigen::Vector2d(z[0], z[1]), "covariance",
-        internal::ComponentCovariance<2>(sigma));
+    return std::make_unique<R2BetweenFactor>(key1, key2, Eigen::Vector2d(z[0], z[1]), "covariance",
+                                             internal::ComponentCovariance<2>(sigma));
   };
   return {{"R2RelativeGaussianLikelihoodFactor",
            parse,
            component,
-           {"L0 L1 1 2 covariance 0.5 0.1 0.1 0.6",
-            "L0 L2 -1 0.5 precision 3 0.5 0.5 2"}}};
+           {"L0 L1 1 2 covariance 0.5 0.1 0.1 0.6", "L0 L2 -1 0.5 precision 3 0.5 0.5 2"}}};
 }
 
 }  // namespace nsfg

@@ -3,10 +3,9 @@
 // mixture components.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "problems/factors/factor_class.h"
 #include "problems/factors/gaussian_factor.h"
@@ -19,35 +18,26 @@ namespace nsfg {
 //   Rules: Xj = Xi M Exp(S z); Xi = Xj (M Exp(S z))^-1.
 // .fg: Xi Xj dx dy dtheta covariance <9 numbers, row-major>
 class SE2BetweenFactor
-    : public GaussianFactor<SE2BetweenFactor, GaussianNoise<3>,
-                            ErrorDensity::kSE2Tangent> {
+    : public GaussianFactor<SE2BetweenFactor, GaussianNoise<3>, ErrorDensity::kSE2Tangent> {
  public:
   SE2BetweenFactor(Key key_i, Key key_j, const Eigen::Vector3d& measured_xyt,
                    const Eigen::Matrix3d& covariance);
   static std::vector<FactorClass> FgClasses();
 
-  const char* TypeName() const override {
-    return "SE2RelativeGaussianLikelihoodFactor";
-  }
+  const char* TypeName() const override { return "SE2RelativeGaussianLikelihoodFactor"; }
   FactorRole Role() const override { return FactorRole::kBinary; }
-  std::vector<Space> KeySpaces() const override {
-    return {Space::kSE2, Space::kSE2};
-  }
+  std::vector<Space> KeySpaces() const override { return {Space::kSE2, Space::kSE2}; }
 
   template <typename T>
   Eigen::Matrix<T, 3, 1> Error(const T* const* x) const {
     const Pose2T<T> xi = Pose2T<T>::FromArray(x[0]);
     const Pose2T<T> xj = Pose2T<T>::FromArray(x[1]);
-    const Pose2T<T> m_inv(T(measured_inv_.x()), T(measured_inv_.y()),
-                          T(measured_inv_.theta()));
+    const Pose2T<T> m_inv(T(measured_inv_.x()), T(measured_inv_.y()), T(measured_inv_.theta()));
     return m_inv.Compose(xi.Between(xj)).Log();
   }
 
-  bool CanGenerate(int child) const override {
-    return child == 0 || child == 1;
-  }
-  void Generate(int child, const double* u, const double* const* x,
-                double* out) const override;
+  bool CanGenerate(int child) const override { return child == 0 || child == 1; }
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
   std::string FgFields() const override;
 
   const Pose2& measured() const { return measured_; }
@@ -63,21 +53,16 @@ class SE2BetweenFactor
 //   delta = P2 - P1 - m, l = log N(delta; 0, Sigma).
 //   Rules: P2 = P1 + m + S z; P1 = P2 - m - S z.
 // .fg: P1 P2 dx dy covariance|precision <4 numbers, row-major>
-class R2BetweenFactor
-    : public GaussianFactor<R2BetweenFactor, GaussianNoise<2>> {
+class R2BetweenFactor : public GaussianFactor<R2BetweenFactor, GaussianNoise<2>> {
  public:
   // `matrix_keyword` is "covariance" or "precision".
   R2BetweenFactor(Key key1, Key key2, const Eigen::Vector2d& measured,
                   const std::string& matrix_keyword, const Eigen::Matrix2d& matrix);
   static std::vector<FactorClass> FgClasses();
 
-  const char* TypeName() const override {
-    return "R2RelativeGaussianLikelihoodFactor";
-  }
+  const char* TypeName() const override { return "R2RelativeGaussianLikelihoodFactor"; }
   FactorRole Role() const override { return FactorRole::kBinary; }
-  std::vector<Space> KeySpaces() const override {
-    return {Space::kR2, Space::kR2};
-  }
+  std::vector<Space> KeySpaces() const override { return {Space::kR2, Space::kR2}; }
 
   template <typename T>
   Eigen::Matrix<T, 2, 1> Error(const T* const* x) const {
@@ -85,11 +70,8 @@ class R2BetweenFactor
                                   x[1][1] - x[0][1] - measured_[1]);
   }
 
-  bool CanGenerate(int child) const override {
-    return child == 0 || child == 1;
-  }
-  void Generate(int child, const double* u, const double* const* x,
-                double* out) const override;
+  bool CanGenerate(int child) const override { return child == 0 || child == 1; }
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
   std::string FgFields() const override;
 
   const Eigen::Vector2d& measured() const { return measured_; }

@@ -47,9 +47,8 @@ const FactorClass* FindFactorClass(const std::string& name) {
   return nullptr;
 }
 
-std::unique_ptr<Factor> MakeBinaryFactor(const std::string& type_name,
-                                         const Key& key1, const Key& key2,
-                                         const std::vector<double>& z,
+std::unique_ptr<Factor> MakeBinaryFactor(const std::string& type_name, const Key& key1,
+                                         const Key& key2, const std::vector<double>& z,
                                          const std::vector<double>& sigma) {
   const FactorClass* c = FindFactorClass(type_name);
   if (c == nullptr || c->make_component == nullptr)
@@ -67,18 +66,14 @@ void RequirePositive(double value, const char* field) {
 
 void RequireFinite(double value, const char* field) {
   if (!std::isfinite(value))
-    throw InputError(std::string(field) + " must be finite, got " +
-                     FormatDouble(value));
+    throw InputError(std::string(field) + " must be finite, got " + FormatDouble(value));
 }
 
-void CheckComponentFields(const std::string& type_name,
-                          const std::vector<double>& z,
-                          const std::vector<double>& sigma, std::size_t nz,
-                          const char* what) {
+void CheckComponentFields(const std::string& type_name, const std::vector<double>& z,
+                          const std::vector<double>& sigma, std::size_t nz, const char* what) {
   if (z.size() != nz)
-    throw InputError("Observation of " + type_name + " needs " +
-                     std::to_string(nz) + " number(s), got " +
-                     std::to_string(z.size()));
+    throw InputError("Observation of " + type_name + " needs " + std::to_string(nz) +
+                     " number(s), got " + std::to_string(z.size()));
   if (sigma.size() != 1 && sigma.size() != nz * nz)
     throw InputError(std::string("Sigma of ") + type_name + " needs 1 or " +
                      std::to_string(nz * nz) + " numbers (" + what + "), got " +

@@ -10,11 +10,10 @@
 // (problems/factors/factor_class.cc); see docs/ARCHITECTURE.md.
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "problems/factor.h"
 #include "problems/internal/text_parse.h"
@@ -31,14 +30,13 @@ class FgLine : public internal::TokenLine {
   // Requires exactly n fields after the first two tokens ("Factor Class").
   void ExpectFields(int n, const std::string& usage) const {
     if (size() - 2 != n)
-      Fail((*this)[1] + " needs " + std::to_string(n) + " fields (" + usage +
-           "), got " + std::to_string(size() - 2));
+      Fail((*this)[1] + " needs " + std::to_string(n) + " fields (" + usage + "), got " +
+           std::to_string(size() - 2));
   }
 
   void Keyword(int i, const std::string& expected) const {
     if (i >= size() || (*this)[i] != expected)
-      Fail("expected keyword \"" + expected + "\", got \"" +
-           (i < size() ? (*this)[i] : "") + "\"");
+      Fail("expected keyword \"" + expected + "\", got \"" + (i < size() ? (*this)[i] : "") + "\"");
   }
 
   template <int N>
@@ -46,8 +44,8 @@ class FgLine : public internal::TokenLine {
     Eigen::Matrix<double, N, N> m;
     for (int r = 0; r < N; ++r)
       for (int c = 0; c < N; ++c)
-        m(r, c) = Number(first + N * r + c, field + "[" + std::to_string(r) +
-                                                "][" + std::to_string(c) + "]");
+        m(r, c) = Number(first + N * r + c,
+                         field + "[" + std::to_string(r) + "][" + std::to_string(c) + "]");
     return m;
   }
 
@@ -63,9 +61,9 @@ class FgLine : public internal::TokenLine {
 // noise `sigma` (one standard deviation, or n*n row-major covariance numbers
 // for an n-dimensional measurement), as the mixture factors' "Binary" field
 // does (docs/FORMATS.md §2.3).
-using MakeComponentFn = std::unique_ptr<Factor> (*)(
-    const Key& key1, const Key& key2, const std::vector<double>& z,
-    const std::vector<double>& sigma);
+using MakeComponentFn = std::unique_ptr<Factor> (*)(const Key& key1, const Key& key2,
+                                                    const std::vector<double>& z,
+                                                    const std::vector<double>& sigma);
 
 struct FactorClass {
   // The .fg class name; Factor::TypeName() of what `parse` builds.
@@ -101,9 +99,8 @@ const FactorClass* FindFactorClass(const std::string& name);
 // The component of class `type_name` (its entry's make_component). Throws
 // InputError naming the field for a class that cannot be a component
 // ("unknown Binary factor class") or wrong field sizes.
-std::unique_ptr<Factor> MakeBinaryFactor(const std::string& type_name,
-                                         const Key& key1, const Key& key2,
-                                         const std::vector<double>& z,
+std::unique_ptr<Factor> MakeBinaryFactor(const std::string& type_name, const Key& key1,
+                                         const Key& key2, const std::vector<double>& z,
                                          const std::vector<double>& sigma);
 
 namespace internal {
@@ -115,10 +112,8 @@ void RequireFinite(double value, const char* field);
 
 // The sizes of a component's Observation (nz numbers) and Sigma (1 or
 // nz * nz numbers, `what` says which); throws InputError naming the class.
-void CheckComponentFields(const std::string& type_name,
-                          const std::vector<double>& z,
-                          const std::vector<double>& sigma, std::size_t nz,
-                          const char* what);
+void CheckComponentFields(const std::string& type_name, const std::vector<double>& z,
+                          const std::vector<double>& sigma, std::size_t nz, const char* what);
 
 // A component's covariance from its Sigma field: sigma^2 I for one number,
 // else the row-major N x N matrix (validated by GaussianNoise).
@@ -129,8 +124,7 @@ Eigen::Matrix<double, N, N> ComponentCovariance(const std::vector<double>& sigma
     RequirePositive(sigma[0], "Sigma");
     cov *= sigma[0] * sigma[0];
   } else {
-    cov = Eigen::Map<const Eigen::Matrix<double, N, N, Eigen::RowMajor>>(
-        sigma.data());
+    cov = Eigen::Map<const Eigen::Matrix<double, N, N, Eigen::RowMajor>>(sigma.data());
   }
   return cov;
 }

@@ -11,12 +11,12 @@
 // "The factor seam").
 #pragma once
 
+#include <ceres/jet.h>
+
 #include <cmath>
 #include <limits>
 #include <mutex>
 #include <vector>
-
-#include <ceres/jet.h>
 
 #include "problems/core.h"
 #include "problems/factor.h"
@@ -111,8 +111,7 @@ class FactorImpl : public Factor {
     return derived().template Evaluate<Jet8>(x);
   }
 
-  double LogLikelihoodAndGradient(const double* const* x,
-                                  double* const* gradient) const override {
+  double LogLikelihoodAndGradient(const double* const* x, double* const* gradient) const override {
     InitDimensions();
     double l;
     if (total_dim_ <= 3) {
@@ -135,8 +134,7 @@ class FactorImpl : public Factor {
     return l;
   }
 
-  bool MapResidual(const double* const* x, double* r,
-                   double* const* jacobians) const override {
+  bool MapResidual(const double* const* x, double* r, double* const* jacobians) const override {
     if constexpr (requires(const Derived& d, const double* const* p, double* out) {
                     d.template MapResidualT<double>(p, out);
                   }) {
@@ -149,15 +147,19 @@ class FactorImpl : public Factor {
       }
       InitDimensions();
       switch (total_dim_) {
-        case 2: return MapJacobian<2>(x, r, jacobians);
-        case 3: return MapJacobian<3>(x, r, jacobians);
-        case 4: return MapJacobian<4>(x, r, jacobians);
-        case 5: return MapJacobian<5>(x, r, jacobians);
-        case 6: return MapJacobian<6>(x, r, jacobians);
+        case 2:
+          return MapJacobian<2>(x, r, jacobians);
+        case 3:
+          return MapJacobian<3>(x, r, jacobians);
+        case 4:
+          return MapJacobian<4>(x, r, jacobians);
+        case 5:
+          return MapJacobian<5>(x, r, jacobians);
+        case 6:
+          return MapJacobian<6>(x, r, jacobians);
       }
-      NSFG_CHECK(false) << TypeName() << ": a forward-AD MAP cost over "
-                        << total_dim_ << " coordinates (at most "
-                        << kMaxMapCoordinates << ")";
+      NSFG_CHECK(false) << TypeName() << ": a forward-AD MAP cost over " << total_dim_
+                        << " coordinates (at most " << kMaxMapCoordinates << ")";
       return false;
     } else {
       return Factor::MapResidual(x, r, jacobians);
@@ -171,8 +173,7 @@ class FactorImpl : public Factor {
   void FinishResidual(const double* const* x, double* r) const {
     const int n = this->ResidualDimension();
     for (int i = 0; i < n; ++i)
-      if (std::isnan(r[i]) && !HasNaNInput(x))
-        r[i] = std::numeric_limits<double>::infinity();
+      if (std::isnan(r[i]) && !HasNaNInput(x)) r[i] = std::numeric_limits<double>::infinity();
   }
 
  private:
@@ -224,12 +225,10 @@ class FactorImpl : public Factor {
   // .a and row i of key b's block its .v over b's directions
   // (Take0thOrderPart, Take1stOrderParts).
   template <int D>
-  bool MapJacobian(const double* const* x, double* r,
-                   double* const* jacobians) const {
+  bool MapJacobian(const double* const* x, double* r, double* const* jacobians) const {
     using J = ceres::Jet<double, D>;
     const int n = num_keys();
-    NSFG_CHECK(n <= 2) << TypeName() << ": a forward-AD MAP cost over " << n
-                       << " keys (at most 2)";
+    NSFG_CHECK(n <= 2) << TypeName() << ": a forward-AD MAP cost over " << n << " keys (at most 2)";
     J jets[D];
     const J* pointers[2];
     int k = 0;
@@ -239,8 +238,7 @@ class FactorImpl : public Factor {
     }
     if (n == 1) pointers[1] = pointers[0];
     const int m = this->MapResidualDimension();
-    NSFG_CHECK(m <= kMaxMapResiduals)
-        << TypeName() << ": " << m << " MAP residuals";
+    NSFG_CHECK(m <= kMaxMapResiduals) << TypeName() << ": " << m << " MAP residuals";
     J out[kMaxMapResiduals];
     if (!derived().template MapResidualT<J>(pointers, out)) return false;
     for (int i = 0; i < m; ++i) r[i] = out[i].a;
@@ -248,8 +246,7 @@ class FactorImpl : public Factor {
     for (int b = 0; b < n; ++b) {
       if (jacobians[b] != nullptr)
         for (int i = 0; i < m; ++i)
-          for (int j = 0; j < dims_[b]; ++j)
-            jacobians[b][i * dims_[b] + j] = out[i].v[k + j];
+          for (int j = 0; j < dims_[b]; ++j) jacobians[b][i * dims_[b] + j] = out[i].v[k + j];
       k += dims_[b];
     }
     return true;

@@ -16,11 +16,10 @@
 // docs/MODEL.md §3).
 #pragma once
 
+#include <Eigen/Core>
 #include <cmath>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "problems/core.h"
 #include "problems/factors/factor_impl.h"
@@ -67,8 +66,7 @@ enum class ErrorDensity {
   kSE2Tangent,  // e = Log(...) of SE(2): add log J(e_theta)
 };
 
-template <typename Derived, typename Noise,
-          ErrorDensity kDensity = ErrorDensity::kEuclidean>
+template <typename Derived, typename Noise, ErrorDensity kDensity = ErrorDensity::kEuclidean>
 class GaussianFactor : public FactorImpl<Derived> {
  public:
   static constexpr int kErrorDim = Noise::kDim;
@@ -121,10 +119,8 @@ namespace internal {
 
 // The noise of a matrix given as "covariance" or "information"/"precision".
 template <int N>
-GaussianNoise<N> NoiseFrom(const std::string& keyword,
-                           const Eigen::Matrix<double, N, N>& m) {
-  if (keyword == "covariance")
-    return GaussianNoise<N>::FromCovariance(m, "covariance");
+GaussianNoise<N> NoiseFrom(const std::string& keyword, const Eigen::Matrix<double, N, N>& m) {
+  if (keyword == "covariance") return GaussianNoise<N>::FromCovariance(m, "covariance");
   if (keyword == "information" || keyword == "precision")
     return GaussianNoise<N>::FromInformation(m, keyword);
   throw InputError("unknown matrix keyword \"" + keyword + "\"");
@@ -144,8 +140,7 @@ inline Eigen::Vector2d Quantiles2(const double* u) {
   return Eigen::Vector2d(NormalQuantile(u[0]), NormalQuantile(u[1]));
 }
 inline Eigen::Vector3d Quantiles3(const double* u) {
-  return Eigen::Vector3d(NormalQuantile(u[0]), NormalQuantile(u[1]),
-                         NormalQuantile(u[2]));
+  return Eigen::Vector3d(NormalQuantile(u[0]), NormalQuantile(u[1]), NormalQuantile(u[2]));
 }
 
 }  // namespace internal

@@ -18,24 +18,20 @@ std::vector<double> NormalizedWeights(const std::vector<double>& w) {
   double sum = 0.0;
   for (std::size_t k = 0; k < w.size(); ++k) {
     if (!std::isfinite(w[k]) || w[k] < 0.0)
-      throw InputError("Weights must be non-negative and finite, got " +
-                       FormatDouble(w[k]));
+      throw InputError("Weights must be non-negative and finite, got " + FormatDouble(w[k]));
     sum += w[k];
   }
   if (!(std::abs(sum - 1.0) <= 1e-6))
-    throw InputError("Weights must sum to 1, got a sum of " +
-                     FormatDouble(sum));
+    throw InputError("Weights must sum to 1, got a sum of " + FormatDouble(sum));
   std::vector<double> out(w);
   for (double& v : out) v /= sum;
   return out;
 }
 
-std::vector<Key> ObserverAndDistinct(const Key& observer,
-                                     const std::vector<Key>& observed) {
+std::vector<Key> ObserverAndDistinct(const Key& observer, const std::vector<Key>& observed) {
   std::vector<Key> keys{observer};
   for (const Key& k : observed) {
-    if (k == observer)
-      throw InputError("observed variable " + k + " is the observer");
+    if (k == observer) throw InputError("observed variable " + k + " is the observer");
     bool seen = false;
     for (const Key& e : keys) seen = seen || e == k;
     if (!seen) keys.push_back(k);
@@ -69,12 +65,10 @@ struct MixtureFields {
 
 MixtureFields ParseMixture(const FgLine& line, bool null_hypo) {
   const std::vector<std::string> order =
-      null_hypo
-          ? std::vector<std::string>{"Observer",      "Observed",    "Weights",
-                                     "Binary",        "Observation", "Sigma",
-                                     "NullSigmaScale"}
-          : std::vector<std::string>{"Observer", "Observed",    "Weights",
-                                     "Binary",   "Observation", "Sigma"};
+      null_hypo ? std::vector<std::string>{"Observer",    "Observed", "Weights",       "Binary",
+                                           "Observation", "Sigma",    "NullSigmaScale"}
+                : std::vector<std::string>{"Observer", "Observed",    "Weights",
+                                           "Binary",   "Observation", "Sigma"};
   std::vector<int> at;
   int from = 2;
   for (const std::string& k : order) {
@@ -86,34 +80,27 @@ MixtureFields ParseMixture(const FgLine& line, bool null_hypo) {
   at.push_back(line.size());
   auto span = [&](int k) { return std::pair<int, int>(at[k] + 1, at[k + 1]); };
   MixtureFields m;
-  if (at[0] != 2)
-    line.Fail("expected keyword \"Observer\" first, got \"" + line[2] + "\"");
+  if (at[0] != 2) line.Fail("expected keyword \"Observer\" first, got \"" + line[2] + "\"");
   auto [o0, o1] = span(0);
-  if (o1 - o0 != 1)
-    line.Fail("Observer needs exactly 1 variable, got " +
-              std::to_string(o1 - o0));
+  if (o1 - o0 != 1) line.Fail("Observer needs exactly 1 variable, got " + std::to_string(o1 - o0));
   m.observer = line[o0];
   auto [v0, v1] = span(1);
   for (int i = v0; i < v1; ++i) m.observed.push_back(line[i]);
   if (m.observed.empty()) line.Fail("Observed needs at least 1 variable");
   if (m.observed.size() + 1 > static_cast<std::size_t>(kMaxFactorKeys))
-    line.Fail("Observed has " + std::to_string(m.observed.size()) +
-              " variables, at most " + std::to_string(kMaxFactorKeys - 1) +
-              " are supported");
+    line.Fail("Observed has " + std::to_string(m.observed.size()) + " variables, at most " +
+              std::to_string(kMaxFactorKeys - 1) + " are supported");
   if (null_hypo && m.observed.size() != 1)
-    line.Fail(
-        "Observed of BinaryFactorWithNullHypo needs exactly 1 variable, got " +
-        std::to_string(m.observed.size()));
+    line.Fail("Observed of BinaryFactorWithNullHypo needs exactly 1 variable, got " +
+              std::to_string(m.observed.size()));
   auto [w0, w1] = span(2);
   for (int i = w0; i < w1; ++i) m.weights.push_back(line.Number(i, "Weights"));
   const std::size_t num_weights = null_hypo ? 2 : m.observed.size();
   if (m.weights.size() != num_weights)
-    line.Fail("Weights needs " + std::to_string(num_weights) +
-              " numbers, got " + std::to_string(m.weights.size()));
+    line.Fail("Weights needs " + std::to_string(num_weights) + " numbers, got " +
+              std::to_string(m.weights.size()));
   auto [b0, b1] = span(3);
-  if (b1 - b0 != 1)
-    line.Fail("Binary needs exactly 1 class name, got " +
-              std::to_string(b1 - b0));
+  if (b1 - b0 != 1) line.Fail("Binary needs exactly 1 class name, got " + std::to_string(b1 - b0));
   m.binary = line[b0];
   auto [z0, z1] = span(4);
   for (int i = z0; i < z1; ++i) m.z.push_back(line.Number(i, "Observation"));
@@ -121,17 +108,14 @@ MixtureFields ParseMixture(const FgLine& line, bool null_hypo) {
   auto [s0, s1] = span(5);
   for (int i = s0; i < s1; ++i) m.sigma.push_back(line.Number(i, "Sigma"));
   const std::size_t n = m.z.size();
-  if (!(m.sigma.size() == 1 || m.sigma.size() == n * n) ||
-      (n == 1 && m.sigma.size() != 1))
+  if (!(m.sigma.size() == 1 || m.sigma.size() == n * n) || (n == 1 && m.sigma.size() != 1))
     line.Fail("Sigma needs " +
-              (n == 1 ? std::string("1 number")
-                      : "1 or " + std::to_string(n * n) + " numbers") +
+              (n == 1 ? std::string("1 number") : "1 or " + std::to_string(n * n) + " numbers") +
               ", got " + std::to_string(m.sigma.size()));
   if (null_hypo) {
     auto [k0, k1] = span(6);
     if (k1 - k0 != 1)
-      line.Fail("NullSigmaScale needs exactly 1 number, got " +
-                std::to_string(k1 - k0));
+      line.Fail("NullSigmaScale needs exactly 1 number, got " + std::to_string(k1 - k0));
     m.null_scale = line.Number(k0, "NullSigmaScale");
   }
   return m;
@@ -144,8 +128,7 @@ MixtureFields ParseMixture(const FgLine& line, bool null_hypo) {
 
 namespace internal {
 
-MaxMixtureCost::MaxMixtureCost(std::vector<Component> components,
-                               std::vector<int> block_sizes)
+MaxMixtureCost::MaxMixtureCost(std::vector<Component> components, std::vector<int> block_sizes)
     : components_(std::move(components)), block_sizes_(std::move(block_sizes)) {
   int max_dim = 0;
   c_max_ = kNegInf;
@@ -172,8 +155,7 @@ bool MaxMixtureCost::Evaluate(const double* const* x, double* residuals,
     for (int b : c.blocks) p.push_back(x[b]);
     if (!c.factor->MapResidual(p.data(), r.data(), nullptr)) continue;
     double sq = 0.0;
-    for (int i = 0; i < c.factor->MapResidualDimension(); ++i)
-      sq += r[i] * r[i];
+    for (int i = 0; i < c.factor->MapResidualDimension(); ++i) sq += r[i] * r[i];
     const double cost = 0.5 * sq - c.log_weight_normalizer;
     if (best < 0 || cost < best_cost) {
       best = static_cast<int>(k);
@@ -193,16 +175,13 @@ bool MaxMixtureCost::Evaluate(const double* const* x, double* residuals,
       jac_ptr[j] = jac[j].data();
     }
   }
-  if (!c.factor->MapResidual(p.data(), residuals,
-                             jacobians ? jac_ptr.data() : nullptr))
+  if (!c.factor->MapResidual(p.data(), residuals, jacobians ? jac_ptr.data() : nullptr))
     return false;
   for (int i = m; i < n; ++i) residuals[i] = 0.0;
-  residuals[offset_row_] =
-      std::sqrt(2.0 * std::max(0.0, c_max_ - c.log_weight_normalizer));
+  residuals[offset_row_] = std::sqrt(2.0 * std::max(0.0, c_max_ - c.log_weight_normalizer));
   if (jacobians) {
     for (std::size_t b = 0; b < block_sizes_.size(); ++b)
-      if (jacobians[b])
-        std::fill(jacobians[b], jacobians[b] + n * block_sizes_[b], 0.0);
+      if (jacobians[b]) std::fill(jacobians[b], jacobians[b] + n * block_sizes_[b], 0.0);
     for (std::size_t j = 0; j < c.blocks.size(); ++j) {
       double* out = jacobians[c.blocks[j]];
       if (!out) continue;
@@ -217,26 +196,24 @@ bool MaxMixtureCost::Evaluate(const double* const* x, double* residuals,
 
 // --- DataAssociationFactor ---------------------------------------------------
 
-DataAssociationFactor::DataAssociationFactor(
-    Key observer, std::vector<Key> observed, std::vector<double> weights,
-    std::string binary_type, std::vector<double> z, std::vector<double> sigma)
+DataAssociationFactor::DataAssociationFactor(Key observer, std::vector<Key> observed,
+                                             std::vector<double> weights, std::string binary_type,
+                                             std::vector<double> z, std::vector<double> sigma)
     : FactorImpl(ObserverAndDistinct(observer, observed)),
       observed_(std::move(observed)),
       weights_raw_(std::move(weights)),
       binary_type_(std::move(binary_type)),
       z_(std::move(z)),
       sigma_(std::move(sigma)) {
-  if (observed_.empty())
-    throw InputError("Observed needs at least one variable");
+  if (observed_.empty()) throw InputError("Observed needs at least one variable");
   if (weights_raw_.size() != observed_.size())
-    throw InputError("Weights needs " + std::to_string(observed_.size()) +
-                     " numbers, got " + std::to_string(weights_raw_.size()));
+    throw InputError("Weights needs " + std::to_string(observed_.size()) + " numbers, got " +
+                     std::to_string(weights_raw_.size()));
   weights_ = NormalizedWeights(weights_raw_);
   for (double w : weights_) log_weights_.push_back(std::log(w));
   std::vector<internal::MaxMixtureCost::Component> costs;
   for (const Key& v : observed_) {
-    components_.push_back(
-        MakeBinaryFactor(binary_type_, keys()[0], v, z_, sigma_));
+    components_.push_back(MakeBinaryFactor(binary_type_, keys()[0], v, z_, sigma_));
     int slot = 0;
     while (keys()[slot] != v) ++slot;
     slots_.push_back(slot);
@@ -260,8 +237,7 @@ std::vector<Space> DataAssociationFactor::KeySpaces() const {
   return spaces;
 }
 
-void DataAssociationFactor::ComponentLogLikelihoods(const double* const* x,
-                                                    double* a) const {
+void DataAssociationFactor::ComponentLogLikelihoods(const double* const* x, double* a) const {
   for (int k = 0; k < num_components(); ++k) {
     const double* pair[2] = {x[0], x[slots_[k]]};
     a[k] = components_[k]->LogLikelihood(pair) + log_weights_[k];
@@ -274,17 +250,16 @@ bool DataAssociationFactor::MapResidual(const double* const* x, double* r,
 }
 
 std::string DataAssociationFactor::FgFields() const {
-  return "Observer " + keys()[0] + " Observed " + Joined(observed_) +
-         " Weights " + FormatDoubles(weights_raw_) + " Binary " + binary_type_ +
-         " Observation " + FormatDoubles(z_) + " Sigma " +
-         FormatDoubles(sigma_);
+  return "Observer " + keys()[0] + " Observed " + Joined(observed_) + " Weights " +
+         FormatDoubles(weights_raw_) + " Binary " + binary_type_ + " Observation " +
+         FormatDoubles(z_) + " Sigma " + FormatDoubles(sigma_);
 }
 
 std::vector<FactorClass> DataAssociationFactor::FgClasses() {
   auto parse = [](const FgLine& line) -> FactorPtr {
     MixtureFields m = ParseMixture(line, false);
-    return std::make_shared<DataAssociationFactor>(
-        m.observer, m.observed, m.weights, m.binary, m.z, m.sigma);
+    return std::make_shared<DataAssociationFactor>(m.observer, m.observed, m.weights, m.binary, m.z,
+                                                   m.sigma);
   };
   return {{"AmbiguousDataAssociationFactor",
            parse,
@@ -301,19 +276,16 @@ std::vector<FactorClass> DataAssociationFactor::FgClasses() {
 
 // --- NullHypothesisFactor ----------------------------------------------------
 
-NullHypothesisFactor::NullHypothesisFactor(Key key1, Key key2, double w1,
-                                           double w2, std::string binary_type,
-                                           std::vector<double> z,
-                                           std::vector<double> sigma,
-                                           double null_scale)
+NullHypothesisFactor::NullHypothesisFactor(Key key1, Key key2, double w1, double w2,
+                                           std::string binary_type, std::vector<double> z,
+                                           std::vector<double> sigma, double null_scale)
     : FactorImpl({key1, key2}),
       weights_raw_{w1, w2},
       binary_type_(std::move(binary_type)),
       z_(std::move(z)),
       sigma_(std::move(sigma)),
       null_scale_(null_scale) {
-  if (key1 == key2)
-    throw InputError("Observer and Observed are the same variable " + key1);
+  if (key1 == key2) throw InputError("Observer and Observed are the same variable " + key1);
   const std::vector<double> w = NormalizedWeights({w1, w2});
   weights_[0] = w[0];
   weights_[1] = w[1];
@@ -326,15 +298,14 @@ NullHypothesisFactor::NullHypothesisFactor(Key key1, Key key2, double w1,
   std::vector<internal::MaxMixtureCost::Component> costs;
   for (int k = 0; k < 2; ++k) {
     if (!(weights_[k] > 0.0)) continue;
-    costs.push_back({components_[k].get(),
-                     {0, 1},
-                     std::log(weights_[k]) + components_[k]->LogNormalizer()});
+    costs.push_back(
+        {components_[k].get(), {0, 1}, std::log(weights_[k]) + components_[k]->LogNormalizer()});
   }
   map_cost_ = internal::MaxMixtureCost(std::move(costs), BlockSizes(*this));
 }
 
-void NullHypothesisFactor::Generate(int child, const double* u,
-                                    const double* const* x, double* out) const {
+void NullHypothesisFactor::Generate(int child, const double* u, const double* const* x,
+                                    double* out) const {
   // u0 < w1 picks component 0 (u0' = u0 / w1), else component 1
   // (u0' = (u0 - w1) / w2); the other coordinates pass unchanged.
   const int dim = SpaceDimension(KeySpaces()[child]);
@@ -346,14 +317,12 @@ void NullHypothesisFactor::Generate(int child, const double* u,
   components_[k]->Generate(child, v, x, out);
 }
 
-double NullHypothesisFactor::LogTreeCorrection(int child,
-                                               const double* const* x) const {
+double NullHypothesisFactor::LogTreeCorrection(int child, const double* const* x) const {
   // f = sum_k w_k f_k and q = sum_k w_k q_k with log q_k = l_k - c_k.
   double lf[2], lq[2];
   for (int k = 0; k < 2; ++k) {
-    const double l = weights_[k] > 0.0 ? components_[k]->LogLikelihood(x) +
-                                             std::log(weights_[k])
-                                       : kNegInf;
+    const double l =
+        weights_[k] > 0.0 ? components_[k]->LogLikelihood(x) + std::log(weights_[k]) : kNegInf;
     lf[k] = l;
     lq[k] = l - components_[k]->LogTreeCorrection(child, x);
   }
@@ -367,18 +336,17 @@ bool NullHypothesisFactor::MapResidual(const double* const* x, double* r,
 
 std::string NullHypothesisFactor::FgFields() const {
   return "Observer " + keys()[0] + " Observed " + keys()[1] + " Weights " +
-         FormatDouble(weights_raw_[0]) + " " + FormatDouble(weights_raw_[1]) +
-         " Binary " + binary_type_ + " Observation " + FormatDoubles(z_) +
-         " Sigma " + FormatDoubles(sigma_) + " NullSigmaScale " +
-         FormatDouble(null_scale_);
+         FormatDouble(weights_raw_[0]) + " " + FormatDouble(weights_raw_[1]) + " Binary " +
+         binary_type_ + " Observation " + FormatDoubles(z_) + " Sigma " + FormatDoubles(sigma_) +
+         " NullSigmaScale " + FormatDouble(null_scale_);
 }
 
 std::vector<FactorClass> NullHypothesisFactor::FgClasses() {
   auto parse = [](const FgLine& line) -> FactorPtr {
     MixtureFields m = ParseMixture(line, true);
-    return std::make_shared<NullHypothesisFactor>(
-        m.observer, m.observed[0], m.weights[0], m.weights[1], m.binary, m.z,
-        m.sigma, m.null_scale);
+    return std::make_shared<NullHypothesisFactor>(m.observer, m.observed[0], m.weights[0],
+                                                  m.weights[1], m.binary, m.z, m.sigma,
+                                                  m.null_scale);
   };
   return {{"BinaryFactorWithNullHypo",
            parse,

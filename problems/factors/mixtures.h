@@ -55,9 +55,8 @@ class MaxMixtureCost {
 //      Observation z.. Sigma s..
 class DataAssociationFactor : public FactorImpl<DataAssociationFactor> {
  public:
-  DataAssociationFactor(Key observer, std::vector<Key> observed,
-                        std::vector<double> weights, std::string binary_type,
-                        std::vector<double> z, std::vector<double> sigma);
+  DataAssociationFactor(Key observer, std::vector<Key> observed, std::vector<double> weights,
+                        std::string binary_type, std::vector<double> z, std::vector<double> sigma);
   static std::vector<FactorClass> FgClasses();
 
   const char* TypeName() const override { return "AmbiguousDataAssociationFactor"; }
@@ -86,8 +85,7 @@ class DataAssociationFactor : public FactorImpl<DataAssociationFactor> {
   void ComponentLogLikelihoods(const double* const* x, double* a) const;
 
   int MapResidualDimension() const override { return map_cost_.dimension(); }
-  bool MapResidual(const double* const* x, double* r,
-                   double* const* jacobians) const override;
+  bool MapResidual(const double* const* x, double* r, double* const* jacobians) const override;
 
   int num_components() const { return static_cast<int>(components_.size()); }
   const Factor& component(int k) const { return *components_[k]; }
@@ -117,16 +115,13 @@ class DataAssociationFactor : public FactorImpl<DataAssociationFactor> {
 //      Sigma s.. NullSigmaScale k
 class NullHypothesisFactor : public FactorImpl<NullHypothesisFactor> {
  public:
-  NullHypothesisFactor(Key key1, Key key2, double w1, double w2,
-                       std::string binary_type, std::vector<double> z,
-                       std::vector<double> sigma, double null_scale);
+  NullHypothesisFactor(Key key1, Key key2, double w1, double w2, std::string binary_type,
+                       std::vector<double> z, std::vector<double> sigma, double null_scale);
   static std::vector<FactorClass> FgClasses();
 
   const char* TypeName() const override { return "BinaryFactorWithNullHypo"; }
   FactorRole Role() const override { return FactorRole::kNullHypo; }
-  std::vector<Space> KeySpaces() const override {
-    return components_[0]->KeySpaces();
-  }
+  std::vector<Space> KeySpaces() const override { return components_[0]->KeySpaces(); }
 
   // l = log(w1 f1 + w2 f2) (exact log-sum-exp).
   template <typename T>
@@ -144,18 +139,12 @@ class NullHypothesisFactor : public FactorImpl<NullHypothesisFactor> {
     return internal::LogSumExpT(a, 2);
   }
   int MapResidualDimension() const override { return map_cost_.dimension(); }
-  bool MapResidual(const double* const* x, double* r,
-                   double* const* jacobians) const override;
+  bool MapResidual(const double* const* x, double* r, double* const* jacobians) const override;
 
-  bool CanGenerate(int child) const override {
-    return components_[0]->CanGenerate(child);
-  }
-  void Generate(int child, const double* u, const double* const* x,
-                double* out) const override;
+  bool CanGenerate(int child) const override { return components_[0]->CanGenerate(child); }
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
-  bool HasTreeCorrection() const override {
-    return components_[0]->HasTreeCorrection();
-  }
+  bool HasTreeCorrection() const override { return components_[0]->HasTreeCorrection(); }
   std::string FgFields() const override;
   const Factor& component(int k) const { return *components_[k]; }
   double weight(int k) const { return weights_[k]; }

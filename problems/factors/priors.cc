@@ -13,30 +13,25 @@ using internal::RequireFinite;
 // --- SE2PriorFactor --------------------------------------------------------
 
 SE2PriorFactor::SE2PriorFactor(Key key, const Eigen::Vector3d& mean_xyt,
-                               const std::string& matrix_keyword,
-                               const Eigen::Matrix3d& matrix)
+                               const std::string& matrix_keyword, const Eigen::Matrix3d& matrix)
     : GaussianFactor({std::move(key)}),
       mean_raw_(mean_xyt),
       keyword_(matrix_keyword),
       matrix_raw_(matrix) {
-  for (int i = 0; i < 3; ++i)
-    RequireFinite(mean_xyt[i], i == 0 ? "x" : i == 1 ? "y" : "theta");
+  for (int i = 0; i < 3; ++i) RequireFinite(mean_xyt[i], i == 0 ? "x" : i == 1 ? "y" : "theta");
   if (keyword_ != "covariance" && keyword_ != "information")
-    throw InputError("expected \"covariance\" or \"information\", got \"" +
-                     keyword_ + "\"");
+    throw InputError("expected \"covariance\" or \"information\", got \"" + keyword_ + "\"");
   mean_ = Pose2(mean_xyt[0], mean_xyt[1], mean_xyt[2]);
   noise_ = internal::NoiseFrom<3>(keyword_, matrix);
 }
 
 SE2PriorFactor* SE2PriorFactor::Create(Key key, const Pose2& mean,
                                        const Eigen::Matrix3d& covariance) {
-  return new SE2PriorFactor(std::move(key),
-                            Eigen::Vector3d(mean.x(), mean.y(), mean.theta()),
+  return new SE2PriorFactor(std::move(key), Eigen::Vector3d(mean.x(), mean.y(), mean.theta()),
                             "covariance", covariance);
 }
 
-void SE2PriorFactor::Generate(int, const double* u, const double* const*,
-                              double* out) const {
+void SE2PriorFactor::Generate(int, const double* u, const double* const*, double* out) const {
   mean_.Compose(Pose2::Exp(noise_.Color(internal::Quantiles3(u)))).ToArray(out);
 }
 
@@ -50,12 +45,9 @@ std::vector<FactorClass> SE2PriorFactor::FgClasses() {
     line.ExpectFields(14, "var x y theta covariance|information <9 numbers>");
     const std::string& kw = line[6];
     if (kw != "covariance" && kw != "information")
-      line.Fail("expected keyword \"covariance\" or \"information\", got \"" +
-                kw + "\"");
+      line.Fail("expected keyword \"covariance\" or \"information\", got \"" + kw + "\"");
     return std::make_shared<SE2PriorFactor>(
-        line[2],
-        Eigen::Vector3d(line.Number(3, "x"), line.Number(4, "y"),
-                        line.Number(5, "theta")),
+        line[2], Eigen::Vector3d(line.Number(3, "x"), line.Number(4, "y"), line.Number(5, "theta")),
         kw, line.Matrix<3>(7, kw));
   };
   return {{"UnarySE2ApproximateGaussianPriorFactor",
@@ -68,22 +60,16 @@ std::vector<FactorClass> SE2PriorFactor::FgClasses() {
 // --- R2PriorFactor -----------------------------------------------------------
 
 R2PriorFactor::R2PriorFactor(Key key, const Eigen::Vector2d& mean,
-                             const std::string& matrix_keyword,
-                             const Eigen::Matrix2d& matrix)
-    : GaussianFactor({std::move(key)}),
-      mean_(mean),
-      keyword_(matrix_keyword),
-      matrix_raw_(matrix) {
+                             const std::string& matrix_keyword, const Eigen::Matrix2d& matrix)
+    : GaussianFactor({std::move(key)}), mean_(mean), keyword_(matrix_keyword), matrix_raw_(matrix) {
   RequireFinite(mean[0], "mx");
   RequireFinite(mean[1], "my");
   if (keyword_ != "covariance" && keyword_ != "precision")
-    throw InputError("expected \"covariance\" or \"precision\", got \"" +
-                     keyword_ + "\"");
+    throw InputError("expected \"covariance\" or \"precision\", got \"" + keyword_ + "\"");
   noise_ = internal::NoiseFrom<2>(keyword_, matrix);
 }
 
-void R2PriorFactor::Generate(int, const double* u, const double* const*,
-                             double* out) const {
+void R2PriorFactor::Generate(int, const double* u, const double* const*, double* out) const {
   const Eigen::Vector2d p = mean_ + noise_.Color(internal::Quantiles2(u));
   out[0] = p[0];
   out[1] = p[1];
@@ -99,16 +85,12 @@ std::vector<FactorClass> R2PriorFactor::FgClasses() {
     line.ExpectFields(8, "var mx my covariance|precision <4 numbers>");
     const std::string& kw = line[5];
     if (kw != "covariance" && kw != "precision")
-      line.Fail("expected keyword \"covariance\" or \"precision\", got \"" +
-                kw + "\"");
+      line.Fail("expected keyword \"covariance\" or \"precision\", got \"" + kw + "\"");
     return std::make_shared<R2PriorFactor>(
-        line[2], Eigen::Vector2d(line.Number(3, "mx"), line.Number(4, "my")),
-        kw, line.Matrix<2>(6, kw));
+        line[2], Eigen::Vector2d(line.Number(3, "mx"), line.Number(4, "my")), kw,
+        line.Matrix<2>(6, kw));
   };
-  return {{"UnaryR2GaussianPriorFactor",
-           parse,
-           nullptr,
-           {"L0 1 2 covariance 0.5 0.1 0.1 0.6"}}};
+  return {{"UnaryR2GaussianPriorFactor", parse, nullptr, {"L0 1 2 covariance 0.5 0.1 0.1 0.6"}}};
 }
 
 }  // namespace nsfg

@@ -2,10 +2,9 @@
 // the spanning tree.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "problems/factors/factor_class.h"
 #include "problems/factors/gaussian_factor.h"
@@ -18,19 +17,15 @@ namespace nsfg {
 //   Rule: X = P Exp(S z), S = Sigma^{1/2}.
 // .fg: X x y theta covariance|information <9 numbers, row-major>
 class SE2PriorFactor
-    : public GaussianFactor<SE2PriorFactor, GaussianNoise<3>,
-                            ErrorDensity::kSE2Tangent> {
+    : public GaussianFactor<SE2PriorFactor, GaussianNoise<3>, ErrorDensity::kSE2Tangent> {
  public:
   // `matrix_keyword` is "covariance" or "information" (how `matrix` is meant).
-  SE2PriorFactor(Key key, const Eigen::Vector3d& mean_xyt,
-                 const std::string& matrix_keyword, const Eigen::Matrix3d& matrix);
-  static SE2PriorFactor* Create(Key key, const Pose2& mean,
-                                const Eigen::Matrix3d& covariance);
+  SE2PriorFactor(Key key, const Eigen::Vector3d& mean_xyt, const std::string& matrix_keyword,
+                 const Eigen::Matrix3d& matrix);
+  static SE2PriorFactor* Create(Key key, const Pose2& mean, const Eigen::Matrix3d& covariance);
   static std::vector<FactorClass> FgClasses();
 
-  const char* TypeName() const override {
-    return "UnarySE2ApproximateGaussianPriorFactor";
-  }
+  const char* TypeName() const override { return "UnarySE2ApproximateGaussianPriorFactor"; }
   FactorRole Role() const override { return FactorRole::kUnary; }
   std::vector<Space> KeySpaces() const override { return {Space::kSE2}; }
 
@@ -42,8 +37,7 @@ class SE2PriorFactor
   }
 
   bool CanGenerate(int child) const override { return child == 0; }
-  void Generate(int child, const double* u, const double* const* x,
-                double* out) const override;
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
   std::string FgFields() const override;
 
   const Pose2& mean() const { return mean_; }
@@ -60,8 +54,8 @@ class SE2PriorFactor
 // .fg: P mx my covariance|precision <4 numbers, row-major>
 class R2PriorFactor : public GaussianFactor<R2PriorFactor, GaussianNoise<2>> {
  public:
-  R2PriorFactor(Key key, const Eigen::Vector2d& mean,
-                const std::string& matrix_keyword, const Eigen::Matrix2d& matrix);
+  R2PriorFactor(Key key, const Eigen::Vector2d& mean, const std::string& matrix_keyword,
+                const Eigen::Matrix2d& matrix);
   static std::vector<FactorClass> FgClasses();
 
   const char* TypeName() const override { return "UnaryR2GaussianPriorFactor"; }
@@ -74,8 +68,7 @@ class R2PriorFactor : public GaussianFactor<R2PriorFactor, GaussianNoise<2>> {
   }
 
   bool CanGenerate(int child) const override { return child == 0; }
-  void Generate(int child, const double* u, const double* const* x,
-                double* out) const override;
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
   std::string FgFields() const override;
 
   const Eigen::Vector2d& mean() const { return mean_; }

@@ -13,14 +13,12 @@ using internal::RequireFinite;
 using internal::RequirePositive;
 
 double RingTreeCorrection(double d, double r, double sigma) {
-  return std::log(kTwoPi * d) -
-         std::log1p(std::exp(-2.0 * d * r / (sigma * sigma)));
+  return std::log(kTwoPi * d) - std::log1p(std::exp(-2.0 * d * r / (sigma * sigma)));
 }
 
 namespace internal {
 
-void RingPoint(const double* centre, double mean, double scale, const double* u,
-               double* out) {
+void RingPoint(const double* centre, double mean, double scale, const double* u, double* out) {
   const double rho = mean + scale * NormalQuantile(u[0]);
   const double phi = kTwoPi * (u[1] - 0.5);
   out[0] = centre[0] + rho * std::cos(phi);
@@ -35,14 +33,10 @@ double PlanarDistance(const double* a, const double* b) {
 
 // --- RangeFactor -------------------------------------------------------------
 
-RangeFactor::RangeFactor(Kind kind, Key key1, Key key2, double range,
-                         double sigma)
-    : GaussianFactor({std::move(key1), std::move(key2)}),
-      kind_(kind),
-      range_(range) {
+RangeFactor::RangeFactor(Kind kind, Key key1, Key key2, double range, double sigma)
+    : GaussianFactor({std::move(key1), std::move(key2)}), kind_(kind), range_(range) {
   RequireFinite(range, "range");
-  if (range < 0.0)
-    throw InputError("range must be non-negative, got " + FormatDouble(range));
+  if (range < 0.0) throw InputError("range must be non-negative, got " + FormatDouble(range));
   RequirePositive(sigma, "sigma");
   noise_ = ScalarNoise(sigma);
 }
@@ -78,25 +72,20 @@ bool RangeFactor::CanGenerate(int child) const {
   return child == 0 || child == 1;
 }
 
-void RangeFactor::Generate(int child, const double* u, const double* const* x,
-                           double* out) const {
-  NSFG_CHECK(CanGenerate(child))
-      << TypeName() << " cannot generate slot " << child;
+void RangeFactor::Generate(int child, const double* u, const double* const* x, double* out) const {
+  NSFG_CHECK(CanGenerate(child)) << TypeName() << " cannot generate slot " << child;
   const double* parent = x[1 - child];
   internal::RingPoint(parent, range_, sigma(), u, out);
-  if (kind_ == Kind::kSE2SE2)
-    out[2] = WrapAngle(parent[2] + kTwoPi * (u[2] - 0.5));
+  if (kind_ == Kind::kSE2SE2) out[2] = WrapAngle(parent[2] + kTwoPi * (u[2] - 0.5));
 }
 
 double RangeFactor::LogTreeCorrection(int, const double* const* x) const {
-  const double c =
-      RingTreeCorrection(internal::PlanarDistance(x[0], x[1]), range_, sigma());
+  const double c = RingTreeCorrection(internal::PlanarDistance(x[0], x[1]), range_, sigma());
   return kind_ == Kind::kSE2SE2 ? c + kLogTwoPi : c;
 }
 
 std::string RangeFactor::FgFields() const {
-  return keys()[0] + " " + keys()[1] + " " + FormatDouble(range_) + " " +
-         FormatDouble(sigma());
+  return keys()[0] + " " + keys()[1] + " " + FormatDouble(range_) + " " + FormatDouble(sigma());
 }
 
 namespace {
@@ -104,8 +93,8 @@ namespace {
 template <RangeFactor::Kind kKind>
 FactorPtr ParseRange(const FgLine& line) {
   line.ExpectFields(4, "var1 var2 r sigma");
-  return std::make_shared<RangeFactor>(
-      kKind, line[2], line[3], line.Number(4, "r"), line.Number(5, "sigma"));
+  return std::make_shared<RangeFactor>(kKind, line[2], line[3], line.Number(4, "r"),
+                                       line.Number(5, "sigma"));
 }
 
 template <RangeFactor::Kind kKind>
@@ -138,43 +127,38 @@ std::vector<FactorClass> RangeFactor::FgClasses() {
 // --- R2RangePriorFactor
 // --------------------------------------------------------
 
-R2RangePriorFactor::R2RangePriorFactor(Key key, const Eigen::Vector2d& center,
-                                       double range, double sigma)
+R2RangePriorFactor::R2RangePriorFactor(Key key, const Eigen::Vector2d& center, double range,
+                                       double sigma)
     : GaussianFactor({std::move(key)}), center_(center), range_(range) {
   RequireFinite(center[0], "cx");
   RequireFinite(center[1], "cy");
   RequireFinite(range, "mu");
-  if (range < 0.0)
-    throw InputError("mu must be non-negative, got " + FormatDouble(range));
+  if (range < 0.0) throw InputError("mu must be non-negative, got " + FormatDouble(range));
   RequirePositive(sigma, "sigma");
   noise_ = ScalarNoise(sigma);
 }
 
-void R2RangePriorFactor::Generate(int, const double* u, const double* const*,
-                                  double* out) const {
+void R2RangePriorFactor::Generate(int, const double* u, const double* const*, double* out) const {
   internal::RingPoint(center_.data(), range_, noise_.sigma(), u, out);
 }
 
-double R2RangePriorFactor::LogTreeCorrection(int,
-                                             const double* const* x) const {
-  return RingTreeCorrection(internal::PlanarDistance(x[0], center_.data()),
-                            range_, noise_.sigma());
+double R2RangePriorFactor::LogTreeCorrection(int, const double* const* x) const {
+  return RingTreeCorrection(internal::PlanarDistance(x[0], center_.data()), range_, noise_.sigma());
 }
 
 std::string R2RangePriorFactor::FgFields() const {
-  return keys()[0] + " " + FormatDoubles(center_) + " " + FormatDouble(range_) +
-         " " + FormatDouble(noise_.sigma());
+  return keys()[0] + " " + FormatDoubles(center_) + " " + FormatDouble(range_) + " " +
+         FormatDouble(noise_.sigma());
 }
 
 std::vector<FactorClass> R2RangePriorFactor::FgClasses() {
   auto parse = [](const FgLine& line) -> FactorPtr {
     line.ExpectFields(5, "var cx cy mu sigma");
     return std::make_shared<R2RangePriorFactor>(
-        line[2], Eigen::Vector2d(line.Number(3, "cx"), line.Number(4, "cy")),
-        line.Number(5, "mu"), line.Number(6, "sigma"));
+        line[2], Eigen::Vector2d(line.Number(3, "cx"), line.Number(4, "cy")), line.Number(5, "mu"),
+        line.Number(6, "sigma"));
   };
-  return {
-      {"UnaryR2RangeGaussianPriorFactor", parse, nullptr, {"L0 1 1 3 0.5"}}};
+  return {{"UnaryR2RangeGaussianPriorFactor", parse, nullptr, {"L0 1 1 3 0.5"}}};
 }
 
 }  // namespace nsfg

@@ -7,11 +7,10 @@
 // z0 = Phi^-1(u0), and phi = 2 pi (u1 - 0.5).
 #pragma once
 
+#include <Eigen/Core>
 #include <cmath>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "problems/factors/factor_class.h"
 #include "problems/factors/gaussian_factor.h"
@@ -27,8 +26,7 @@ double RingTreeCorrection(double d, double r, double sigma);
 namespace internal {
 // child = centre + rho (cos phi, sin phi), rho = mean + scale Phi^-1(u0),
 // phi = 2 pi (u1 - 0.5).
-void RingPoint(const double* centre, double mean, double scale, const double* u,
-               double* out);
+void RingPoint(const double* centre, double mean, double scale, const double* u, double* out);
 // |a - b| over the first two coordinates.
 double PlanarDistance(const double* a, const double* b);
 }  // namespace internal
@@ -70,8 +68,7 @@ class RangeFactor : public GaussianFactor<RangeFactor, ScalarNoise> {
   }
 
   bool CanGenerate(int child) const override;
-  void Generate(int child, const double* u, const double* const* x,
-                double* out) const override;
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
   bool HasTreeCorrection() const override { return true; }
   std::string FgFields() const override;
@@ -89,16 +86,12 @@ class RangeFactor : public GaussianFactor<RangeFactor, ScalarNoise> {
 // known point, l = N1(|P - c| - mu; sigma). (The reference's version is
 // broken, docs/MODEL.md §14.17; this is the evident intent.) Rule: ring(c).
 // .fg: P cx cy mu sigma
-class R2RangePriorFactor
-    : public GaussianFactor<R2RangePriorFactor, ScalarNoise> {
+class R2RangePriorFactor : public GaussianFactor<R2RangePriorFactor, ScalarNoise> {
  public:
-  R2RangePriorFactor(Key key, const Eigen::Vector2d& center, double range,
-                     double sigma);
+  R2RangePriorFactor(Key key, const Eigen::Vector2d& center, double range, double sigma);
   static std::vector<FactorClass> FgClasses();
 
-  const char* TypeName() const override {
-    return "UnaryR2RangeGaussianPriorFactor";
-  }
+  const char* TypeName() const override { return "UnaryR2RangeGaussianPriorFactor"; }
   FactorRole Role() const override { return FactorRole::kUnary; }
   std::vector<Space> KeySpaces() const override { return {Space::kR2}; }
 
@@ -116,8 +109,7 @@ class R2RangePriorFactor
   }
 
   bool CanGenerate(int child) const override { return child == 0; }
-  void Generate(int child, const double* u, const double* const* x,
-                double* out) const override;
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
   bool HasTreeCorrection() const override { return true; }
   std::string FgFields() const override;

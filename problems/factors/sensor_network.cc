@@ -14,23 +14,19 @@ using internal::FormatDoubles;
 using internal::RequireFinite;
 using internal::RequirePositive;
 
-void CheckSensorFields(double y, double sigma, int observed,
-                       double detection_scale) {
+void CheckSensorFields(double y, double sigma, int observed, double detection_scale) {
   RequireFinite(y, "y");
-  if (y < 0.0)
-    throw InputError("y must be non-negative, got " + FormatDouble(y));
+  if (y < 0.0) throw InputError("y must be non-negative, got " + FormatDouble(y));
   RequirePositive(sigma, "sigma");
   if (observed != 0 && observed != 1)
-    throw InputError("observed_flag must be 0 or 1, got " +
-                     std::to_string(observed));
+    throw InputError("observed_flag must be 0 or 1, got " + std::to_string(observed));
   RequirePositive(detection_scale, "unobserved_sigma");
 }
 
 }  // namespace
 
-SensorRangeFactor::SensorRangeFactor(Key key, const Eigen::Vector2d& anchor,
-                                     double y, double sigma, int observed,
-                                     double detection_scale)
+SensorRangeFactor::SensorRangeFactor(Key key, const Eigen::Vector2d& anchor, double y, double sigma,
+                                     int observed, double detection_scale)
     : FactorImpl({std::move(key)}),
       unary_(true),
       anchor_(anchor),
@@ -43,8 +39,8 @@ SensorRangeFactor::SensorRangeFactor(Key key, const Eigen::Vector2d& anchor,
   InitConstants();
 }
 
-SensorRangeFactor::SensorRangeFactor(Key key1, Key key2, double y, double sigma,
-                                     int observed, double detection_scale)
+SensorRangeFactor::SensorRangeFactor(Key key1, Key key2, double y, double sigma, int observed,
+                                     double detection_scale)
     : FactorImpl({std::move(key1), std::move(key2)}),
       unary_(false),
       y_(y),
@@ -72,8 +68,7 @@ std::vector<Space> SensorRangeFactor::KeySpaces() const {
 }
 
 void SensorRangeFactor::Residual(const double* const* x, double* r) const {
-  NSFG_CHECK(observed_)
-      << "an unobserved sensor pair has no least-squares residual";
+  NSFG_CHECK(observed_) << "an unobserved sensor pair has no least-squares residual";
   ResidualT(x, r);
   FinishResidual(x, r);
 }
@@ -83,10 +78,9 @@ bool SensorRangeFactor::CanGenerate(int child) const {
   return unary_ ? child == 0 : (child == 0 || child == 1);
 }
 
-void SensorRangeFactor::Generate(int child, const double* u,
-                                 const double* const* x, double* out) const {
-  NSFG_CHECK(CanGenerate(child))
-      << TypeName() << " cannot generate slot " << child;
+void SensorRangeFactor::Generate(int child, const double* u, const double* const* x,
+                                 double* out) const {
+  NSFG_CHECK(CanGenerate(child)) << TypeName() << " cannot generate slot " << child;
   const double* centre = unary_ ? anchor_.data() : x[1 - child];
   internal::RingPoint(centre, m_, s_, u, out);
 }
@@ -101,41 +95,35 @@ double SensorRangeFactor::LogTreeCorrection(int, const double* const* x) const {
 
 std::string SensorRangeFactor::FgFields() const {
   if (unary_) {
-    return keys()[0] + " center " + FormatDoubles(anchor_) + " mu " +
-           FormatDouble(y_) + " sigma " + FormatDouble(sigma_) +
-           " observed_flag " + std::to_string(observed_) +
+    return keys()[0] + " center " + FormatDoubles(anchor_) + " mu " + FormatDouble(y_) + " sigma " +
+           FormatDouble(sigma_) + " observed_flag " + std::to_string(observed_) +
            " unobserved_sigma " + FormatDouble(detection_scale_);
   }
-  return keys()[0] + " " + keys()[1] + " " + FormatDouble(y_) + " " +
-         FormatDouble(sigma_) + " " + std::to_string(observed_) + " " +
-         FormatDouble(detection_scale_);
+  return keys()[0] + " " + keys()[1] + " " + FormatDouble(y_) + " " + FormatDouble(sigma_) + " " +
+         std::to_string(observed_) + " " + FormatDouble(detection_scale_);
 }
 
 std::vector<FactorClass> SensorRangeFactor::FgClasses() {
   auto unary = [](const FgLine& line) -> FactorPtr {
-    line.ExpectFields(
-        12, "var center cx cy mu y sigma s observed_flag w unobserved_sigma R");
+    line.ExpectFields(12, "var center cx cy mu y sigma s observed_flag w unobserved_sigma R");
     line.Keyword(3, "center");
     line.Keyword(6, "mu");
     line.Keyword(8, "sigma");
     line.Keyword(10, "observed_flag");
     line.Keyword(12, "unobserved_sigma");
     const double w = line.Number(11, "observed_flag");
-    if (w != 0.0 && w != 1.0)
-      line.Fail("observed_flag must be 0 or 1, got \"" + line[11] + "\"");
+    if (w != 0.0 && w != 1.0) line.Fail("observed_flag must be 0 or 1, got \"" + line[11] + "\"");
     return std::make_shared<SensorRangeFactor>(
-        line[2], Eigen::Vector2d(line.Number(4, "cx"), line.Number(5, "cy")),
-        line.Number(7, "mu"), line.Number(9, "sigma"), static_cast<int>(w),
-        line.Number(13, "unobserved_sigma"));
+        line[2], Eigen::Vector2d(line.Number(4, "cx"), line.Number(5, "cy")), line.Number(7, "mu"),
+        line.Number(9, "sigma"), static_cast<int>(w), line.Number(13, "unobserved_sigma"));
   };
   auto binary = [](const FgLine& line) -> FactorPtr {
     line.ExpectFields(6, "var1 var2 y sigma observed_flag unobserved_sigma");
     const double w = line.Number(6, "observed_flag");
-    if (w != 0.0 && w != 1.0)
-      line.Fail("observed_flag must be 0 or 1, got \"" + line[6] + "\"");
-    return std::make_shared<SensorRangeFactor>(
-        line[2], line[3], line.Number(4, "y"), line.Number(5, "sigma"),
-        static_cast<int>(w), line.Number(7, "unobserved_sigma"));
+    if (w != 0.0 && w != 1.0) line.Fail("observed_flag must be 0 or 1, got \"" + line[6] + "\"");
+    return std::make_shared<SensorRangeFactor>(line[2], line[3], line.Number(4, "y"),
+                                               line.Number(5, "sigma"), static_cast<int>(w),
+                                               line.Number(7, "unobserved_sigma"));
   };
   return {{"UncertainUnaryR2RangeGaussianPriorFactor",
            unary,

@@ -1,11 +1,10 @@
 // Sensor-network factors (docs/MODEL.md §3.8, the model of Tak et al. 2018).
 #pragma once
 
+#include <Eigen/Core>
 #include <cmath>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "problems/factors/factor_class.h"
 #include "problems/factors/factor_impl.h"
@@ -25,17 +24,15 @@ namespace nsfg {
 class SensorRangeFactor : public FactorImpl<SensorRangeFactor> {
  public:
   // Unary form: the other end is a known anchor.
-  SensorRangeFactor(Key key, const Eigen::Vector2d& anchor, double y,
-                    double sigma, int observed, double detection_scale);
+  SensorRangeFactor(Key key, const Eigen::Vector2d& anchor, double y, double sigma, int observed,
+                    double detection_scale);
   // Binary form between two sensors.
   SensorRangeFactor(Key key1, Key key2, double y, double sigma, int observed,
                     double detection_scale);
   static std::vector<FactorClass> FgClasses();
 
   const char* TypeName() const override;
-  FactorRole Role() const override {
-    return unary_ ? FactorRole::kUnary : FactorRole::kBinary;
-  }
+  FactorRole Role() const override { return unary_ ? FactorRole::kUnary : FactorRole::kBinary; }
   std::vector<Space> KeySpaces() const override;
   bool IsNormalized() const override { return false; }
 
@@ -87,8 +84,7 @@ class SensorRangeFactor : public FactorImpl<SensorRangeFactor> {
   void Residual(const double* const* x, double* r) const override;
   int MapResidualDimension() const override { return 1; }
   bool CanGenerate(int child) const override;
-  void Generate(int child, const double* u, const double* const* x,
-                double* out) const override;
+  void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
   bool HasTreeCorrection() const override { return true; }
   std::string FgFields() const override;

@@ -13,11 +13,10 @@
 // std::vector<int>.
 #pragma once
 
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "problems/json_fields.h"
 

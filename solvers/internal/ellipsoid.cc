@@ -32,8 +32,7 @@ double LogUnitBallVolume(int dim) {
   return log_v;
 }
 
-Ellipsoid::Ellipsoid(const Eigen::VectorXd& center,
-                     const Eigen::MatrixXd& shape)
+Ellipsoid::Ellipsoid(const Eigen::VectorXd& center, const Eigen::MatrixXd& shape)
     : center_(center) {
   const int d = static_cast<int>(center.size());
   NSFG_CHECK(d >= 1) << "empty ellipsoid";
@@ -53,8 +52,7 @@ Ellipsoid::Ellipsoid(const Eigen::VectorXd& center,
     axes_ = llt.matrixL();
     const double pivot_min = axes_.diagonal().cwiseAbs2().minCoeff();
     ok = axes_.allFinite() &&
-         pivot_min >=
-             std::max(kRelativeEigenFloor * diag_max, kAbsoluteEigenFloor);
+         pivot_min >= std::max(kRelativeEigenFloor * diag_max, kAbsoluteEigenFloor);
   }
   if (!ok) {
     // Regularise: clamp the eigenvalues from below, rebuild, factor.
@@ -69,8 +67,7 @@ Ellipsoid::Ellipsoid(const Eigen::VectorXd& center,
       v = Eigen::MatrixXd::Identity(d, d);
     }
     const double lambda_max = std::max(lambda.maxCoeff(), 0.0);
-    double floor =
-        std::max(kRelativeEigenFloor * lambda_max, kAbsoluteEigenFloor);
+    double floor = std::max(kRelativeEigenFloor * lambda_max, kAbsoluteEigenFloor);
     for (int i = 0; i < d; ++i) lambda[i] = std::max(lambda[i], floor);
     Eigen::MatrixXd regular = v * lambda.asDiagonal() * v.transpose();
     regular = 0.5 * (regular + regular.transpose()).eval();
@@ -81,8 +78,8 @@ Ellipsoid::Ellipsoid(const Eigen::VectorXd& center,
         if (axes_.allFinite() && axes_.diagonal().minCoeff() > 0.0) break;
       }
       if (attempt >= 20) {  // give up on the shape: a sphere
-        axes_ = Eigen::MatrixXd::Identity(d, d) *
-                std::sqrt(std::max(lambda_max, kAbsoluteEigenFloor));
+        axes_ =
+            Eigen::MatrixXd::Identity(d, d) * std::sqrt(std::max(lambda_max, kAbsoluteEigenFloor));
         break;
       }
       // Rounding made the rebuilt matrix indefinite: add a growing ridge.
@@ -90,9 +87,8 @@ Ellipsoid::Ellipsoid(const Eigen::VectorXd& center,
       floor *= 10.0;
     }
   }
-  inv_axes_t_ = axes_.triangularView<Eigen::Lower>()
-                    .solve(Eigen::MatrixXd::Identity(d, d))
-                    .transpose();
+  inv_axes_t_ =
+      axes_.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(d, d)).transpose();
   log_volume_ = LogUnitBallVolume(d);
   for (int i = 0; i < d; ++i) log_volume_ += std::log(axes_(i, i));
   NSFG_CHECK(inv_axes_t_.allFinite() && std::isfinite(log_volume_))
@@ -128,10 +124,8 @@ void Ellipsoid::Whiten(const double* x, double* z) const {
   }
 }
 
-Eigen::VectorXd Ellipsoid::Distances2(
-    const Eigen::Ref<const Eigen::MatrixXd>& points) const {
-  NSFG_CHECK(points.rows() == dim())
-      << "points have " << points.rows() << " rows, dim " << dim();
+Eigen::VectorXd Ellipsoid::Distances2(const Eigen::Ref<const Eigen::MatrixXd>& points) const {
+  NSFG_CHECK(points.rows() == dim()) << "points have " << points.rows() << " rows, dim " << dim();
   const int n = static_cast<int>(points.cols());
   Eigen::VectorXd out(n);
   Eigen::MatrixXd delta(dim(), kChunk), z(dim(), kChunk);
@@ -161,23 +155,20 @@ double Ellipsoid::MaxDistance2(const Eigen::Ref<const Eigen::MatrixXd>& points,
 }
 
 void Ellipsoid::ScaleLogVolume(double delta_log_volume) {
-  NSFG_CHECK(std::isfinite(delta_log_volume))
-      << "delta_log_volume = " << delta_log_volume;
+  NSFG_CHECK(std::isfinite(delta_log_volume)) << "delta_log_volume = " << delta_log_volume;
   const double f = std::exp(delta_log_volume / dim());
   axes_ *= f;
   inv_axes_t_ /= f;
   log_volume_ += delta_log_volume;
 }
 
-void Ellipsoid::MajorAxisEndpoints(Eigen::VectorXd* lo,
-                                   Eigen::VectorXd* hi) const {
+void Ellipsoid::MajorAxisEndpoints(Eigen::VectorXd* lo, Eigen::VectorXd* hi) const {
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Shape());
   Eigen::VectorXd v;
   if (eig.info() == Eigen::Success) {
     const int d = dim();
     // Eigenvalues ascending: the last is the largest.
-    v = eig.eigenvectors().col(d - 1) *
-        std::sqrt(std::max(eig.eigenvalues()[d - 1], 0.0));
+    v = eig.eigenvectors().col(d - 1) * std::sqrt(std::max(eig.eigenvalues()[d - 1], 0.0));
   } else {
     v = axes_.col(0);
   }
@@ -195,8 +186,7 @@ namespace {
 // Strimmer (2005). rho = min(b2, d2) / d2 with d2 = ||R - I||_F^2 (R the
 // correlation matrix) and b2 = n^-2 sum_k ||z_k z_k^T - R||_F^2.
 double CorrelationShrinkage(const Eigen::Ref<const Eigen::MatrixXd>& points,
-                            const std::vector<int>& indices,
-                            const Eigen::VectorXd& center,
+                            const std::vector<int>& indices, const Eigen::VectorXd& center,
                             const Eigen::MatrixXd& s) {
   const int d = static_cast<int>(points.rows());
   const int n = static_cast<int>(indices.size());
@@ -238,8 +228,7 @@ Ellipsoid FitIndexed(const Eigen::Ref<const Eigen::MatrixXd>& points,
                      bool shrink_correlations) {
   const int d = static_cast<int>(points.rows());
   const int n = static_cast<int>(indices.size());
-  NSFG_CHECK(d >= 1 && n >= 1)
-      << "need at least one point, got " << d << "x" << n;
+  NSFG_CHECK(d >= 1 && n >= 1) << "need at least one point, got " << d << "x" << n;
   Eigen::VectorXd center = Eigen::VectorXd::Zero(d);
   for (int j : indices) center += points.col(j);
   center /= n;
@@ -270,8 +259,7 @@ Ellipsoid FitIndexed(const Eigen::Ref<const Eigen::MatrixXd>& points,
   // Expand (never shrink) so the outermost point is just inside.
   const double f_max = ell.MaxDistance2(points, indices);
   NSFG_CHECK(std::isfinite(f_max)) << "non-finite point";
-  const double one_minus_a_bit =
-      1.0 - std::sqrt(std::numeric_limits<double>::epsilon());
+  const double one_minus_a_bit = 1.0 - std::sqrt(std::numeric_limits<double>::epsilon());
   if (f_max > one_minus_a_bit) {
     // Volume scales as (shape factor)^(d/2).
     ell.ScaleLogVolume(0.5 * d * std::log(f_max / one_minus_a_bit));
@@ -284,9 +272,8 @@ Ellipsoid FitIndexed(const Eigen::Ref<const Eigen::MatrixXd>& points,
 
 // Splits `indices` into two clusters by Lloyd's 2-means initialised at `c0`,
 // `c1`. Returns false if a cluster became empty.
-bool TwoMeans(const Eigen::Ref<const Eigen::MatrixXd>& points,
-              const std::vector<int>& indices, Eigen::VectorXd c0,
-              Eigen::VectorXd c1, int iterations, std::vector<int>* labels) {
+bool TwoMeans(const Eigen::Ref<const Eigen::MatrixXd>& points, const std::vector<int>& indices,
+              Eigen::VectorXd c0, Eigen::VectorXd c1, int iterations, std::vector<int>* labels) {
   const int d = static_cast<int>(points.rows());
   const int n = static_cast<int>(indices.size());
   labels->assign(n, -1);
@@ -333,10 +320,9 @@ double LogMinVolume(const MultiEllipsoidOptions& options, std::size_t n) {
 }
 
 // dynesty 1.1 `_bounding_ellipsoids`: `ell` bounds the columns `indices`.
-std::vector<Ellipsoid> Decompose(
-    const Eigen::Ref<const Eigen::MatrixXd>& points,
-    const std::vector<int>& indices, const Ellipsoid& ell,
-    const MultiEllipsoidOptions& options, int min_points) {
+std::vector<Ellipsoid> Decompose(const Eigen::Ref<const Eigen::MatrixXd>& points,
+                                 const std::vector<int>& indices, const Ellipsoid& ell,
+                                 const MultiEllipsoidOptions& options, int min_points) {
   const int n = static_cast<int>(indices.size());
   if (n < 2 * min_points) return {ell};
   Eigen::VectorXd c0, c1;
@@ -347,30 +333,25 @@ std::vector<Ellipsoid> Decompose(
   }
   std::vector<int> i0, i1;
   for (int j = 0; j < n; ++j) (labels[j] == 0 ? i0 : i1).push_back(indices[j]);
-  if (static_cast<int>(i0.size()) < min_points ||
-      static_cast<int>(i1.size()) < min_points) {
+  if (static_cast<int>(i0.size()) < min_points || static_cast<int>(i1.size()) < min_points) {
     return {ell};
   }
-  const Ellipsoid e0 = FitIndexed(points, i0, LogMinVolume(options, i0.size()),
-                                  options.shrink_correlations);
-  const Ellipsoid e1 = FitIndexed(points, i1, LogMinVolume(options, i1.size()),
-                                  options.shrink_correlations);
+  const Ellipsoid e0 =
+      FitIndexed(points, i0, LogMinVolume(options, i0.size()), options.shrink_correlations);
+  const Ellipsoid e1 =
+      FitIndexed(points, i1, LogMinVolume(options, i1.size()), options.shrink_correlations);
   const double log_vol_dec = std::log(options.vol_dec);
-  if (LogAddExp(e0.log_volume(), e1.log_volume()) <
-      log_vol_dec + ell.log_volume()) {
+  if (LogAddExp(e0.log_volume(), e1.log_volume()) < log_vol_dec + ell.log_volume()) {
     std::vector<Ellipsoid> out = Decompose(points, i0, e0, options, min_points);
-    std::vector<Ellipsoid> out1 =
-        Decompose(points, i1, e1, options, min_points);
+    std::vector<Ellipsoid> out1 = Decompose(points, i1, e1, options, min_points);
     out.insert(out.end(), out1.begin(), out1.end());
     return out;
   }
   // The single split did not pay off, but the parent is much larger than
   // its points need: there may be more than two clusters.
-  if (ell.log_volume() >
-      std::log(options.vol_check) + LogMinVolume(options, n)) {
+  if (ell.log_volume() > std::log(options.vol_check) + LogMinVolume(options, n)) {
     std::vector<Ellipsoid> out = Decompose(points, i0, e0, options, min_points);
-    std::vector<Ellipsoid> out1 =
-        Decompose(points, i1, e1, options, min_points);
+    std::vector<Ellipsoid> out1 = Decompose(points, i1, e1, options, min_points);
     out.insert(out.end(), out1.begin(), out1.end());
     if (LogTotalVolume(out) < log_vol_dec + ell.log_volume()) return out;
   }
@@ -385,25 +366,22 @@ std::vector<int> AllIndices(int n) {
 
 }  // namespace
 
-Ellipsoid BoundingEllipsoid(const Eigen::Ref<const Eigen::MatrixXd>& points,
-                            double log_min_volume, bool shrink_correlations) {
-  return FitIndexed(points, AllIndices(static_cast<int>(points.cols())),
-                    log_min_volume, shrink_correlations);
+Ellipsoid BoundingEllipsoid(const Eigen::Ref<const Eigen::MatrixXd>& points, double log_min_volume,
+                            bool shrink_correlations) {
+  return FitIndexed(points, AllIndices(static_cast<int>(points.cols())), log_min_volume,
+                    shrink_correlations);
 }
 
-std::vector<Ellipsoid> BoundingEllipsoids(
-    const Eigen::Ref<const Eigen::MatrixXd>& points,
-    const MultiEllipsoidOptions& options) {
+std::vector<Ellipsoid> BoundingEllipsoids(const Eigen::Ref<const Eigen::MatrixXd>& points,
+                                          const MultiEllipsoidOptions& options) {
   const int d = static_cast<int>(points.rows());
   const int n = static_cast<int>(points.cols());
-  NSFG_CHECK(options.vol_dec > 0.0 && options.vol_dec <= 1.0)
-      << "vol_dec = " << options.vol_dec;
+  NSFG_CHECK(options.vol_dec > 0.0 && options.vol_dec <= 1.0) << "vol_dec = " << options.vol_dec;
   NSFG_CHECK(options.vol_check >= 1.0) << "vol_check = " << options.vol_check;
-  const int min_points =
-      std::max(options.min_points > 0 ? options.min_points : 2 * d, 1);
+  const int min_points = std::max(options.min_points > 0 ? options.min_points : 2 * d, 1);
   const std::vector<int> all = AllIndices(n);
-  const Ellipsoid ell = FitIndexed(points, all, LogMinVolume(options, n),
-                                   options.shrink_correlations);
+  const Ellipsoid ell =
+      FitIndexed(points, all, LogMinVolume(options, n), options.shrink_correlations);
   return Decompose(points, all, ell, options, min_points);
 }
 

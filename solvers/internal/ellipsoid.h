@@ -54,8 +54,7 @@ class Ellipsoid {
   // z = A^-1 (x - c) (dim doubles each); Distance2(x) = |z|^2.
   void Whiten(const double* x, double* z) const;
   // Distance2 of every column of `points` (dim x n), vectorised.
-  Eigen::VectorXd Distances2(
-      const Eigen::Ref<const Eigen::MatrixXd>& points) const;
+  Eigen::VectorXd Distances2(const Eigen::Ref<const Eigen::MatrixXd>& points) const;
   // max_j Distance2 over the columns `indices` of `points`.
   double MaxDistance2(const Eigen::Ref<const Eigen::MatrixXd>& points,
                       const std::vector<int>& indices) const;
@@ -92,8 +91,7 @@ class Ellipsoid {
 // +0.15 sigma with shrinkage). The target keeps each coordinate's own
 // variance, so very different scales in u-space are preserved.
 Ellipsoid BoundingEllipsoid(const Eigen::Ref<const Eigen::MatrixXd>& points,
-                            double log_min_volume = kNegInf,
-                            bool shrink_correlations = false);
+                            double log_min_volume = kNegInf, bool shrink_correlations = false);
 
 struct MultiEllipsoidOptions {
   // Accept a split when the children's total volume is below vol_dec times
@@ -121,8 +119,7 @@ struct MultiEllipsoidOptions {
 // endpoints) while the split reduces the total volume by vol_dec (see
 // MultiEllipsoidOptions). Returns at least one ellipsoid; every input point
 // is inside the ellipsoid of its own cluster. No enlargement is applied.
-std::vector<Ellipsoid> BoundingEllipsoids(
-    const Eigen::Ref<const Eigen::MatrixXd>& points,
-    const MultiEllipsoidOptions& options = {});
+std::vector<Ellipsoid> BoundingEllipsoids(const Eigen::Ref<const Eigen::MatrixXd>& points,
+                                          const MultiEllipsoidOptions& options = {});
 
 }  // namespace nsfg::internal

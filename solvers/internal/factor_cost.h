@@ -5,10 +5,10 @@
 // header-only ceres::Jet (docs/ARCHITECTURE.md, "The factor seam").
 #pragma once
 
+#include <ceres/cost_function.h>
+
 #include <memory>
 #include <string>
-
-#include <ceres/cost_function.h>
 
 #include "problems/core.h"
 #include "problems/factor.h"
@@ -20,8 +20,7 @@ namespace nsfg::internal {
 class FactorCost final : public ceres::CostFunction {
  public:
   explicit FactorCost(const Factor& factor) : factor_(factor) {
-    NSFG_CHECK(factor.MapResidualDimension() > 0)
-        << factor.TypeName() << " has no MAP cost";
+    NSFG_CHECK(factor.MapResidualDimension() > 0) << factor.TypeName() << " has no MAP cost";
     set_num_residuals(factor.MapResidualDimension());
     for (Space s : factor.KeySpaces())
       mutable_parameter_block_sizes()->push_back(SpaceDimension(s));
@@ -39,8 +38,8 @@ class FactorCost final : public ceres::CostFunction {
 // The cost of `factor`; throws InputError for a class without a MAP cost.
 inline std::unique_ptr<ceres::CostFunction> MakeFactorCost(const Factor& factor) {
   if (factor.MapResidualDimension() == 0)
-    throw InputError(std::string("map-laplace: factor class ") +
-                     factor.TypeName() + " has no MAP cost");
+    throw InputError(std::string("map-laplace: factor class ") + factor.TypeName() +
+                     " has no MAP cost");
   return std::make_unique<FactorCost>(factor);
 }
 

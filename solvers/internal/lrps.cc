@@ -47,8 +47,7 @@ inline bool WrapAndCheck(double* u, int d, const std::vector<int>& periodic) {
   if (periodic.empty()) return InCube(u, d);
   for (int k = 0; k < d; ++k) {
     if (!(u[k] >= 0.0 && u[k] < 1.0)) return false;
-    if (u[k] == 0.0 &&
-        !std::binary_search(periodic.begin(), periodic.end(), k)) {
+    if (u[k] == 0.0 && !std::binary_search(periodic.begin(), periodic.end(), k)) {
       return false;
     }
   }
@@ -56,8 +55,7 @@ inline bool WrapAndCheck(double* u, int d, const std::vector<int>& periodic) {
 }
 
 // out = base + t * v (element-wise, fixed operation order).
-inline void Axpy(int d, double t, const double* v, const double* base,
-                 double* out) {
+inline void Axpy(int d, double t, const double* v, const double* base, double* out) {
   for (int k = 0; k < d; ++k) out[k] = base[k] + t * v[k];
 }
 
@@ -65,8 +63,7 @@ inline void Axpy(int d, double t, const double* v, const double* base,
 // ellipsoid's axes). Eigen's vectorised triangular product (half the flops
 // of a full one); its rounding depends on the alignment of `out` and `z`,
 // which is the same (64 bytes) for every worker's scratch.
-inline void ScaledMatVec(int d, double s, const double* a, double* z,
-                         double* out) {
+inline void ScaledMatVec(int d, double s, const double* a, double* z, double* out) {
   Eigen::Map<Eigen::VectorXd> zv(z, d);
   zv *= s;
   Eigen::Map<Eigen::VectorXd>(out, d).noalias() =
@@ -100,8 +97,8 @@ double LiveRank(const BatchContext& context, double v) {
 }  // namespace
 
 AlignedArray::AlignedArray(std::size_t n)
-    : data_(static_cast<double*>(::operator new[](
-          (n == 0 ? 1 : n) * sizeof(double), std::align_val_t{64}))) {
+    : data_(static_cast<double*>(
+          ::operator new[]((n == 0 ? 1 : n) * sizeof(double), std::align_val_t{64}))) {
   for (std::size_t i = 0; i < n; ++i) data_[i] = 0.0;
 }
 
@@ -144,9 +141,8 @@ ProposalWorker::ProposalWorker(const LrpsConfig& config)
       dir_(config.dim),
       step_(config.dim),
       cube_(config.gaussian ? config.dim : 0),
-      basis_(config.method == LrpsMethod::kSlice
-                 ? static_cast<std::size_t>(config.dim) * config.dim
-                 : 0),
+      basis_(config.method == LrpsMethod::kSlice ? static_cast<std::size_t>(config.dim) * config.dim
+                                                 : 0),
       loo_(config.dim),
       dots_(config.method == LrpsMethod::kSlice ? config.dim : 0) {
   NSFG_CHECK(config.dim >= 1 && config.problem != nullptr) << "bad config";
@@ -184,8 +180,7 @@ bool ProposalWorker::Evaluate(double* logl, ProposalResult* result) {
     const auto t0 = std::chrono::steady_clock::now();
     value = p.log_likelihood(x_eval_.data());
     const auto t1 = std::chrono::steady_clock::now();
-    result->likelihood_seconds +=
-        std::chrono::duration<double>(t1 - t0).count();
+    result->likelihood_seconds += std::chrono::duration<double>(t1 - t0).count();
   } else {
     value = p.log_likelihood(x_eval_.data());
   }
@@ -206,8 +201,7 @@ void ProposalWorker::CopyOut(double* u_out, double* x_out) const {
   }
 }
 
-void ProposalWorker::EvaluatePoint(const double* u, double* x_out,
-                                   ProposalResult* result) {
+void ProposalWorker::EvaluatePoint(const double* u, double* x_out, ProposalResult* result) {
   *result = ProposalResult{};
   try {
     for (int k = 0; k < config_.dim; ++k) u_eval_[k] = u[k];
@@ -221,8 +215,7 @@ void ProposalWorker::EvaluatePoint(const double* u, double* x_out,
   }
 }
 
-void ProposalWorker::Propose(const BatchContext& context, Rng* rng,
-                             double* u_out, double* x_out,
+void ProposalWorker::Propose(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
                              ProposalResult* result) {
   *result = ProposalResult{};
   try {
@@ -239,9 +232,8 @@ void ProposalWorker::Propose(const BatchContext& context, Rng* rng,
   }
 }
 
-void ProposalWorker::Uniform(const BatchContext& /*context*/, Rng* rng,
-                             double* u_out, double* x_out,
-                             ProposalResult* result) {
+void ProposalWorker::Uniform(const BatchContext& /*context*/, Rng* rng, double* u_out,
+                             double* x_out, ProposalResult* result) {
   const int d = config_.dim;
   for (int k = 0; k < d; ++k) u_eval_[k] = rng->UniformOpen();
   for (int k : config_.gaussian_coords) u_eval_[k] = NormalQuantile(u_eval_[k]);
@@ -254,14 +246,12 @@ void ProposalWorker::Uniform(const BatchContext& /*context*/, Rng* rng,
   if (ok) result->logl = logl;
 }
 
-const Ellipsoid& ProposalWorker::Start(const BatchContext& context, Rng* rng,
-                                       double* logl) {
+const Ellipsoid& ProposalWorker::Start(const BatchContext& context, Rng* rng, double* logl) {
   const int d = config_.dim;
   NSFG_CHECK(context.num_eligible > 0 && context.ellipsoids != nullptr &&
              !context.ellipsoids->empty())
       << "no start point or bound";
-  const int i = context.eligible[rng->UniformInt(
-      static_cast<std::uint64_t>(context.num_eligible))];
+  const int i = context.eligible[rng->UniformInt(static_cast<std::uint64_t>(context.num_eligible))];
   const double* u = context.live_u + static_cast<std::ptrdiff_t>(i) * d;
   const double* x = context.live_x + static_cast<std::ptrdiff_t>(i) * d;
   for (int k = 0; k < d; ++k) {
@@ -292,16 +282,15 @@ const Ellipsoid& ProposalWorker::Start(const BatchContext& context, Rng* rng,
 // prior touches a face. Here they are Metropolis rejections (the prior
 // density is 0 there): the chain stays, no likelihood call is made, and the
 // step counts towards `walks`.
-void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out,
-                           double* x_out, ProposalResult* result) {
+void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
+                           ProposalResult* result) {
   const int d = config_.dim;
   double logl = kNegInf;
   const Ellipsoid& ell = Start(context, rng, &logl);
   const LeaveOneOut loo = LeaveOneOut::Make(
       ell, u_cur_.data(),
-      context.loo_factor != nullptr
-          ? (*context.loo_factor)[&ell - context.ellipsoids->data()]
-          : 0.0,
+      context.loo_factor != nullptr ? (*context.loo_factor)[&ell - context.ellipsoids->data()]
+                                    : 0.0,
       loo_.data());
   const double* axes = ell.axes().data();
   const double logl_star = context.logl_star;
@@ -334,8 +323,7 @@ void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out,
     // kGaussian: Metropolis on the latent prior N(0, I) first, the
     // likelihood constraint only if the prior accepts (no call otherwise).
     if (config_.gaussian) {
-      const double log_ratio =
-          0.5 * (LatentNorm2(u_cur_.data()) - LatentNorm2(u_eval_.data()));
+      const double log_ratio = 0.5 * (LatentNorm2(u_cur_.data()) - LatentNorm2(u_eval_.data()));
       if (log_ratio < 0.0 && -ZigguratExponential(rng) > log_ratio) {
         ++reject;
         continue;
@@ -371,8 +359,7 @@ void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out,
   result->logl = logl;
 }
 
-LeaveOneOut LeaveOneOut::Make(const Ellipsoid& ell, const double* x0,
-                              double factor, double* e) {
+LeaveOneOut LeaveOneOut::Make(const Ellipsoid& ell, const double* x0, double factor, double* e) {
   LeaveOneOut loo;
   if (!(factor > 0.0)) return loo;
   const int d = ell.dim();
@@ -387,8 +374,7 @@ LeaveOneOut LeaveOneOut::Make(const Ellipsoid& ell, const double* x0,
   return loo;
 }
 
-void WhitenedSpread(const Ellipsoid& ell,
-                    const Eigen::Ref<const Eigen::MatrixXd>& points,
+void WhitenedSpread(const Ellipsoid& ell, const Eigen::Ref<const Eigen::MatrixXd>& points,
                     double* spread2, double* loo_factor) {
   // With D2(u) = |A^-1 (u - c)|^2, the mean over the m contained points of
   // D2(u_i) - D2(mean) is the trace of their whitened covariance (times
@@ -451,8 +437,8 @@ void NextSweepDirection(int dim, int j, Rng* rng, double* basis, double* scratch
 }
 
 // dynesty `sample_rslice` with Neal's (2003) stepping-out and shrinkage.
-void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
-                           double* x_out, ProposalResult* result) {
+void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
+                           ProposalResult* result) {
   const int d = config_.dim;
   double logl = kNegInf;
   const Ellipsoid& ell = Start(context, rng, &logl);
@@ -485,9 +471,8 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
 
   const LeaveOneOut loo = LeaveOneOut::Make(
       ell, u_cur_.data(),
-      context.loo_factor != nullptr
-          ? (*context.loo_factor)[&ell - context.ellipsoids->data()]
-          : 0.0,
+      context.loo_factor != nullptr ? (*context.loo_factor)[&ell - context.ellipsoids->data()]
+                                    : 0.0,
       loo_.data());
   const bool ranks = context.sorted_logl != nullptr && context.num_sorted > 0;
   double rank_start = ranks ? LiveRank(context, logl) : 0.0;
@@ -495,8 +480,7 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
     ++result->moves;
     NextSweepDirection(d, s % d, rng, basis_.data(), dots_.data());
     std::copy(basis_.data() + static_cast<std::ptrdiff_t>(s % d) * d,
-              basis_.data() + static_cast<std::ptrdiff_t>(s % d + 1) * d,
-              dir_.data());
+              basis_.data() + static_cast<std::ptrdiff_t>(s % d + 1) * d, dir_.data());
     // |n'|^2 = 1 - |w|^2 (e . n)^2: the direction's whitened length in A's
     // coordinates, where spread2 is measured.
     const double dir2 = loo.Apply(loo_.data(), d, dir_.data());

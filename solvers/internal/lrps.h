@@ -34,9 +34,7 @@ class AlignedArray {
 
  private:
   struct Deleter {
-    void operator()(double* p) const {
-      ::operator delete[](p, std::align_val_t{64});
-    }
+    void operator()(double* p) const { ::operator delete[](p, std::align_val_t{64}); }
   };
   std::unique_ptr<double[], Deleter> data_;
 };
@@ -174,8 +172,7 @@ struct LeaveOneOut {
 
   // For the start x0 in `ell` (no correction if factor <= 0 or x0 is
   // outside `ell`); writes e (dim doubles).
-  static LeaveOneOut Make(const Ellipsoid& ell, const double* x0, double factor,
-                          double* e);
+  static LeaveOneOut Make(const Ellipsoid& ell, const double* x0, double factor, double* e);
   // v -= g (e . v) e; returns |v'|^2 / |v|^2 for |v|^2 = v2 (1 - w2 (e .
   // v)^2 / v2; 1 without correction).
   double Apply(const double* e, int d, double* v, double v2 = 1.0) const {
@@ -193,8 +190,7 @@ struct LeaveOneOut {
 // factor alpha m / (m - 1), where A A^T = alpha S (S their scatter matrix,
 // m their number) so that sum_i |A^-1 (u_i - mean)|^2 = d / alpha. Both are
 // 0 for fewer than 2 points; the factor is 0 unless m > dim.
-void WhitenedSpread(const Ellipsoid& ell,
-                    const Eigen::Ref<const Eigen::MatrixXd>& points,
+void WhitenedSpread(const Ellipsoid& ell, const Eigen::Ref<const Eigen::MatrixXd>& points,
                     double* spread2, double* loo_factor);
 
 // The j-th direction of a sweep: a normal draw made orthogonal to rows
@@ -211,8 +207,8 @@ class ProposalWorker {
   // Generates one proposal from `context` with `rng`; writes the point to
   // u_out/x_out (dim doubles each) when the outcome is kOk (or kNonFinite:
   // the offending point). Catches exceptions of the user's functions.
-  void Propose(const BatchContext& context, Rng* rng, double* u_out,
-               double* x_out, ProposalResult* result);
+  void Propose(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
+               ProposalResult* result);
 
   // Evaluates x = T(u), logl = L(x) for the given u (initial live points).
   void EvaluatePoint(const double* u, double* x_out, ProposalResult* result);
@@ -227,12 +223,12 @@ class ProposalWorker {
   bool InSupport(double* v) const;
   // Sum of z^2 over the Gaussian latents of v (0 for kCube).
   double LatentNorm2(const double* v) const;
-  void Uniform(const BatchContext& context, Rng* rng, double* u_out,
-               double* x_out, ProposalResult* result);
-  void Rwalk(const BatchContext& context, Rng* rng, double* u_out,
-             double* x_out, ProposalResult* result);
-  void Slice(const BatchContext& context, Rng* rng, double* u_out,
-             double* x_out, ProposalResult* result);
+  void Uniform(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
+               ProposalResult* result);
+  void Rwalk(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
+             ProposalResult* result);
+  void Slice(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
+             ProposalResult* result);
   // Starts a chain: copies a random eligible live point into u_cur_/x_cur_
   // and returns the ellipsoid to use.
   const Ellipsoid& Start(const BatchContext& context, Rng* rng, double* logl);

@@ -94,8 +94,7 @@ void WorkerPool::WorkerLoop(int worker) {
   }
 }
 
-void WorkerPool::ParallelFor(int num_tasks,
-                             const std::function<void(int, int)>& fn) {
+void WorkerPool::ParallelFor(int num_tasks, const std::function<void(int, int)>& fn) {
   if (num_tasks <= 0) return;
   error_task_ = -1;
   error_ = nullptr;
@@ -104,8 +103,7 @@ void WorkerPool::ParallelFor(int num_tasks,
   next_task_.store(0, std::memory_order_relaxed);
   const bool parallel = !threads_.empty() && num_tasks > 1;
   if (parallel) {
-    pending_workers_.store(static_cast<int>(threads_.size()),
-                           std::memory_order_relaxed);
+    pending_workers_.store(static_cast<int>(threads_.size()), std::memory_order_relaxed);
     {
       std::lock_guard<std::mutex> lock(mutex_);
       generation_.fetch_add(1, std::memory_order_release);
@@ -114,14 +112,10 @@ void WorkerPool::ParallelFor(int num_tasks,
   }
   RunTasks(0);
   if (parallel) {
-    auto all_done = [&] {
-      return pending_workers_.load(std::memory_order_acquire) == 0;
-    };
+    auto all_done = [&] { return pending_workers_.load(std::memory_order_acquire) == 0; };
     if (!SpinUntil(all_done)) {
       std::unique_lock<std::mutex> lock(mutex_);
-      done_cv_.wait(lock, [&] {
-        return pending_workers_.load(std::memory_order_acquire) == 0;
-      });
+      done_cv_.wait(lock, [&] { return pending_workers_.load(std::memory_order_acquire) == 0; });
     }
   }
   fn_ = nullptr;

@@ -33,16 +33,14 @@ Tables BuildTables(double r, double v, F f, FInv f_inv) {
 // Marsaglia & Tsang (2000), 256 layers.
 const Tables& NormalTables() {
   static const Tables t = BuildTables(
-      3.6541528853610088, 4.92867323399e-3,
-      [](double x) { return std::exp(-0.5 * x * x); },
+      3.6541528853610088, 4.92867323399e-3, [](double x) { return std::exp(-0.5 * x * x); },
       [](double y) { return std::sqrt(-2.0 * std::log(y)); });
   return t;
 }
 
 const Tables& ExponentialTables() {
   static const Tables t = BuildTables(
-      7.69711747013104972, 3.9496598225815571993e-3,
-      [](double x) { return std::exp(-x); },
+      7.69711747013104972, 3.9496598225815571993e-3, [](double x) { return std::exp(-x); },
       [](double y) { return -std::log(y); });
   return t;
 }

@@ -2,6 +2,8 @@
 // failure and timeout recording, bad input, determinism, and a run killed
 // mid-way (SIGKILL) and resumed.
 #include <fcntl.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,9 +16,6 @@
 #include <set>
 #include <sstream>
 #include <thread>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "problems/fg_io.h"
 #include "results/record.h"
@@ -62,7 +61,8 @@ json Deterministic(const json& r) {
   json s = r["statistics"];
   s.erase("solve_seconds");
   s.erase("likelihood_seconds");
-  return {{"seed", r["seed"]}, {"status", r["status"]}, {"statistics", s}, {"metrics", r["metrics"]}};
+  return {
+      {"seed", r["seed"]}, {"status", r["status"]}, {"statistics", s}, {"metrics", r["metrics"]}};
 }
 
 void ExpectSmokeRecordsValid(const std::string& dir) {
@@ -78,7 +78,8 @@ void ExpectSmokeRecordsValid(const std::string& dir) {
     EXPECT_EQ(r["suite"], "smoke");
     EXPECT_TRUE(r["context"].contains("git_commit") || !r["context"].empty());
     EXPECT_TRUE(r["metrics"]["truth"]["rmse"].is_number()) << id;
-    EXPECT_TRUE(fs::exists(dir + "/" + r["artifacts"]["job_dir"].get<std::string>() + "/result.json"));
+    EXPECT_TRUE(
+        fs::exists(dir + "/" + r["artifacts"]["job_dir"].get<std::string>() + "/result.json"));
     EXPECT_TRUE(fs::exists(dir + "/" + r["problem"]["file"].get<std::string>()));
     const std::string label = r["solver"]["label"];
     if (label == "nsfg") {
@@ -191,7 +192,9 @@ TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
   for (const std::string& u : uncertified)
     EXPECT_THAT(table.out, ::testing::HasSubstr(fs::path(u).filename().string().substr(0, 12)));
   for (const std::string& c : certified)
-    EXPECT_THAT(table.out, ::testing::Not(::testing::HasSubstr(fs::path(c).filename().string().substr(0, 12))));
+    EXPECT_THAT(
+        table.out,
+        ::testing::Not(::testing::HasSubstr(fs::path(c).filename().string().substr(0, 12))));
 
   // --resume after deleting one job's record re-runs that job only and
   // rebuilds no reference (complete references are kept: same mtime).
@@ -220,8 +223,8 @@ TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
   const std::string cand = dir + "/a/jobs/" + victim;
   const std::string ref_dir =
       dir + "/a/references/" + job["metrics"]["reference_status"]["address"].get<std::string>();
-  const std::string eval = "eval --problem " + problem + " --step " + step + " --candidate " + cand +
-                           " --no-c2st --max-points 300 --reference ";
+  const std::string eval = "eval --problem " + problem + " --step " + step + " --candidate " +
+                           cand + " --no-c2st --max-points 300 --reference ";
   const bool victim_certified = job["metrics"]["reference_status"]["certified"].get<bool>();
   for (const std::string& u : uncertified) {
     // The uncertified reference of another problem is refused before its
@@ -231,7 +234,8 @@ TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
     EXPECT_THAT(refused.out, ::testing::HasSubstr("not certified (failed checks: "));
     EXPECT_THAT(refused.out, ::testing::HasSubstr("--allow-uncertified"));
   }
-  const auto own = Nsfg(eval + ref_dir + (victim_certified ? "" : " --allow-uncertified") + " --json");
+  const auto own =
+      Nsfg(eval + ref_dir + (victim_certified ? "" : " --allow-uncertified") + " --json");
   ASSERT_EQ(own.status, 0) << own.out;
   const json own_json = json::parse(own.out);
   EXPECT_EQ(own_json["reference"]["certificate"]["reference_directory"], true);
@@ -241,9 +245,10 @@ TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
   EXPECT_THAT(text.out, ::testing::HasSubstr(victim_certified ? "certified reference"
                                                               : "reference NOT certified"));
   const std::string single = dir + "/a/jobs/" + a.begin()->first;
-  const auto plain = Nsfg("eval --problem " + dir + "/a/" + a.begin()->second["problem"]["file"].get<std::string>() +
-                          " --step " + std::to_string(a.begin()->second["problem"]["step"].get<int>()) +
-                          " --candidate " + single + " --no-c2st --max-points 300 --reference " + single);
+  const auto plain = Nsfg(
+      "eval --problem " + dir + "/a/" + a.begin()->second["problem"]["file"].get<std::string>() +
+      " --step " + std::to_string(a.begin()->second["problem"]["step"].get<int>()) +
+      " --candidate " + single + " --no-c2st --max-points 300 --reference " + single);
   ASSERT_EQ(plain.status, 0) << plain.out;
   EXPECT_THAT(plain.out, ::testing::HasSubstr("reference not certified (a single run)"));
 }
@@ -267,7 +272,8 @@ TEST(BenchCli, BudgetStoppedJobsAreUnconvergedAndStarvedReferencesGiveNoMetrics)
   ASSERT_EQ(run.status, 0) << run.out;
   const auto r = RecordsById(out);
   ASSERT_EQ(r.size(), 3u) << run.out;
-  for (const auto& [id, rec] : r) EXPECT_THAT(RecordSchemaProblems(rec), ::testing::IsEmpty()) << id;
+  for (const auto& [id, rec] : r)
+    EXPECT_THAT(RecordSchemaProblems(rec), ::testing::IsEmpty()) << id;
   const json& starved = r.at("range-only-s02.2.starved.r0");
   EXPECT_EQ(starved["status"], "unconverged");
   EXPECT_EQ(starved["statistics"]["solver_status"], "max_calls");
@@ -300,10 +306,12 @@ TEST(BenchCli, BudgetStoppedJobsAreUnconvergedAndStarvedReferencesGiveNoMetrics)
   EXPECT_THAT(resumed.out, ::testing::HasSubstr("1 to run, 0 reference(s) to build"));
   EXPECT_EQ(fs::last_write_time(rdir + "/certificate.json"), mtime);
   EXPECT_EQ(ReadFileText(out + "/records/range-only-s02.2.nsfg.r0.json"), ok_before);
-  EXPECT_EQ(ReadJsonFile(out + "/records/range-only-s02.2.starved.r0.json")["status"], "unconverged");
+  EXPECT_EQ(ReadJsonFile(out + "/records/range-only-s02.2.starved.r0.json")["status"],
+            "unconverged");
   // nsfg eval refuses that reference directory unless told otherwise.
-  const std::string eval = "eval --problem " + out + "/problems/range-only-s02.fg --step 2 --candidate " +
-                           out + "/jobs/range-only-s02.2.nsfg.r0 --no-c2st --max-points 300 --reference " + rdir;
+  const std::string eval =
+      "eval --problem " + out + "/problems/range-only-s02.fg --step 2 --candidate " + out +
+      "/jobs/range-only-s02.2.nsfg.r0 --no-c2st --max-points 300 --reference " + rdir;
   const auto refused = Nsfg(eval);
   EXPECT_EQ(refused.status, 2) << refused.out;
   EXPECT_THAT(refused.out, ::testing::HasSubstr("not certified (failed checks: converged"));
@@ -355,7 +363,8 @@ TEST(BenchCli, KilledRunResumesWithoutLossOrDuplicates) {
   ASSERT_EQ(resumed.status, 0) << resumed.out;
   ExpectSmokeRecordsValid(dir);  // every job exactly once (one file per id), all ok, no *.tmp
   std::size_t n = 0;
-  for (const auto& e : fs::directory_iterator(dir + "/records")) n += e.path().extension() == ".json";
+  for (const auto& e : fs::directory_iterator(dir + "/records"))
+    n += e.path().extension() == ".json";
   EXPECT_EQ(n, total);
   for (const auto& [name, text] : before) {
     EXPECT_EQ(ReadFileText(dir + "/records/" + name), text) << name << " was rewritten";
@@ -397,7 +406,8 @@ TEST(BenchCli, FailuresAndTimeoutsAreRecordedAndTheSuiteGoesOn) {
   ASSERT_EQ(run.status, 0) << run.out;
   const auto r = RecordsById(dir + "/out");
   ASSERT_EQ(r.size(), 6u) << run.out;
-  for (const auto& [id, rec] : r) EXPECT_THAT(RecordSchemaProblems(rec), ::testing::IsEmpty()) << id;
+  for (const auto& [id, rec] : r)
+    EXPECT_THAT(RecordSchemaProblems(rec), ::testing::IsEmpty()) << id;
   const json& no_prior = r.at("no_prior.1.nsfg.r0");
   EXPECT_EQ(no_prior["status"], "failed");
   EXPECT_THAT(no_prior["error"].get<std::string>(), ::testing::HasSubstr("prior"));
@@ -417,7 +427,8 @@ TEST(BenchCli, FailuresAndTimeoutsAreRecordedAndTheSuiteGoesOn) {
   EXPECT_EQ(r.at("range-only-s02.3.map-laplace.r0")["status"], "ok");
   // Its reference was built (certified or not, the status says which).
   const json& ml_status = r.at("range-only-s02.3.map-laplace.r0")["metrics"]["reference_status"];
-  EXPECT_TRUE(ml_status["status"] == "certified" || ml_status["status"] == "not-certified") << ml_status;
+  EXPECT_TRUE(ml_status["status"] == "certified" || ml_status["status"] == "not-certified")
+      << ml_status;
   EXPECT_EQ(r.at("range-only-s02.3.map-laplace.r0")["metrics"]["reference"].is_object(),
             ml_status["certified"].get<bool>());
   // The problem without a prior: its reference build failed, and says so.
@@ -520,8 +531,9 @@ TEST(BenchCli, BadInputExitsTwoAndWritesNothing) {
   EXPECT_EQ(ReadFileText(dir + "/other/suite.json"), R"({"name": "other"})");
   EXPECT_FALSE(fs::exists(dir + "/other/problems/range-only-s01.fg"));
   // Slurm variables out of range.
-  const std::string cmd = "env SLURM_ARRAY_TASK_ID=5 SLURM_ARRAY_TASK_COUNT=3 SLURM_ARRAY_TASK_MIN=0 " +
-                          std::string(NSFG_BINARY) + " bench smoke --out " + dir + "/y 2>&1";
+  const std::string cmd =
+      "env SLURM_ARRAY_TASK_ID=5 SLURM_ARRAY_TASK_COUNT=3 SLURM_ARRAY_TASK_MIN=0 " +
+      std::string(NSFG_BINARY) + " bench smoke --out " + dir + "/y 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   ASSERT_NE(pipe, nullptr);
   std::string out;

@@ -12,6 +12,8 @@
 //    naming the path, no partial file left behind;
 //  * a missing plaza1 data directory: exit 2 naming the missing file.
 #include <fcntl.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/mount.h>
 #include <sys/wait.h>
@@ -23,13 +25,10 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <string>
 #include <thread>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "results/record.h"
 #include "tests/common/run_nsfg.h"
@@ -48,8 +47,9 @@ constexpr int kTinyJobs = 6;
 std::string WriteTinySuite(const std::string& dir) {
   json problems = json::array();
   for (int seed = 1; seed <= 3; ++seed)
-    problems.push_back({{"generator", {{"kind", "range-only"}, {"seed", seed}, {"params", {{"num_poses", 3}}}}},
-                        {"reference", nullptr}});
+    problems.push_back(
+        {{"generator", {{"kind", "range-only"}, {"seed", seed}, {"params", {{"num_poses", 3}}}}},
+         {"reference", nullptr}});
   const json suite = {{"name", "faults"},
                       {"seed", 7},
                       {"solvers",
@@ -91,12 +91,12 @@ TEST(BenchFaults, TwoRunnersOnOneDirectoryRunEveryJobOnce) {
   const std::string base = FreshTestDir("faults");
   const std::string suite = WriteTinySuite(base);
   const std::string dir = base + "/out";
-  const std::string run = std::string(NSFG_BINARY) + " bench " + suite + " --out " + dir +
-                          " --resume --threads 1";
+  const std::string run =
+      std::string(NSFG_BINARY) + " bench " + suite + " --out " + dir + " --resume --threads 1";
   // Both started at once by one shell; each prints its own summary.
-  const auto both = testing::RunShell("(" + run + " > " + base + "/a.txt 2>&1; echo a=$? >> " + base +
-                                      "/a.txt) & (" + run + " > " + base + "/b.txt 2>&1; echo b=$? >> " +
-                                      base + "/b.txt) & wait");
+  const auto both = testing::RunShell("(" + run + " > " + base + "/a.txt 2>&1; echo a=$? >> " +
+                                      base + "/a.txt) & (" + run + " > " + base +
+                                      "/b.txt 2>&1; echo b=$? >> " + base + "/b.txt) & wait");
   ASSERT_EQ(both.status, 0) << both.out;
   const std::string a = testing::ReadFileText(base + "/a.txt");
   const std::string b = testing::ReadFileText(base + "/b.txt");
@@ -141,7 +141,8 @@ TEST(BenchFaults, SigtermThenSigkillMidRunThenResumeEqualsAnUninterruptedRun) {
   int status = 0;
   waitpid(pid, &status, 0);
   const std::size_t finished = Records(dir).size();
-  ASSERT_LT(finished, static_cast<std::size_t>(kTinyJobs)) << "the run finished before it was stopped";
+  ASSERT_LT(finished, static_cast<std::size_t>(kTinyJobs))
+      << "the run finished before it was stopped";
 
   const auto resumed = Nsfg("bench " + suite + " --out " + dir + " --threads 1 --resume --quiet");
   ASSERT_EQ(resumed.status, 0) << resumed.out;
@@ -190,7 +191,8 @@ TEST(BenchFaults, FullDiskIsAnErrorNamingThePathAndLeavesNoPartialFile) {
   const std::string good = testing::ReadFileText(disk + "/small.fg");
   std::ofstream(disk + "/filler", std::ios::binary)
       << std::string(64 * 1024 - good.size() - 4096, 'x');  // fill what is left
-  const auto again = Nsfg("generate pose-graph --seed 1 --num-poses 400 --out " + disk + "/small.fg");
+  const auto again =
+      Nsfg("generate pose-graph --seed 1 --num-poses 400 --out " + disk + "/small.fg");
   EXPECT_EQ(again.status, 2) << again.out;
   EXPECT_EQ(testing::ReadFileText(disk + "/small.fg"), good);
   EXPECT_FALSE(fs::exists(disk + "/small.fg.tmp"));

@@ -5,6 +5,8 @@
 #include "bench/external_solver.h"
 
 #include <fcntl.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,12 +16,9 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "bench/estimate_io.h"
 #include "bench/problem_export.h"
@@ -37,8 +36,8 @@ namespace nsfg {
 namespace {
 
 using nlohmann::json;
-using ::testing::HasSubstr;
 using testing::FreshTestDir;
+using ::testing::HasSubstr;
 using testing::Nsfg;
 namespace fs = std::filesystem;
 
@@ -72,13 +71,16 @@ TEST(ExternalSolverSpec, ReadsADefinitionAndNamesEveryMistake) {
   EXPECT_EQ(s.input, ExportFormat::kG2o);
   EXPECT_EQ(s.output, "tum");
   EXPECT_EQ(s.time_limit_seconds, 5.0);
-  EXPECT_EQ(ExternalSolverSpec::FromJson(json::parse(R"({"command": ["x"], "output": "samples"})"), "w").input,
-            ExportFormat::kJson);
+  EXPECT_EQ(
+      ExternalSolverSpec::FromJson(json::parse(R"({"command": ["x"], "output": "samples"})"), "w")
+          .input,
+      ExportFormat::kJson);
   EXPECT_THAT(ErrorOf(R"({"command": [], "output": "samples"})"), HasSubstr("s.solvers.x.command"));
   EXPECT_THAT(ErrorOf(R"({"command": ["a", 3], "output": "samples"})"), HasSubstr("command"));
   EXPECT_THAT(ErrorOf(R"({"command": ["a", "{prolbem}"], "output": "samples"})"),
               HasSubstr("unknown placeholder {prolbem}"));
-  EXPECT_THAT(ErrorOf(R"({"command": ["a", "{out"], "output": "samples"})"), HasSubstr("without '}'"));
+  EXPECT_THAT(ErrorOf(R"({"command": ["a", "{out"], "output": "samples"})"),
+              HasSubstr("without '}'"));
   EXPECT_THAT(ErrorOf(R"({"command": ["a"]})"), HasSubstr("output: missing"));
   EXPECT_THAT(ErrorOf(R"({"command": ["a"], "output": "points"})"),
               HasSubstr("expected samples, gaussian, tum or g2o, got \"points\""));
@@ -98,20 +100,24 @@ TEST(ExternalSolverSpec, ExpandsPlaceholders) {
   p.step = 1;
   p.seed = 42;
   p.threads = 2;
-  EXPECT_EQ(ExpandCommand({"{suite_dir}/run", "--in={problem}", "{out}/x", "{step}:{seed}:{threads}", "{job_id}"},
+  EXPECT_EQ(ExpandCommand({"{suite_dir}/run", "--in={problem}", "{out}/x",
+                           "{step}:{seed}:{threads}", "{job_id}"},
                           p, "w"),
-            (std::vector<std::string>{"/s/run", "--in=/d/in/problem.json", "/d/out/x", "1:42:2", "a.1.x.r0"}));
+            (std::vector<std::string>{"/s/run", "--in=/d/in/problem.json", "/d/out/x", "1:42:2",
+                                      "a.1.x.r0"}));
 }
 
 TEST(ExternalSolverSpec, SuitesRefuseAnExternalReferenceLabel) {
-  const json suite = {{"name", "s"},
-                      {"solvers", {{"ext", {{"command", {"true"}}, {"output", "samples"}}}}},
-                      {"problems", {{{"generator", {{"kind", "range-only"}}}, {"reference", "ext"}}}}};
+  const json suite = {
+      {"name", "s"},
+      {"solvers", {{"ext", {{"command", {"true"}}, {"output", "samples"}}}}},
+      {"problems", {{{"generator", {{"kind", "range-only"}}}, {"reference", "ext"}}}}};
   try {
     ParseSuite(suite, "s.json");
     FAIL() << "accepted";
   } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("s.json.problems[0].reference: \"ext\" is an external estimator"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("s.json.problems[0].reference: \"ext\" is an external estimator"));
   }
   const json bad = {{"name", "s"},
                     {"solvers", {{"ext", {{"command", {"x", "{nope}"}}, {"output", "samples"}}}}},
@@ -141,12 +147,20 @@ std::string WriteExternalSuite(const std::string& dir) {
                  "cp {out}/run/samples.csv {out}/samples.csv"}},
         {"input", "fg"},
         {"output", "samples"}}},
-      {"ext-g2o", {{"command", {"cp", "{problem}", "{out}/estimate.g2o"}}, {"input", "g2o"}, {"output", "g2o"}}},
-      {"ext-exit", {{"command", {"sh", "-c", "echo first >&2; echo it went wrong >&2; exit 3"}}, {"output", "samples"}}},
+      {"ext-g2o",
+       {{"command", {"cp", "{problem}", "{out}/estimate.g2o"}},
+        {"input", "g2o"},
+        {"output", "g2o"}}},
+      {"ext-exit",
+       {{"command", {"sh", "-c", "echo first >&2; echo it went wrong >&2; exit 3"}},
+        {"output", "samples"}}},
       {"ext-none", {{"command", {"true"}}, {"output", "gaussian"}}},
-      {"ext-bad", {{"command", {"sh", "-c", "echo 'X0.x,nope' > {out}/samples.csv"}}, {"output", "samples"}}},
+      {"ext-bad",
+       {{"command", {"sh", "-c", "echo 'X0.x,nope' > {out}/samples.csv"}}, {"output", "samples"}}},
       {"ext-slow",
-       {{"command", {"sh", "-c", "echo sleeping >&2; sleep 30"}}, {"output", "samples"}, {"time_limit_seconds", 1}}}};
+       {{"command", {"sh", "-c", "echo sleeping >&2; sleep 30"}},
+        {"output", "samples"},
+        {"time_limit_seconds", 1}}}};
   const json suite = {
       {"name", "external"},
       {"seed", 3},
@@ -183,7 +197,8 @@ TEST(ExternalSolvers, RunBesideBuiltInSolversAndFailAsRecords) {
   // Its input holds no generator metadata (the seed would regenerate the truth).
   EXPECT_THAT(testing::ReadFileText(dir + "/jobs/" + p + "ext-map.r0/input/problem.fg"),
               ::testing::Not(HasSubstr("nsfg-metadata")));
-  EXPECT_THAT(testing::ReadFileText(dir + "/problems/pose-graph-s02.fg"), HasSubstr("nsfg-metadata"));
+  EXPECT_THAT(testing::ReadFileText(dir + "/problems/pose-graph-s02.fg"),
+              HasSubstr("nsfg-metadata"));
   // The built-in map-laplace and the same solver run as an external program
   // with the job's seed on the exported step graph (initial values, not the
   // truth) give the same MAP estimate up to the optimiser's tolerance.
@@ -213,7 +228,8 @@ TEST(ExternalSolvers, RunBesideBuiltInSolversAndFailAsRecords) {
   EXPECT_THAT(exit["error"].get<std::string>(),
               HasSubstr("exited with status 3; last stderr lines: first | it went wrong"));
   EXPECT_EQ(records.at(p + "ext-none.r0")["status"], "failed");
-  EXPECT_THAT(records.at(p + "ext-none.r0")["error"].get<std::string>(), HasSubstr("gaussian.json: missing"));
+  EXPECT_THAT(records.at(p + "ext-none.r0")["error"].get<std::string>(),
+              HasSubstr("gaussian.json: missing"));
   EXPECT_EQ(records.at(p + "ext-bad.r0")["status"], "failed");
   EXPECT_THAT(records.at(p + "ext-bad.r0")["error"].get<std::string>(), HasSubstr("samples.csv"));
   const json& slow = records.at(p + "ext-slow.r0");
@@ -270,7 +286,8 @@ TEST(ExternalSolvers, ResumeAfterKill9FinishesTheExternalJobs) {
 TEST(ExternalExamples, NumpyParticleSmootherIsATableRow) {
   std::string python_path;
   for (const char* candidate : {"", "/usr/bin:"}) {
-    if (testing::RunShell(std::string("PATH=") + candidate + "$PATH python3 -c 'import numpy'").status == 0) {
+    if (testing::RunShell(std::string("PATH=") + candidate + "$PATH python3 -c 'import numpy'")
+            .status == 0) {
       python_path = candidate;
       break;
     }
@@ -279,8 +296,8 @@ TEST(ExternalExamples, NumpyParticleSmootherIsATableRow) {
     GTEST_SKIP() << "needs python3 with numpy (apt-get install python3-numpy)";
   const std::string suite = std::string(NSFG_SOURCE_DIR) + "/bench/examples/sir_suite.json";
   const std::string dir = FreshTestDir("external") + "/sir";
-  const auto run = testing::RunShell("PATH=" + python_path + "$PATH " + NSFG_BINARY + " bench " + suite +
-                                     " --out " + dir + " --threads 2 --quiet");
+  const auto run = testing::RunShell("PATH=" + python_path + "$PATH " + NSFG_BINARY + " bench " +
+                                     suite + " --out " + dir + " --threads 2 --quiet");
   ASSERT_EQ(run.status, 0) << run.out;
   const auto records = Records(dir);
   for (const auto& [id, r] : records) EXPECT_EQ(r["status"], "ok") << id << ": " << r["error"];
@@ -290,7 +307,8 @@ TEST(ExternalExamples, NumpyParticleSmootherIsATableRow) {
   // sampler): the smoother agrees with nsfg's mean, and with the certified
   // reference by C2ST (measured 0.50 against a floor of 0.49).
   EXPECT_NEAR(sir["metrics"]["truth"]["rmse"].get<double>(),
-              records.at("range-only-s01.2.nsfg.r0")["metrics"]["truth"]["rmse"].get<double>(), 5.0);
+              records.at("range-only-s01.2.nsfg.r0")["metrics"]["truth"]["rmse"].get<double>(),
+              5.0);
   if (sir["metrics"]["reference_status"]["certified"].get<bool>())
     EXPECT_LT(sir["metrics"]["reference"]["c2st"].get<double>(), 0.6);
   const auto table = Nsfg("table " + dir);
@@ -313,7 +331,8 @@ TEST(ExternalExamples, AuthorsShippedRunsAreTableRows) {
     EXPECT_TRUE(r["metrics"]["truth"]["rmse"].is_number());
   }
   // NUTS sits in the true mode of the bimodal posterior (README "nsfg eval").
-  EXPECT_LT(records.at("ro-seed1.2.authors-nuts.r0")["metrics"]["truth"]["rmse"].get<double>(), 2.0);
+  EXPECT_LT(records.at("ro-seed1.2.authors-nuts.r0")["metrics"]["truth"]["rmse"].get<double>(),
+            2.0);
   EXPECT_EQ(records.at("ro-seed1.2.authors-nuts.r0")["statistics"]["num_samples"], 7200);
   const auto table = Nsfg("table " + dir);
   EXPECT_THAT(table.out, HasSubstr("| authors-gtsam |"));
@@ -357,13 +376,18 @@ TEST(G2oEstimate, PointGaussianAndErrorsWithTheirLines) {
     }
     return std::string("accepted");
   };
-  EXPECT_THAT(error("VERTEX_SE2 0 0 0 0\nVERTEX_XY 3 2 1\n"), HasSubstr("bad.g2o: no vertex for the step's variables X1"));
-  EXPECT_THAT(error(vertices + "VERTEX_SE2 7 0 0 0\n"), HasSubstr("bad.g2o:6: VERTEX_SE2 7 is X7, which is not a variable of the step"));
-  EXPECT_THAT(error(vertices + "PARAMS_SE2OFFSET 0 0 0 0\n"), HasSubstr("bad.g2o:6: unknown record type \"PARAMS_SE2OFFSET\""));
-  EXPECT_THAT(error(vertices + "VERTEX_SE2 1 0 0 0\n"), HasSubstr("bad.g2o:6: a second vertex for X1 (first on line 2)"));
+  EXPECT_THAT(error("VERTEX_SE2 0 0 0 0\nVERTEX_XY 3 2 1\n"),
+              HasSubstr("bad.g2o: no vertex for the step's variables X1"));
+  EXPECT_THAT(error(vertices + "VERTEX_SE2 7 0 0 0\n"),
+              HasSubstr("bad.g2o:6: VERTEX_SE2 7 is X7, which is not a variable of the step"));
+  EXPECT_THAT(error(vertices + "PARAMS_SE2OFFSET 0 0 0 0\n"),
+              HasSubstr("bad.g2o:6: unknown record type \"PARAMS_SE2OFFSET\""));
+  EXPECT_THAT(error(vertices + "VERTEX_SE2 1 0 0 0\n"),
+              HasSubstr("bad.g2o:6: a second vertex for X1 (first on line 2)"));
   EXPECT_THAT(error(vertices + "COVARIANCE_SE2 0 1 0 0 1 0 0.1\n"),
               HasSubstr("COVARIANCE_* records for some vertices but not for X1 L3"));
-  EXPECT_THAT(error(vertices + "COVARIANCE_XY 3 1 2 1\n"), HasSubstr("bad.g2o:6: COVARIANCE_XY 3: the covariance is not positive definite"));
+  EXPECT_THAT(error(vertices + "COVARIANCE_XY 3 1 2 1\n"),
+              HasSubstr("bad.g2o:6: COVARIANCE_XY 3: the covariance is not positive definite"));
   EXPECT_THAT(error("VERTEX_SE2 0 0 0 nan\n"), HasSubstr("bad.g2o:1:"));
   EXPECT_THAT(error("VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n"), HasSubstr("3-D record"));
 }
@@ -373,9 +397,10 @@ TEST(G2oEstimate, NsfgEvalScoresAG2oFileWithAnySuffix) {
   const Problem pg = GeneratePoseGraph(PoseGraphOptions{}, 1);
   WriteFgFile(pg, dir + "/pg.fg");
   ASSERT_EQ(Nsfg("export " + dir + "/pg.fg --format g2o --out " + dir + "/truth.txt").status, 0);
-  ASSERT_EQ(Nsfg("solve " + dir + "/pg.fg --solver map-laplace --quiet --out " + dir + "/ref").status, 0);
-  const auto r = Nsfg("eval --problem " + dir + "/pg.fg --reference " + dir + "/ref --candidate " + dir +
-                      "/truth.txt --json --no-c2st");
+  ASSERT_EQ(
+      Nsfg("solve " + dir + "/pg.fg --solver map-laplace --quiet --out " + dir + "/ref").status, 0);
+  const auto r = Nsfg("eval --problem " + dir + "/pg.fg --reference " + dir + "/ref --candidate " +
+                      dir + "/truth.txt --json --no-c2st");
   ASSERT_EQ(r.status, 0) << r.out;
   const json j = json::parse(r.out.substr(r.out.find('{')));
   EXPECT_NEAR(j["candidate"]["rmse"]["rmse"].get<double>(), 0.0, 1e-12);  // the truth itself
@@ -388,7 +413,8 @@ TEST(Export, WritesEveryFormatThatHoldsTheGraphAndRefusesTheOthers) {
   const Problem ro = GenerateRangeOnly(RangeOnlyOptions{}, 1);
   WriteFgFile(ro, dir + "/ro.fg");
   for (const char* format : {"fg", "g2o", "json"}) {
-    const auto r = Nsfg("export " + dir + "/pg.fg --format " + format + " --out " + dir + "/pg." + format);
+    const auto r =
+        Nsfg("export " + dir + "/pg.fg --format " + format + " --out " + dir + "/pg." + format);
     EXPECT_EQ(r.status, 0) << r.out;
   }
   // g2o and fg read back to the same graph.
@@ -403,13 +429,17 @@ TEST(Export, WritesEveryFormatThatHoldsTheGraphAndRefusesTheOthers) {
   // TORO cannot hold the generated prior (its mean is not X0's value).
   const auto toro = Nsfg("export " + dir + "/pg.fg --format toro --out " + dir + "/pg.graph");
   EXPECT_EQ(toro.status, 2);
-  EXPECT_THAT(toro.out, HasSubstr("factor UnarySE2ApproximateGaussianPriorFactor (X0) cannot be written to TORO"));
+  EXPECT_THAT(
+      toro.out,
+      HasSubstr("factor UnarySE2ApproximateGaussianPriorFactor (X0) cannot be written to TORO"));
   EXPECT_FALSE(fs::exists(dir + "/pg.graph"));
   // A range factor cannot be written to g2o: refused, named.
   const auto g2o = Nsfg("export " + dir + "/ro.fg --step 1 --format g2o --out " + dir + "/ro.g2o");
   EXPECT_EQ(g2o.status, 2);
-  EXPECT_THAT(g2o.out, HasSubstr("factor SE2R2RangeGaussianLikelihoodFactor (X0, L0) and 1 more of that class cannot be written to g2o"));
-  const auto js = Nsfg("export " + dir + "/ro.fg --step 1 --format json --initial --seed 4 --out " + dir + "/ro.json");
+  EXPECT_THAT(g2o.out, HasSubstr("factor SE2R2RangeGaussianLikelihoodFactor (X0, L0) and 1 more of "
+                                 "that class cannot be written to g2o"));
+  const auto js = Nsfg("export " + dir + "/ro.fg --step 1 --format json --initial --seed 4 --out " +
+                       dir + "/ro.json");
   ASSERT_EQ(js.status, 0) << js.out;
   const json r = ReadJsonFile(dir + "/ro.json");
   EXPECT_EQ(r["values"], "initial");
@@ -430,10 +460,11 @@ TEST(Export, ToroRoundTripOfAG2oPoseGraph) {
   // A pose graph as g2o files ship (anchored by the reader's prior): its
   // TORO export reads back to the same graph.
   const std::string dir = FreshTestDir("export");
-  std::ofstream(dir + "/ring.txt") << "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 1.5707963\n"
-                                      "VERTEX_SE2 2 1 1 3.14159\nEDGE_SE2 0 1 1 0 1.57 100 0 0 100 0 400\n"
-                                      "EDGE_SE2 1 2 1 0 1.57 100 1 0 100 0 400\n"
-                                      "EDGE_SE2 2 0 1.4 -0.1 -2.3 50 0 0 50 0 100\n";
+  std::ofstream(dir + "/ring.txt")
+      << "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 1.5707963\n"
+         "VERTEX_SE2 2 1 1 3.14159\nEDGE_SE2 0 1 1 0 1.57 100 0 0 100 0 400\n"
+         "EDGE_SE2 1 2 1 0 1.57 100 1 0 100 0 400\n"
+         "EDGE_SE2 2 0 1.4 -0.1 -2.3 50 0 0 50 0 100\n";
   const auto r = Nsfg("export " + dir + "/ring.txt --format toro --out " + dir + "/ring.dat");
   ASSERT_EQ(r.status, 0) << r.out;
   const Problem a = ReadProblemFile(dir + "/ring.txt"), b = ReadProblemFile(dir + "/ring.dat");

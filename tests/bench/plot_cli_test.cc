@@ -5,18 +5,17 @@
 // signature, the requested size, and real drawing (many distinct colours,
 // a visible share of non-background pixels). Skipped, with the reason, when
 // gnuplot is not installed.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <algorithm>
 #include <map>
-#include <sstream>
-
-#include <Eigen/Core>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "tests/common/png.h"
 #include "tests/common/run_nsfg.h"
@@ -30,14 +29,14 @@ using testing::FreshTestDir;
 using testing::ReadFileText;
 
 namespace fs = std::filesystem;
-using ::testing::HasSubstr;
 using testing::CliRun;
+using ::testing::HasSubstr;
 using testing::Nsfg;
 
 bool HaveGnuplot() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
-#define REQUIRE_GNUPLOT()                                                                 \
-  do {                                                                                    \
+#define REQUIRE_GNUPLOT()                                                                    \
+  do {                                                                                       \
     if (!HaveGnuplot()) GTEST_SKIP() << "gnuplot not on PATH (apt-get install gnuplot-nox)"; \
   } while (0)
 
@@ -48,10 +47,11 @@ void Job(const std::string& dir, const std::string& problem_id, const std::strin
   const std::string job_id = problem_id + "." + step_name + "." + solver + ".r0";
   const std::string job_dir = "jobs/" + job_id;
   const CliRun r = Nsfg("solve " + dir + "/problems/" + problem_id + ".fg --solver " + solver +
-                        (step < 0 ? "" : " --step " + std::to_string(step)) +
-                        " --seed 3 --quiet " + solve_args + " --out " + dir + "/" + job_dir);
+                        (step < 0 ? "" : " --step " + std::to_string(step)) + " --seed 3 --quiet " +
+                        solve_args + " --out " + dir + "/" + job_dir);
   ASSERT_EQ(r.status, 0) << r.out;
-  const nlohmann::json result = nlohmann::json::parse(ReadFileText(dir + "/" + job_dir + "/result.json"));
+  const nlohmann::json result =
+      nlohmann::json::parse(ReadFileText(dir + "/" + job_dir + "/result.json"));
   const nlohmann::json& s = result["statistics"];
   const std::string reference = problem_id + "." + step_name + ".nsfg.r0";
   nlohmann::json record = {
@@ -61,7 +61,9 @@ void Job(const std::string& dir, const std::string& problem_id, const std::strin
       {"job_id", job_id},
       {"job_index", index},
       {"problem",
-       {{"id", problem_id}, {"class", cls}, {"source", "generated"},
+       {{"id", problem_id},
+        {"class", cls},
+        {"source", "generated"},
         {"generator", {{"kind", cls}, {"seed", 1}, {"params", nlohmann::json::object()}}},
         {"file", "problems/" + problem_id + ".fg"},
         {"step", step < 0 ? nlohmann::json(nullptr) : nlohmann::json(step)},
@@ -77,15 +79,26 @@ void Job(const std::string& dir, const std::string& problem_id, const std::strin
       {"time_limit_seconds", 600},
       {"wall_seconds", s["wall_seconds"].get<double>() + 0.01},
       {"statistics",
-       {{"solver_status", s["status"]}, {"solve_seconds", s["wall_seconds"]},
-        {"log_evidence", s["log_evidence"]}, {"log_evidence_error", s["log_evidence_error"]},
-        {"num_samples", s["num_samples"]}, {"num_calls", s["num_calls"]},
-        {"num_iterations", s["num_iterations"]}, {"efficiency", s["efficiency"]},
-        {"ess", nullptr}, {"rhat_max", nullptr}, {"divergences", nullptr}}},
+       {{"solver_status", s["status"]},
+        {"solve_seconds", s["wall_seconds"]},
+        {"log_evidence", s["log_evidence"]},
+        {"log_evidence_error", s["log_evidence_error"]},
+        {"num_samples", s["num_samples"]},
+        {"num_calls", s["num_calls"]},
+        {"num_iterations", s["num_iterations"]},
+        {"efficiency", s["efficiency"]},
+        {"ess", nullptr},
+        {"rhat_max", nullptr},
+        {"divergences", nullptr}}},
       {"metrics",
-       {{"truth", {{"rmse", rmse}, {"heading_error", nullptr}, {"per_variable", nlohmann::json::object()}, {"nees", nullptr}}},
-        {"reference", solver == "nsfg" ? nlohmann::json(nullptr)
-                                       : nlohmann::json({{"job_id", reference}, {"mmd2", 0.01 * index}})}}},
+       {{"truth",
+         {{"rmse", rmse},
+          {"heading_error", nullptr},
+          {"per_variable", nlohmann::json::object()},
+          {"nees", nullptr}}},
+        {"reference", solver == "nsfg"
+                          ? nlohmann::json(nullptr)
+                          : nlohmann::json({{"job_id", reference}, {"mmd2", 0.01 * index}})}}},
       {"artifacts", {{"job_dir", job_dir}}}};
   std::ofstream(dir + "/records/" + job_id + ".json") << record.dump(2) << "\n";
 }
@@ -136,10 +149,10 @@ TEST(PlotCli, DrawsEveryPlotOfASolvedSuite) {
   const CliRun r = Nsfg("plot " + dir + " --size 640,480 --max-points 300");
   ASSERT_EQ(r.status, 0) << r.out;
   const std::vector<std::string> expected = {
-      "samples_range-only-s01_s2.png", "samples_range-only-s01_s3.png",
-      "samples_pose-graph-s01_sall.png", "runtime_vs_dimension.png",
+      "samples_range-only-s01_s2.png",       "samples_range-only-s01_s3.png",
+      "samples_pose-graph-s01_sall.png",     "runtime_vs_dimension.png",
       "runtime_vs_dimension_range-only.png", "bars.png",
-      "nsrun_range-only-s01.3.nsfg.r0.png", "nsrun_pose-graph-s01.all.nsfg.r0.png"};
+      "nsrun_range-only-s01.3.nsfg.r0.png",  "nsrun_pose-graph-s01.all.nsfg.r0.png"};
   const std::string index = ReadFileText(dir + "/plots/index.md");
   for (const std::string& png : expected) {
     ExpectRealPng(dir + "/plots/" + png, 640, 480);
@@ -164,13 +177,15 @@ TEST(PlotCli, DrawsEveryPlotOfASolvedSuite) {
   }
   EXPECT_EQ(rows, 5 * 300);
   // The same seed draws the same subset.
-  const CliRun again = Nsfg("plot " + dir + " --size 640,480 --max-points 300 --out " + dir + "/again");
+  const CliRun again =
+      Nsfg("plot " + dir + " --size 640,480 --max-points 300 --out " + dir + "/again");
   ASSERT_EQ(again.status, 0) << again.out;
   EXPECT_EQ(ReadFileText(dir + "/again/samples_range-only-s01_s3_nsfg.dat"), data);
   // The run plot's posterior mass: weights scaled to a maximum of 1, and a
   // cumulative mass rising to 1.
   double max_weight = 0.0, last_mass = 0.0;
-  for (std::istringstream in(ReadFileText(dir + "/plots/nsrun_range-only-s01.3.nsfg.r0.dat")); !in.eof();) {
+  for (std::istringstream in(ReadFileText(dir + "/plots/nsrun_range-only-s01.3.nsfg.r0.dat"));
+       !in.eof();) {
     std::string line;
     std::getline(in, line);
     if (line.empty() || line[0] == '#') continue;
@@ -183,8 +198,10 @@ TEST(PlotCli, DrawsEveryPlotOfASolvedSuite) {
   EXPECT_DOUBLE_EQ(max_weight, 1.0);
   EXPECT_NEAR(last_mass, 1.0, 1e-9);
   // The caps: one sample plot, one step per problem (its last).
-  const CliRun capped = Nsfg("plot " + dir + " --size 640,480 --max-sample-plots 1 --max-steps 1 "
-                             "--out " + dir + "/capped");
+  const CliRun capped = Nsfg("plot " + dir +
+                             " --size 640,480 --max-sample-plots 1 --max-steps 1 "
+                             "--out " +
+                             dir + "/capped");
   ASSERT_EQ(capped.status, 0) << capped.out;
   EXPECT_TRUE(fs::exists(dir + "/capped/samples_range-only-s01_s3.png"));
   EXPECT_FALSE(fs::exists(dir + "/capped/samples_range-only-s01_s2.png"));
@@ -229,7 +246,9 @@ TEST(PlotCli, DrawsEveryPlotOfASolvedSuite) {
   // Every panel of a sample plot shares one x and y range.
   const std::string gp = ReadFileText(dir + "/plots/samples_range-only-s01_s3.gp");
   std::size_t xranges = 0;
-  for (std::size_t p = gp.find("set xrange"); p != std::string::npos; p = gp.find("set xrange", p + 1)) ++xranges;
+  for (std::size_t p = gp.find("set xrange"); p != std::string::npos;
+       p = gp.find("set xrange", p + 1))
+    ++xranges;
   EXPECT_EQ(xranges, 2u);  // once for the panels, once for the legend strip
 }
 
@@ -239,12 +258,15 @@ TEST(PlotCli, RemovesThePlotsItNoLongerWrites) {
   REQUIRE_GNUPLOT();
   const std::string dir = FreshTestDir("nsfg_plot_cli");
   fs::create_directories(dir + "/p");
-  for (const char* stale : {"samples_gone_s3.png", "samples_gone_s3.gp", "nsrun_gone.dat", "bars_old.dat"})
+  for (const char* stale :
+       {"samples_gone_s3.png", "samples_gone_s3.gp", "nsrun_gone.dat", "bars_old.dat"})
     std::ofstream(dir + "/p/" + stale) << "stale";
   std::ofstream(dir + "/p/my_notes.png") << "keep";
-  const CliRun r = Nsfg("plot " + testing::TestData("bench_records") + " --size 640,480 --out " + dir + "/p");
+  const CliRun r =
+      Nsfg("plot " + testing::TestData("bench_records") + " --size 640,480 --out " + dir + "/p");
   ASSERT_EQ(r.status, 0) << r.out;
-  for (const char* stale : {"samples_gone_s3.png", "samples_gone_s3.gp", "nsrun_gone.dat", "bars_old.dat"})
+  for (const char* stale :
+       {"samples_gone_s3.png", "samples_gone_s3.gp", "nsrun_gone.dat", "bars_old.dat"})
     EXPECT_FALSE(fs::exists(dir + "/p/" + stale)) << stale;
   EXPECT_TRUE(fs::exists(dir + "/p/my_notes.png"));
   EXPECT_TRUE(fs::exists(dir + "/p/bars.png"));
@@ -256,10 +278,12 @@ TEST(PlotCli, RemovesThePlotsItNoLongerWrites) {
 TEST(PlotCli, DrawsSummaryPlotsFromRecordsAlone) {
   REQUIRE_GNUPLOT();
   const std::string dir = FreshTestDir("nsfg_plot_cli");
-  const CliRun r = Nsfg("plot " + testing::TestData("bench_records") + " --size 800,600 --out " + dir);
+  const CliRun r =
+      Nsfg("plot " + testing::TestData("bench_records") + " --size 800,600 --out " + dir);
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("samples.npy: missing"));
-  for (const char* png : {"runtime_vs_dimension.png", "runtime_vs_dimension_plaza1.png", "bars.png"})
+  for (const char* png :
+       {"runtime_vs_dimension.png", "runtime_vs_dimension_plaza1.png", "bars.png"})
     ExpectRealPng(dir + "/" + png, 800, 600);
 }
 
@@ -288,12 +312,13 @@ TEST(PngCheck, TellsABlankImageFromADrawing) {
     std::string packed(compressBound(raw.size()), '\0');
     uLongf size = packed.size();
     ASSERT_EQ(compress(reinterpret_cast<Bytef*>(packed.data()), &size,
-                       reinterpret_cast<const Bytef*>(raw.data()), raw.size()), Z_OK);
+                       reinterpret_cast<const Bytef*>(raw.data()), raw.size()),
+              Z_OK);
     packed.resize(size);
     const std::string ihdr = std::string("\0\0\0\x40\0\0\0\x20\x08\x02\0\0\0", 13);
-    std::ofstream(path, std::ios::binary) << std::string("\x89PNG\r\n\x1a\n", 8)
-                                          << chunk("IHDR", ihdr) << chunk("IDAT", packed)
-                                          << chunk("IEND", "");
+    std::ofstream(path, std::ios::binary)
+        << std::string("\x89PNG\r\n\x1a\n", 8) << chunk("IHDR", ihdr) << chunk("IDAT", packed)
+        << chunk("IEND", "");
   };
   write_png(dir + "/blank.png", false);
   write_png(dir + "/dot.png", true);
@@ -323,7 +348,8 @@ TEST(PlotCli, RefusesBadInputWithStatus2) {
   std::ofstream(dir + "/records/bad.json") << "{\"schema\": 3}";
   r = Nsfg("plot " + dir);
   EXPECT_EQ(r.status, 2);
-  EXPECT_THAT(r.out, HasSubstr(dir + "/records/bad.json: field /schema: expected a non-empty string"));
+  EXPECT_THAT(r.out,
+              HasSubstr(dir + "/records/bad.json: field /schema: expected a non-empty string"));
   r = Nsfg("plot " + testing::TestData("bench_records") + " --size 10,10 --out " + dir + "/p");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.out, HasSubstr("--size"));
@@ -355,7 +381,8 @@ TEST(PlotCli, ReportsAFailingGnuplot) {
   const CliRun r = Nsfg("plot " + testing::TestData("bench_records") + " --gnuplot " + fake +
                         " --out " + dir + "/p");
   EXPECT_EQ(r.status, 2);
-  EXPECT_THAT(r.out, HasSubstr(".gp: gnuplot (" + fake + ") failed with exit status 1: line 3: "
+  EXPECT_THAT(r.out, HasSubstr(".gp: gnuplot (" + fake +
+                               ") failed with exit status 1: line 3: "
                                "undefined variable: foo"));
 }
 

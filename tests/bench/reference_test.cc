@@ -5,13 +5,13 @@
 // statuses.
 #include "bench/reference.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "bench/reference_store.h"
 #include "problems/linear_gaussian.h"
@@ -36,9 +36,7 @@ const ReferenceCheck* FindCheck(const Reference& ref, const std::string& name) {
   return nullptr;
 }
 
-std::string Describe(const Reference& ref) {
-  return ref.SummaryMarkdown();
-}
+std::string Describe(const Reference& ref) { return ref.SummaryMarkdown(); }
 
 TEST(Reference, LinearGaussianIsCertifiedWithTheExactEvidence) {
   const testing::LinearGaussian lg = testing::MakeChainWithLoops();
@@ -243,9 +241,8 @@ TEST(ReferenceSeed1, ReportedErrorIsCalibratedAtStepThree) {
 class ReferenceCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = testing::FreshTestDir(
-        std::string("nsfg_reference_") +
-        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = testing::FreshTestDir(std::string("nsfg_reference_") +
+                                 ::testing::UnitTest::GetInstance()->current_test_info()->name());
     const CliRun gen = Nsfg("generate range-only --seed 2 --out " + dir_ + "/ro.fg");
     ASSERT_EQ(gen.status, 0) << gen.out;
   }
@@ -278,22 +275,26 @@ TEST_F(ReferenceCli, WritesACertifiedReferenceDirectory) {
   EXPECT_EQ(cert["runs"].size(), 4u);
   EXPECT_GE(ReadNpy(out + "/samples.npy").rows(), 10000);
   // Same seed, same numbers.
-  const CliRun again = Nsfg("reference " + dir_ +
-                            "/ro.fg --step 2 --nlive 300 --seed 3 --threads 1 --quiet --out " +
-                            dir_ + "/ref2");
+  const CliRun again =
+      Nsfg("reference " + dir_ + "/ro.fg --step 2 --nlive 300 --seed 3 --threads 1 --quiet --out " +
+           dir_ + "/ref2");
   ASSERT_EQ(again.status, 0) << again.out;
   EXPECT_EQ(ReadCertificate(dir_ + "/ref2")["log_evidence"], cert["log_evidence"]);
   EXPECT_EQ(ReadFileText(dir_ + "/ref2/samples.csv"), ReadFileText(out + "/samples.csv"));
 }
 
 TEST_F(ReferenceCli, StarvedBudgetExitsFourAndOneRunExitsFive) {
-  const CliRun starved = Nsfg("reference " + dir_ + "/ro.fg --step 2 --nlive 100 --max-calls 500 "
-                              "--quiet --out " + dir_ + "/starved");
+  const CliRun starved = Nsfg("reference " + dir_ +
+                              "/ro.fg --step 2 --nlive 100 --max-calls 500 "
+                              "--quiet --out " +
+                              dir_ + "/starved");
   EXPECT_EQ(starved.status, 4) << starved.out;
   EXPECT_NE(starved.out.find("check converged failed"), std::string::npos) << starved.out;
   EXPECT_FALSE(ReadCertificate(dir_ + "/starved")["certified"].get<bool>());
-  const CliRun single = Nsfg("reference " + dir_ + "/ro.fg --step 2 --nlive 100 --runs 1 --quiet "
-                             "--out " + dir_ + "/single");
+  const CliRun single = Nsfg("reference " + dir_ +
+                             "/ro.fg --step 2 --nlive 100 --runs 1 --quiet "
+                             "--out " +
+                             dir_ + "/single");
   EXPECT_EQ(single.status, 5) << single.out;
   const CliRun bad = Nsfg("reference " + dir_ + "/ro.fg --runs 0 --out " + dir_ + "/bad");
   EXPECT_EQ(bad.status, 2) << bad.out;
@@ -303,8 +304,8 @@ TEST_F(ReferenceCli, StarvedBudgetExitsFourAndOneRunExitsFive) {
 TEST(SolveCliBudget, BudgetStopExitsFourAndSaysSo) {
   const std::string dir = testing::FreshTestDir("nsfg_solve_budget");
   ASSERT_EQ(Nsfg("generate range-only --seed 2 --out " + dir + "/ro.fg").status, 0);
-  const CliRun r = Nsfg("solve " + dir + "/ro.fg --step 2 --nlive 100 --max-calls 500 --quiet --out " +
-                        dir + "/run");
+  const CliRun r = Nsfg(
+      "solve " + dir + "/ro.fg --step 2 --nlive 100 --max-calls 500 --quiet --out " + dir + "/run");
   EXPECT_EQ(r.status, 4) << r.out;
   EXPECT_NE(r.out.find("not converged"), std::string::npos) << r.out;
   const nlohmann::json j = nlohmann::json::parse(ReadFileText(dir + "/run/result.json"));

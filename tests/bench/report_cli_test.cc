@@ -1,21 +1,21 @@
 // `nsfg report` end to end, in a real browser: a tiny suite (range-only,
 // an ambiguous-association problem, and a sensor network whose nsfg job
-// is starved of calls (max_calls 300: unconverged)) is run with `nsfg bench`, reported with the real gnuplot, and the
-// page is opened in headless Chromium (Debian's `chromium`): the dumped DOM
+// is starved of calls (max_calls 300: unconverged)) is run with `nsfg bench`, reported with the
+// real gnuplot, and the page is opened in headless Chromium (Debian's `chromium`): the dumped DOM
 // must hold the tables, every figure and every certificate, the page's
 // script must have run and found every image decoded and no resource
 // failed, sorting by a URL parameter must reorder a table, and a screenshot
 // must be a real drawing showing the legend's colours. The browser part is
 // skipped, with the reason, when chromium (or gnuplot) is not installed.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "tests/common/png.h"
 #include "tests/common/run_nsfg.h"
@@ -25,9 +25,9 @@ namespace nsfg {
 namespace {
 
 namespace fs = std::filesystem;
-using ::testing::HasSubstr;
 using testing::CliRun;
 using testing::FreshTestDir;
+using ::testing::HasSubstr;
 using testing::Nsfg;
 using testing::ReadFileText;
 
@@ -100,7 +100,8 @@ std::string Element(const std::string& html, std::size_t open, const std::string
 }
 
 TEST(ReportCli, RendersTheSuiteInABrowser) {
-  if (FindProgram("gnuplot").empty()) GTEST_SKIP() << "gnuplot not on PATH (apt-get install gnuplot-nox)";
+  if (FindProgram("gnuplot").empty())
+    GTEST_SKIP() << "gnuplot not on PATH (apt-get install gnuplot-nox)";
   const std::string dir = FreshTestDir("nsfg_report_cli");
   std::ofstream(dir + "/suite.json.in") << kSuite;
   const std::string suite = dir + "/suite";
@@ -130,7 +131,8 @@ TEST(ReportCli, RendersTheSuiteInABrowser) {
         "nsrun_ambiguous-association-s00.2.nsfg.r0.png", "runtime_vs_dimension.png", "bars.png"})
     EXPECT_TRUE(pngs.count(png)) << png;
   const std::string html = ReadFileText(index);
-  for (const std::string& png : pngs) EXPECT_THAT(html, HasSubstr("src=\"figures/" + png + "\"")) << png;
+  for (const std::string& png : pngs)
+    EXPECT_THAT(html, HasSubstr("src=\"figures/" + png + "\"")) << png;
 
   // The same records give the same figures (data and scripts) and page.
   r = Nsfg("report " + suite + " --out " + suite + "/report2 --size 800,600 --max-points 300");
@@ -138,20 +140,23 @@ TEST(ReportCli, RendersTheSuiteInABrowser) {
   EXPECT_EQ(FilesWithExtension(suite + "/report2/figures", ".png"), pngs);
   for (const char* ext : {".dat", ".gp"})
     for (const std::string& f : FilesWithExtension(figures, ext))
-      EXPECT_EQ(ReadFileText(suite + "/report2/figures/" + f), ReadFileText(figures + "/" + f)) << f;
+      EXPECT_EQ(ReadFileText(suite + "/report2/figures/" + f), ReadFileText(figures + "/" + f))
+          << f;
   const std::string own_context = "<h3>This report</h3>";
   const std::string html2 = ReadFileText(suite + "/report2/index.html");
   EXPECT_EQ(html2.substr(0, html2.find(own_context)), html.substr(0, html.find(own_context)));
 
   const std::string chromium = Chromium();
   if (chromium.empty())
-    GTEST_SKIP() << "chromium not on PATH (apt-get install chromium): the page was not opened in a browser";
+    GTEST_SKIP()
+        << "chromium not on PATH (apt-get install chromium): the page was not opened in a browser";
 
   // The DOM after the page's script ran (and the images loaded).
   int status = -1;
   const std::string url = "file://" + fs::absolute(index).string();
-  const std::string dom = RunChromium(chromium, dir, "--virtual-time-budget=10000 --dump-dom " + url,
-                                      dir + "/chromium-dom.log", &status);
+  const std::string dom =
+      RunChromium(chromium, dir, "--virtual-time-budget=10000 --dump-dom " + url,
+                  dir + "/chromium-dom.log", &status);
   ASSERT_EQ(status, 0) << ReadFileText(dir + "/chromium-dom.log");
   std::smatch body;
   ASSERT_TRUE(std::regex_search(dom, body, std::regex("<body[^>]*>"))) << dom.substr(0, 2000);
@@ -174,19 +179,22 @@ TEST(ReportCli, RendersTheSuiteInABrowser) {
   EXPECT_THAT(Element(dom, not_ok, "table"), HasSubstr("sensor-network-s00.0.nsfg.r0"));
   EXPECT_THAT(Element(dom, not_ok, "table"), HasSubstr("max_calls"));
   // Every figure, as an <img> with its caption.
-  for (const std::string& png : pngs) EXPECT_THAT(dom, HasSubstr("src=\"figures/" + png + "\"")) << png;
+  for (const std::string& png : pngs)
+    EXPECT_THAT(dom, HasSubstr("src=\"figures/" + png + "\"")) << png;
   // Every certificate with every one of its checks.
   int certificates = 0;
   for (const auto& e : fs::directory_iterator(suite + "/references")) {
     const std::string address = e.path().filename().string();
     ASSERT_TRUE(fs::exists(e.path() / "certificate.json")) << address;
     ++certificates;
-    const nlohmann::json cert = nlohmann::json::parse(ReadFileText((e.path() / "certificate.json").string()));
+    const nlohmann::json cert =
+        nlohmann::json::parse(ReadFileText((e.path() / "certificate.json").string()));
     const std::size_t at = dom.find("data-address=\"" + address + "\"");
     ASSERT_NE(at, std::string::npos) << address;
     const std::string article = Element(dom, at, "article");
-    EXPECT_THAT(article, HasSubstr(cert["certified"].get<bool>() ? "data-status=\"certified\""
-                                                                 : "data-status=\"not certified\""));
+    EXPECT_THAT(article,
+                HasSubstr(cert["certified"].get<bool>() ? "data-status=\"certified\""
+                                                        : "data-status=\"not certified\""));
     for (const nlohmann::json& check : cert["checks"])
       EXPECT_THAT(article, HasSubstr("data-check=\"" + check["name"].get<std::string>() + "\""))
           << address << " " << check["name"];
@@ -194,9 +202,10 @@ TEST(ReportCli, RendersTheSuiteInABrowser) {
   EXPECT_EQ(certificates, 2);  // range-only and ambiguous-association
 
   // Sorting in the browser: the range-only table by solver, descending.
-  const std::string sorted = RunChromium(
-      chromium, dir, "--virtual-time-budget=5000 --dump-dom '" + url + "?sort=class-table-0:0:desc'",
-      dir + "/chromium-sort.log", &status);
+  const std::string sorted =
+      RunChromium(chromium, dir,
+                  "--virtual-time-budget=5000 --dump-dom '" + url + "?sort=class-table-0:0:desc'",
+                  dir + "/chromium-sort.log", &status);
   ASSERT_EQ(status, 0) << ReadFileText(dir + "/chromium-sort.log");
   const std::size_t table = sorted.find("id=\"class-table-0\"");
   ASSERT_NE(table, std::string::npos);
@@ -228,7 +237,8 @@ TEST(ReportCli, RendersTheSuiteInABrowser) {
   EXPECT_GT(png.NonBackgroundFraction(), 0.03);
   auto has_colour = [&](std::uint32_t rgb) {
     for (std::uint32_t p : png.pixels) {
-      const int dr = int(p >> 24) - int(rgb >> 16), dg = int((p >> 16) & 0xFF) - int((rgb >> 8) & 0xFF),
+      const int dr = int(p >> 24) - int(rgb >> 16),
+                dg = int((p >> 16) & 0xFF) - int((rgb >> 8) & 0xFF),
                 db = int((p >> 8) & 0xFF) - int(rgb & 0xFF);
       if (std::abs(dr) <= 3 && std::abs(dg) <= 3 && std::abs(db) <= 3) return true;
     }
@@ -247,7 +257,8 @@ TEST(ReportCli, RefusesBadInputWithStatus2) {
   EXPECT_FALSE(fs::exists(dir + "/report"));
   const std::string anchors = dir + "/anchors.json";
   std::ofstream(anchors) << R"({"anchors": [{"label": "x", "points": [[14, -1]]}]})";
-  r = Nsfg("report " + std::string(NSFG_TEST_DATA) + "/bench_records --out " + dir + "/r --anchors " + anchors);
+  r = Nsfg("report " + std::string(NSFG_TEST_DATA) + "/bench_records --out " + dir +
+           "/r --anchors " + anchors);
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.out, HasSubstr(anchors + ": anchors[0].points[0]: expected [dimension, seconds]"));
 }

@@ -2,13 +2,13 @@
 // directory. Problem ids, solver labels and the suite name become paths
 // (DIR/problems/<id>.fg, DIR/jobs/<job_id>/, DIR/records/<job_id>.json), so
 // each must be one safe path component (bench/suite.h IsSafePathComponent).
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "bench/suite.h"
 #include "problems/core.h"
@@ -21,10 +21,21 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kUnsafe = {
-    "",          "..",         ".",          "../escape",  "a/b",          "/abs",
-    "a\\b",      ".hidden",    "a\nb",       "tab\there",  std::string("nul\0x", 5),
-    "\x7f",      "caf\xc3\xa9", "sp ace",    std::string(101, 'a')};
+const std::vector<std::string> kUnsafe = {"",
+                                          "..",
+                                          ".",
+                                          "../escape",
+                                          "a/b",
+                                          "/abs",
+                                          "a\\b",
+                                          ".hidden",
+                                          "a\nb",
+                                          "tab\there",
+                                          std::string("nul\0x", 5),
+                                          "\x7f",
+                                          "caf\xc3\xa9",
+                                          "sp ace",
+                                          std::string(101, 'a')};
 
 json Suite1(const std::string& id, const std::string& label, const std::string& name) {
   return {{"name", name},

@@ -1,10 +1,10 @@
 // Suite parsing, expansion (ids, order, seeds, references) and sharding.
 #include "bench/suite.h"
 
+#include <gtest/gtest.h>
+
 #include <map>
 #include <set>
-
-#include <gtest/gtest.h>
 
 #include "bench/reference_store.h"
 #include "problems/core.h"
@@ -23,7 +23,8 @@ struct Expanded {
 
 Expanded Expand(const json& j) {
   Expanded e{ParseSuite(j, "test.json"), {}, {}};
-  for (const SuiteProblem& p : e.suite.problems) e.facts.push_back(FactsOf(BuildSuiteProblem(p, "")));
+  for (const SuiteProblem& p : e.suite.problems)
+    e.facts.push_back(FactsOf(BuildSuiteProblem(p, "")));
   e.jobs = ExpandJobs(e.suite, e.facts);
   return e;
 }
@@ -31,7 +32,8 @@ Expanded Expand(const json& j) {
 json Minimal() {
   return {{"name", "t"},
           {"seed", 5},
-          {"solvers", {{"nsfg", json::object()}, {"smc", {{"options", {{"smc", {{"num_particles", 50}}}}}}}}},
+          {"solvers",
+           {{"nsfg", json::object()}, {"smc", {{"options", {{"smc", {{"num_particles", 50}}}}}}}}},
           {"problems",
            {{{"generator", {{"kind", "range-only"}, {"seed", 3}, {"params", {{"num_poses", 3}}}}},
              {"steps", "all"},
@@ -72,7 +74,8 @@ TEST(Suite, ExpandsIdsInOrderWithReferenceFirst) {
     EXPECT_EQ(r.graph_sha256, e.facts[0].steps[r.step].graph_sha256);
     EXPECT_EQ(r.address, ReferenceAddress(r.graph_sha256, r.options));
     EXPECT_FALSE(r.options.contains("threads"));
-    EXPECT_EQ(r.options["seed"], JobSeed(5, "range-only-s03." + std::to_string(r.step) + ".reference"));
+    EXPECT_EQ(r.options["seed"],
+              JobSeed(5, "range-only-s03." + std::to_string(r.step) + ".reference"));
     addresses.insert(r.address);
   }
   EXPECT_EQ(addresses.size(), 3u);
@@ -106,8 +109,9 @@ TEST(Suite, SeedsDependOnSuiteSeedAndJobIdOnly) {
   EXPECT_EQ(JobSeed(5, "a.0.nsfg.r0"), JobSeed(5, std::string("a.0.nsfg.r0")));
   // Adding a problem in front changes no other job's seed or id.
   json j = Minimal();
-  j["problems"].insert(j["problems"].begin(),
-                       json{{"generator", {{"kind", "pose-graph"}, {"seed", 1}, {"params", {{"num_poses", 3}}}}}});
+  j["problems"].insert(
+      j["problems"].begin(),
+      json{{"generator", {{"kind", "pose-graph"}, {"seed", 1}, {"params", {{"num_poses", 3}}}}}});
   const Expanded f = Expand(j);
   std::map<std::string, std::uint64_t> by_id;
   for (const Job& k : f.jobs) by_id[k.id] = k.seed;
@@ -153,7 +157,8 @@ TEST(Suite, ShardsPartitionTheJobsByProblem) {
     // A reference is built in the shard of its problem, where its jobs run.
     for (const SuiteReference& r : ExpandReferences(e.suite, e.facts))
       for (const Job& j : e.jobs)
-        if (j.reference_address == r.address) EXPECT_EQ(ShardOf(r.problem, n), ShardOf(j.problem, n));
+        if (j.reference_address == r.address)
+          EXPECT_EQ(ShardOf(r.problem, n), ShardOf(j.problem, n));
     // Round-robin: every shard gets a problem when n <= 22.
     std::set<int> used;
     for (const auto& [id, s] : shard_of_job) used.insert(s);
@@ -193,8 +198,9 @@ TEST(Suite, MalformedInputNamesTheField) {
       BuildSuiteProblem(s.problems[0], "");
       ADD_FAILURE() << "no error";
     } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find("range-only-s03: generator.params.num_pose: unknown field"),
-                std::string::npos)
+      EXPECT_NE(
+          std::string(e.what()).find("range-only-s03: generator.params.num_pose: unknown field"),
+          std::string::npos)
           << e.what();
     }
   }
@@ -206,22 +212,26 @@ TEST(Suite, MalformedInputNamesTheField) {
       BuildSuiteProblem(s.problems[0], "");
       ADD_FAILURE() << "no error";
     } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find("params.num_poses: expected an integer"), std::string::npos)
+      EXPECT_NE(std::string(e.what()).find("params.num_poses: expected an integer"),
+                std::string::npos)
           << e.what();
     }
   }
   j = Minimal();
   j["solvers"]["nsfg"]["options"] = {{"nlive", 10}, {"nlve", 3}};
-  EXPECT_NE(ErrorOf(j).find("solvers.nsfg.options.nlve: unknown field"), std::string::npos) << ErrorOf(j);
+  EXPECT_NE(ErrorOf(j).find("solvers.nsfg.options.nlve: unknown field"), std::string::npos)
+      << ErrorOf(j);
   j = Minimal();
   j["solvers"]["nsfg"]["options"] = {{"nlive", -4}};
   EXPECT_NE(ErrorOf(j).find("nlive"), std::string::npos) << ErrorOf(j);
   j = Minimal();
   j["problems"][0]["solvers"] = {"nsfg", "nut"};
-  EXPECT_NE(ErrorOf(j).find("problems[0].solvers: unknown label \"nut\""), std::string::npos) << ErrorOf(j);
+  EXPECT_NE(ErrorOf(j).find("problems[0].solvers: unknown label \"nut\""), std::string::npos)
+      << ErrorOf(j);
   j = Minimal();
   j["solvers"]["x"] = {{"name", "magic"}};
-  EXPECT_NE(ErrorOf(j).find("solvers.x.name: unknown solver \"magic\""), std::string::npos) << ErrorOf(j);
+  EXPECT_NE(ErrorOf(j).find("solvers.x.name: unknown solver \"magic\""), std::string::npos)
+      << ErrorOf(j);
   j = Minimal();
   j["problems"][0]["steps"] = "last";
   EXPECT_NE(ErrorOf(j).find("problems[0].steps: expected"), std::string::npos) << ErrorOf(j);
@@ -257,8 +267,12 @@ TEST(Suite, StepsFinalAndFromTheEnd) {
 }
 
 TEST(Suite, OptionsMapOntoSolverOptions) {
-  const json o = {{"nlive", 321}, {"dlogz", 0.2}, {"sampler", "slice"}, {"box", {-1, 2, -3, 4}},
-                  {"smc", {{"num_particles", 77}}}, {"map_laplace", {{"num_starts", 3}}},
+  const json o = {{"nlive", 321},
+                  {"dlogz", 0.2},
+                  {"sampler", "slice"},
+                  {"box", {-1, 2, -3, 4}},
+                  {"smc", {{"num_particles", 77}}},
+                  {"map_laplace", {{"num_starts", 3}}},
                   {"nuts", {{"chains", 2}, {"tune", 10}, {"draws", 20}, {"target_accept", 0.8}}}};
   const SolverOptions s = SolverOptionsFromJson("smc", o, "x");
   EXPECT_EQ(s.solver, "smc");
@@ -287,7 +301,8 @@ TEST(Suite, FileProblemsAreRelativeToTheSuite) {
   std::filesystem::create_directories(dir + "/graphs");
   WriteFileAtomically(dir + "/graphs/tiny.fg",
                       "Variable Pose SE2 X0 0 0 0\n"
-                      "Factor UnarySE2ApproximateGaussianPriorFactor X0 0 0 0 covariance 0.01 0 0 0 0.01 0 0 0 0.0004\n");
+                      "Factor UnarySE2ApproximateGaussianPriorFactor X0 0 0 0 covariance 0.01 0 0 "
+                      "0 0.01 0 0 0 0.0004\n");
   json j = Minimal();
   j["problems"] = {{{"file", "graphs/tiny.fg"}}};
   const Suite s = ParseSuite(j, dir + "/suite.json");

@@ -1,11 +1,11 @@
 // End-to-end checks of `nsfg table`: the golden tables through the command
 // line, its output modes, and refusals with exit status 2.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "tests/common/run_nsfg.h"
 #include "tests/common/test_data.h"
@@ -18,8 +18,8 @@ using testing::FreshTestDir;
 using testing::ReadFileText;
 
 namespace fs = std::filesystem;
-using ::testing::HasSubstr;
 using testing::CliRun;
+using ::testing::HasSubstr;
 using testing::Nsfg;
 
 const std::string kRecords = testing::TestData("bench_records");
@@ -61,7 +61,8 @@ TEST(TableCli, DefaultsToDirTablesForAllFormats) {
   fs::copy(kRecords + "/records", dir + "/records");
   const CliRun r = Nsfg("table " + dir + " --format all");
   ASSERT_EQ(r.status, 0) << r.out;
-  EXPECT_EQ(ReadFileText(dir + "/tables/summary.md"), ReadFileText(kRecords + "/expected_summary.md"));
+  EXPECT_EQ(ReadFileText(dir + "/tables/summary.md"),
+            ReadFileText(kRecords + "/expected_summary.md"));
   EXPECT_TRUE(fs::exists(dir + "/tables/summary.csv"));
   EXPECT_TRUE(fs::exists(dir + "/tables/summary.tex"));
 }

@@ -49,9 +49,8 @@ inline R2GraphSpec ChainWithLoopsSpec() {
   Eigen::Matrix2d odo, loop;
   odo << 0.25, 0.02, 0.02, 0.35;
   loop << 0.9, 0.2, 0.2, 1.1;
-  s.relatives = {{0, 1, {2.0, 0.4}, odo},  {1, 2, {1.5, 2.0}, odo},
-                 {2, 3, {-1.0, 2.2}, odo}, {3, 4, {-2.5, -0.5}, odo},
-                 {0, 3, {2.9, 4.1}, loop}, {1, 4, {-2.3, 4.0}, loop},
+  s.relatives = {{0, 1, {2.0, 0.4}, odo},   {1, 2, {1.5, 2.0}, odo},  {2, 3, {-1.0, 2.2}, odo},
+                 {3, 4, {-2.5, -0.5}, odo}, {0, 3, {2.9, 4.1}, loop}, {1, 4, {-2.3, 4.0}, loop},
                  {0, 4, {0.2, 3.5}, loop}};
   return s;
 }
@@ -76,11 +75,11 @@ inline FactorGraph BuildGraph(const R2GraphSpec& s) {
   FactorGraph g;
   for (int i = 0; i < s.num_points; ++i)
     g.AddVariable({PoseName(i), VariableKind::kPose, Space::kR2});
-  g.AddFactor(std::make_shared<R2PriorFactor>("P0", s.prior_mean, "covariance",
-                                              s.prior_covariance));
+  g.AddFactor(
+      std::make_shared<R2PriorFactor>("P0", s.prior_mean, "covariance", s.prior_covariance));
   for (const R2Relative& r : s.relatives)
-    g.AddFactor(std::make_shared<R2BetweenFactor>(PoseName(r.i), PoseName(r.j),
-                                                  r.m, "covariance", r.c));
+    g.AddFactor(
+        std::make_shared<R2BetweenFactor>(PoseName(r.i), PoseName(r.j), r.m, "covariance", r.c));
   return g;
 }
 

@@ -4,14 +4,14 @@
 // fails) and a table's text (no "nan", "inf", "-nan", "-inf" token).
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "tests/common/non_finite_word.h"
 
@@ -22,7 +22,8 @@ inline void ExpectFiniteNumbers(const nlohmann::json& j, const std::string& wher
   if (j.is_object())
     for (const auto& [k, v] : j.items()) ExpectFiniteNumbers(v, where + "/" + k);
   if (j.is_array())
-    for (std::size_t i = 0; i < j.size(); ++i) ExpectFiniteNumbers(j[i], where + "/" + std::to_string(i));
+    for (std::size_t i = 0; i < j.size(); ++i)
+      ExpectFiniteNumbers(j[i], where + "/" + std::to_string(i));
 }
 
 // Returns the number of records scanned.

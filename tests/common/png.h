@@ -25,7 +25,9 @@ struct PngImage {
   // Pixels as 0xRRGGBBAA (palette and greyscale expanded).
   std::vector<std::uint32_t> pixels;
 
-  int DistinctColours() const { return static_cast<int>(std::set<std::uint32_t>(pixels.begin(), pixels.end()).size()); }
+  int DistinctColours() const {
+    return static_cast<int>(std::set<std::uint32_t>(pixels.begin(), pixels.end()).size());
+  }
   // Fraction of pixels that differ from the most common colour (the background).
   double NonBackgroundFraction() const {
     std::map<std::uint32_t, int> counts;
@@ -36,7 +38,8 @@ struct PngImage {
 };
 
 inline std::uint32_t BigEndian32(const unsigned char* p) {
-  return (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) | (std::uint32_t(p[2]) << 8) | p[3];
+  return (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) | (std::uint32_t(p[2]) << 8) |
+         p[3];
 }
 
 inline PngImage ReadPng(const std::string& path) {
@@ -47,7 +50,8 @@ inline PngImage ReadPng(const std::string& path) {
   const std::string bytes = ss.str();
   const auto* b = reinterpret_cast<const unsigned char*>(bytes.data());
   static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  if (bytes.size() < 8 || std::string(bytes, 0, 8) != std::string(reinterpret_cast<const char*>(kSignature), 8)) {
+  if (bytes.size() < 8 ||
+      std::string(bytes, 0, 8) != std::string(reinterpret_cast<const char*>(kSignature), 8)) {
     img.error = path + ": no PNG signature";
     return img;
   }
@@ -82,15 +86,17 @@ inline PngImage ReadPng(const std::string& path) {
   const int channels_of[7] = {1, 0, 3, 1, 2, 0, 4};
   if (img.width <= 0 || img.height <= 0 || img.bit_depth != 8 || img.colour_type < 0 ||
       img.colour_type > 6 || channels_of[img.colour_type] == 0 || interlace != 0) {
-    img.error = path + ": unsupported PNG (depth " + std::to_string(img.bit_depth) + ", colour type " +
-                std::to_string(img.colour_type) + ", interlace " + std::to_string(interlace) + ")";
+    img.error = path + ": unsupported PNG (depth " + std::to_string(img.bit_depth) +
+                ", colour type " + std::to_string(img.colour_type) + ", interlace " +
+                std::to_string(interlace) + ")";
     return img;
   }
   const int channels = channels_of[img.colour_type];
   const std::size_t stride = std::size_t(img.width) * channels;
   std::vector<unsigned char> raw((stride + 1) * img.height);
   uLongf raw_size = raw.size();
-  if (uncompress(raw.data(), &raw_size, reinterpret_cast<const Bytef*>(idat.data()), idat.size()) != Z_OK ||
+  if (uncompress(raw.data(), &raw_size, reinterpret_cast<const Bytef*>(idat.data()), idat.size()) !=
+          Z_OK ||
       raw_size != raw.size()) {
     img.error = path + ": IDAT does not inflate to " + std::to_string(raw.size()) + " bytes";
     return img;
@@ -106,17 +112,27 @@ inline PngImage ReadPng(const std::string& path) {
       const int c = i >= std::size_t(channels) ? prev[i - channels] : 0;
       int predictor = 0;
       switch (filter) {
-        case 0: predictor = 0; break;
-        case 1: predictor = a; break;
-        case 2: predictor = up; break;
-        case 3: predictor = (a + up) / 2; break;
+        case 0:
+          predictor = 0;
+          break;
+        case 1:
+          predictor = a;
+          break;
+        case 2:
+          predictor = up;
+          break;
+        case 3:
+          predictor = (a + up) / 2;
+          break;
         case 4: {
-          const int p = a + up - c, pa = std::abs(p - a), pb = std::abs(p - up), pc = std::abs(p - c);
+          const int p = a + up - c, pa = std::abs(p - a), pb = std::abs(p - up),
+                    pc = std::abs(p - c);
           predictor = (pa <= pb && pa <= pc) ? a : (pb <= pc ? up : c);
           break;
         }
         default:
-          img.error = path + ": bad filter type " + std::to_string(filter) + " in row " + std::to_string(y);
+          img.error =
+              path + ": bad filter type " + std::to_string(filter) + " in row " + std::to_string(y);
           return img;
       }
       line[i] = static_cast<unsigned char>(row[1 + i] + predictor);
@@ -125,11 +141,23 @@ inline PngImage ReadPng(const std::string& path) {
       const unsigned char* p = line.data() + x * channels;
       std::uint32_t v = 0;
       switch (img.colour_type) {
-        case 0: v = (std::uint32_t(p[0]) * 0x01010100u) | 0xFF; break;
-        case 2: v = (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) | (std::uint32_t(p[2]) << 8) | 0xFF; break;
-        case 3: v = p[0] < palette.size() ? palette[p[0]] : 0; break;
-        case 4: v = (std::uint32_t(p[0]) * 0x01010100u) | p[1]; break;
-        case 6: v = (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) | (std::uint32_t(p[2]) << 8) | p[3]; break;
+        case 0:
+          v = (std::uint32_t(p[0]) * 0x01010100u) | 0xFF;
+          break;
+        case 2:
+          v = (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) |
+              (std::uint32_t(p[2]) << 8) | 0xFF;
+          break;
+        case 3:
+          v = p[0] < palette.size() ? palette[p[0]] : 0;
+          break;
+        case 4:
+          v = (std::uint32_t(p[0]) * 0x01010100u) | p[1];
+          break;
+        case 6:
+          v = (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) |
+              (std::uint32_t(p[2]) << 8) | p[3];
+          break;
       }
       img.pixels.push_back(v);
     }

@@ -29,6 +29,8 @@ inline CliRun RunShell(const std::string& shell_command) {
   return run;
 }
 
-inline CliRun Nsfg(const std::string& args) { return RunShell(std::string(NSFG_BINARY) + " " + args); }
+inline CliRun Nsfg(const std::string& args) {
+  return RunShell(std::string(NSFG_BINARY) + " " + args);
+}
 
 }  // namespace nsfg::testing

@@ -3,9 +3,8 @@
 // Callers check NSFG_REQUIRE_SHARED_DATA() first.
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 #include "problems/factor_graph.h"
 #include "problems/fg_io.h"

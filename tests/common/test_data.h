@@ -3,10 +3,10 @@
 // the repository's own fixtures in tests/data.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <string>
-
-#include <gtest/gtest.h>
 
 namespace nsfg::testing {
 
@@ -21,9 +21,9 @@ inline std::string TestData(const std::string& relative) {
 inline bool HaveSharedData() { return std::filesystem::is_directory(NSFG_SHARED_DATA); }
 
 // Skips the current test when the shared data folder is absent.
-#define NSFG_REQUIRE_SHARED_DATA()                                                  \
-  do {                                                                              \
-    if (!::nsfg::testing::HaveSharedData())                                         \
+#define NSFG_REQUIRE_SHARED_DATA()                                                   \
+  do {                                                                               \
+    if (!::nsfg::testing::HaveSharedData())                                          \
       GTEST_SKIP() << "needs the authors' data in " NSFG_SHARED_DATA " (not found)"; \
   } while (0)
 

@@ -31,8 +31,7 @@ inline const Layout& FuzzLayout() {
 
 // The input split at NUL bytes into at most `n` parts (the last part keeps
 // any further NULs), so one fuzz input can hold several files.
-inline std::vector<std::string_view> SplitInput(const std::uint8_t* data, std::size_t size,
-                                                int n) {
+inline std::vector<std::string_view> SplitInput(const std::uint8_t* data, std::size_t size, int n) {
   std::string_view all(reinterpret_cast<const char*>(data), size);
   std::vector<std::string_view> parts;
   while (static_cast<int>(parts.size()) < n - 1) {

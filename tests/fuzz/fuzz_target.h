@@ -58,11 +58,11 @@ void ExpectNoNonFiniteText(const std::string& what, const std::string& text);
 
 }  // namespace nsfg::fuzz
 
-#include "problems/core.h"
-
 #include <exception>
 #include <new>
 #include <typeinfo>
+
+#include "problems/core.h"
 
 template <typename F>
 bool nsfg::fuzz::ParseOrInputError(const std::string& path, F&& parse) {
@@ -82,17 +82,17 @@ bool nsfg::fuzz::ParseOrInputError(const std::string& path, F&& parse) {
 }
 
 #ifdef NSFG_LIBFUZZER
-#define NSFG_FUZZ_TARGET(name)                                                    \
-  static void NsfgFuzzBody(const std::uint8_t* data, std::size_t size);           \
+#define NSFG_FUZZ_TARGET(name)                                                        \
+  static void NsfgFuzzBody(const std::uint8_t* data, std::size_t size);               \
   extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) { \
-    NsfgFuzzBody(data, size);                                                     \
-    return 0;                                                                     \
-  }                                                                               \
+    NsfgFuzzBody(data, size);                                                         \
+    return 0;                                                                         \
+  }                                                                                   \
   static void NsfgFuzzBody(const std::uint8_t* data, std::size_t size)
 #else
-#define NSFG_FUZZ_TARGET(name)                                                    \
-  static void NsfgFuzzBody_##name(const std::uint8_t* data, std::size_t size);    \
-  [[maybe_unused]] static const bool kNsfgFuzzRegistered_##name =                 \
-      ::nsfg::fuzz::Register(#name, &NsfgFuzzBody_##name);                        \
+#define NSFG_FUZZ_TARGET(name)                                                 \
+  static void NsfgFuzzBody_##name(const std::uint8_t* data, std::size_t size); \
+  [[maybe_unused]] static const bool kNsfgFuzzRegistered_##name =              \
+      ::nsfg::fuzz::Register(#name, &NsfgFuzzBody_##name);                     \
   static void NsfgFuzzBody_##name(const std::uint8_t* data, std::size_t size)
 #endif

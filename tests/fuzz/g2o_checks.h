@@ -14,7 +14,7 @@
 namespace nsfg::fuzz {
 
 inline void CheckG2oBody(const std::uint8_t* data, std::size_t size, G2oFormat format,
-                  const char* name) {
+                         const char* name) {
   const std::string path = WriteScratch(name, {reinterpret_cast<const char*>(data), size});
   Problem p;
   if (!ParseOrInputError(path, [&] { p = ReadG2oFile(path, G2oOptions{format}); })) return;

@@ -3,11 +3,11 @@
 
 #include <array>
 #include <cmath>
-#include <limits>
-#include <vector>
 #include <cstring>
+#include <limits>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "problems/factor_graph.h"
 #include "problems/fg_io.h"
@@ -67,10 +67,12 @@ inline void ExpectFactorsSafeAtTruth(const Problem& p) {
       std::vector<double> r(f->ResidualDimension());
       f->Residual(x.data(), r.data());
       for (double v : r)
-        if (std::isnan(v)) Fail(std::string(f->TypeName()) + " " + f->FgFields() + ": NaN residual");
+        if (std::isnan(v))
+          Fail(std::string(f->TypeName()) + " " + f->FgFields() + ": NaN residual");
     }
   }
-  if (std::isnan(p.graph.LogPosterior(p.ground_truth))) Fail("NaN log posterior at the ground truth");
+  if (std::isnan(p.graph.LogPosterior(p.ground_truth)))
+    Fail("NaN log posterior at the ground truth");
 }
 
 // WriteFg -> ReadFg reproduces `p` bit for bit, and writing again gives the

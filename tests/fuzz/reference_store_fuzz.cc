@@ -15,7 +15,8 @@ NSFG_FUZZ_TARGET(reference_store) {
   const char* const names[] = {"certificate.json", "result.json", "samples.npy"};
   for (std::size_t i = 0; i < parts.size(); ++i)
     fuzz::WriteScratch(std::string("ref/") + names[i], parts[i]);
-  if (!IsReferenceDirectory(dir)) fuzz::Fail("a directory with certificate.json is not a reference");
+  if (!IsReferenceDirectory(dir))
+    fuzz::Fail("a directory with certificate.json is not a reference");
   nlohmann::json cert;
   if (fuzz::ParseOrInputError(dir, [&] { cert = ReadCertificate(dir); })) {
     if (!cert.is_object() || !cert["certified"].is_boolean() || !cert["checks"].is_array())

@@ -15,7 +15,8 @@ NSFG_FUZZ_TARGET(suite) {
   if (!fuzz::ParseOrInputError(path, [&] { suite = ReadSuiteFile(path); })) return;
   auto expect_safe = [](const std::string& what, const std::string& name,
                         std::size_t max_length = kMaxNameLength) {
-    if (!IsSafePathComponent(name, max_length)) fuzz::Fail(what + " \"" + name + "\" is not a safe path component");
+    if (!IsSafePathComponent(name, max_length))
+      fuzz::Fail(what + " \"" + name + "\" is not a safe path component");
   };
   expect_safe("suite name", suite.name);
   for (const SuiteSolver& s : suite.solvers) expect_safe("label", s.label);

@@ -3,9 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
-#include <ctime>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <stdexcept>
 #include <vector>
 
@@ -20,7 +20,8 @@ namespace {
 Layout LinearLayout(int d) {
   std::vector<Variable> v;
   for (int i = 0; i < d; ++i)
-    v.push_back(Variable{std::string("r").append(std::to_string(i)), VariableKind::kMeasurement, Space::kR1});
+    v.push_back(Variable{std::string("r").append(std::to_string(i)), VariableKind::kMeasurement,
+                         Space::kR1});
   return Layout(v);
 }
 
@@ -135,7 +136,8 @@ TEST(C2st, RejectsBadInput) {
 TEST(C2st, FourteenDimensionalSameDistribution) {
   std::vector<Variable> v;
   for (int i = 0; i < 4; ++i)
-    v.push_back(Variable{std::string("X").append(std::to_string(i)), VariableKind::kPose, Space::kSE2});
+    v.push_back(
+        Variable{std::string("X").append(std::to_string(i)), VariableKind::kPose, Space::kSE2});
   v.push_back(Variable{"L0", VariableKind::kLandmark, Space::kR2});
   const Layout layout(v);
   const Eigen::MatrixXd a = Normals(2000, Eigen::VectorXd::Zero(14), 10);
@@ -149,9 +151,10 @@ TEST(C2st, FourteenDimensionalSameDistribution) {
     const double cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::printf("C2ST 14-D, %d per class: %.3f s wall, %.3f s CPU, %.1f epochs/fold, "
-                "accuracy %.4f\n",
-                cap, seconds, cpu, r.mean_epochs, r.accuracy);
+    std::printf(
+        "C2ST 14-D, %d per class: %.3f s wall, %.3f s CPU, %.1f epochs/fold, "
+        "accuracy %.4f\n",
+        cap, seconds, cpu, r.mean_epochs, r.accuracy);
     EXPECT_EQ(r.num_features, 18);
     EXPECT_EQ(r.hidden_width, 180);
     // An over-fitting classifier may score below 0.5 on held-out rows, never

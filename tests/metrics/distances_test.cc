@@ -12,16 +12,11 @@
 namespace nsfg {
 namespace {
 
-Layout R2Layout() {
-  return Layout({Variable{"L0", VariableKind::kLandmark, Space::kR2}});
-}
-Layout R1Layout() {
-  return Layout({Variable{"r", VariableKind::kMeasurement, Space::kR1}});
-}
+Layout R2Layout() { return Layout({Variable{"L0", VariableKind::kLandmark, Space::kR2}}); }
+Layout R1Layout() { return Layout({Variable{"r", VariableKind::kMeasurement, Space::kR1}}); }
 
 // n rows of N(mean, stddev^2 I).
-Eigen::MatrixXd Normals(int n, const Eigen::VectorXd& mean, double stddev,
-                        std::uint64_t seed) {
+Eigen::MatrixXd Normals(int n, const Eigen::VectorXd& mean, double stddev, std::uint64_t seed) {
   Rng rng(seed);
   Eigen::MatrixXd m(n, mean.size());
   for (int i = 0; i < n; ++i) {
@@ -57,8 +52,7 @@ TEST(Distances, MmdMatchesClosedFormForShiftedGaussians) {
   // so MMD^2 = 2 (h^2/(h^2+2s^2))^(D/2) (1 - exp(-|d|^2 / (2 (h^2 + 2 s^2)))).
   const double h = 1.0, s = 1.0, delta = 1.0;
   const double c = h * h + 2.0 * s * s;
-  const double expected =
-      2.0 * (h * h / c) * (1.0 - std::exp(-delta * delta / (2.0 * c)));
+  const double expected = 2.0 * (h * h / c) * (1.0 - std::exp(-delta * delta / (2.0 * c)));
   const Eigen::MatrixXd a = Normals(2000, Eigen::Vector2d::Zero(), s, 2);
   const Eigen::MatrixXd b = Normals(2000, Eigen::Vector2d(delta, 0.0), s, 3);
   DistanceOptions options;
@@ -68,15 +62,12 @@ TEST(Distances, MmdMatchesClosedFormForShiftedGaussians) {
   // Standard error of MMD^2_u at n = m = 2000 is ~0.0054 (20 replications
   // with other seeds); tolerance ~3.3 standard errors.
   EXPECT_NEAR(mmd.mmd2, expected, 0.018) << "closed form " << expected;
-  EXPECT_DOUBLE_EQ(AuthorsMmd(a, b, R2Layout(), h),
-                   std::sqrt(std::max(0.0, mmd.mmd2)));
+  EXPECT_DOUBLE_EQ(AuthorsMmd(a, b, R2Layout(), h), std::sqrt(std::max(0.0, mmd.mmd2)));
   // Median heuristic: separated sets score far above the noise floor.
   const MmdResult median = Mmd(a, b, R2Layout());
   const double floor = NoiseFloor(
       a,
-      [](const Eigen::MatrixXd& x, const Eigen::MatrixXd& y) {
-        return Mmd(x, y, R2Layout()).mmd2;
-      },
+      [](const Eigen::MatrixXd& x, const Eigen::MatrixXd& y) { return Mmd(x, y, R2Layout()).mmd2; },
       4);
   EXPECT_GT(median.mmd2, 10.0 * std::abs(floor));
 }
@@ -91,8 +82,7 @@ TEST(Distances, SubsamplingIsReproducibleFromTheSeed) {
   EXPECT_EQ(first, Mmd(a, b, R2Layout(), o).mmd2);
   o.seed = 12;
   EXPECT_NE(first, Mmd(a, b, R2Layout(), o).mmd2);
-  EXPECT_EQ(EnergyDistance(a, b, R2Layout(), o),
-            EnergyDistance(a, b, R2Layout(), o));
+  EXPECT_EQ(EnergyDistance(a, b, R2Layout(), o), EnergyDistance(a, b, R2Layout(), o));
 }
 
 TEST(Distances, EnergyDistanceOfTwoNormals) {
@@ -100,24 +90,20 @@ TEST(Distances, EnergyDistanceOfTwoNormals) {
   const double expected = 2.0 * MeanAbsNormal(m2 - m1, std::hypot(s1, s2)) -
                           MeanAbsNormal(0.0, std::sqrt(2.0) * s1) -
                           MeanAbsNormal(0.0, std::sqrt(2.0) * s2);
-  const Eigen::MatrixXd a =
-      Normals(8000, Eigen::VectorXd::Constant(1, m1), s1, 7);
-  const Eigen::MatrixXd b =
-      Normals(8000, Eigen::VectorXd::Constant(1, m2), s2, 8);
+  const Eigen::MatrixXd a = Normals(8000, Eigen::VectorXd::Constant(1, m1), s1, 7);
+  const Eigen::MatrixXd b = Normals(8000, Eigen::VectorXd::Constant(1, m2), s2, 8);
   DistanceOptions o;
   o.max_points = 8000;
   // Standard error ~0.059 at n = 1000 (20 replications), so ~0.021 here;
   // tolerance ~3.3 standard errors.
-  EXPECT_NEAR(EnergyDistance(a, b, R1Layout(), o), expected, 0.07)
-      << "closed form " << expected;
+  EXPECT_NEAR(EnergyDistance(a, b, R1Layout(), o), expected, 0.07) << "closed form " << expected;
 }
 
 TEST(Distances, OneDimensionalW2ByHand) {
   EXPECT_NEAR(Wasserstein2Squared1d({0.0, 1.0}, {2.0, 3.0}), 4.0, 1e-15);
   // Quantile matching for unequal sizes: quantile functions differ by 0.5
   // on u in [1/3, 2/3): 0.25 * 1/3.
-  EXPECT_NEAR(Wasserstein2Squared1d({1.0, 0.0}, {0.0, 0.5, 1.0}), 1.0 / 12.0,
-              1e-15);
+  EXPECT_NEAR(Wasserstein2Squared1d({1.0, 0.0}, {0.0, 0.5, 1.0}), 1.0 / 12.0, 1e-15);
 }
 
 TEST(Distances, SlicedW2OfShiftedAndScaledGaussians) {
@@ -164,16 +150,13 @@ TEST(Distances, KolmogorovSmirnov) {
   // Kolmogorov distribution: Q(1) = 0.26999967; both series agree at the
   // switch.
   EXPECT_NEAR(KolmogorovSurvival(1.0), 0.2699996716, 1e-9);
-  EXPECT_NEAR(KolmogorovSurvival(1.18 - 1e-12), KolmogorovSurvival(1.18),
-              1e-10);
+  EXPECT_NEAR(KolmogorovSurvival(1.18 - 1e-12), KolmogorovSurvival(1.18), 1e-10);
   EXPECT_EQ(KolmogorovSurvival(0.0), 1.0);
 
   const Eigen::MatrixXd a = Normals(1000, Eigen::Vector2d::Zero(), 1.0, 13);
   const Eigen::MatrixXd same = Normals(1000, Eigen::Vector2d::Zero(), 1.0, 14);
-  const Eigen::MatrixXd shifted =
-      Normals(1000, Eigen::Vector2d(0.5, 0.0), 1.0, 15);
-  for (const KsResult& r : MarginalKs(a, same, R2Layout()))
-    EXPECT_GT(r.p_value, 0.01) << r.column;
+  const Eigen::MatrixXd shifted = Normals(1000, Eigen::Vector2d(0.5, 0.0), 1.0, 15);
+  for (const KsResult& r : MarginalKs(a, same, R2Layout())) EXPECT_GT(r.p_value, 0.01) << r.column;
   const auto ks = MarginalKs(a, shifted, R2Layout());
   EXPECT_LT(ks[0].p_value, 1e-10);
   EXPECT_GT(ks[1].p_value, 0.01);
@@ -181,8 +164,7 @@ TEST(Distances, KolmogorovSmirnov) {
 
 TEST(Distances, NoiseFloorIsReproducible) {
   const Eigen::MatrixXd ref = Normals(800, Eigen::Vector2d::Zero(), 1.0, 16);
-  const SampleMetric energy = [](const Eigen::MatrixXd& x,
-                                 const Eigen::MatrixXd& y) {
+  const SampleMetric energy = [](const Eigen::MatrixXd& x, const Eigen::MatrixXd& y) {
     return EnergyDistance(x, y, R2Layout());
   };
   const double f = NoiseFloor(ref, energy, 3);
@@ -209,8 +191,7 @@ TEST(Distances, OptionsAndShapesAreValidated) {
   const Eigen::MatrixXd a = Normals(10, Eigen::Vector2d::Zero(), 1.0, 17);
   DistanceOptions o;
   o.num_projections = 0;
-  EXPECT_THROW(SlicedWasserstein2Squared(a, a, R2Layout(), o),
-               std::invalid_argument);
+  EXPECT_THROW(SlicedWasserstein2Squared(a, a, R2Layout(), o), std::invalid_argument);
   EXPECT_THROW(Mmd(a, a, R1Layout()), InputError);
 }
 

@@ -40,8 +40,7 @@ TEST(GaussianMetrics, NeesKnownCase) {
   Values truth;
   truth.Set("L0", Eigen::Vector2d(1.0, 2.0));
   const NeesReport r =
-      Nees(Eigen::Vector2d::Zero(), Eigen::Vector2d(1.0, 4.0).asDiagonal(),
-           layout, truth);
+      Nees(Eigen::Vector2d::Zero(), Eigen::Vector2d(1.0, 4.0).asDiagonal(), layout, truth);
   EXPECT_NEAR(r.nees, 2.0, 1e-14);
   EXPECT_EQ(r.dof, 2);
   EXPECT_NEAR(r.lower, -2.0 * std::log(0.975), 1e-10);
@@ -53,22 +52,20 @@ TEST(GaussianMetrics, NeesWrapsHeadings) {
   const Layout layout({Variable{"X0", VariableKind::kPose, Space::kSE2}});
   Values truth;
   truth.Set("X0", Eigen::Vector3d(0.0, 0.0, -kPi + 0.1));
-  const NeesReport r = Nees(Eigen::Vector3d(0.0, 0.0, kPi - 0.1),
-                            0.01 * Eigen::Matrix3d::Identity(), layout, truth);
+  const NeesReport r =
+      Nees(Eigen::Vector3d(0.0, 0.0, kPi - 0.1), 0.01 * Eigen::Matrix3d::Identity(), layout, truth);
   EXPECT_NEAR(r.nees, 4.0, 1e-9);  // e = 0.2 rad, not 2 pi - 0.2
 }
 
 TEST(GaussianMetrics, NeesErrors) {
   const Layout layout({Variable{"L0", VariableKind::kLandmark, Space::kR2}});
   Values truth;
-  EXPECT_THROW(
-      Nees(Eigen::Vector2d::Zero(), Eigen::Matrix2d::Identity(), layout, truth),
-      InputError);
+  EXPECT_THROW(Nees(Eigen::Vector2d::Zero(), Eigen::Matrix2d::Identity(), layout, truth),
+               InputError);
   truth.Set("L0", Eigen::Vector2d(1.0, 2.0));
   Eigen::Matrix2d not_pd;
   not_pd << 1.0, 2.0, 2.0, 1.0;
-  EXPECT_THROW(Nees(Eigen::Vector2d::Zero(), not_pd, layout, truth),
-               InputError);
+  EXPECT_THROW(Nees(Eigen::Vector2d::Zero(), not_pd, layout, truth), InputError);
 }
 
 TEST(GaussianMetrics, MeanLogDensityByHand) {
@@ -76,8 +73,7 @@ TEST(GaussianMetrics, MeanLogDensityByHand) {
   set.layout = Layout({Variable{"r", VariableKind::kMeasurement, Space::kR1}});
   set.samples.resize(2, 1);
   set.samples << 0.0, 2.0;
-  const double v = MeanLogDensity(set, Eigen::VectorXd::Zero(1),
-                                  Eigen::MatrixXd::Identity(1, 1));
+  const double v = MeanLogDensity(set, Eigen::VectorXd::Zero(1), Eigen::MatrixXd::Identity(1, 1));
   EXPECT_NEAR(v, -0.5 * kLogTwoPi - 1.0, 1e-14);
 }
 
@@ -86,15 +82,13 @@ TEST(GaussianMetrics, ClosedFormKl) {
   Eigen::VectorXd m0 = Eigen::VectorXd::Zero(1), m1 = Eigen::VectorXd::Ones(1);
   Eigen::MatrixXd s0 = Eigen::MatrixXd::Identity(1, 1), s1 = 4.0 * s0;
   // KL(N(0,1) || N(1,4)) = (1/4 + 1/4 - 1 + log 4) / 2.
-  EXPECT_NEAR(GaussianKl(m0, s0, m1, s1, layout), 0.5 * (-0.5 + std::log(4.0)),
-              1e-14);
+  EXPECT_NEAR(GaussianKl(m0, s0, m1, s1, layout), 0.5 * (-0.5 + std::log(4.0)), 1e-14);
   EXPECT_NEAR(GaussianKl(m0, s0, m0, s0, layout), 0.0, 1e-15);
 }
 
 TEST(GaussianMetrics, MomentMatchedKlWithCircularMean) {
   SampleSet set;
-  set.layout =
-      Layout({Variable{"b", VariableKind::kMeasurement, Space::kBearing2D}});
+  set.layout = Layout({Variable{"b", VariableKind::kMeasurement, Space::kBearing2D}});
   set.samples.resize(2, 1);
   set.samples << kPi - 0.1, -kPi + 0.1;
   const GaussianMoments m = MomentMatch(set);

@@ -51,8 +51,7 @@ TEST(Rmse, UsesNormalizedWeights) {
   set.samples.resize(2, 2);
   set.samples << 0.0, 0.0,  //
       4.0, 8.0;
-  set.log_weights =
-      Eigen::Vector2d(std::log(3.0) + 10.0, 10.0);  // weights 3/4, 1/4
+  set.log_weights = Eigen::Vector2d(std::log(3.0) + 10.0, 10.0);  // weights 3/4, 1/4
   Values truth;
   truth.Set("L0", Eigen::Vector2d(0.0, 0.0));
   // Weighted mean (1, 2): RMSE = sqrt((1 + 4) / 2).
@@ -77,13 +76,10 @@ TEST(Rmse, MissingTruthNamesTheKey) {
     Rmse(set, truth);
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("'L0'"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("'L0'"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(RmseOfPoint(Eigen::VectorXd::Zero(5), set.layout, truth),
-               InputError);
-  EXPECT_THROW(RmseOfPoint(Eigen::VectorXd::Zero(4), set.layout, Truth()),
-               InputError);
+  EXPECT_THROW(RmseOfPoint(Eigen::VectorXd::Zero(5), set.layout, truth), InputError);
+  EXPECT_THROW(RmseOfPoint(Eigen::VectorXd::Zero(4), set.layout, Truth()), InputError);
 }
 
 }  // namespace

@@ -16,7 +16,8 @@ namespace {
 Layout LinearLayout(int d) {
   std::vector<Variable> v;
   for (int i = 0; i < d; ++i)
-    v.push_back(Variable{std::string("r").append(std::to_string(i)), VariableKind::kMeasurement, Space::kR1});
+    v.push_back(Variable{std::string("r").append(std::to_string(i)), VariableKind::kMeasurement,
+                         Space::kR1});
   return Layout(v);
 }
 
@@ -83,14 +84,16 @@ TEST(Stein, KernelMatchesFiniteDifferencesOfTheImq) {
       xm[i] -= e;
       yp[i] += e;
       ym[i] -= e;
-      const double dkx = (Imq(xp, y, layout, l, o.circular_scale) -
-                          Imq(xm, y, layout, l, o.circular_scale)) / (2 * e);
-      const double dky = (Imq(x, yp, layout, l, o.circular_scale) -
-                          Imq(x, ym, layout, l, o.circular_scale)) / (2 * e);
-      const double dkxy = (Imq(xp, yp, layout, l, o.circular_scale) -
-                           Imq(xp, ym, layout, l, o.circular_scale) -
-                           Imq(xm, yp, layout, l, o.circular_scale) +
-                           Imq(xm, ym, layout, l, o.circular_scale)) / (4 * e * e);
+      const double dkx =
+          (Imq(xp, y, layout, l, o.circular_scale) - Imq(xm, y, layout, l, o.circular_scale)) /
+          (2 * e);
+      const double dky =
+          (Imq(x, yp, layout, l, o.circular_scale) - Imq(x, ym, layout, l, o.circular_scale)) /
+          (2 * e);
+      const double dkxy =
+          (Imq(xp, yp, layout, l, o.circular_scale) - Imq(xp, ym, layout, l, o.circular_scale) -
+           Imq(xm, yp, layout, l, o.circular_scale) + Imq(xm, ym, layout, l, o.circular_scale)) /
+          (4 * e * e);
       expected += sx[i] * dky + sy[i] * dkx + dkxy;
     }
     EXPECT_NEAR(SteinKernel(x, sx, y, sy, layout, l, o), expected, 1e-6) << trial;
@@ -168,10 +171,10 @@ TEST(Stein, MatchesTheIntegralOfTheSteinKernelIn1d) {
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) {
       if (i == j) continue;
-      row_mean[i] += SteinKernel(d.samples.row(i).transpose(), d.scores.row(i).transpose(),
-                                 d.samples.row(j).transpose(), d.scores.row(j).transpose(),
-                                 layout, 1.0) /
-                     (n - 1);
+      row_mean[i] +=
+          SteinKernel(d.samples.row(i).transpose(), d.scores.row(i).transpose(),
+                      d.samples.row(j).transpose(), d.scores.row(j).transpose(), layout, 1.0) /
+          (n - 1);
     }
   const double zeta1 = (row_mean.array() - row_mean.mean()).square().sum() / (n - 1);
   const double se = std::sqrt(4.0 * zeta1 / n);
@@ -194,14 +197,13 @@ TEST(Stein, HeadingsAroundTheCutAreOneMode) {
   EXPECT_NEAR(r.ksd2_u, 0.0, 3.0 * r.null_standard_error);
   // The same samples against a heading centred on 0 are far off.
   for (int i = 0; i < 1000; ++i) scores(i, 0) = -samples(i, 0) / 0.09;
-  EXPECT_GT(KernelSteinDiscrepancy(samples, scores, layout).ksd2_u,
-            10.0 * r.null_standard_error);
+  EXPECT_GT(KernelSteinDiscrepancy(samples, scores, layout).ksd2_u, 10.0 * r.null_standard_error);
 }
 
 TEST(Stein, MedianHeuristicAndSubsampling) {
   const Layout layout = LinearLayout(2);
-  const Draws d = Gaussian(600, Eigen::Vector2d::Zero(), Eigen::Vector2d(10, 10),
-                           Eigen::Vector2d(10, 10), 9);
+  const Draws d =
+      Gaussian(600, Eigen::Vector2d::Zero(), Eigen::Vector2d(10, 10), Eigen::Vector2d(10, 10), 9);
   SteinOptions o;
   o.length_scale = 0.0;
   o.max_points = 300;
@@ -231,25 +233,25 @@ TEST(Stein, ScoreCallbackMatchesScoreMatrix) {
   EXPECT_DOUBLE_EQ(by_callback.ksd2_u, by_matrix.ksd2_u);
   EXPECT_DOUBLE_EQ(by_callback.ksd2_v, by_matrix.ksd2_v);
   // A non-finite gradient is a bug report naming the row, not a silent NaN.
-  EXPECT_THROW(KernelSteinDiscrepancyOfScore(
-                   d.samples, [](const double*, double* g) { g[0] = g[1] = g[2] = NAN; },
-                   layout, o),
-               std::exception);
+  EXPECT_THROW(
+      KernelSteinDiscrepancyOfScore(
+          d.samples, [](const double*, double* g) { g[0] = g[1] = g[2] = NAN; }, layout, o),
+      std::exception);
 }
 
 TEST(Stein, RejectsBadInput) {
   const Layout layout = LinearLayout(2);
-  EXPECT_THROW(KernelSteinDiscrepancy(Eigen::MatrixXd::Zero(5, 2), Eigen::MatrixXd::Zero(4, 2),
-                                      layout),
-               InputError);
-  EXPECT_THROW(KernelSteinDiscrepancy(Eigen::MatrixXd::Zero(1, 2), Eigen::MatrixXd::Zero(1, 2),
-                                      layout),
-               InputError);
+  EXPECT_THROW(
+      KernelSteinDiscrepancy(Eigen::MatrixXd::Zero(5, 2), Eigen::MatrixXd::Zero(4, 2), layout),
+      InputError);
+  EXPECT_THROW(
+      KernelSteinDiscrepancy(Eigen::MatrixXd::Zero(1, 2), Eigen::MatrixXd::Zero(1, 2), layout),
+      InputError);
   SteinOptions o;
   o.beta = -1.0;
-  EXPECT_THROW(KernelSteinDiscrepancy(Eigen::MatrixXd::Zero(5, 2), Eigen::MatrixXd::Zero(5, 2),
-                                      layout, o),
-               std::invalid_argument);
+  EXPECT_THROW(
+      KernelSteinDiscrepancy(Eigen::MatrixXd::Zero(5, 2), Eigen::MatrixXd::Zero(5, 2), layout, o),
+      std::invalid_argument);
 }
 
 }  // namespace

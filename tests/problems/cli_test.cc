@@ -1,11 +1,11 @@
 // End-to-end checks of the `nsfg` program: exit codes, messages, JSON.
+#include <gtest/gtest.h>
+
 #include <array>
 #include <cstdio>
 #include <filesystem>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "problems/fg_io.h"
 #include "problems/linear_gaussian.h"
@@ -85,7 +85,7 @@ TEST(Cli, EveryGeneratorWritesAFileThatInfoReadsBack) {
   };
   std::vector<Kind> kinds = {{"pose-graph", 30},        {"range-only", 14},
                              {"multi-robot-range", 54}, {"sensor-network", 8},
-                             {"ambiguous-range", 28}, {"linear-gaussian", 30}};
+                             {"ambiguous-range", 28},   {"linear-gaussian", 30}};
   if (testing::HaveSharedData()) kinds.push_back({"plaza1", 95});
   for (const Kind& k : kinds) {
     const std::string file = dir + "/" + k.name + ".fg";

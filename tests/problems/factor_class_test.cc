@@ -21,8 +21,8 @@ namespace nsfg {
 namespace {
 
 Problem ReadExample(const std::string& name, const std::string& fields) {
-  std::istringstream in(std::string(kFactorExampleVariables) + "Factor " +
-                        name + " " + fields + "\n");
+  std::istringstream in(std::string(kFactorExampleVariables) + "Factor " + name + " " + fields +
+                        "\n");
   return ReadFg(in, "example.fg");
 }
 
@@ -64,9 +64,7 @@ TEST(FactorClassTable, EveryExampleIsWrittenByItsClassAndReadsBack) {
     for (const std::string& fields : c.examples) {
       const Problem p = ReadExample(c.name, fields);
       const std::string once = Written(p);
-      EXPECT_NE(once.find("Factor " + std::string(c.name) + " "),
-                std::string::npos)
-          << once;
+      EXPECT_NE(once.find("Factor " + std::string(c.name) + " "), std::string::npos) << once;
       std::istringstream in(once);
       const Problem q = ReadFg(in, "written.fg");
       EXPECT_EQ(Written(q), once) << c.name;
@@ -92,9 +90,7 @@ TEST(FactorClassTable, MixtureComponentsComeFromTheTable) {
   int components = 0;
   for (const FactorClass& c : FactorClasses()) {
     if (c.make_component == nullptr) {
-      EXPECT_THROW(MakeBinaryFactor(c.name, "X0", "X1", {1.0}, {1.0}),
-                   InputError)
-          << c.name;
+      EXPECT_THROW(MakeBinaryFactor(c.name, "X0", "X1", {1.0}, {1.0}), InputError) << c.name;
       continue;
     }
     ++components;
@@ -117,8 +113,7 @@ TEST(FactorClassTable, MixtureComponentsComeFromTheTable) {
     MakeBinaryFactor("UnaryR2GaussianPriorFactor", "A", "B", {1.0}, {1.0});
     FAIL() << "a prior is not a component";
   } catch (const InputError& e) {
-    EXPECT_STREQ(e.what(),
-                 "unknown Binary factor class \"UnaryR2GaussianPriorFactor\"");
+    EXPECT_STREQ(e.what(), "unknown Binary factor class \"UnaryR2GaussianPriorFactor\"");
   }
 }
 

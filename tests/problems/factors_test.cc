@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "problems/math.h"
 #include "problems/factors/point_observation.h"
+#include "problems/math.h"
 #include "problems/pose2.h"
 #include "problems/random.h"
 

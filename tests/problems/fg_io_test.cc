@@ -1,9 +1,9 @@
 #include "problems/fg_io.h"
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "problems/factors.h"
 #include "tests/common/test_data.h"

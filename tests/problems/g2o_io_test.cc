@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "problems/factors.h"
-#include "problems/fg_io.h"
 #include "problems/factors/point_observation.h"
+#include "problems/fg_io.h"
 #include "problems/random.h"
 #include "problems/steps.h"
 

@@ -1,6 +1,11 @@
 // Problem generators (problems/generators.h) and the Plaza1 builder
 // (problems/plaza1.h): determinism, structure, file round trips, time steps,
 // noise statistics and option validation.
+#include "problems/generators.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -13,13 +18,9 @@
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-#include <unistd.h>
-
 #include "problems/core.h"
 #include "problems/factors.h"
 #include "problems/fg_io.h"
-#include "problems/generators.h"
 #include "problems/plaza1.h"
 #include "problems/steps.h"
 
@@ -261,9 +262,9 @@ TEST(Generators, SensorNetworkDefaultIsThePapersLayoutAndOrder) {
   EXPECT_EQ(plan.num_steps(), 1);
   EXPECT_EQ(p.ground_truth.PointAt("1"), Point2(0.10, 0.37));
   // gen_fg_run.py order: for i, j = 5, 4, ..., i+1 (4, 5 anchors).
-  const std::vector<std::vector<Key>> keys = {{"0"}, {"0"}, {"0", "3"}, {"0", "2"}, {"0", "1"},
-                                              {"1"}, {"1"}, {"1", "3"}, {"1", "2"}, {"2"},
-                                              {"2"}, {"2", "3"}, {"3"}, {"3"}};
+  const std::vector<std::vector<Key>> keys = {{"0"}, {"0"},      {"0", "3"}, {"0", "2"}, {"0", "1"},
+                                              {"1"}, {"1"},      {"1", "3"}, {"1", "2"}, {"2"},
+                                              {"2"}, {"2", "3"}, {"3"},      {"3"}};
   for (int i = 0; i < 14; ++i) EXPECT_EQ(p.graph.factors()[i]->keys(), keys[i]) << i;
   EXPECT_NE(p.graph.factors()[0]->FgFields().find("center 0.3 0.7"), std::string::npos);
   EXPECT_NE(p.graph.factors()[1]->FgFields().find("center 0.5 0.3"), std::string::npos);
@@ -289,8 +290,8 @@ TEST(Generators, AmbiguousRangeDefaultIsTheAuthorsHandBuiltSet) {
   EXPECT_EQ(PlanSteps(p.graph).num_steps(), 8);
   // Compare with the authors' file when it is there (truth to ~1e-8, their
   // ranges to ~2e-5, structure exactly).
-  const std::string path = std::string(NSFG_SHARED_DATA) +
-                           "/RangeOnlyMultimodalDataAssociation/factor_graph.fg";
+  const std::string path =
+      std::string(NSFG_SHARED_DATA) + "/RangeOnlyMultimodalDataAssociation/factor_graph.fg";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "authors' DA file not found at " << path;
   const Problem theirs = ReadFgFile(path);
   ASSERT_EQ(theirs.graph.num_factors(), p.graph.num_factors());
@@ -344,8 +345,7 @@ TEST(Generators, AmbiguousRangeRandomSelectionIsNestedInTheFraction) {
               .norm();
       EXPECT_NEAR(c.range(), d, 1e-9);
     }
-    EXPECT_TRUE(std::includes(observers.begin(), observers.end(), previous.begin(),
-                              previous.end()))
+    EXPECT_TRUE(std::includes(observers.begin(), observers.end(), previous.begin(), previous.end()))
         << fraction;
     EXPECT_EQ(observers.count("X0"), 0u);
     if (fraction == 0.0) {
@@ -429,13 +429,13 @@ TEST(Generators, SE2AndRangeNoiseHaveTheConfiguredDistribution) {
 
   MultiRobotRangeOptions mr;
   mr.num_poses = 1000;
-  mr.grid_size = 30;  // large enough that robots are rarely close (clamp at 0)
+  mr.grid_size = 30;        // large enough that robots are rarely close (clamp at 0)
   std::vector<double> far;  // ranges whose truth is > 5 sigma away from 0
   const Problem mp = GenerateMultiRobotRange(mr, 23);
   for (const FactorPtr& f : mp.graph.factors())
     if (auto* r = dynamic_cast<const RangeFactor*>(f.get())) {
-      const double d = (mp.ground_truth.PointAt(r->keys()[0]) -
-                        mp.ground_truth.PointAt(r->keys()[1])).norm();
+      const double d =
+          (mp.ground_truth.PointAt(r->keys()[0]) - mp.ground_truth.PointAt(r->keys()[1])).norm();
       if (d > 5 * r->sigma()) far.push_back((r->range() - d) / r->sigma());
     }
   ExpectStandardNormal(far, "multi-robot SE2-SE2 ranges");
@@ -484,8 +484,8 @@ TEST(Generators, SensorNetworkDetectionAndRangeNoise) {
 // --- Validation ------------------------------------------------------------------------
 
 template <typename Options, typename Generate>
-void ExpectRejected(Options o, const std::function<void(Options*)>& spoil,
-                    const std::string& field, Generate generate) {
+void ExpectRejected(Options o, const std::function<void(Options*)>& spoil, const std::string& field,
+                    Generate generate) {
   spoil(&o);
   try {
     o.Validate();
@@ -499,46 +499,69 @@ void ExpectRejected(Options o, const std::function<void(Options*)>& spoil,
 TEST(Generators, ValidateRejectsBadOptions) {
   auto pg = [](const PoseGraphOptions& o, int s) { return GeneratePoseGraph(o, s); };
   using PG = PoseGraphOptions;
-  ExpectRejected<PG>({}, [](PG* o) { o->num_poses = 0; }, "num_poses", pg);
-  ExpectRejected<PG>({}, [](PG* o) { o->grid_size = 1; }, "grid_size", pg);
-  ExpectRejected<PG>({}, [](PG* o) { o->cell_scale = -1; }, "cell_scale", pg);
-  ExpectRejected<PG>({}, [](PG* o) { o->loop_closure_probability = 1.5; },
-                     "loop_closure_probability", pg);
-  ExpectRejected<PG>({}, [](PG* o) { o->odometry_sigmas[2] = -0.1; }, "odometry_sigmas", pg);
-  ExpectRejected<PG>({}, [](PG* o) { o->prior_sigmas[0] = std::nan(""); }, "prior_sigmas", pg);
+  ExpectRejected<PG>(
+      {}, [](PG* o) { o->num_poses = 0; }, "num_poses", pg);
+  ExpectRejected<PG>(
+      {}, [](PG* o) { o->grid_size = 1; }, "grid_size", pg);
+  ExpectRejected<PG>(
+      {}, [](PG* o) { o->cell_scale = -1; }, "cell_scale", pg);
+  ExpectRejected<PG>(
+      {}, [](PG* o) { o->loop_closure_probability = 1.5; }, "loop_closure_probability", pg);
+  ExpectRejected<PG>(
+      {}, [](PG* o) { o->odometry_sigmas[2] = -0.1; }, "odometry_sigmas", pg);
+  ExpectRejected<PG>(
+      {}, [](PG* o) { o->prior_sigmas[0] = std::nan(""); }, "prior_sigmas", pg);
 
   auto ro = [](const RangeOnlyOptions& o, int s) { return GenerateRangeOnly(o, s); };
   using RO = RangeOnlyOptions;
-  ExpectRejected<RO>({}, [](RO* o) { o->num_poses = -3; }, "num_poses", ro);
-  ExpectRejected<RO>({}, [](RO* o) { o->range_sigma = -2; }, "range_sigma", ro);
-  ExpectRejected<RO>({}, [](RO* o) { o->range_probability = -0.1; }, "range_probability", ro);
-  ExpectRejected<RO>({}, [](RO* o) { o->num_landmarks = 17; }, "num_landmarks", ro);
-  ExpectRejected<RO>({}, [](RO* o) { o->first_vertex = 0; }, "first_vertex", ro);
+  ExpectRejected<RO>(
+      {}, [](RO* o) { o->num_poses = -3; }, "num_poses", ro);
+  ExpectRejected<RO>(
+      {}, [](RO* o) { o->range_sigma = -2; }, "range_sigma", ro);
+  ExpectRejected<RO>(
+      {}, [](RO* o) { o->range_probability = -0.1; }, "range_probability", ro);
+  ExpectRejected<RO>(
+      {}, [](RO* o) { o->num_landmarks = 17; }, "num_landmarks", ro);
+  ExpectRejected<RO>(
+      {}, [](RO* o) { o->first_vertex = 0; }, "first_vertex", ro);
 
   auto mr = [](const MultiRobotRangeOptions& o, int s) { return GenerateMultiRobotRange(o, s); };
   using MR = MultiRobotRangeOptions;
-  ExpectRejected<MR>({}, [](MR* o) { o->num_robots = 11; }, "num_robots", mr);
-  ExpectRejected<MR>({}, [](MR* o) { o->range_sigma = 0; }, "range_sigma", mr);
+  ExpectRejected<MR>(
+      {}, [](MR* o) { o->num_robots = 11; }, "num_robots", mr);
+  ExpectRejected<MR>(
+      {}, [](MR* o) { o->range_sigma = 0; }, "range_sigma", mr);
 
   auto sn = [](const SensorNetworkOptions& o, int s) { return GenerateSensorNetwork(o, s); };
   using SN = SensorNetworkOptions;
-  ExpectRejected<SN>({}, [](SN* o) { o->num_unknown = 0; }, "num_unknown", sn);
-  ExpectRejected<SN>({}, [](SN* o) { o->num_anchors = -1; }, "num_anchors", sn);
-  ExpectRejected<SN>({}, [](SN* o) { o->detection_scale = 0; }, "detection_scale", sn);
+  ExpectRejected<SN>(
+      {}, [](SN* o) { o->num_unknown = 0; }, "num_unknown", sn);
+  ExpectRejected<SN>(
+      {}, [](SN* o) { o->num_anchors = -1; }, "num_anchors", sn);
+  ExpectRejected<SN>(
+      {}, [](SN* o) { o->detection_scale = 0; }, "detection_scale", sn);
 
   auto ar = [](const AmbiguousRangeOptions& o, int s) { return GenerateAmbiguousRange(o, s); };
   using AR = AmbiguousRangeOptions;
-  ExpectRejected<AR>({}, [](AR* o) { o->ambiguous_fraction = 1.01; }, "ambiguous_fraction", ar);
-  ExpectRejected<AR>({}, [](AR* o) { o->num_components = 3; }, "num_components", ar);
-  ExpectRejected<AR>({}, [](AR* o) { o->landmarks.resize(1); }, "landmarks", ar);
+  ExpectRejected<AR>(
+      {}, [](AR* o) { o->ambiguous_fraction = 1.01; }, "ambiguous_fraction", ar);
+  ExpectRejected<AR>(
+      {}, [](AR* o) { o->num_components = 3; }, "num_components", ar);
+  ExpectRejected<AR>(
+      {}, [](AR* o) { o->landmarks.resize(1); }, "landmarks", ar);
 
   auto pz = [](const Plaza1Options& o, int s) { return GeneratePlaza1(o, s); };
   using PZ = Plaza1Options;
-  ExpectRejected<PZ>({}, [](PZ* o) { o->num_poses = 0; }, "num_poses", pz);
-  ExpectRejected<PZ>({}, [](PZ* o) { o->ambiguous_fraction = -0.5; }, "ambiguous_fraction", pz);
-  ExpectRejected<PZ>({}, [](PZ* o) { o->range_sigma = -1; }, "range_sigma", pz);
-  ExpectRejected<PZ>({}, [](PZ* o) { o->range_subsample = 0; }, "range_subsample", pz);
-  ExpectRejected<PZ>({}, [](PZ* o) { o->ambiguous_poses = {0}; }, "ambiguous_poses", pz);
+  ExpectRejected<PZ>(
+      {}, [](PZ* o) { o->num_poses = 0; }, "num_poses", pz);
+  ExpectRejected<PZ>(
+      {}, [](PZ* o) { o->ambiguous_fraction = -0.5; }, "ambiguous_fraction", pz);
+  ExpectRejected<PZ>(
+      {}, [](PZ* o) { o->range_sigma = -1; }, "range_sigma", pz);
+  ExpectRejected<PZ>(
+      {}, [](PZ* o) { o->range_subsample = 0; }, "range_subsample", pz);
+  ExpectRejected<PZ>(
+      {}, [](PZ* o) { o->ambiguous_poses = {0}; }, "ambiguous_poses", pz);
 }
 
 // --- Plaza1 ----------------------------------------------------------------------------
@@ -546,10 +569,10 @@ TEST(Generators, ValidateRejectsBadOptions) {
 const std::string kPlazaRaw = std::string(NSFG_SHARED_DATA) + "/Plaza1/raw";
 const std::string kPlazaEfg = std::string(NSFG_SHARED_DATA) + "/Plaza1";
 
-#define NSFG_REQUIRE_PLAZA1()                                                          \
-  do {                                                                                 \
-    if (!std::filesystem::is_directory(kPlazaRaw))                                     \
-      GTEST_SKIP() << "Plaza1 raw data not found at " << kPlazaRaw;                    \
+#define NSFG_REQUIRE_PLAZA1()                                       \
+  do {                                                              \
+    if (!std::filesystem::is_directory(kPlazaRaw))                  \
+      GTEST_SKIP() << "Plaza1 raw data not found at " << kPlazaRaw; \
   } while (0)
 
 // Parsed once: the raw files are ~1.8 MB.
@@ -660,8 +683,7 @@ TEST(Generators, Plaza1AmbiguousVariantsAreNestedAndInPlace) {
       EXPECT_EQ(da->weight(2), 0.25);
       EXPECT_EQ(dynamic_cast<const RangeFactor&>(da->component(0)).range(), r->range());
     }
-    EXPECT_TRUE(std::includes(observers.begin(), observers.end(), previous.begin(),
-                              previous.end()))
+    EXPECT_TRUE(std::includes(observers.begin(), observers.end(), previous.begin(), previous.end()))
         << fraction;
     EXPECT_EQ(observers.count("X0"), 0u);
     EXPECT_EQ(observers.count("X9"), 0u);
@@ -689,8 +711,7 @@ TEST(Generators, Plaza1AmbiguousVariantsAreNestedAndInPlace) {
       const Factor* g = theirs.graph.factors()[i].get();
       ASSERT_STREQ(f->TypeName(), g->TypeName()) << name << " factor " << i;
       if (auto* da = dynamic_cast<const DataAssociationFactor*>(f)) {  // same true landmark
-        EXPECT_EQ(da->observed()[0],
-                  dynamic_cast<const DataAssociationFactor*>(g)->observed()[0]);
+        EXPECT_EQ(da->observed()[0], dynamic_cast<const DataAssociationFactor*>(g)->observed()[0]);
       }
     }
   }

@@ -167,9 +167,8 @@ TEST(FactorGradient, MinusInfinityAndNonDifferentiablePointsGiveZeroGradient) {
 }
 
 TEST(FactorGradient, HeadingGradientIsPeriodic) {
-  const Problem p =
-      Parse("SE2RelativeGaussianLikelihoodFactor",
-            "X0 X1 2 0.5 0.4 covariance 0.2 0.01 0 0.01 0.3 0 0 0 0.04");
+  const Problem p = Parse("SE2RelativeGaussianLikelihoodFactor",
+                          "X0 X1 2 0.5 0.4 covariance 0.2 0.01 0 0.01 0.3 0 0 0 0.04");
   const Factor& f = *p.graph.factors().back();
   const std::vector<std::vector<double>> a = {{0.1, 0.2, 0.3}, {2.0, 0.9, 0.8}};
   std::vector<std::vector<double>> b = a;
@@ -222,8 +221,7 @@ TEST(GraphGradient, RangeOnlySeed1AgreesWithCentralDifferences) {
 
 TEST(GraphGradient, Plaza1AmbiguousAssociationAgreesWithCentralDifferences) {
   NSFG_REQUIRE_SHARED_DATA();
-  const Problem p =
-      ReadFgFile(testing::SharedData("Plaza1/Plaza1ADA0.2EFG/factor_graph_trim.fg"));
+  const Problem p = ReadFgFile(testing::SharedData("Plaza1/Plaza1ADA0.2EFG/factor_graph_trim.fg"));
   ASSERT_GT(p.graph.FactorCounts().at("AmbiguousDataAssociationFactor"), 0);
   const Layout layout = p.graph.MakeLayout();
   CheckGraphGradient(p.graph, layout.Flatten(p.ground_truth), 0.3, 3, 3);

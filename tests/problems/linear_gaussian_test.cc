@@ -40,13 +40,11 @@ HandWritten HandWrittenClosedForm(const R2GraphSpec& s) {
   Eigen::MatrixXd jm = Eigen::MatrixXd::Zero(d, d);
   Eigen::VectorXd h = Eigen::VectorXd::Zero(d);
   double constant = 0.0;
-  auto add = [&](const Eigen::MatrixXd& a, const Eigen::Vector2d& b,
-                 const Eigen::Matrix2d& c) {
+  auto add = [&](const Eigen::MatrixXd& a, const Eigen::Vector2d& b, const Eigen::Matrix2d& c) {
     const Eigen::Matrix2d w = c.inverse();
     jm += a.transpose() * w * a;
     h += a.transpose() * w * b;
-    constant +=
-        -0.5 * std::log((2 * kPi * c).determinant()) - 0.5 * b.dot(w * b);
+    constant += -0.5 * std::log((2 * kPi * c).determinant()) - 0.5 * b.dot(w * b);
   };
   Eigen::MatrixXd a0 = Eigen::MatrixXd::Zero(2, d);
   a0.block(0, 0, 2, 2).setIdentity();
@@ -61,8 +59,8 @@ HandWritten HandWrittenClosedForm(const R2GraphSpec& s) {
   HandWritten out;
   out.mean = ldlt.solve(h);
   out.covariance = ldlt.solve(Eigen::MatrixXd::Identity(d, d));
-  out.log_evidence = constant + 0.5 * h.dot(out.mean) + 0.5 * d * kLogTwoPi -
-                     0.5 * std::log(jm.determinant());
+  out.log_evidence =
+      constant + 0.5 * h.dot(out.mean) + 0.5 * d * kLogTwoPi - 0.5 * std::log(jm.determinant());
   return out;
 }
 
@@ -74,22 +72,18 @@ void ExpectSameGaussian(const GaussianTruth& a, const Eigen::VectorXd& mean,
   for (int i = 0; i < mean.size(); ++i) {
     EXPECT_NEAR(a.mean[i], mean[i], tol) << what << " mean " << i;
     for (int j = 0; j < mean.size(); ++j)
-      EXPECT_NEAR(a.covariance(i, j), cov(i, j), tol)
-          << what << " cov " << i << "," << j;
+      EXPECT_NEAR(a.covariance(i, j), cov(i, j), tol) << what << " cov " << i << "," << j;
   }
 }
 
 TEST(LinearGaussian, ExactMatchesTheHandWrittenClosedForms) {
-  for (const auto& [name, spec] :
-       {std::pair{"ChainWithLoops", testing::ChainWithLoopsSpec()},
-        std::pair{"FourPointLoop", testing::FourPointLoopSpec()}}) {
+  for (const auto& [name, spec] : {std::pair{"ChainWithLoops", testing::ChainWithLoopsSpec()},
+                                   std::pair{"FourPointLoop", testing::FourPointLoopSpec()}}) {
     const HandWritten hw = HandWrittenClosedForm(spec);
     const GaussianTruth t = ExactLinearGaussianPosterior(BuildGraph(spec));
     EXPECT_EQ(t.method, "exact");
     ExpectSameGaussian(t, hw.mean, hw.covariance, hw.log_evidence, 1e-10, name);
-    EXPECT_NEAR(t.log_det_covariance, std::log(hw.covariance.determinant()),
-                1e-10)
-        << name;
+    EXPECT_NEAR(t.log_det_covariance, std::log(hw.covariance.determinant()), 1e-10) << name;
   }
 }
 
@@ -102,8 +96,8 @@ struct GridMoments {
   Eigen::MatrixXd covariance;
 };
 
-GridMoments BruteForce(const FactorGraph& g, const Eigen::VectorXd& lo,
-                       const Eigen::VectorXd& hi, int n) {
+GridMoments BruteForce(const FactorGraph& g, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                       int n) {
   const int d = static_cast<int>(lo.size());
   const FlatEvaluator evaluator(g, g.MakeLayout());
   const Eigen::VectorXd step = (hi - lo) / n;
@@ -154,25 +148,22 @@ TEST(LinearGaussian, ExactMatchesBruteForceIntegrationIn2DAnd4D) {
   {  // 2-D: one point, two priors.
     FactorGraph g;
     g.AddVariable({"P0", VariableKind::kPose, Space::kR2});
-    g.AddFactor(std::make_shared<R2PriorFactor>(
-        "P0", Eigen::Vector2d(1.0, -0.5), "covariance", c1));
-    g.AddFactor(std::make_shared<R2PriorFactor>("P0", Eigen::Vector2d(2.0, 0.5),
-                                                "covariance", c2));
+    g.AddFactor(
+        std::make_shared<R2PriorFactor>("P0", Eigen::Vector2d(1.0, -0.5), "covariance", c1));
+    g.AddFactor(std::make_shared<R2PriorFactor>("P0", Eigen::Vector2d(2.0, 0.5), "covariance", c2));
     const GaussianTruth t = ExactLinearGaussianPosterior(g);
-    const GridMoments m =
-        BruteForce(g, Eigen::Vector2d(-6, -7), Eigen::Vector2d(8, 7), 400);
+    const GridMoments m = BruteForce(g, Eigen::Vector2d(-6, -7), Eigen::Vector2d(8, 7), 400);
     ExpectSameGaussian(t, m.mean, m.covariance, m.log_z, 1e-9, "2-D");
   }
   {  // 4-D: prior on P0, a relative P0-P1 and a (precision-form) prior on P1.
     FactorGraph g;
     g.AddVariable({"P0", VariableKind::kPose, Space::kR2});
     g.AddVariable({"P1", VariableKind::kPose, Space::kR2});
-    g.AddFactor(std::make_shared<R2PriorFactor>("P0", Eigen::Vector2d(0.5, 0.0),
-                                                "covariance", c1));
-    g.AddFactor(std::make_shared<R2BetweenFactor>(
-        "P0", "P1", Eigen::Vector2d(2.0, 1.0), "covariance", c2));
-    g.AddFactor(std::make_shared<R2PriorFactor>("P1", Eigen::Vector2d(3.0, 0.5),
-                                                "precision", c3.inverse()));
+    g.AddFactor(std::make_shared<R2PriorFactor>("P0", Eigen::Vector2d(0.5, 0.0), "covariance", c1));
+    g.AddFactor(
+        std::make_shared<R2BetweenFactor>("P0", "P1", Eigen::Vector2d(2.0, 1.0), "covariance", c2));
+    g.AddFactor(std::make_shared<R2PriorFactor>("P1", Eigen::Vector2d(3.0, 0.5), "precision",
+                                                c3.inverse()));
     const GaussianTruth t = ExactLinearGaussianPosterior(g);
     // +-9 sigma boxes around (0.5, 0) and (2.5, 1), 44 points per axis.
     Eigen::Vector4d lo(-5.5, -6.0, -3.5, -5.0), hi(6.5, 6.0, 8.5, 7.0);
@@ -196,15 +187,13 @@ TEST(LinearGaussian, RejectsNonLinearFactorsAndImproperGraphsByName) {
   }
   // A range factor between R2 points.
   FactorGraph range = BuildGraph(testing::FourPointLoopSpec());
-  range.AddFactor(std::make_shared<RangeFactor>(RangeFactor::Kind::kR2R2, "P1",
-                                                "P2", 3.0, 0.5));
+  range.AddFactor(std::make_shared<RangeFactor>(RangeFactor::Kind::kR2R2, "P1", "P2", 3.0, 0.5));
   EXPECT_FALSE(IsLinearGaussian(range, &reason));
   try {
     ExactLinearGaussianPosterior(range);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(
-                  "factor #6 R2RangeGaussianLikelihoodFactor on P1 P2"),
+    EXPECT_NE(std::string(e.what()).find("factor #6 R2RangeGaussianLikelihoodFactor on P1 P2"),
               std::string::npos)
         << e.what();
   }
@@ -212,19 +201,15 @@ TEST(LinearGaussian, RejectsNonLinearFactorsAndImproperGraphsByName) {
   FactorGraph improper;
   improper.AddVariable({"P0", VariableKind::kPose, Space::kR2});
   improper.AddVariable({"P1", VariableKind::kPose, Space::kR2});
-  improper.AddFactor(std::make_shared<R2BetweenFactor>(
-      "P0", "P1", Eigen::Vector2d(1, 0), "covariance",
-      Eigen::Matrix2d::Identity()));
+  improper.AddFactor(std::make_shared<R2BetweenFactor>("P0", "P1", Eigen::Vector2d(1, 0),
+                                                       "covariance", Eigen::Matrix2d::Identity()));
   EXPECT_TRUE(IsLinearGaussian(improper));
   try {
     ExactLinearGaussianPosterior(improper);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("improper posterior"),
-              std::string::npos)
-        << e.what();
-    EXPECT_NE(std::string(e.what()).find("P0 P1"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("improper posterior"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("P0 P1"), std::string::npos) << e.what();
   }
 }
 
@@ -255,16 +240,14 @@ TEST(LinearGaussianGenerator, DeterministicRoundTripsAndRecordsItsParameters) {
     EXPECT_EQ(Bytes(q), a);
     EXPECT_EQ(q.metadata["generator"], kLinearGaussianKind);
     EXPECT_EQ(q.metadata["seed"], 7u);
-    EXPECT_EQ(q.metadata["parameters"]["space"],
-              LinearGaussianSpaceName(space));
+    EXPECT_EQ(q.metadata["parameters"]["space"], LinearGaussianSpaceName(space));
     EXPECT_EQ(q.metadata["parameters"]["num_poses"], 12);
     EXPECT_EQ(q.metadata["parameters"]["loop_fraction"], 1.0);
     EXPECT_EQ(q.metadata["parameters"]["rotation_sigma"], 1e-4);
     // The file's truth is what the library computes from the file.
     if (space == Space::kR2) {
       EXPECT_EQ(ExactLinearGaussianPosterior(q.graph).log_evidence,
-                ExactLinearGaussianPosterior(GenerateLinearGaussian(o, 7).graph)
-                    .log_evidence);
+                ExactLinearGaussianPosterior(GenerateLinearGaussian(o, 7).graph).log_evidence);
     }
   }
 }
@@ -277,20 +260,17 @@ TEST(LinearGaussianGenerator, SizesThirtyToThreeHundredDimensions) {
     const auto counts = p.graph.FactorCounts();
     EXPECT_EQ(counts.at("UnaryR2GaussianPriorFactor"), 1);
     // Odometry n - 1 plus one loop closure per pose k >= 2 (loop_fraction 1).
-    EXPECT_EQ(counts.at("R2RelativeGaussianLikelihoodFactor"),
-              (n - 1) + (n - 2));
+    EXPECT_EQ(counts.at("R2RelativeGaussianLikelihoodFactor"), (n - 1) + (n - 2));
   }
   for (int n : {10, 30, 50, 100}) {
     const Problem p = GenerateLinearGaussian(Options(n, Space::kSE2), 1);
     EXPECT_EQ(p.graph.dimension(), 3 * n);
     EXPECT_FALSE(IsLinearGaussian(p.graph));
-    EXPECT_EQ(p.graph.FactorCounts().at("SE2RelativeGaussianLikelihoodFactor"),
-              (n - 1) + (n - 2));
+    EXPECT_EQ(p.graph.FactorCounts().at("SE2RelativeGaussianLikelihoodFactor"), (n - 1) + (n - 2));
   }
   LinearGaussianOptions half = Options(45, Space::kR2);
   half.loop_fraction = 0.5;
-  const int loops =
-      GenerateLinearGaussian(half, 1).graph.num_factors() - 1 - 44;
+  const int loops = GenerateLinearGaussian(half, 1).graph.num_factors() - 1 - 44;
   EXPECT_GT(loops, 10);
   EXPECT_LT(loops, 33);
 }
@@ -308,8 +288,7 @@ TEST(LinearGaussianGenerator, LoopPairsAreNonAdjacentAndShareThePoseGraphWalk) {
     }
   }
   for (const Variable& v : r2.graph.variables())
-    EXPECT_EQ(r2.ground_truth.PointAt(v.key), se2.ground_truth.PointAt(v.key))
-        << v.key;
+    EXPECT_EQ(r2.ground_truth.PointAt(v.key), se2.ground_truth.PointAt(v.key)) << v.key;
 }
 
 // The ground truth is a draw from the model: its squared Mahalanobis distance
@@ -326,9 +305,8 @@ TEST(LinearGaussianGenerator, TruthIsADrawFromTheModel) {
   std::vector<double> z;
   for (const FactorPtr& f : p.graph.factors()) {
     if (auto* b = dynamic_cast<const R2BetweenFactor*>(f.get())) {
-      const Eigen::Vector2d err =
-          b->measured() - (p.ground_truth.PointAt(b->keys()[1]) -
-                           p.ground_truth.PointAt(b->keys()[0]));
+      const Eigen::Vector2d err = b->measured() - (p.ground_truth.PointAt(b->keys()[1]) -
+                                                   p.ground_truth.PointAt(b->keys()[0]));
       z.push_back(err[0]);
       z.push_back(err[1]);
     }
@@ -344,8 +322,8 @@ TEST(LinearGaussianGenerator, TruthIsADrawFromTheModel) {
   const Problem q = GenerateLinearGaussian(nf, 11);
   for (const FactorPtr& f : q.graph.factors()) {
     if (auto* b = dynamic_cast<const R2BetweenFactor*>(f.get())) {
-      EXPECT_EQ(b->measured(), q.ground_truth.PointAt(b->keys()[1]) -
-                                   q.ground_truth.PointAt(b->keys()[0]));
+      EXPECT_EQ(b->measured(),
+                q.ground_truth.PointAt(b->keys()[1]) - q.ground_truth.PointAt(b->keys()[0]));
     }
   }
 }
@@ -385,8 +363,7 @@ TEST(LaplaceTruth, EqualsTheExactPosteriorOnLinearGaussianGraphs) {
   for (int n : {15, 150}) {
     const Problem p = GenerateLinearGaussian(Options(n, Space::kR2), 5);
     const GaussianTruth exact = ExactLinearGaussianPosterior(p.graph);
-    const GaussianTruth laplace =
-        LaplaceGaussianPosterior(p.graph, p.ground_truth);
+    const GaussianTruth laplace = LaplaceGaussianPosterior(p.graph, p.ground_truth);
     EXPECT_EQ(laplace.method, "laplace");
     EXPECT_LE(laplace.iterations, 3);
     EXPECT_NEAR(laplace.log_evidence, exact.log_evidence, 1e-8) << n;
@@ -411,18 +388,14 @@ TEST(LaplaceTruth, Se2AtSmallRotationNoiseMatchesItsR2Analogue) {
     const Problem p = GenerateLinearGaussian(Options(n, Space::kSE2), 4);
     const GaussianTruth se2 = LaplaceGaussianPosterior(p.graph, p.ground_truth);
     const Layout& layout = se2.layout;
-    auto heading = [&](const Key& k) {
-      return se2.mean[layout.OffsetOf(k) + 2];
-    };
+    auto heading = [&](const Key& k) { return se2.mean[layout.OffsetOf(k) + 2]; };
     FactorGraph gt, gh;
     for (const Variable& v : p.graph.variables()) {
       gt.AddVariable({v.key, VariableKind::kPose, Space::kR2});
       gh.AddVariable({v.key, VariableKind::kPose, Space::kR2});
     }
     for (const FactorPtr& f : p.graph.factors()) {
-      auto rot = [](double a) {
-        return Eigen::Rotation2Dd(a).toRotationMatrix();
-      };
+      auto rot = [](double a) { return Eigen::Rotation2Dd(a).toRotationMatrix(); };
       if (auto* pr = dynamic_cast<const SE2PriorFactor*>(f.get())) {
         // Log(P^-1 X): t = p_t + R(p_theta) e_t.
         const Eigen::Matrix3d c = pr->noise().covariance();
@@ -432,10 +405,8 @@ TEST(LaplaceTruth, Se2AtSmallRotationNoiseMatchesItsR2Analogue) {
             Eigen::Matrix2d(r * c.topLeftCorner<2, 2>() * r.transpose())));
         const double t0 = heading(pr->keys()[0]);
         gh.AddFactor(std::make_shared<R2PriorFactor>(
-            pr->keys()[0],
-            Eigen::Vector2d::Constant(t0 + WrapAngle(pr->mean().theta() - t0)),
-            "covariance",
-            Eigen::Matrix2d(c(2, 2) * Eigen::Matrix2d::Identity())));
+            pr->keys()[0], Eigen::Vector2d::Constant(t0 + WrapAngle(pr->mean().theta() - t0)),
+            "covariance", Eigen::Matrix2d(c(2, 2) * Eigen::Matrix2d::Identity())));
       } else {
         auto* b = dynamic_cast<const SE2BetweenFactor*>(f.get());
         ASSERT_NE(b, nullptr);
@@ -444,16 +415,12 @@ TEST(LaplaceTruth, Se2AtSmallRotationNoiseMatchesItsR2Analogue) {
         const double ti = heading(b->keys()[0]);
         const Eigen::Matrix2d r = rot(ti + b->measured().theta());
         gt.AddFactor(std::make_shared<R2BetweenFactor>(
-            b->keys()[0], b->keys()[1],
-            Eigen::Vector2d(rot(ti) * b->measured().translation()),
-            "covariance",
-            Eigen::Matrix2d(r * c.topLeftCorner<2, 2>() * r.transpose())));
+            b->keys()[0], b->keys()[1], Eigen::Vector2d(rot(ti) * b->measured().translation()),
+            "covariance", Eigen::Matrix2d(r * c.topLeftCorner<2, 2>() * r.transpose())));
         const double dt = heading(b->keys()[1]) - ti;
         gh.AddFactor(std::make_shared<R2BetweenFactor>(
             b->keys()[0], b->keys()[1],
-            Eigen::Vector2d::Constant(dt +
-                                      WrapAngle(b->measured().theta() - dt)),
-            "covariance",
+            Eigen::Vector2d::Constant(dt + WrapAngle(b->measured().theta() - dt)), "covariance",
             Eigen::Matrix2d(c(2, 2) * Eigen::Matrix2d::Identity())));
       }
     }

@@ -1,9 +1,9 @@
 // A corpus of malformed .fg files (tests/data/malformed), each with the exact
 // error text users see: path:line, the field, what was expected.
+#include <gtest/gtest.h>
+
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "problems/fg_io.h"
 #include "tests/common/test_data.h"
@@ -29,8 +29,7 @@ const std::vector<Case> kCases = {
     {"undeclared_variable.fg",
      "3: SE2R2RangeGaussianLikelihoodFactor names undeclared variable L9"},
     {"duplicate_variable.fg", "3: duplicate variable name X0"},
-    {"unknown_space.fg",
-     "2: unknown variable space \"SE3\" (expected SE2, R2, R1 or Bearing2D)"},
+    {"unknown_space.fg", "2: unknown variable space \"SE3\" (expected SE2, R2, R1 or Bearing2D)"},
     {"unknown_kind.fg",
      "2: unknown variable kind \"Robot\" (expected Pose, Landmark or Measurement)"},
     {"unknown_factor.fg", "3: unknown factor class \"SE2R2BogusFactor\""},

@@ -14,6 +14,9 @@
 //    LogLikelihood is; the gradient is always finite (0 where l = -inf);
 //  * Residual (factors with a least-squares form) is never NaN, and where a
 //    residual entry is infinite the log-likelihood is -inf.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cfloat>
 #include <cmath>
 #include <fstream>
@@ -23,9 +26,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "problems/fg_io.h"
 #include "problems/g2o_io.h"
@@ -58,9 +58,7 @@ struct Params {
 const std::map<std::string, std::function<std::string(const Params&)>>& Lines() {
   static const std::map<std::string, std::function<std::string(const Params&)>> lines = {
       {"UnarySE2ApproximateGaussianPriorFactor",
-       [](const Params& p) {
-         return "X0 1 2 " + Num(p.heading) + " covariance " + p.cov3;
-       }},
+       [](const Params& p) { return "X0 1 2 " + Num(p.heading) + " covariance " + p.cov3; }},
       {"SE2RelativeGaussianLikelihoodFactor",
        [](const Params& p) {
          return "X0 X1 " + Num(p.range) + " 0 " + Num(p.heading) + " covariance " + p.cov3;
@@ -103,8 +101,7 @@ const std::map<std::string, std::function<std::string(const Params&)>>& Lines() 
        [](const Params& p) {
          return "Observer X0 Observed X1 Weights 0.9 0.1 Binary "
                 "SE2RelativeGaussianLikelihoodFactor Observation " +
-                Num(p.range) + " 0 " + Num(p.heading) + " Sigma " + p.cov3 +
-                " NullSigmaScale 10";
+                Num(p.range) + " 0 " + Num(p.heading) + " Sigma " + p.cov3 + " NullSigmaScale 10";
        }},
   };
   return lines;
@@ -142,10 +139,10 @@ const char* kVariables =
 // x y), as a flat list of 10 numbers per point.
 std::vector<std::vector<double>> Points() {
   const double big = DBL_MAX;
-  const std::vector<double> positions = {0.0, 1e-300, -1.0, 1.0, 1e150, -1e150, 1e300, -1e300,
-                                         big, -big};
-  const std::vector<double> headings = {0.0,  kPi,    -kPi, std::nextafter(kPi, 0.0),
-                                        std::nextafter(-kPi, 0.0), 3 * kPi, 1e300, -big};
+  const std::vector<double> positions = {0.0,    1e-300, -1.0,   1.0, 1e150,
+                                         -1e150, 1e300,  -1e300, big, -big};
+  const std::vector<double> headings = {
+      0.0, kPi, -kPi, std::nextafter(kPi, 0.0), std::nextafter(-kPi, 0.0), 3 * kPi, 1e300, -big};
   std::vector<std::vector<double>> points;
   // Coincident: every variable at the same point.
   for (double p : positions)
@@ -192,7 +189,8 @@ TEST(NumericSafety, EveryFactorIsFiniteOrMinusInfNeverNan) {
   for (const auto& [name, line] : Lines()) {
     int built_of_class = 0;
     for (const Params& params : ParameterSets()) {
-      const std::string text = std::string(kVariables) + "Factor " + name + " " + line(params) + "\n";
+      const std::string text =
+          std::string(kVariables) + "Factor " + name + " " + line(params) + "\n";
       std::istringstream in(text);
       Problem p;
       try {
@@ -223,8 +221,8 @@ TEST(NumericSafety, EveryFactorIsFiniteOrMinusInfNeverNan) {
         const std::vector<Space> spaces = f.KeySpaces();
         for (std::size_t i = 0; i < spaces.size(); ++i)
           for (int j = 0; j < SpaceDimension(spaces[i]); ++j)
-            ASSERT_TRUE(std::isfinite(g[i][j])) << where.str() << ": d/dx[" << i << "][" << j
-                                                << "] = " << g[i][j];
+            ASSERT_TRUE(std::isfinite(g[i][j]))
+                << where.str() << ": d/dx[" << i << "][" << j << "] = " << g[i][j];
         if (f.ResidualDimension() > 0) {
           std::vector<double> r(f.ResidualDimension());
           f.Residual(ptrs.data(), r.data());
@@ -276,7 +274,8 @@ TEST(NumericSafety, TextReadersRejectNonFiniteNumbersWithPathAndLine) {
        [](const std::string& path) { ReadG2oFile(path, G2oOptions{G2oFormat::kG2o}); }},
       {"g2o-edge",
        [](const std::string& bad) {
-         return "VERTEX_SE2 0 0 0 0\nEDGE_SE2 0 1 1 0 0 " + bad + " 0 0 1 0 1\nVERTEX_SE2 1 1 0 0\n";
+         return "VERTEX_SE2 0 0 0 0\nEDGE_SE2 0 1 1 0 0 " + bad +
+                " 0 0 1 0 1\nVERTEX_SE2 1 1 0 0\n";
        },
        [](const std::string& path) { ReadG2oFile(path, G2oOptions{G2oFormat::kG2o}); }},
       {"toro",

@@ -99,8 +99,9 @@ TEST(ProblemFile, ContentOfNoFormatNamesTheFormatsTried) {
     ReadProblemFile(WriteFile(dir, "late.txt", std::string(kG2o) + "PARAMS_SE2OFFSET 0 0 0 0\n"));
     FAIL() << "accepted";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("late.txt:6: unknown g2o record type \"PARAMS_SE2OFFSET\""),
-              std::string::npos)
+    EXPECT_NE(
+        std::string(e.what()).find("late.txt:6: unknown g2o record type \"PARAMS_SE2OFFSET\""),
+        std::string::npos)
         << e.what();
   }
 }
@@ -124,7 +125,7 @@ TEST(ProblemFile, ToroEquivCollapsesTheEdgeAsToroDoes) {
   const Problem p = ReadProblemFile(WriteFile(dir, "equiv.dat", kToroEquiv));
   ASSERT_EQ(p.graph.num_variables(), 3);  // X3 merged into X2
   EXPECT_FALSE(p.ground_truth.Has("X3"));
-  ASSERT_EQ(p.graph.num_factors(), 4);    // the anchor, 0-1, 1-2, and 3-0 now 2-0
+  ASSERT_EQ(p.graph.num_factors(), 4);  // the anchor, 0-1, 1-2, and 3-0 now 2-0
   const FactorPtr& f = p.graph.factors()[3];
   EXPECT_EQ(f->keys(), (std::vector<Key>{"X2", "X0"}));
   // T_23 T_30 = (0, 0.01, 0) (-2, -0.01, 0) = (-2, 0, 0); C = C_23 + C_30.
@@ -176,20 +177,23 @@ TEST(ProblemFile, G2oTxtAndToroWithEquivSolveWithMapLaplaceAndNsfg) {
   const std::string dir = testing::FreshTestDir("problem_file");
   // As g2o's and GTSAM's example data ship: a .txt g2o pose graph and a TORO
   // log with an EQUIV line and no suffix of its own.
-  const std::string g2o = WriteFile(dir, "noisyToyGraph.txt",
-                                    "VERTEX_SE2 0 0.000000 0.000000 0.000000\n"
-                                    "VERTEX_SE2 1 1.030390 0.011350 -0.081596\n"
-                                    "VERTEX_SE2 2 2.036731 -0.129579 -0.301887\n"
-                                    "VERTEX_SE2 3 3.015114 -0.442755 -0.194015\n"
-                                    "EDGE_SE2 0 1 1.030390 0.011350 -0.081596 44.721360 0 0 44.721360 0 30.901699\n"
-                                    "EDGE_SE2 1 2 1.013900 -0.058639 -0.220291 44.721360 0 0 44.721360 0 30.901699\n"
-                                    "EDGE_SE2 2 3 1.027650 -0.007456 -0.043627 44.721360 0 0 44.721360 0 30.901699\n"
-                                    "EDGE_SE2 3 0 -3.000000 0.000000 0.000000 44.721360 0 0 44.721360 0 30.901699\n");
+  const std::string g2o =
+      WriteFile(dir, "noisyToyGraph.txt",
+                "VERTEX_SE2 0 0.000000 0.000000 0.000000\n"
+                "VERTEX_SE2 1 1.030390 0.011350 -0.081596\n"
+                "VERTEX_SE2 2 2.036731 -0.129579 -0.301887\n"
+                "VERTEX_SE2 3 3.015114 -0.442755 -0.194015\n"
+                "EDGE_SE2 0 1 1.030390 0.011350 -0.081596 44.721360 0 0 44.721360 0 30.901699\n"
+                "EDGE_SE2 1 2 1.013900 -0.058639 -0.220291 44.721360 0 0 44.721360 0 30.901699\n"
+                "EDGE_SE2 2 3 1.027650 -0.007456 -0.043627 44.721360 0 0 44.721360 0 30.901699\n"
+                "EDGE_SE2 3 0 -3.000000 0.000000 0.000000 44.721360 0 0 44.721360 0 30.901699\n");
   const std::string toro = WriteFile(dir, "equiv_log", kToroEquiv);
   for (const std::string& file : {g2o, toro}) {
-    const auto map = testing::Nsfg("solve " + file + " --solver map-laplace --quiet --out " + file + ".map");
+    const auto map =
+        testing::Nsfg("solve " + file + " --solver map-laplace --quiet --out " + file + ".map");
     EXPECT_EQ(map.status, 0) << map.out;
-    const auto ns = testing::Nsfg("solve " + file + " --nlive 100 --dlogz 0.5 --quiet --out " + file + ".ns");
+    const auto ns =
+        testing::Nsfg("solve " + file + " --nlive 100 --dlogz 0.5 --quiet --out " + file + ".ns");
     EXPECT_EQ(ns.status, 0) << ns.out;
     EXPECT_TRUE(std::filesystem::exists(file + ".ns/samples.npy"));
   }

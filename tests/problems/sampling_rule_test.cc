@@ -27,8 +27,8 @@
 #include <vector>
 
 #include "problems/factors.h"
-#include "problems/math.h"
 #include "problems/factors/point_observation.h"
+#include "problems/math.h"
 #include "problems/pose2.h"
 #include "problems/random.h"
 

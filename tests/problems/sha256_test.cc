@@ -2,10 +2,10 @@
 // survival function against tabulated quantiles.
 #include "problems/sha256.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "problems/math.h"
 

@@ -1,10 +1,10 @@
 // Every file of ../shared/data parses with the dimensions and factor counts
 // of docs/MODEL.md §11.
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <map>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "problems/fg_io.h"
 #include "problems/steps.h"
@@ -36,7 +36,8 @@ void Check(const std::string& relative, const Expected& e) {
 std::string PoseGraphFile(int i) {
   const std::string dir = testing::SharedData("PoseGraphs/test_" + std::to_string(i));
   for (const auto& f : std::filesystem::directory_iterator(dir))
-    if (f.path().extension() == ".fg") return f.path().string().substr(std::string(NSFG_SHARED_DATA).size() + 1);
+    if (f.path().extension() == ".fg")
+      return f.path().string().substr(std::string(NSFG_SHARED_DATA).size() + 1);
   return "";
 }
 

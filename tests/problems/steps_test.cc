@@ -1,10 +1,10 @@
 // Time steps as the authors' grouping (docs/MODEL.md §6).
 #include "problems/steps.h"
 
+#include <gtest/gtest.h>
+
 #include <fstream>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "problems/fg_io.h"
 #include "tests/common/graphs.h"
@@ -50,8 +50,7 @@ TEST(Steps, MultiRobotWithinStepOrderFollowsTheAuthorsFiling) {
                     f->keys()[1] + ")");
   }
   EXPECT_EQ(added, (std::vector<std::string>{"SE2Rel(A0,A1)", "SE2SE2(A1,B1)", "SE2SE2(A1,C1)",
-                                             "SE2Rel(B0,B1)", "SE2SE2(B1,C1)",
-                                             "SE2Rel(C0,C1)"}));
+                                             "SE2Rel(B0,B1)", "SE2SE2(B1,C1)", "SE2Rel(C0,C1)"}));
   const FactorGraph g1 = StepGraph(p.graph, plan, 1);
   EXPECT_EQ(VariableKeys(g1), (std::vector<Key>{"A0", "B0", "C0", "A1", "B1", "C1"}));
   EXPECT_EQ(g1.dimension(), 18);  // 9 + 9k
@@ -94,9 +93,9 @@ TEST(Steps, SingleRobotRangeOnlyMatchesTheReference) {
   for (int k = 0; k < 4; ++k) EXPECT_EQ(StepGraph(p.graph, plan, k).dimension(), 5 + 3 * k);
   EXPECT_EQ(VariableKeys(StepGraph(p.graph, plan, 3)),
             (std::vector<Key>{"X0", "L0", "X1", "X2", "X3"}));
-  EXPECT_EQ(FactorNames(StepGraph(p.graph, plan, 1)),
-            (std::vector<std::string>{"UnaryS(X0)", "SE2R2R(X0,L0)", "SE2Rel(X0,X1)",
-                                      "SE2R2R(X1,L0)"}));
+  EXPECT_EQ(
+      FactorNames(StepGraph(p.graph, plan, 1)),
+      (std::vector<std::string>{"UnaryS(X0)", "SE2R2R(X0,L0)", "SE2Rel(X0,X1)", "SE2R2R(X1,L0)"}));
   // The step-k variable ordering matches the authors' shipped ordering files.
   for (int k = 0; k < 4; ++k) {
     std::ifstream f(testing::SharedData("SingleRobotRangeOnly/seed1/reference_runs/dyn1/step" +
@@ -111,8 +110,8 @@ TEST(Steps, SingleRobotRangeOnlyMatchesTheReference) {
 TEST(Steps, Plaza1MatchesTheReference) {
   NSFG_REQUIRE_SHARED_DATA();
   for (const char* variant : {"Plaza1EFG", "Plaza1ADA0.6EFG"}) {
-    const Problem p = ReadFgFile(testing::SharedData(std::string("Plaza1/") + variant +
-                                                     "/factor_graph_trim.fg"));
+    const Problem p =
+        ReadFgFile(testing::SharedData(std::string("Plaza1/") + variant + "/factor_graph_trim.fg"));
     const StepPlan plan = PlanSteps(p.graph);
     ASSERT_EQ(plan.num_steps(), 29);
     EXPECT_EQ(plan.new_variables[0], (std::vector<Key>{"X0", "L0", "L1", "L2", "L3"}));

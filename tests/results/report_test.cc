@@ -4,12 +4,12 @@
 // The page in a real browser: tests/bench/report_cli_test.cc.
 #include "results/report.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <regex>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "problems/core.h"
 #include "tests/common/test_data.h"
@@ -19,9 +19,9 @@ namespace nsfg {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::FreshTestDir;
 using ::testing::HasSubstr;
 using ::testing::Not;
-using testing::FreshTestDir;
 
 int Count(const std::string& text, const std::string& what) {
   int n = 0;
@@ -78,23 +78,35 @@ std::string SuiteWithReferences() {
     fs::create_directories(fs::path(path).parent_path());
     std::ofstream(path) << j.dump(2);
   };
-  const nlohmann::json check = {{"name", "log_evidence_chi2"}, {"description", "runs agree <&>"},
-                                {"applicable", true}, {"passed", true}, {"statistic", 0.5},
-                                {"comparison", ">"}, {"threshold", 0.01}};
+  const nlohmann::json check = {{"name", "log_evidence_chi2"},
+                                {"description", "runs agree <&>"},
+                                {"applicable", true},
+                                {"passed", true},
+                                {"statistic", 0.5},
+                                {"comparison", ">"},
+                                {"threshold", 0.01}};
   nlohmann::json failing = check;
   failing["name"] = "marginal_ks";
   failing["passed"] = false;
   const std::string good(64, 'a'), bad(64, 'b'), broken(64, 'c');
   write(dir + "/references/" + good + "/certificate.json",
-        {{"certified", true}, {"failed_checks", nlohmann::json::array()}, {"log_evidence", -2.8},
-         {"log_evidence_error", 0.05}, {"num_runs", 4}, {"num_samples", 1000}, {"num_calls", 12345},
-         {"wall_seconds", 1.5}, {"checks", {check}},
-         {"runs", {{{"seed", 7}, {"sampler", "rwalk"}, {"status", "converged"}, {"log_evidence", -2.7}}}}});
+        {{"certified", true},
+         {"failed_checks", nlohmann::json::array()},
+         {"log_evidence", -2.8},
+         {"log_evidence_error", 0.05},
+         {"num_runs", 4},
+         {"num_samples", 1000},
+         {"num_calls", 12345},
+         {"wall_seconds", 1.5},
+         {"checks", {check}},
+         {"runs",
+          {{{"seed", 7}, {"sampler", "rwalk"}, {"status", "converged"}, {"log_evidence", -2.7}}}}});
   write(dir + "/references/" + good + "/floors.json",
         {{"mmd2_floor", -0.0003}, {"c2st_floor", 0.5}, {"c2st_floor_binomial_sd", 0.011}});
   write(dir + "/references/" + bad + "/certificate.json",
         {{"certified", false}, {"failed_checks", {"marginal_ks"}}, {"checks", {check, failing}}});
-  write(dir + "/references/" + broken + "/failure.json", {{"status", "timeout"}, {"error", "killed after 60 s"}});
+  write(dir + "/references/" + broken + "/failure.json",
+        {{"status", "timeout"}, {"error", "killed after 60 s"}});
   return dir;
 }
 
@@ -103,7 +115,8 @@ TEST(RenderReportHtml, HasEverySectionTableAndCertificate) {
   ReportInput in = ReadReportInput(dir);
   ASSERT_EQ(in.references.size(), 3u);
   in.figures.push_back({"figures/bars.png", "bars <caption>", "bars", "", -1});
-  in.figures.push_back({"figures/samples_plaza1-ada0.0_s2.png", "samples", "samples", "plaza1-ada0.0", 2});
+  in.figures.push_back(
+      {"figures/samples_plaza1-ada0.0_s2.png", "samples", "samples", "plaza1-ada0.0", 2});
   in.report_context = {{"version", "0.1.0"}, {"host", "test-host"}};
   const std::string html = RenderReportHtml(in);
   EXPECT_EQ(html, RenderReportHtml(in));  // deterministic
@@ -122,7 +135,8 @@ TEST(RenderReportHtml, HasEverySectionTableAndCertificate) {
   for (const TableRow& r : table.rows) groups.insert({r.problem_class, r.params, r.step});
   EXPECT_EQ(Count(html, "<table class=\"sortable results\""), static_cast<int>(groups.size()));
   // Every failed, timed-out and unconverged job with its reason.
-  const std::string not_ok = html.substr(html.find("id=\"not-ok\""), html.find("id=\"references\"") - html.find("id=\"not-ok\""));
+  const std::string not_ok = html.substr(
+      html.find("id=\"not-ok\""), html.find("id=\"references\"") - html.find("id=\"not-ok\""));
   ASSERT_EQ(table.not_ok.size(), 3u);
   for (const SummaryTable::NotOk& r : table.not_ok) {
     EXPECT_THAT(not_ok, HasSubstr(HtmlEscape(r.job_id)));
@@ -134,9 +148,12 @@ TEST(RenderReportHtml, HasEverySectionTableAndCertificate) {
   EXPECT_THAT(html, HasSubstr("class=\"num close\""));
   // Certificates, each with its checks; the failed build with its error.
   EXPECT_EQ(Count(html, "<article class=\"certificate\""), 3);
-  EXPECT_THAT(html, HasSubstr("data-address=\"" + std::string(64, 'a') + "\" data-status=\"certified\""));
-  EXPECT_THAT(html, HasSubstr("data-address=\"" + std::string(64, 'b') + "\" data-status=\"not certified\""));
-  EXPECT_THAT(html, HasSubstr("data-address=\"" + std::string(64, 'c') + "\" data-status=\"timeout\""));
+  EXPECT_THAT(html,
+              HasSubstr("data-address=\"" + std::string(64, 'a') + "\" data-status=\"certified\""));
+  EXPECT_THAT(html, HasSubstr("data-address=\"" + std::string(64, 'b') +
+                              "\" data-status=\"not certified\""));
+  EXPECT_THAT(html,
+              HasSubstr("data-address=\"" + std::string(64, 'c') + "\" data-status=\"timeout\""));
   EXPECT_THAT(html, HasSubstr("killed after 60 s"));
   EXPECT_EQ(Count(html, "data-check=\"log_evidence_chi2\""), 2);
   EXPECT_EQ(Count(html, "data-check=\"marginal_ks\""), 1);
@@ -156,7 +173,8 @@ TEST(RenderReportHtml, HasEverySectionTableAndCertificate) {
 
 TEST(ReadReportInput, NamesABrokenCertificate) {
   const std::string dir = SuiteWithReferences();
-  std::ofstream(dir + "/references/" + std::string(64, 'b') + "/certificate.json") << "{\"certified\": ";
+  std::ofstream(dir + "/references/" + std::string(64, 'b') + "/certificate.json")
+      << "{\"certified\": ";
   try {
     ReadReportInput(dir);
     ADD_FAILURE() << "accepted a broken certificate.json";

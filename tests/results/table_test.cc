@@ -6,13 +6,13 @@
 // review the diff: the test passes trivially while updating).
 #include "results/table.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "problems/core.h"
 #include "tests/common/no_non_finite.h"
@@ -47,7 +47,8 @@ nlohmann::json Record(const std::string& job_id, const std::string& cls, const s
           {"error", status == "ok" ? "" : "boom"},
           {"wall_seconds", 1.0},
           {"statistics", {{"solve_seconds", nullptr}, {"log_evidence", nullptr}}},
-          {"metrics", {{"truth", {{"rmse", rmse}, {"heading_error", nullptr}}}, {"reference", nullptr}}}};
+          {"metrics",
+           {{"truth", {{"rmse", rmse}, {"heading_error", nullptr}}}, {"reference", nullptr}}}};
 }
 
 TEST(StudentT975, MatchesTabulatedQuantiles) {
@@ -77,14 +78,17 @@ TEST(FormatMeanCi, RoundsTheHalfWidthToTwoSignificantDigits) {
 TEST(Summarize, HybridPriorGetsOneFootnotePerProblemStepAndSolver) {
   std::vector<BenchRecord> records;
   for (int i = 0; i < 2; ++i) {
-    nlohmann::json r = Record(std::string("h").append(std::to_string(i)), "sensor-network", "nsfg", "ok", 0.1, i);
+    nlohmann::json r =
+        Record(std::string("h").append(std::to_string(i)), "sensor-network", "nsfg", "ok", 0.1, i);
     r["statistics"]["hybrid_prior"] = {
         {"unreached_variables", {"1"}},
         {"unreached_prior",
-         {{"kind", "box"}, {"box", {{"x_min", -1.2}, {"x_max", 1.8}, {"y_min", -1.2}, {"y_max", 1.8}}}}}};
+         {{"kind", "box"},
+          {"box", {{"x_min", -1.2}, {"x_max", 1.8}, {"y_min", -1.2}, {"y_max", 1.8}}}}}};
     records.push_back(ParseBenchRecord(r, "h.json", "."));
   }
-  records.push_back(ParseBenchRecord(Record("n", "sensor-network", "ns-uniform", "ok", 0.1, 2), "n.json", "."));
+  records.push_back(
+      ParseBenchRecord(Record("n", "sensor-network", "ns-uniform", "ok", 0.1, 2), "n.json", "."));
   const SummaryTable t = Summarize(records);
   ASSERT_EQ(t.hybrid_priors.size(), 1u);
   EXPECT_EQ(t.hybrid_priors[0].solver, "nsfg");
@@ -94,7 +98,8 @@ TEST(Summarize, HybridPriorGetsOneFootnotePerProblemStepAndSolver) {
   // Records without the field (every other solver, older records): no footnote.
   records.pop_back();
   records.erase(records.begin(), records.begin() + 2);
-  records.push_back(ParseBenchRecord(Record("m", "range-only", "nsfg", "ok", 0.1, 3), "m.json", "."));
+  records.push_back(
+      ParseBenchRecord(Record("m", "range-only", "nsfg", "ok", 0.1, 3), "m.json", "."));
   EXPECT_THAT(FormatMarkdown(Summarize(records)), ::testing::Not(HasSubstr("Hybrid NSFG prior")));
 }
 
@@ -103,10 +108,13 @@ TEST(Summarize, MeanAndStudentIntervalOverOkJobsOnly) {
   const double rmse[] = {1.0, 2.0, 3.0};
   for (int i = 0; i < 3; ++i)
     records.push_back(ParseBenchRecord(
-        Record(std::string("j").append(std::to_string(i)), "range-only", "nsfg", "ok", rmse[i], i), "r.json", "."));
+        Record(std::string("j").append(std::to_string(i)), "range-only", "nsfg", "ok", rmse[i], i),
+        "r.json", "."));
   // A failed job's number must not enter the mean.
-  records.push_back(ParseBenchRecord(Record("j3", "range-only", "nsfg", "failed", 100.0, 3), "f.json", "."));
-  records.push_back(ParseBenchRecord(Record("j4", "range-only", "smc", "ok", 5.0, 4), "s.json", "."));
+  records.push_back(
+      ParseBenchRecord(Record("j3", "range-only", "nsfg", "failed", 100.0, 3), "f.json", "."));
+  records.push_back(
+      ParseBenchRecord(Record("j4", "range-only", "smc", "ok", 5.0, 4), "s.json", "."));
   // Nor an unconverged (budget-stopped) job's, though its record has one.
   records.push_back(
       ParseBenchRecord(Record("j5", "range-only", "nsfg", "unconverged", 50.0, 5), "u.json", "."));
@@ -122,7 +130,7 @@ TEST(Summarize, MeanAndStudentIntervalOverOkJobsOnly) {
   EXPECT_EQ(m.n, 3);
   EXPECT_DOUBLE_EQ(m.mean, 2.0);
   ASSERT_TRUE(m.ci95.has_value());
-  EXPECT_NEAR(*m.ci95, 4.30265272975 / std::sqrt(3.0), 1e-9);  // s = 1
+  EXPECT_NEAR(*m.ci95, 4.30265272975 / std::sqrt(3.0), 1e-9);   // s = 1
   EXPECT_FALSE(t.rows[1].metrics.at("rmse").ci95.has_value());  // n = 1: no interval
   ASSERT_EQ(t.not_ok.size(), 2u);
   EXPECT_EQ(t.not_ok[0].job_id, "j3");
@@ -135,7 +143,8 @@ TEST(Summarize, MeanAndStudentIntervalOverOkJobsOnly) {
 TEST(Summarize, SplitsAClassByParametersOnlyWhenTheyDiffer) {
   std::vector<BenchRecord> records;
   for (int i = 0; i < 4; ++i) {
-    nlohmann::json j = Record(std::string("p").append(std::to_string(i)), "plaza1", "nsfg", "ok", 1.0 + i, i);
+    nlohmann::json j =
+        Record(std::string("p").append(std::to_string(i)), "plaza1", "nsfg", "ok", 1.0 + i, i);
     j["problem"]["generator"] = {{"params", {{"ambiguous_fraction", i < 2 ? 0.0 : 0.2}}}};
     records.push_back(ParseBenchRecord(j, "p.json", "."));
   }
@@ -174,10 +183,9 @@ TEST(Table, MatchesGoldenFiles) {
   const std::vector<BenchRecord> records = ReadBenchRecords({dir});
   EXPECT_EQ(records.size(), 23u);
   const SummaryTable t = Summarize(records);
-  const std::pair<std::string, std::string> outputs[] = {
-      {"expected_summary.md", FormatMarkdown(t)},
-      {"expected_summary.csv", FormatCsv(t)},
-      {"expected_summary.tex", FormatLatex(t)}};
+  const std::pair<std::string, std::string> outputs[] = {{"expected_summary.md", FormatMarkdown(t)},
+                                                         {"expected_summary.csv", FormatCsv(t)},
+                                                         {"expected_summary.tex", FormatLatex(t)}};
   const char* update = std::getenv("NSFG_UPDATE_GOLDEN");
   for (const auto& [file, text] : outputs) {
     if (update && std::string(update) == "1") {
@@ -195,16 +203,19 @@ TEST(Table, MergesShardsFromSeveralDirectories) {
   fs::create_directories(dir + "/b/records");
   int i = 0;
   for (const auto& e : fs::directory_iterator(testing::TestData("bench_records/records")))
-    fs::copy_file(e.path(), dir + (i++ % 2 ? "/a" : "/b") + "/records/" + e.path().filename().string());
+    fs::copy_file(e.path(),
+                  dir + (i++ % 2 ? "/a" : "/b") + "/records/" + e.path().filename().string());
   const SummaryTable t = Summarize(ReadBenchRecords({dir + "/a", dir + "/b"}));
-  EXPECT_EQ(FormatMarkdown(t), ReadFileText(testing::TestData("bench_records/expected_summary.md")));
+  EXPECT_EQ(FormatMarkdown(t),
+            ReadFileText(testing::TestData("bench_records/expected_summary.md")));
 }
 
 TEST(Table, RefusesTheSameJobTwice) {
   const std::string dir = FreshTestDir("nsfg_table");
   for (const char* shard : {"/a", "/b"}) {
     fs::create_directories(dir + shard + "/records");
-    WriteText(dir + shard + "/records/j0.json", Record("j0", "range-only", "nsfg", "ok", 1.0, 0).dump());
+    WriteText(dir + shard + "/records/j0.json",
+              Record("j0", "range-only", "nsfg", "ok", 1.0, 0).dump());
   }
   try {
     ReadBenchRecords({dir + "/a", dir + "/b"});
@@ -234,31 +245,37 @@ TEST(Table, RefusesMalformedSuiteDirectories) {
 
   fs::create_directories(dir + "/corrupt/records");
   WriteText(dir + "/corrupt/records/j0.json", "{\"schema\": ");
-  EXPECT_THAT(message(dir + "/corrupt"), HasSubstr(dir + "/corrupt/records/j0.json: not valid JSON"));
+  EXPECT_THAT(message(dir + "/corrupt"),
+              HasSubstr(dir + "/corrupt/records/j0.json: not valid JSON"));
 
   fs::create_directories(dir + "/schema/records");
   nlohmann::json other = Record("j0", "range-only", "nsfg", "ok", 1.0, 0);
   other["schema"] = "nsfg.bench.record/2";
   WriteText(dir + "/schema/records/j0.json", other.dump());
-  EXPECT_THAT(message(dir + "/schema"),
-              HasSubstr(dir + "/schema/records/j0.json: field /schema: expected \"nsfg.bench.record/1\""));
+  EXPECT_THAT(
+      message(dir + "/schema"),
+      HasSubstr(dir + "/schema/records/j0.json: field /schema: expected \"nsfg.bench.record/1\""));
 
   fs::create_directories(dir + "/mixed/records");
-  WriteText(dir + "/mixed/records/j0.json", Record("j0", "range-only", "nsfg", "ok", 1.0, 0).dump());
+  WriteText(dir + "/mixed/records/j0.json",
+            Record("j0", "range-only", "nsfg", "ok", 1.0, 0).dump());
   nlohmann::json b = Record("j1", "range-only", "nsfg", "ok", 1.0, 1);
   b["suite"] = "other";
   WriteText(dir + "/mixed/records/j1.json", b.dump());
-  EXPECT_THAT(message(dir + "/mixed"),
-              HasSubstr(dir + "/mixed/records/j1.json: suite \"other\" differs from suite \"unit\""));
+  EXPECT_THAT(
+      message(dir + "/mixed"),
+      HasSubstr(dir + "/mixed/records/j1.json: suite \"other\" differs from suite \"unit\""));
 
   fs::create_directories(dir + "/fields/records");
   nlohmann::json c = Record("j0", "range-only", "nsfg", "done", 1.0, 0);
   WriteText(dir + "/fields/records/j0.json", c.dump());
-  EXPECT_THAT(message(dir + "/fields"), HasSubstr("j0.json: field /status: expected ok, failed, timeout or unconverged"));
+  EXPECT_THAT(message(dir + "/fields"),
+              HasSubstr("j0.json: field /status: expected ok, failed, timeout or unconverged"));
   c = Record("j0", "range-only", "nsfg", "ok", "0.5", 0);
   WriteText(dir + "/fields/records/j0.json", c.dump());
-  EXPECT_THAT(message(dir + "/fields"),
-              HasSubstr("j0.json: field /metrics/truth/rmse: expected a number or null, got \"0.5\""));
+  EXPECT_THAT(
+      message(dir + "/fields"),
+      HasSubstr("j0.json: field /metrics/truth/rmse: expected a number or null, got \"0.5\""));
   c = Record("j0", "range-only", "nsfg", "ok", 1.0, 0);
   c["solver"].erase("label");
   WriteText(dir + "/fields/records/j0.json", c.dump());

@@ -5,17 +5,17 @@
 // tolerances come from the estimator's own reported error.
 #include "solvers/bridge_sampling.h"
 
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Cholesky>
-#include <Eigen/Core>
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "problems/factors.h"
 #include "problems/math.h"
@@ -39,8 +39,8 @@ using testing::Nsfg;
 // n exact draws of N(mean, covariance) over `layout`, shifted by `shift`
 // (in units of each coordinate's sd).
 SampleSet GaussianSamples(const Layout& layout, const Eigen::VectorXd& mean,
-                          const Eigen::MatrixXd& covariance, int n,
-                          std::uint64_t seed, double shift = 0.0) {
+                          const Eigen::MatrixXd& covariance, int n, std::uint64_t seed,
+                          double shift = 0.0) {
   const int d = static_cast<int>(mean.size());
   const Eigen::MatrixXd l = Eigen::LLT<Eigen::MatrixXd>(covariance).matrixL();
   Rng rng(seed, 99);
@@ -50,25 +50,21 @@ SampleSet GaussianSamples(const Layout& layout, const Eigen::VectorXd& mean,
   Eigen::VectorXd z(d);
   for (int i = 0; i < n; ++i) {
     for (int k = 0; k < d; ++k) z[k] = rng.Normal();
-    s.samples.row(i) =
-        (mean + l * z + shift * covariance.diagonal().cwiseSqrt()).transpose();
+    s.samples.row(i) = (mean + l * z + shift * covariance.diagonal().cwiseSqrt()).transpose();
   }
   return s;
 }
 
 TEST(BridgeSampling, LinearGaussianWithinThreeReportedErrors) {
   const LinearGaussian lg = MakeChainWithLoops();
-  const SampleSet s =
-      GaussianSamples(lg.graph.MakeLayout(), lg.mean, lg.covariance, 4000, 1);
-  for (BridgeProposal proposal :
-       {BridgeProposal::kNormal, BridgeProposal::kStudentT}) {
+  const SampleSet s = GaussianSamples(lg.graph.MakeLayout(), lg.mean, lg.covariance, 4000, 1);
+  for (BridgeProposal proposal : {BridgeProposal::kNormal, BridgeProposal::kStudentT}) {
     BridgeSamplingOptions o;
     o.proposal = proposal;
     o.seed = 7;
     const BridgeSamplingResult r = BridgeSamplingEvidence(lg.graph, s, o);
     ASSERT_EQ(r.status, BridgeStatus::kConverged) << r.message;
-    EXPECT_NEAR(r.log_evidence, lg.log_evidence, 3 * r.log_evidence_error)
-        << r.BriefReport();
+    EXPECT_NEAR(r.log_evidence, lg.log_evidence, 3 * r.log_evidence_error) << r.BriefReport();
     EXPECT_GT(r.log_evidence_error, 0.0);
     EXPECT_LT(r.log_evidence_error, 0.05) << r.BriefReport();
     EXPECT_EQ(r.n1, 2000);
@@ -88,12 +84,10 @@ TEST(BridgeSampling, LinearGaussianWithinThreeReportedErrors) {
 TEST(BridgeSampling, LinearGaussianErrorIsCalibratedOverTwentyFiveSeeds) {
   const LinearGaussian lg = MakeChainWithLoops();
   const Layout layout = lg.graph.MakeLayout();
-  for (BridgeProposal proposal :
-       {BridgeProposal::kNormal, BridgeProposal::kStudentT}) {
+  for (BridgeProposal proposal : {BridgeProposal::kNormal, BridgeProposal::kStudentT}) {
     std::vector<double> z;
     for (std::uint64_t seed = 100; seed < 125; ++seed) {
-      const SampleSet s =
-          GaussianSamples(layout, lg.mean, lg.covariance, 1000, seed);
+      const SampleSet s = GaussianSamples(layout, lg.mean, lg.covariance, 1000, seed);
       BridgeSamplingOptions o;
       o.proposal = proposal;
       o.seed = seed;
@@ -103,23 +97,20 @@ TEST(BridgeSampling, LinearGaussianErrorIsCalibratedOverTwentyFiveSeeds) {
     }
     const Eigen::Map<const Eigen::VectorXd> zv(z.data(), z.size());
     const double mean = zv.mean();
-    const double sd =
-        std::sqrt((zv.array() - mean).square().sum() / (z.size() - 1.0));
+    const double sd = std::sqrt((zv.array() - mean).square().sum() / (z.size() - 1.0));
     std::printf(
         "%s proposal: (log Z - truth) / error over %zu seeds: mean %.2f, sd "
         "%.2f\n",
         ToString(proposal), z.size(), mean, sd);
     EXPECT_GE(sd, 0.6) << ToString(proposal);
     EXPECT_LE(sd, 1.5) << ToString(proposal);
-    EXPECT_LT(std::abs(mean), 3.0 * sd / std::sqrt(z.size()))
-        << ToString(proposal);
+    EXPECT_LT(std::abs(mean), 3.0 * sd / std::sqrt(z.size())) << ToString(proposal);
   }
 }
 
 TEST(BridgeSampling, SameSeedSameResultOtherSeedOtherDraws) {
   const LinearGaussian lg = MakeChainWithLoops();
-  const SampleSet s =
-      GaussianSamples(lg.graph.MakeLayout(), lg.mean, lg.covariance, 600, 3);
+  const SampleSet s = GaussianSamples(lg.graph.MakeLayout(), lg.mean, lg.covariance, 600, 3);
   BridgeSamplingOptions o;
   o.seed = 11;
   const BridgeSamplingResult a = BridgeSamplingEvidence(lg.graph, s, o);
@@ -141,13 +132,11 @@ TEST(BridgeSampling, SameSeedSameResultOtherSeedOtherDraws) {
 // posterior, and the estimate lands many reported errors from the truth.
 TEST(BridgeSampling, ShiftedSamplesGiveAWrongEvidence) {
   const LinearGaussian lg = MakeChainWithLoops();
-  const SampleSet s = GaussianSamples(lg.graph.MakeLayout(), lg.mean,
-                                      lg.covariance, 4000, 1, /*shift=*/1.0);
-  const BridgeSamplingResult r =
-      BridgeSamplingEvidence(lg.graph, s, BridgeSamplingOptions());
+  const SampleSet s =
+      GaussianSamples(lg.graph.MakeLayout(), lg.mean, lg.covariance, 4000, 1, /*shift=*/1.0);
+  const BridgeSamplingResult r = BridgeSamplingEvidence(lg.graph, s, BridgeSamplingOptions());
   ASSERT_NE(r.status, BridgeStatus::kFailed) << r.message;
-  EXPECT_GT(std::abs(r.log_evidence - lg.log_evidence),
-            10 * r.log_evidence_error)
+  EXPECT_GT(std::abs(r.log_evidence - lg.log_evidence), 10 * r.log_evidence_error)
       << r.BriefReport();
 }
 
@@ -178,8 +167,7 @@ TEST(BridgeSampling, SE2PriorAcrossTheHeadingSeamHasEvidenceZero) {
   }
   ASSERT_GT(above, n / 2);
   ASSERT_GT(below, n / 10);  // the seam is crossed
-  for (BridgeProposal proposal :
-       {BridgeProposal::kNormal, BridgeProposal::kStudentT}) {
+  for (BridgeProposal proposal : {BridgeProposal::kNormal, BridgeProposal::kStudentT}) {
     BridgeSamplingOptions o;
     o.proposal = proposal;
     o.dof = 4;
@@ -187,8 +175,7 @@ TEST(BridgeSampling, SE2PriorAcrossTheHeadingSeamHasEvidenceZero) {
     const BridgeSamplingResult r = BridgeSamplingEvidence(graph, s, o);
     ASSERT_EQ(r.status, BridgeStatus::kConverged) << r.message;
     EXPECT_EQ(r.num_headings, 1);
-    EXPECT_NEAR(r.log_evidence, 0.0, 3 * r.log_evidence_error)
-        << r.BriefReport();
+    EXPECT_NEAR(r.log_evidence, 0.0, 3 * r.log_evidence_error) << r.BriefReport();
     EXPECT_LT(r.log_evidence_error, 0.03) << r.BriefReport();
   }
 }
@@ -206,8 +193,8 @@ TEST(BridgeSampling, DiffuseHeadingProposalIsRenormalisedOnTheCircle) {
       const double e = x[2] - centre + kTwoPi * k;
       wrapped += std::exp(-0.5 * e * e / (sd * sd));
     }
-    return LogNormal1(x[0] - 0.5, 1.0) + LogNormal1(x[1] + 1.0, 0.5) +
-           std::log(wrapped) - 0.5 * kLogTwoPi - std::log(sd);
+    return LogNormal1(x[0] - 0.5, 1.0) + LogNormal1(x[1] + 1.0, 0.5) + std::log(wrapped) -
+           0.5 * kLogTwoPi - std::log(sd);
   };
   Rng rng(8, 2);
   SampleSet s;
@@ -223,28 +210,23 @@ TEST(BridgeSampling, DiffuseHeadingProposalIsRenormalisedOnTheCircle) {
   ASSERT_EQ(r.status, BridgeStatus::kConverged) << r.message;
   EXPECT_NEAR(r.log_evidence, 0.0, 3 * r.log_evidence_error) << r.BriefReport();
   EXPECT_LT(r.log_truncation_mass, -0.03);
-  EXPECT_GT(std::abs(r.log_truncation_mass), 3 * r.log_evidence_error)
-      << r.BriefReport();
+  EXPECT_GT(std::abs(r.log_truncation_mass), 3 * r.log_evidence_error) << r.BriefReport();
   EXPECT_GT(r.proposal_attempts, r.n2);  // rejection happened
 }
 
 // Equal-weight nested-sampling rows repeat: the duplicate-row ESS sees it.
 TEST(BridgeSampling, RepeatedRowsReduceTheEffectiveSize) {
   const LinearGaussian lg = MakeChainWithLoops();
-  const SampleSet base =
-      GaussianSamples(lg.graph.MakeLayout(), lg.mean, lg.covariance, 1500, 6);
+  const SampleSet base = GaussianSamples(lg.graph.MakeLayout(), lg.mean, lg.covariance, 1500, 6);
   SampleSet s = base;
   s.samples.resize(4500, base.samples.cols());
   // Each row three times, in a scrambled order (as resampling leaves them).
-  for (int i = 0; i < 4500; ++i)
-    s.samples.row(i) = base.samples.row((i * 7919) % 1500);
-  const BridgeSamplingResult r =
-      BridgeSamplingEvidence(lg.graph, s, BridgeSamplingOptions());
+  for (int i = 0; i < 4500; ++i) s.samples.row(i) = base.samples.row((i * 7919) % 1500);
+  const BridgeSamplingResult r = BridgeSamplingEvidence(lg.graph, s, BridgeSamplingOptions());
   ASSERT_EQ(r.status, BridgeStatus::kConverged) << r.message;
   EXPECT_LT(r.effective_n1_unique_rows, 0.5 * r.n1);
   EXPECT_LE(r.effective_n1_error, r.effective_n1_unique_rows);
-  EXPECT_NEAR(r.log_evidence, lg.log_evidence, 3 * r.log_evidence_error)
-      << r.BriefReport();
+  EXPECT_NEAR(r.log_evidence, lg.log_evidence, 3 * r.log_evidence_error) << r.BriefReport();
 }
 
 // Nested sampling's equal-weight output resamples its points with
@@ -257,13 +239,11 @@ TEST(BridgeSampling, ResampledRowsErrorIsCalibratedOverTwentyFiveSeeds) {
   std::vector<double> z;
   double ess_fraction = 0.0;
   for (std::uint64_t seed = 200; seed < 225; ++seed) {
-    const SampleSet base =
-        GaussianSamples(layout, lg.mean, lg.covariance, 1000, seed);
+    const SampleSet base = GaussianSamples(layout, lg.mean, lg.covariance, 1000, seed);
     SampleSet s = base;
     s.samples.resize(3000, base.samples.cols());
     Rng pick(seed, 5);
-    for (int i = 0; i < 3000; ++i)
-      s.samples.row(i) = base.samples.row(pick.UniformInt(1000));
+    for (int i = 0; i < 3000; ++i) s.samples.row(i) = base.samples.row(pick.UniformInt(1000));
     BridgeSamplingOptions o;
     o.seed = seed;
     const BridgeSamplingResult r = BridgeSamplingEvidence(lg.graph, s, o);
@@ -273,8 +253,7 @@ TEST(BridgeSampling, ResampledRowsErrorIsCalibratedOverTwentyFiveSeeds) {
   }
   const Eigen::Map<const Eigen::VectorXd> zv(z.data(), z.size());
   const double mean = zv.mean();
-  const double sd =
-      std::sqrt((zv.array() - mean).square().sum() / (z.size() - 1.0));
+  const double sd = std::sqrt((zv.array() - mean).square().sum() / (z.size() - 1.0));
   std::printf(
       "resampled rows: effective N1 / N1 %.2f; (log Z - truth) / error: mean "
       "%.2f, sd %.2f\n",
@@ -287,8 +266,7 @@ TEST(BridgeSampling, ResampledRowsErrorIsCalibratedOverTwentyFiveSeeds) {
 
 TEST(BridgeSampling, HittingMaxIterationsIsReported) {
   const LinearGaussian lg = MakeChainWithLoops();
-  const SampleSet s =
-      GaussianSamples(lg.graph.MakeLayout(), lg.mean, lg.covariance, 600, 3);
+  const SampleSet s = GaussianSamples(lg.graph.MakeLayout(), lg.mean, lg.covariance, 600, 3);
   BridgeSamplingOptions o;
   o.max_iterations = 1;
   const BridgeSamplingResult r = BridgeSamplingEvidence(lg.graph, s, o);
@@ -319,8 +297,7 @@ TEST(BridgeSampling, OptionsAndInputsAreValidated) {
   testing::ExpectInvalidField(o, "min_truncation_mass");
 
   const LinearGaussian lg = MakeChainWithLoops();
-  SampleSet s =
-      GaussianSamples(lg.graph.MakeLayout(), lg.mean, lg.covariance, 20, 3);
+  SampleSet s = GaussianSamples(lg.graph.MakeLayout(), lg.mean, lg.covariance, 20, 3);
   EXPECT_THROW(BridgeSamplingEvidence(lg.graph, s, BridgeSamplingOptions()),
                std::invalid_argument);  // fewer than 2 (D + 2) rows
   s = GaussianSamples(lg.graph.MakeLayout(), lg.mean, lg.covariance, 100, 3);
@@ -330,8 +307,7 @@ TEST(BridgeSampling, OptionsAndInputsAreValidated) {
   FactorGraph other;
   other.AddVariable({"Q0", VariableKind::kPose, Space::kR2});
   s.log_weights.resize(0);
-  EXPECT_THROW(BridgeSamplingEvidence(other, s, BridgeSamplingOptions()),
-               std::invalid_argument);
+  EXPECT_THROW(BridgeSamplingEvidence(other, s, BridgeSamplingOptions()), std::invalid_argument);
 }
 
 // seed1 (range-only), exact target: log Z = 2.45, 0.03, -2.84 at steps 1-3
@@ -357,23 +333,18 @@ TEST(BridgeSamplingSeed1, Steps2And3AgreeWithMonteCarloAndNsfg) {
     so.threads = 2;
     const SolverResult ns = Solve(graph, so);
     ASSERT_EQ(ns.status, SolverStatus::kConverged) << ns.message;
-    for (BridgeProposal proposal :
-         {BridgeProposal::kNormal, BridgeProposal::kStudentT}) {
+    for (BridgeProposal proposal : {BridgeProposal::kNormal, BridgeProposal::kStudentT}) {
       BridgeSamplingOptions o;
       o.proposal = proposal;
       o.seed = 1;
-      const BridgeSamplingResult r =
-          BridgeSamplingEvidence(graph, ns.samples, o);
+      const BridgeSamplingResult r = BridgeSamplingEvidence(graph, ns.samples, o);
       ASSERT_EQ(r.status, BridgeStatus::kConverged) << r.message;
-      EXPECT_NEAR(r.log_evidence, expected[step],
-                  3 * r.log_evidence_error + 0.01)
+      EXPECT_NEAR(r.log_evidence, expected[step], 3 * r.log_evidence_error + 0.01)
           << "step " << step << ": " << r.BriefReport();
       EXPECT_NEAR(r.log_evidence, ns.log_evidence,
                   3 * std::hypot(r.log_evidence_error, ns.log_evidence_error))
-          << "step " << step << ": " << r.BriefReport() << " vs NSFG "
-          << ns.log_evidence;
-      EXPECT_LT(r.log_evidence_error, step == 3 ? 0.03 : 0.15)
-          << r.BriefReport();
+          << "step " << step << ": " << r.BriefReport() << " vs NSFG " << ns.log_evidence;
+      EXPECT_LT(r.log_evidence_error, step == 3 ? 0.03 : 0.15) << r.BriefReport();
       EXPECT_EQ(r.num_headings, step + 1);
     }
   }
@@ -383,39 +354,34 @@ class BridgeSamplingCli : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = testing::FreshTestDir("nsfg_evidence");
-    const CliRun gen =
-        Nsfg("generate range-only --seed 2 --out " + dir_ + "/ro.fg");
+    const CliRun gen = Nsfg("generate range-only --seed 2 --out " + dir_ + "/ro.fg");
     ASSERT_EQ(gen.status, 0) << gen.out;
   }
   std::string dir_;
 };
 
 TEST_F(BridgeSamplingCli, PrintsLogZBesideTheSolversForAResultDirectory) {
-  const CliRun solve = Nsfg(
-      "solve " + dir_ + "/ro.fg --step 1 --nlive 300 --seed 3 --quiet --out " +
-      dir_ + "/run");
+  const CliRun solve =
+      Nsfg("solve " + dir_ + "/ro.fg --step 1 --nlive 300 --seed 3 --quiet --out " + dir_ + "/run");
   ASSERT_EQ(solve.status, 0) << solve.out;
-  const CliRun r =
-      Nsfg("evidence --problem " + dir_ + "/ro.fg --step 1 --samples " + dir_ +
-           "/run --seed 4 --out " + dir_ + "/ev.json");
+  const CliRun r = Nsfg("evidence --problem " + dir_ + "/ro.fg --step 1 --samples " + dir_ +
+                        "/run --seed 4 --out " + dir_ + "/ev.json");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("bridge sampling"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("combined sigma"), std::string::npos) << r.out;
-  const nlohmann::json j =
-      nlohmann::json::parse(testing::ReadFileText(dir_ + "/ev.json"));
+  const nlohmann::json j = nlohmann::json::parse(testing::ReadFileText(dir_ + "/ev.json"));
   const nlohmann::json& b = j["bridge_sampling"];
   EXPECT_EQ(b["status"], "converged");
   ASSERT_TRUE(b["log_evidence"].is_number());
   ASSERT_TRUE(j["solver_evidence"]["log_evidence"].is_number());
   const double sigma = j["difference"]["combined_sigma"].get<double>();
-  EXPECT_NEAR(b["log_evidence"].get<double>(),
-              j["solver_evidence"]["log_evidence"].get<double>(), 4 * sigma);
+  EXPECT_NEAR(b["log_evidence"].get<double>(), j["solver_evidence"]["log_evidence"].get<double>(),
+              4 * sigma);
   EXPECT_EQ(j["problem"]["step"], 1);
 
   // The same samples as CSV (no solver log Z) with a Student-t proposal.
-  const CliRun t =
-      Nsfg("evidence --problem " + dir_ + "/ro.fg --step 1 --samples " + dir_ +
-           "/run/samples.csv --proposal student-t --dof 4 --json");
+  const CliRun t = Nsfg("evidence --problem " + dir_ + "/ro.fg --step 1 --samples " + dir_ +
+                        "/run/samples.csv --proposal student-t --dof 4 --json");
   ASSERT_EQ(t.status, 0) << t.out;
   const nlohmann::json jt = nlohmann::json::parse(t.out);
   EXPECT_EQ(jt["bridge_sampling"]["proposal"], "student-t");
@@ -436,12 +402,10 @@ TEST_F(BridgeSamplingCli, BadInputExitsTwoNamingTheField) {
   r = Nsfg(base + "--samples " + dir_ + "/bad.csv --proposal cauchy");
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("--proposal"), std::string::npos) << r.out;
-  r = Nsfg(base + "--samples " + dir_ +
-           "/bad.csv --proposal student-t --dof 0");
+  r = Nsfg(base + "--samples " + dir_ + "/bad.csv --proposal student-t --dof 0");
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("dof"), std::string::npos) << r.out;
-  r = Nsfg("evidence --problem " + dir_ + "/ro.fg --step 99 --samples " + dir_ +
-           "/bad.csv");
+  r = Nsfg("evidence --problem " + dir_ + "/ro.fg --step 99 --samples " + dir_ + "/bad.csv");
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("--step"), std::string::npos) << r.out;
   r = Nsfg("evidence --problem " + dir_ + "/ro.fg");

@@ -26,8 +26,7 @@ Problem R2Graph(int num_poses, std::uint64_t seed) {
 
 Eigen::VectorXd Vec(const nlohmann::json& j) {
   const std::vector<double> v = j.get<std::vector<double>>();
-  return Eigen::Map<const Eigen::VectorXd>(v.data(),
-                                           static_cast<long>(v.size()));
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<long>(v.size()));
 }
 
 Eigen::MatrixXd Square(const nlohmann::json& j, int d) {
@@ -35,8 +34,7 @@ Eigen::MatrixXd Square(const nlohmann::json& j, int d) {
   EXPECT_EQ(static_cast<int>(v.size()), d * d);
   Eigen::MatrixXd m(d, d);
   for (int i = 0; i < d; ++i)
-    for (int k = 0; k < d; ++k)
-      m(i, k) = v[static_cast<std::size_t>(i) * d + k];
+    for (int k = 0; k < d; ++k) m(i, k) = v[static_cast<std::size_t>(i) * d + k];
   return m;
 }
 
@@ -57,12 +55,8 @@ TEST(ClosedForm, MapLaplaceEvidenceIsExactAt30And300Dimensions) {
     ASSERT_TRUE(r.has_evidence);
     EXPECT_NEAR(r.log_evidence, t.log_evidence, 1e-6) << 2 * n << "-D";
     const int d = 2 * n;
-    EXPECT_LT((Vec(r.diagnostics.at("map")) - t.mean).cwiseAbs().maxCoeff(),
-              1e-6)
-        << d;
-    EXPECT_LT((Square(r.diagnostics.at("covariance"), d) - t.covariance)
-                  .cwiseAbs()
-                  .maxCoeff(),
+    EXPECT_LT((Vec(r.diagnostics.at("map")) - t.mean).cwiseAbs().maxCoeff(), 1e-6) << d;
+    EXPECT_LT((Square(r.diagnostics.at("covariance"), d) - t.covariance).cwiseAbs().maxCoeff(),
               1e-8 * t.covariance.cwiseAbs().maxCoeff())
         << d;
   }
@@ -75,29 +69,25 @@ TEST(ClosedForm, MapLaplaceMatchesTheSe2LaplaceTruth) {
     o.space = Space::kSE2;
     const Problem p = GenerateLinearGaussian(o, 6);
     const GaussianTruth t = LaplaceGaussianPosterior(p.graph, p.ground_truth);
-    const SolverResult r =
-        MapLaplace(p.graph);  // from dead reckoning, not the truth
+    const SolverResult r = MapLaplace(p.graph);  // from dead reckoning, not the truth
     ASSERT_EQ(r.status, SolverStatus::kConverged) << r.message;
     ASSERT_TRUE(r.has_evidence);
     const int d = 3 * n;
     EXPECT_NEAR(r.log_evidence, t.log_evidence, 1e-6) << d << "-D";
     const Eigen::VectorXd map = Vec(r.diagnostics.at("map"));
     for (int i = 0; i < d; ++i)
-      EXPECT_NEAR(t.layout.IsCircularCoordinate(i)
-                      ? WrapAngle(map[i] - t.mean[i])
-                      : map[i] - t.mean[i],
-                  0.0, 1e-7)
+      EXPECT_NEAR(
+          t.layout.IsCircularCoordinate(i) ? WrapAngle(map[i] - t.mean[i]) : map[i] - t.mean[i],
+          0.0, 1e-7)
           << i;
     const Eigen::MatrixXd cov = Square(r.diagnostics.at("covariance_xyt"), d);
-    EXPECT_LT((cov - t.covariance).cwiseAbs().maxCoeff(),
-              1e-6 * t.covariance.cwiseAbs().maxCoeff())
+    EXPECT_LT((cov - t.covariance).cwiseAbs().maxCoeff(), 1e-6 * t.covariance.cwiseAbs().maxCoeff())
         << d;
   }
 }
 
 // Weighted mean and covariance of the weighted points.
-void WeightedMoments(const SampleSet& s, Eigen::VectorXd* mean,
-                     Eigen::MatrixXd* cov) {
+void WeightedMoments(const SampleSet& s, Eigen::VectorXd* mean, Eigen::MatrixXd* cov) {
   const Eigen::VectorXd w = s.NormalizedWeights();
   *mean = s.samples.transpose() * w;
   const Eigen::MatrixXd centered = s.samples.rowwise() - mean->transpose();
@@ -113,8 +103,7 @@ void WeightedMoments(const SampleSet& s, Eigen::VectorXd* mean,
 //    4 sqrt((Sigma_ii Sigma_jj + Sigma_ij^2) / ESS), ESS the Kish size of the
 //    importance weights (diagnostics nested_sampling.effective_sample_size).
 // Prints the deviations in sigmas.
-void ExpectNsfgMatchesTheClosedForm(int num_poses, std::uint64_t seed,
-                                    bool evidence, bool moments,
+void ExpectNsfgMatchesTheClosedForm(int num_poses, std::uint64_t seed, bool evidence, bool moments,
                                     int nlive = 0) {
   const Problem p = R2Graph(num_poses, 1);
   const GaussianTruth t = ExactLinearGaussianPosterior(p.graph);
@@ -123,16 +112,14 @@ void ExpectNsfgMatchesTheClosedForm(int num_poses, std::uint64_t seed,
   o.threads = 2;
   if (nlive > 0) o.nested.nlive = nlive;
   const SolverResult r = Solve(p.graph, o);
-  const double sigma =
-      std::max(r.log_evidence_error, r.log_evidence_error_simulated);
+  const double sigma = std::max(r.log_evidence_error, r.log_evidence_error_simulated);
   const double deviation = (r.log_evidence - t.log_evidence) / sigma;
   std::printf(
       "[ closed form ] %d-D seed %llu (%s): exact %.4f, nsfg %.4f +- %.4f "
       "(%+.2f sigma), "
       "%lld calls, %.1f s\n",
-      2 * num_poses, static_cast<unsigned long long>(seed), ToString(r.status),
-      t.log_evidence, r.log_evidence, sigma, deviation,
-      static_cast<long long>(r.num_calls), r.wall_seconds);
+      2 * num_poses, static_cast<unsigned long long>(seed), ToString(r.status), t.log_evidence,
+      r.log_evidence, sigma, deviation, static_cast<long long>(r.num_calls), r.wall_seconds);
   ASSERT_EQ(r.status, SolverStatus::kConverged) << r.message;
   if (evidence) {
     EXPECT_NEAR(r.log_evidence, t.log_evidence, 3 * sigma);
@@ -141,8 +128,7 @@ void ExpectNsfgMatchesTheClosedForm(int num_poses, std::uint64_t seed,
   Eigen::VectorXd mean;
   Eigen::MatrixXd cov;
   WeightedMoments(r.weighted, &mean, &cov);
-  const double ess =
-      r.diagnostics["nested_sampling"]["effective_sample_size"].get<double>();
+  const double ess = r.diagnostics["nested_sampling"]["effective_sample_size"].get<double>();
   const Eigen::MatrixXd& s = t.covariance;
   int mean_fail = 0, cov_fail = 0;
   double worst_mean = 0, worst_cov = 0;
@@ -151,8 +137,7 @@ void ExpectNsfgMatchesTheClosedForm(int num_poses, std::uint64_t seed,
     worst_mean = std::max(worst_mean, std::abs(zm));
     if (std::abs(zm) > 4) ++mean_fail;
     for (int j = 0; j <= i; ++j) {
-      const double se =
-          std::sqrt((s(i, i) * s(j, j) + s(i, j) * s(i, j)) / ess);
+      const double se = std::sqrt((s(i, i) * s(j, j) + s(i, j) * s(i, j)) / ess);
       const double zc = (cov(i, j) - s(i, j)) / se;
       worst_cov = std::max(worst_cov, std::abs(zc));
       if (std::abs(zc) > 4) ++cov_fail;
@@ -163,8 +148,7 @@ void ExpectNsfgMatchesTheClosedForm(int num_poses, std::uint64_t seed,
       "se\n",
       ess, worst_mean, worst_cov);
   EXPECT_EQ(mean_fail, 0) << "means beyond 4 se (worst " << worst_mean << ")";
-  EXPECT_EQ(cov_fail, 0) << "covariance entries beyond 4 se (worst "
-                         << worst_cov << ")";
+  EXPECT_EQ(cov_fail, 0) << "covariance entries beyond 4 se (worst " << worst_cov << ")";
 }
 
 // Measured (2 cores, 9-10 s each) at seeds 301 / 302 / 303 of this 30-D
@@ -205,8 +189,8 @@ struct SeedScan {
   double sd = 0.0;
   double t = 0.0;
 };
-SeedScan ScanSeeds(const Problem& p, double exact, int nlive, int k,
-                   std::uint64_t first_seed, bool leave_one_out) {
+SeedScan ScanSeeds(const Problem& p, double exact, int nlive, int k, std::uint64_t first_seed,
+                   bool leave_one_out) {
   std::vector<double> z;
   for (int i = 0; i < k; ++i) {
     SolverOptions o;
@@ -225,10 +209,10 @@ SeedScan ScanSeeds(const Problem& p, double exact, int nlive, int k,
   for (double v : z) s.sd += (v - s.mean) * (v - s.mean) / (k - 1);
   s.sd = std::sqrt(s.sd);
   s.t = s.mean / (s.sd / std::sqrt(static_cast<double>(k)));
-  std::printf("[ closed form ] %s: mean deviation %+.3f sigma (sd %.3f, t %+.2f) "
-              "over %d seeds\n",
-              leave_one_out ? "leave-one-out metric" : "bound's metric", s.mean,
-              s.sd, s.t, k);
+  std::printf(
+      "[ closed form ] %s: mean deviation %+.3f sigma (sd %.3f, t %+.2f) "
+      "over %d seeds\n",
+      leave_one_out ? "leave-one-out metric" : "bound's metric", s.mean, s.sd, s.t, k);
   return s;
 }
 

@@ -1,11 +1,11 @@
 // End-to-end checks of `nsfg eval` on every input format, and its refusals
 // of misaligned inputs.
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
-#include <sstream>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "tests/common/run_nsfg.h"
 #include "tests/common/test_data.h"
@@ -26,8 +26,9 @@ class EvalCli : public ::testing::Test {
     problem_ = dir_ + "/ro.fg";
     ASSERT_EQ(Nsfg("generate range-only --seed 4 --out " + problem_).status, 0);
     for (const char* name : {"ref", "cand"}) {
-      const CliRun r = Nsfg("solve " + problem_ + " --step 1 --nlive 200 --quiet --seed " +
-                            std::string(name[0] == 'r' ? "1" : "2") + " --out " + dir_ + "/" + name);
+      const CliRun r =
+          Nsfg("solve " + problem_ + " --step 1 --nlive 200 --quiet --seed " +
+               std::string(name[0] == 'r' ? "1" : "2") + " --out " + dir_ + "/" + name);
       ASSERT_EQ(r.status, 0) << r.out;
     }
   }
@@ -67,8 +68,8 @@ TEST_F(EvalCli, ReorderedColumnsAreAlignedByName) {
     std::stringstream s(line);
     std::string f;
     while (std::getline(s, f, ',')) v.push_back(f);
-    sample << v[5] << " " << v[6] << " " << v[7] << " " << v[0] << " " << v[1] << " " << v[2]
-           << " " << v[3] << " " << v[4] << "\n";
+    sample << v[5] << " " << v[6] << " " << v[7] << " " << v[0] << " " << v[1] << " " << v[2] << " "
+           << v[3] << " " << v[4] << "\n";
   }
   sample.close();
   ordering.close();
@@ -141,8 +142,7 @@ TEST(EvalCliAuthors, ScoresTheAuthorsNutsAndGtsamAgainstNsfg) {
   // has Bayes accuracy 1/2 * 1 + 1/2 * 1/2 = 0.75; the authors' NSFG is
   // close to the floor.
   EXPECT_NEAR(nuts["c2st"]["accuracy"].get<double>(), 0.75, 0.05);
-  EXPECT_LT(dyn["c2st"]["accuracy"].get<double>(),
-            dyn["c2st"]["noise_floor"].get<double>() + 0.1);
+  EXPECT_LT(dyn["c2st"]["accuracy"].get<double>(), dyn["c2st"]["noise_floor"].get<double>() + 0.1);
 }
 
 }  // namespace

@@ -1,13 +1,13 @@
 // `nsfg eval` with a MAP trajectory candidate (TUM + landmark CSV), the
 // C2ST and association-weight sections, and the TUM reader's refusals.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <sstream>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "tests/common/run_nsfg.h"
 
@@ -76,11 +76,11 @@ class EvalTum : public ::testing::Test {
                    const std::string& extra = "") {
     std::ofstream(dir_ + "/bad.tum") << tum;
     WriteLandmarks(dir_ + "/lm.csv");
-    const CliRun r = Eval(dir_ + "/bad.tum", extra.empty() ? "--landmarks " + dir_ + "/lm.csv"
-                                                           : extra);
+    const CliRun r =
+        Eval(dir_ + "/bad.tum", extra.empty() ? "--landmarks " + dir_ + "/lm.csv" : extra);
     EXPECT_EQ(r.status, 2) << r.out;
-    EXPECT_NE(r.out.find(message), std::string::npos) << "expected: " << message << "\ngot: "
-                                                      << r.out;
+    EXPECT_NE(r.out.find(message), std::string::npos)
+        << "expected: " << message << "\ngot: " << r.out;
   }
 
   std::string dir_, problem_;
@@ -88,8 +88,8 @@ class EvalTum : public ::testing::Test {
 };
 
 TEST_F(EvalTum, GroundTruthTrajectoryHasZeroRmse) {
-  std::ofstream(dir_ + "/gt.tum") << "# timestamp tx ty tz qx qy qz qw\n" << TumLine(1)
-                                  << TumLine(0);
+  std::ofstream(dir_ + "/gt.tum") << "# timestamp tx ty tz qx qy qz qw\n"
+                                  << TumLine(1) << TumLine(0);
   WriteLandmarks(dir_ + "/lm.csv");
   const CliRun r = Eval(dir_ + "/gt.tum", "--landmarks " + dir_ + "/lm.csv");
   ASSERT_EQ(r.status, 0) << r.out;
@@ -117,8 +117,7 @@ TEST_F(EvalTum, GroundTruthTrajectoryHasZeroRmse) {
 
   // The table says what is not defined.
   const CliRun table = Nsfg("eval --problem " + problem_ + " --step 1 --reference " + dir_ +
-                            "/ref --candidate " + dir_ + "/gt.tum --landmarks " + dir_ +
-                            "/lm.csv");
+                            "/ref --candidate " + dir_ + "/gt.tum --landmarks " + dir_ + "/lm.csv");
   ASSERT_EQ(table.status, 0) << table.out;
   EXPECT_NE(table.out.find("| distribution distances, C2ST | not defined for a point estimate"),
             std::string::npos)
@@ -149,8 +148,7 @@ TEST_F(EvalTum, MismatchesAreClearErrors) {
               tum + ": the step has R2 variables (L0); pass their estimates with --landmarks",
               "--tum-prefix X");
   std::ofstream(dir_ + "/lm_empty.csv") << "name,x,y\n";
-  ExpectError(TumLine(0) + TumLine(1),
-              dir_ + "/lm_empty.csv: no row for the step's landmarks L0",
+  ExpectError(TumLine(0) + TumLine(1), dir_ + "/lm_empty.csv: no row for the step's landmarks L0",
               "--landmarks " + dir_ + "/lm_empty.csv");
   std::ofstream(dir_ + "/lm_header.csv") << "x,y\n1,2\n";
   ExpectError(TumLine(0) + TumLine(1),
@@ -219,8 +217,8 @@ TEST(EvalAssociation, WeightErrorOfDataAssociationProblems) {
   const int last = nlohmann::json::parse(info.out)["num_steps"].get<int>() - 1;
   const std::string step = " --step " + std::to_string(last);
   for (const char* seed : {"1", "2"}) {
-    const CliRun r = Nsfg("solve " + fg + step + " --nlive 200 --quiet --seed " + seed +
-                          " --out " + dir + "/run" + seed);
+    const CliRun r = Nsfg("solve " + fg + step + " --nlive 200 --quiet --seed " + seed + " --out " +
+                          dir + "/run" + seed);
     ASSERT_EQ(r.status, 0) << r.out;
   }
   const CliRun r = Nsfg("eval --json --no-c2st --problem " + fg + step + " --reference " + dir +

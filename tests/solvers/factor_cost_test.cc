@@ -24,8 +24,8 @@ namespace {
 using Point = std::vector<std::vector<double>>;
 
 Problem ReadExample(const std::string& name, const std::string& fields) {
-  std::istringstream in(std::string(kFactorExampleVariables) + "Factor " +
-                        name + " " + fields + "\n");
+  std::istringstream in(std::string(kFactorExampleVariables) + "Factor " + name + " " + fields +
+                        "\n");
   return ReadFg(in, "example.fg");
 }
 
@@ -48,8 +48,7 @@ Point RandomPoint(const Problem& p, const Factor& f, Rng* rng) {
   for (const Key& k : f.keys()) {
     const Eigen::VectorXd& v = p.ground_truth.At(k);
     std::vector<double> c(v.data(), v.data() + v.size());
-    for (std::size_t j = 0; j < c.size(); ++j)
-      c[j] += (j == 2 ? 0.3 : 1.0) * rng->Normal();
+    for (std::size_t j = 0; j < c.size(); ++j) c[j] += (j == 2 ? 0.3 : 1.0) * rng->Normal();
     x.push_back(c);
   }
   return x;
@@ -64,8 +63,7 @@ TEST(FactorCost, EveryTableClassHasAMapCostWithCorrectJacobian) {
       const Problem p = ReadExample(c.name, fields);
       const Factor& f = *p.graph.factors()[0];
       ASSERT_GT(f.MapResidualDimension(), 0) << c.name << " has no MAP cost";
-      const std::unique_ptr<ceres::CostFunction> cost =
-          internal::MakeFactorCost(f);
+      const std::unique_ptr<ceres::CostFunction> cost = internal::MakeFactorCost(f);
       ASSERT_EQ(cost->num_residuals(), f.MapResidualDimension());
       ASSERT_EQ(cost->parameter_block_sizes().size(), f.keys().size());
       const int m = cost->num_residuals();
@@ -76,15 +74,12 @@ TEST(FactorCost, EveryTableClassHasAMapCostWithCorrectJacobian) {
         std::vector<double*> jac_ptr;
         for (const auto& v : x) jac.emplace_back(m * v.size(), std::nan(""));
         for (auto& v : jac) jac_ptr.push_back(v.data());
-        ASSERT_TRUE(
-            cost->Evaluate(Pointers(x).data(), r.data(), jac_ptr.data()))
-            << c.name;
+        ASSERT_TRUE(cost->Evaluate(Pointers(x).data(), r.data(), jac_ptr.data())) << c.name;
         const std::vector<double> r0 = Residuals(*cost, x);
         for (int i = 0; i < m; ++i) {
           ASSERT_TRUE(std::isfinite(r[i])) << c.name << " [" << fields << "]";
           // The value with and without Jacobians agrees (AD's value part).
-          EXPECT_NEAR(r[i], r0[i], 1e-12 * std::max(1.0, std::abs(r0[i])))
-              << c.name;
+          EXPECT_NEAR(r[i], r0[i], 1e-12 * std::max(1.0, std::abs(r0[i]))) << c.name;
         }
         for (std::size_t b = 0; b < x.size(); ++b)
           for (std::size_t j = 0; j < x[b].size(); ++j) {
@@ -98,8 +93,8 @@ TEST(FactorCost, EveryTableClassHasAMapCostWithCorrectJacobian) {
               const double fd = (ru[i] - rd[i]) / (2.0 * h);
               const double ad = jac[b][i * x[b].size() + j];
               EXPECT_NEAR(ad, fd, 1e-5 * std::max(1.0, std::abs(ad)))
-                  << c.name << " [" << fields << "] key " << f.keys()[b]
-                  << " coordinate " << j << " residual " << i;
+                  << c.name << " [" << fields << "] key " << f.keys()[b] << " coordinate " << j
+                  << " residual " << i;
               ++checked;
             }
           }
@@ -144,12 +139,10 @@ TEST(FactorCost, MapResidualIsTheFactorsLeastSquaresForm) {
 // offset]; the offset row is 0 for the component with the largest
 // log-weight-normaliser.
 TEST(FactorCost, MaxMixtureResidualIsTheBestComponents) {
-  const Problem p =
-      ReadExample("AmbiguousDataAssociationFactor",
-                  "Observer X0 Observed L0 L1 Weights 0.5 0.5 Binary "
-                  "SE2R2RangeGaussianLikelihoodFactor Observation 4 Sigma 0.8");
-  const auto& da =
-      dynamic_cast<const DataAssociationFactor&>(*p.graph.factors()[0]);
+  const Problem p = ReadExample("AmbiguousDataAssociationFactor",
+                                "Observer X0 Observed L0 L1 Weights 0.5 0.5 Binary "
+                                "SE2R2RangeGaussianLikelihoodFactor Observation 4 Sigma 0.8");
+  const auto& da = dynamic_cast<const DataAssociationFactor&>(*p.graph.factors()[0]);
   ASSERT_EQ(da.MapResidualDimension(), 2);
   // X0 at (0, 0): L0 = (3, 3) is 4.24 away, L1 = (-2, 4) 4.47: L0 wins.
   const Point x = {{0.0, 0.0, 0.1}, {3.0, 3.0}, {-2.0, 4.0}};

@@ -5,13 +5,13 @@
 // sensor networks (the authors' file and generated seeds 0-9): log Z within
 // 3 combined sigmas after adding the box's log volumes, and C2ST within the
 // floor (two independent NS(UnifPr) runs) + 3 binomial sd.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-
-#include <Eigen/Dense>
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "metrics/c2st.h"
@@ -30,7 +30,9 @@ namespace {
 
 const UniformBox kSensorBox{-1.2, 1.8, -1.2, 1.8};  // the authors' (docs/MODEL.md §5)
 
-FactorGraph SensorNetwork(int seed) { return GenerateSensorNetwork(SensorNetworkOptions{}, seed).graph; }
+FactorGraph SensorNetwork(int seed) {
+  return GenerateSensorNetwork(SensorNetworkOptions{}, seed).graph;
+}
 
 TEST(HybridPrior, SplitListsTheVariablesTheTreeCannotReach) {
   // Seed 0 leaves a sensor with only "unobserved" (w = 0) relations.
@@ -121,8 +123,8 @@ TEST(HybridPrior, GaussianPriorGivesTheClosedFormEvidence) {
                                                 0.3 * Eigen::Matrix2d::Identity()));
   FactorGraph with_priors = g;
   for (const char* k : {"P1", "P2"})
-    with_priors.AddFactor(std::make_shared<R2PriorFactor>(k, mean, "covariance",
-                                                          sigma * sigma * Eigen::Matrix2d::Identity()));
+    with_priors.AddFactor(std::make_shared<R2PriorFactor>(
+        k, mean, "covariance", sigma * sigma * Eigen::Matrix2d::Identity()));
   const double exact = ExactLinearGaussianPosterior(with_priors).log_evidence;
 
   SolverOptions o;
@@ -147,7 +149,8 @@ TEST(HybridPrior, GaussianPriorGivesTheClosedFormEvidence) {
   const int p1 = r.weighted.layout.OffsetOf("P1");
   const int t1 = truth.layout.OffsetOf("P1");
   for (int j = 0; j < 2; ++j)
-    EXPECT_NEAR(m[p1 + j], truth.mean[t1 + j], 4 * std::sqrt(truth.covariance(t1 + j, t1 + j) / 200));
+    EXPECT_NEAR(m[p1 + j], truth.mean[t1 + j],
+                4 * std::sqrt(truth.covariance(t1 + j, t1 + j) / 200));
 }
 
 // Hybrid NSFG against NS(UnifPr) with the same box on one sensor network.
@@ -158,7 +161,9 @@ struct Agreement {
   double c2st = 0, c2st_floor = 0, c2st_threshold = 0;
 };
 
-double Sd(const SolverResult& r) { return std::max(r.log_evidence_error, r.log_evidence_error_simulated); }
+double Sd(const SolverResult& r) {
+  return std::max(r.log_evidence_error, r.log_evidence_error_simulated);
+}
 
 Agreement CompareWithNsUniform(const FactorGraph& g, std::uint64_t seed, const std::string& name) {
   SolverOptions base;
@@ -234,8 +239,9 @@ TEST(HybridPriorCli, ResultSaysWhichVariablesGotWhichPrior) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   ASSERT_EQ(testing::Nsfg("generate sensor-network --seed 0 --out " + dir + "/sn.fg").status, 0);
-  const testing::CliRun r = testing::Nsfg("solve " + dir + "/sn.fg --box -1.2,1.8,-1.2,1.8 --nlive 150 " +
-                                          "--dlogz 0.5 --seed 3 --out " + dir + "/run");
+  const testing::CliRun r =
+      testing::Nsfg("solve " + dir + "/sn.fg --box -1.2,1.8,-1.2,1.8 --nlive 150 " +
+                    "--dlogz 0.5 --seed 3 --out " + dir + "/run");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("nsfg: hybrid prior: 1 variable(s)"), std::string::npos) << r.out;
   const nlohmann::json j = nlohmann::json::parse(testing::ReadFileText(dir + "/run/result.json"));
@@ -259,8 +265,8 @@ TEST(HybridPriorCli, ResultSaysWhichVariablesGotWhichPrior) {
   }
   EXPECT_FALSE(std::filesystem::exists(dir + "/bad/result.json"));
   // "none" restores the refusal of plain Algorithm 1.
-  const testing::CliRun none = testing::Nsfg("solve " + dir + "/sn.fg --quiet --unreached-prior none --out " +
-                                             dir + "/none");
+  const testing::CliRun none = testing::Nsfg(
+      "solve " + dir + "/sn.fg --quiet --unreached-prior none --out " + dir + "/none");
   EXPECT_EQ(none.status, 2) << none.out;
   EXPECT_NE(none.out.find("cannot be reached"), std::string::npos) << none.out;
 }

@@ -13,8 +13,8 @@
 #include "problems/fg_io.h"
 #include "problems/random.h"
 #include "problems/steps.h"
-#include "tests/common/linear_gaussian.h"
 #include "solvers/solver.h"
+#include "tests/common/linear_gaussian.h"
 #include "tests/common/test_data.h"
 #include "tests/common/test_files.h"
 
@@ -22,7 +22,6 @@ namespace nsfg {
 namespace {
 
 using testing::ExpectInvalidField;
-
 
 using testing::LinearGaussian;
 using testing::MakeChainWithLoops;
@@ -35,10 +34,8 @@ SolverOptions MapOptions(std::uint64_t seed = 0) {
 }
 
 Eigen::VectorXd Map(const SolverResult& r) {
-  const std::vector<double> v =
-      r.diagnostics.at("map").get<std::vector<double>>();
-  return Eigen::Map<const Eigen::VectorXd>(v.data(),
-                                           static_cast<long>(v.size()));
+  const std::vector<double> v = r.diagnostics.at("map").get<std::vector<double>>();
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<long>(v.size()));
 }
 
 TEST(MapLaplace, LinearGaussianIsExact) {
@@ -53,8 +50,7 @@ TEST(MapLaplace, LinearGaussianIsExact) {
   const int d = static_cast<int>(lg.mean.size());
   ASSERT_EQ(map.size(), d);
   for (int i = 0; i < d; ++i) EXPECT_NEAR(map[i], lg.mean[i], 1e-8) << i;
-  const std::vector<double> cov =
-      r.diagnostics.at("covariance").get<std::vector<double>>();
+  const std::vector<double> cov = r.diagnostics.at("covariance").get<std::vector<double>>();
   ASSERT_EQ(static_cast<int>(cov.size()), d * d);
   for (int i = 0; i < d; ++i)
     for (int j = 0; j < d; ++j)
@@ -65,8 +61,7 @@ TEST(MapLaplace, LinearGaussianIsExact) {
   ASSERT_EQ(r.samples.size(), 20000);
   const Eigen::VectorXd mean = r.samples.samples.colwise().mean();
   for (int i = 0; i < d; ++i)
-    EXPECT_NEAR(mean[i], lg.mean[i], 5 * std::sqrt(lg.covariance(i, i) / 20000))
-        << i;
+    EXPECT_NEAR(mean[i], lg.mean[i], 5 * std::sqrt(lg.covariance(i, i) / 20000)) << i;
 }
 
 TEST(MapLaplace, Se2PriorCovarianceIsInTheRightPlusTangentSpace) {
@@ -78,8 +73,7 @@ TEST(MapLaplace, Se2PriorCovarianceIsInTheRightPlusTangentSpace) {
   Eigen::Matrix3d c;
   c << 0.5, 0.1, 0.02, 0.1, 0.3, -0.01, 0.02, -0.01, 0.04;
   const Pose2 mean(3.0, -1.0, 3.1);
-  g.AddFactor(
-      std::shared_ptr<const Factor>(SE2PriorFactor::Create("X0", mean, c)));
+  g.AddFactor(std::shared_ptr<const Factor>(SE2PriorFactor::Create("X0", mean, c)));
   SolverOptions o = MapOptions(6);
   o.map_laplace.num_samples = 20000;
   const SolverResult r = Solve(g, o);
@@ -88,29 +82,23 @@ TEST(MapLaplace, Se2PriorCovarianceIsInTheRightPlusTangentSpace) {
   EXPECT_NEAR(map[0], 3.0, 1e-8);
   EXPECT_NEAR(map[1], -1.0, 1e-8);
   EXPECT_NEAR(WrapAngle(map[2] - 3.1), 0.0, 1e-8);
-  const std::vector<double> cov =
-      r.diagnostics.at("covariance").get<std::vector<double>>();
+  const std::vector<double> cov = r.diagnostics.at("covariance").get<std::vector<double>>();
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      EXPECT_NEAR(cov[3 * i + j], c(i, j), 1e-8) << i << "," << j;
+    for (int j = 0; j < 3; ++j) EXPECT_NEAR(cov[3 * i + j], c(i, j), 1e-8) << i << "," << j;
   ASSERT_TRUE(r.has_evidence);
   EXPECT_NEAR(r.log_evidence, 0.0, 1e-8);
   // Samples: Log(P^-1 X) has mean ~0 and covariance ~Sigma.
   Eigen::MatrixXd d(r.samples.size(), 3);
   for (int n = 0; n < r.samples.size(); ++n)
-    d.row(n) = Pose2(r.samples.samples(n, 0), r.samples.samples(n, 1),
-                     r.samples.samples(n, 2))
+    d.row(n) = Pose2(r.samples.samples(n, 0), r.samples.samples(n, 1), r.samples.samples(n, 2))
                    .Minus(mean)
                    .transpose();
   const Eigen::RowVector3d m = d.colwise().mean();
   const Eigen::MatrixXd centered = d.rowwise() - m;
-  const Eigen::Matrix3d sample_cov =
-      centered.transpose() * centered / (d.rows() - 1);
+  const Eigen::Matrix3d sample_cov = centered.transpose() * centered / (d.rows() - 1);
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR(m[i], 0.0, 5 * std::sqrt(c(i, i) / d.rows())) << i;
-    EXPECT_NEAR(sample_cov(i, i), c(i, i),
-                5 * c(i, i) * std::sqrt(2.0 / d.rows()))
-        << i;
+    EXPECT_NEAR(sample_cov(i, i), c(i, i), 5 * c(i, i) * std::sqrt(2.0 / d.rows())) << i;
   }
 }
 
@@ -135,11 +123,9 @@ TEST(MapLaplace, PoseGraphDeadReckoningMatchesGroundTruthStart) {
   EXPECT_TRUE(b.diagnostics.at("init_from_values").get<bool>());
   const double cost_dr = a.diagnostics.at("final_cost").get<double>();
   const double cost_gt = b.diagnostics.at("final_cost").get<double>();
-  std::cout << "[ costs ] dead reckoning " << cost_dr << ", ground-truth start "
-            << cost_gt << "\n";
+  std::cout << "[ costs ] dead reckoning " << cost_dr << ", ground-truth start " << cost_gt << "\n";
   EXPECT_LE(cost_dr, cost_gt * (1 + 1e-6) + 1e-12)
-      << a.diagnostics.at("ceres_report") << " vs "
-      << b.diagnostics.at("ceres_report");
+      << a.diagnostics.at("ceres_report") << " vs " << b.diagnostics.at("ceres_report");
   EXPECT_TRUE(a.has_evidence);
   EXPECT_TRUE(std::isfinite(a.log_evidence));
   EXPECT_TRUE(a.samples.samples.allFinite());
@@ -152,11 +138,10 @@ TEST(MapLaplace, PoseGraphDeadReckoningMatchesGroundTruthStart) {
   for (const FactorPtr& f : p.graph.factors()) {
     if (const auto* b = dynamic_cast<const SE2BetweenFactor*>(f.get())) {
       const Pose2& m = b->measured();
-      const Eigen::Vector3d z(m.x() + rng.Normal(0, 1.0),
-                              m.y() + rng.Normal(0, 1.0),
+      const Eigen::Vector3d z(m.x() + rng.Normal(0, 1.0), m.y() + rng.Normal(0, 1.0),
                               m.theta() + rng.Normal(0, 0.05));
-      noisy.AddFactor(std::make_shared<SE2BetweenFactor>(
-          f->keys()[0], f->keys()[1], z, b->noise().covariance()));
+      noisy.AddFactor(std::make_shared<SE2BetweenFactor>(f->keys()[0], f->keys()[1], z,
+                                                         b->noise().covariance()));
     } else {
       noisy.AddFactor(f);
     }
@@ -167,8 +152,8 @@ TEST(MapLaplace, PoseGraphDeadReckoningMatchesGroundTruthStart) {
   ASSERT_EQ(d.status, SolverStatus::kConverged) << d.message;
   const double noisy_dr = c.diagnostics.at("final_cost").get<double>();
   const double noisy_gt = d.diagnostics.at("final_cost").get<double>();
-  std::cout << "[ costs ] noisy: dead reckoning " << noisy_dr
-            << ", ground-truth start " << noisy_gt << "\n";
+  std::cout << "[ costs ] noisy: dead reckoning " << noisy_dr << ", ground-truth start " << noisy_gt
+            << "\n";
   EXPECT_GT(noisy_gt, 1.0);
   EXPECT_LE(noisy_dr, noisy_gt * (1 + 1e-6));
   EXPECT_TRUE(c.has_evidence);
@@ -177,8 +162,7 @@ TEST(MapLaplace, PoseGraphDeadReckoningMatchesGroundTruthStart) {
 
 TEST(MapLaplace, RangeOnlyStepTwoIsBimodal) {
   NSFG_REQUIRE_SHARED_DATA();
-  const Problem p = ReadFgFile(
-      testing::SharedData("SingleRobotRangeOnly/seed1/factor_graph.fg"));
+  const Problem p = ReadFgFile(testing::SharedData("SingleRobotRangeOnly/seed1/factor_graph.fg"));
   const StepPlan plan = PlanSteps(p.graph);
   const FactorGraph g = StepGraph(p.graph, plan, 2);
   const Layout layout = g.MakeLayout();
@@ -203,17 +187,15 @@ TEST(MapLaplace, RangeOnlyStepTwoIsBimodal) {
       ++other;
     }
   }
-  std::cout << "[ MAP modes ] L0 near (0,0): " << truth
-            << ", near (160,0): " << mirror << ", elsewhere/failed: " << other
-            << " of 20 tree-prior starts\n";
+  std::cout << "[ MAP modes ] L0 near (0,0): " << truth << ", near (160,0): " << mirror
+            << ", elsewhere/failed: " << other << " of 20 tree-prior starts\n";
   EXPECT_GE(truth, 1);
   EXPECT_GE(mirror, 1);
 }
 
 TEST(MapLaplace, MultiStartRecordsEveryStart) {
   NSFG_REQUIRE_SHARED_DATA();
-  const Problem p = ReadFgFile(
-      testing::SharedData("SingleRobotRangeOnly/seed1/factor_graph.fg"));
+  const Problem p = ReadFgFile(testing::SharedData("SingleRobotRangeOnly/seed1/factor_graph.fg"));
   const StepPlan plan = PlanSteps(p.graph);
   const FactorGraph g = StepGraph(p.graph, plan, 2);
   SolverOptions o = MapOptions(7);
@@ -226,8 +208,7 @@ TEST(MapLaplace, MultiStartRecordsEveryStart) {
   EXPECT_EQ(starts[0].at("init"), "dead-reckoning");
   EXPECT_EQ(starts[1].at("init"), "tree-prior");
   double lowest = 1e300;
-  for (const auto& s : starts)
-    lowest = std::min(lowest, s.at("final_cost").get<double>());
+  for (const auto& s : starts) lowest = std::min(lowest, s.at("final_cost").get<double>());
   EXPECT_DOUBLE_EQ(r.diagnostics.at("final_cost").get<double>(), lowest);
 }
 
@@ -237,10 +218,9 @@ TEST(MapLaplace, RankDeficientFallsBackToPseudoInverse) {
   FactorGraph g;
   g.AddVariable({"X0", VariableKind::kPose, Space::kSE2});
   g.AddVariable({"L0", VariableKind::kLandmark, Space::kR2});
-  g.AddFactor(std::shared_ptr<const Factor>(SE2PriorFactor::Create(
-      "X0", Pose2(1.0, 2.0, 0.3), 0.01 * Eigen::Matrix3d::Identity())));
-  g.AddFactor(std::make_shared<RangeFactor>(RangeFactor::Kind::kSE2R2, "X0",
-                                            "L0", 10.0, 0.5));
+  g.AddFactor(std::shared_ptr<const Factor>(
+      SE2PriorFactor::Create("X0", Pose2(1.0, 2.0, 0.3), 0.01 * Eigen::Matrix3d::Identity())));
+  g.AddFactor(std::make_shared<RangeFactor>(RangeFactor::Kind::kSE2R2, "X0", "L0", 10.0, 0.5));
   SolverOptions o = MapOptions(3);
   o.map_laplace.num_samples = 200;
   const SolverResult r = Solve(g, o);
@@ -249,8 +229,7 @@ TEST(MapLaplace, RankDeficientFallsBackToPseudoInverse) {
   EXPECT_EQ(r.diagnostics.at("hessian_rank").get<int>(), 4);
   EXPECT_FALSE(r.has_evidence);
   EXPECT_TRUE(r.samples.samples.allFinite());
-  const std::vector<double> cov =
-      r.diagnostics.at("covariance").get<std::vector<double>>();
+  const std::vector<double> cov = r.diagnostics.at("covariance").get<std::vector<double>>();
   for (double c : cov) EXPECT_TRUE(std::isfinite(c));
   // The MAP puts L0 on the range circle.
   const Eigen::VectorXd map = Map(r);
@@ -264,16 +243,15 @@ TEST(MapLaplace, MaxMixtureDataAssociationPicksTheBetterHypothesis) {
   g.AddVariable({"X0", VariableKind::kPose, Space::kSE2});
   g.AddVariable({"L0", VariableKind::kLandmark, Space::kR2});
   g.AddVariable({"L1", VariableKind::kLandmark, Space::kR2});
-  g.AddFactor(std::shared_ptr<const Factor>(SE2PriorFactor::Create(
-      "X0", Pose2(0.0, 0.0, 0.0), 0.01 * Eigen::Matrix3d::Identity())));
-  g.AddFactor(std::make_shared<R2PriorFactor>(
-      "L0", Eigen::Vector2d(5, 0), "covariance", Eigen::Matrix2d::Identity()));
-  g.AddFactor(std::make_shared<R2PriorFactor>(
-      "L1", Eigen::Vector2d(0, 20), "covariance", Eigen::Matrix2d::Identity()));
+  g.AddFactor(std::shared_ptr<const Factor>(
+      SE2PriorFactor::Create("X0", Pose2(0.0, 0.0, 0.0), 0.01 * Eigen::Matrix3d::Identity())));
+  g.AddFactor(std::make_shared<R2PriorFactor>("L0", Eigen::Vector2d(5, 0), "covariance",
+                                              Eigen::Matrix2d::Identity()));
+  g.AddFactor(std::make_shared<R2PriorFactor>("L1", Eigen::Vector2d(0, 20), "covariance",
+                                              Eigen::Matrix2d::Identity()));
   g.AddFactor(std::make_shared<DataAssociationFactor>(
       "X0", std::vector<Key>{"L0", "L1"}, std::vector<double>{0.5, 0.5},
-      "SE2R2RangeGaussianLikelihoodFactor", std::vector<double>{19.0},
-      std::vector<double>{0.1}));
+      "SE2R2RangeGaussianLikelihoodFactor", std::vector<double>{19.0}, std::vector<double>{0.1}));
   SolverOptions o = MapOptions(4);
   o.map_laplace.num_samples = 50;
   const SolverResult r = Solve(g, o);
@@ -291,16 +269,13 @@ TEST(MapLaplace, NullHypothesisOutlierIsDownWeighted) {
   FactorGraph g;
   g.AddVariable({"P0", VariableKind::kPose, Space::kR2});
   g.AddVariable({"P1", VariableKind::kPose, Space::kR2});
-  g.AddFactor(
-      std::make_shared<R2PriorFactor>("P0", Eigen::Vector2d(0, 0), "covariance",
-                                      0.01 * Eigen::Matrix2d::Identity()));
-  g.AddFactor(std::make_shared<R2PriorFactor>(
-      "P1", Eigen::Vector2d(10, 0), "covariance",
-      0.01 * Eigen::Matrix2d::Identity()));
+  g.AddFactor(std::make_shared<R2PriorFactor>("P0", Eigen::Vector2d(0, 0), "covariance",
+                                              0.01 * Eigen::Matrix2d::Identity()));
+  g.AddFactor(std::make_shared<R2PriorFactor>("P1", Eigen::Vector2d(10, 0), "covariance",
+                                              0.01 * Eigen::Matrix2d::Identity()));
   g.AddFactor(std::make_shared<NullHypothesisFactor>(
-      "P0", "P1", 0.9, 0.1, "R2RelativeGaussianLikelihoodFactor",
-      std::vector<double>{0.0, 0.0}, std::vector<double>{1.0, 0.0, 0.0, 1.0},
-      1e4));
+      "P0", "P1", 0.9, 0.1, "R2RelativeGaussianLikelihoodFactor", std::vector<double>{0.0, 0.0},
+      std::vector<double>{1.0, 0.0, 0.0, 1.0}, 1e4));
   SolverOptions o = MapOptions(8);
   o.map_laplace.num_samples = 10;
   const SolverResult r = Solve(g, o);
@@ -317,11 +292,9 @@ TEST(MapLaplace, UnobservedSensorTermIsExactInValue) {
   // constant-free form (sensor factors drop constants).
   FactorGraph g;
   g.AddVariable({"S0", VariableKind::kLandmark, Space::kR2});
-  g.AddFactor(std::make_shared<R2PriorFactor>("S0", Eigen::Vector2d(0.3, 0.2),
-                                              "covariance",
+  g.AddFactor(std::make_shared<R2PriorFactor>("S0", Eigen::Vector2d(0.3, 0.2), "covariance",
                                               Eigen::Matrix2d::Identity()));
-  g.AddFactor(std::make_shared<SensorRangeFactor>("S0", Eigen::Vector2d(0, 0),
-                                                  0.5, 0.1, 0, 0.3));
+  g.AddFactor(std::make_shared<SensorRangeFactor>("S0", Eigen::Vector2d(0, 0), 0.5, 0.1, 0, 0.3));
   SolverOptions o = MapOptions(5);
   o.map_laplace.num_samples = 10;
   const SolverResult r = Solve(g, o);
@@ -329,8 +302,7 @@ TEST(MapLaplace, UnobservedSensorTermIsExactInValue) {
   // cost = 0.5 |P - mu|^2 - l_unobserved = -(log p~) + prior normaliser.
   const double log_p = r.diagnostics.at("log_posterior_at_map").get<double>();
   const double prior_normalizer = -std::log(2 * kPi);
-  EXPECT_NEAR(r.diagnostics.at("final_cost").get<double>(),
-              -(log_p - prior_normalizer), 1e-9);
+  EXPECT_NEAR(r.diagnostics.at("final_cost").get<double>(), -(log_p - prior_normalizer), 1e-9);
 }
 
 TEST(MapLaplace, ValidateRejectsBadOptions) {

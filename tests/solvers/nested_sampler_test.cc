@@ -37,16 +37,14 @@ using ::testing::HasSubstr;
 // Test problems.
 
 // Uniform prior on [lo, hi]^dim, x = lo + (hi - lo) u.
-std::function<void(const double*, double*)> BoxPrior(int dim, double lo,
-                                                     double hi) {
+std::function<void(const double*, double*)> BoxPrior(int dim, double lo, double hi) {
   return [=](const double* u, double* x) {
     for (int k = 0; k < dim; ++k) x[k] = lo + (hi - lo) * u[k];
   };
 }
 
 // log N(x; mu, sigma^2 I), normalised.
-double LogGaussian(const double* x, const std::vector<double>& mu,
-                   double sigma) {
+double LogGaussian(const double* x, const std::vector<double>& mu, double sigma) {
   double s = 0.0;
   for (std::size_t k = 0; k < mu.size(); ++k) {
     const double e = (x[k] - mu[k]) / sigma;
@@ -62,21 +60,18 @@ double LogMass1(double mu, double sigma, double lo, double hi) {
 }
 
 // Exact log Z of a Gaussian likelihood under a uniform prior on [lo, hi]^d.
-double ExactLogZGaussianBox(const std::vector<double>& mu, double sigma,
-                            double lo, double hi) {
+double ExactLogZGaussianBox(const std::vector<double>& mu, double sigma, double lo, double hi) {
   double log_z = 0.0;
   for (double m : mu) log_z += LogMass1(m, sigma, lo, hi) - std::log(hi - lo);
   return log_z;
 }
 
-NestedSamplerProblem GaussianBoxProblem(const std::vector<double>& mu,
-                                        double sigma, double lo, double hi) {
+NestedSamplerProblem GaussianBoxProblem(const std::vector<double>& mu, double sigma, double lo,
+                                        double hi) {
   NestedSamplerProblem p;
   p.dim = static_cast<int>(mu.size());
   p.prior_transform = BoxPrior(p.dim, lo, hi);
-  p.log_likelihood = [mu, sigma](const double* x) {
-    return LogGaussian(x, mu, sigma);
-  };
+  p.log_likelihood = [mu, sigma](const double* x) { return LogGaussian(x, mu, sigma); };
   return p;
 }
 
@@ -111,8 +106,7 @@ double WeightRightOfZero(const NestedSamplerResult& r) {
   return s;
 }
 
-void ExpectBitIdentical(const NestedSamplerResult& a,
-                        const NestedSamplerResult& b) {
+void ExpectBitIdentical(const NestedSamplerResult& a, const NestedSamplerResult& b) {
   EXPECT_EQ(a.status, b.status);
   EXPECT_EQ(a.num_iterations, b.num_iterations);
   EXPECT_EQ(a.num_calls, b.num_calls);
@@ -160,8 +154,7 @@ TEST(NestedSampler, OptionsValidateRejectsBadFields) {
   bad([](auto& o) { o.enlarge = 0.9; }, "enlarge");
   bad([](auto& o) { o.update_interval = -1.0; }, "update_interval");
   bad([](auto& o) { o.first_update_calls = -1.0; }, "first_update_calls");
-  bad([](auto& o) { o.first_update_efficiency = 1.5; },
-      "first_update_efficiency");
+  bad([](auto& o) { o.first_update_efficiency = 1.5; }, "first_update_efficiency");
   bad([](auto& o) { o.vol_dec = 0.0; }, "vol_dec");
   bad([](auto& o) { o.vol_check = 0.5; }, "vol_check");
   bad([](auto& o) { o.queue_size = 0; }, "queue_size");
@@ -201,8 +194,7 @@ TEST(NestedSampler, RunValidatesOptionsAndProblemBeforeWork) {
   }
   NestedSamplerProblem no_prior = p;
   no_prior.prior_transform = nullptr;
-  EXPECT_THROW(RunNestedSampler(no_prior, NestedSamplerOptions{}),
-               std::invalid_argument);
+  EXPECT_THROW(RunNestedSampler(no_prior, NestedSamplerOptions{}), std::invalid_argument);
   EXPECT_EQ(calls, 0);
 }
 
@@ -211,8 +203,7 @@ TEST(NestedSampler, RunValidatesOptionsAndProblemBeforeWork) {
 
 // Runs the Gaussian-in-a-box problem and checks log Z and the posterior
 // moments (per coordinate, 4 Monte Carlo standard errors from the ESS).
-void CheckGaussianBox(int dim, LrpsMethod method, int nlive,
-                      std::uint64_t seed) {
+void CheckGaussianBox(int dim, LrpsMethod method, int nlive, std::uint64_t seed) {
   const double lo = -5.0, hi = 5.0, sigma = 0.7;
   std::vector<double> mu(dim);
   for (int k = 0; k < dim; ++k) mu[k] = 0.3 * std::sin(1.0 + k);
@@ -220,18 +211,15 @@ void CheckGaussianBox(int dim, LrpsMethod method, int nlive,
   o.nlive = nlive;
   o.method = method;
   o.seed = seed;
-  const NestedSamplerResult r =
-      RunNestedSampler(GaussianBoxProblem(mu, sigma, lo, hi), o);
+  const NestedSamplerResult r = RunNestedSampler(GaussianBoxProblem(mu, sigma, lo, hi), o);
   ASSERT_EQ(r.status, NestedSamplerStatus::kConverged) << r.message;
   const double exact = ExactLogZGaussianBox(mu, sigma, lo, hi);
   EXPECT_NEAR(r.log_evidence, exact, 3.0 * ErrorScale(r)) << r.BriefReport();
   // The two error estimates agree to first order.
-  EXPECT_NEAR(r.log_evidence_error_simulated, r.log_evidence_error,
-              0.3 * r.log_evidence_error);
+  EXPECT_NEAR(r.log_evidence_error_simulated, r.log_evidence_error, 0.3 * r.log_evidence_error);
   // H = KL(posterior || prior) ~ sum_k log((hi - lo) / (sqrt(2 pi e) sigma)).
   const double h_exact =
-      dim * (std::log(hi - lo) - 0.5 * std::log(kTwoPi * std::exp(1.0)) -
-             std::log(sigma));
+      dim * (std::log(hi - lo) - 0.5 * std::log(kTwoPi * std::exp(1.0)) - std::log(sigma));
   EXPECT_NEAR(r.information, h_exact, 0.1 * h_exact + 0.2);
 
   const Moments m = WeightedMoments(r);
@@ -240,8 +228,7 @@ void CheckGaussianBox(int dim, LrpsMethod method, int nlive,
   const double var = sigma * sigma;
   for (int k = 0; k < dim; ++k) {
     EXPECT_NEAR(m.mean[k], mu[k], 4.0 * sigma / std::sqrt(ess)) << "k=" << k;
-    EXPECT_NEAR(m.cov(k, k), var, 4.0 * var * std::sqrt(2.0 / ess))
-        << "k=" << k;
+    EXPECT_NEAR(m.cov(k, k), var, 4.0 * var * std::sqrt(2.0 / ess)) << "k=" << k;
   }
   // Equal-weight samples: as many as points, shuffled (no likelihood order).
   ASSERT_EQ(r.equal_weight_x.rows(), r.x.rows());
@@ -261,21 +248,13 @@ void CheckGaussianBox(int dim, LrpsMethod method, int nlive,
   EXPECT_NEAR(mean_logl(0, n / 2), mean_logl(n / 2, n), 0.5 + 0.1 * dim);
 }
 
-TEST(NestedSampler, Gaussian2DRwalk) {
-  CheckGaussianBox(2, LrpsMethod::kRwalk, 400, 11);
-}
+TEST(NestedSampler, Gaussian2DRwalk) { CheckGaussianBox(2, LrpsMethod::kRwalk, 400, 11); }
 
-TEST(NestedSampler, Gaussian2DSlice) {
-  CheckGaussianBox(2, LrpsMethod::kSlice, 400, 12);
-}
+TEST(NestedSampler, Gaussian2DSlice) { CheckGaussianBox(2, LrpsMethod::kSlice, 400, 12); }
 
-TEST(NestedSampler, Gaussian10DRwalk) {
-  CheckGaussianBox(10, LrpsMethod::kRwalk, 400, 13);
-}
+TEST(NestedSampler, Gaussian10DRwalk) { CheckGaussianBox(10, LrpsMethod::kRwalk, 400, 13); }
 
-TEST(NestedSampler, Gaussian10DSlice) {
-  CheckGaussianBox(10, LrpsMethod::kSlice, 300, 14);
-}
+TEST(NestedSampler, Gaussian10DSlice) { CheckGaussianBox(10, LrpsMethod::kSlice, 300, 14); }
 
 // The reported error is honest: over 20 seeds, at least 18 runs (90 %) are
 // within 2 sigma of the exact log Z, sigma = the larger of the two error
@@ -346,8 +325,7 @@ TEST(NestedSampler, CorrelatedGaussian10DSlice) {
   for (int i = 0; i < d; ++i) {
     for (int j = 0; j < d; ++j) g(i, j) = rng.Normal();
   }
-  const Eigen::MatrixXd q =
-      Eigen::HouseholderQR<Eigen::MatrixXd>(g).householderQ();
+  const Eigen::MatrixXd q = Eigen::HouseholderQR<Eigen::MatrixXd>(g).householderQ();
   Eigen::VectorXd s(d);
   for (int k = 0; k < d; ++k) s[k] = 0.1 * std::pow(10.0, k / (d - 1.0));
   const Eigen::MatrixXd cov = q * s.cwiseAbs2().asDiagonal() * q.transpose();
@@ -374,8 +352,7 @@ TEST(NestedSampler, CorrelatedGaussian10DSlice) {
   for (int i = 0; i < d; ++i) {
     EXPECT_NEAR(m.mean[i], 0.0, 4.0 * std::sqrt(cov(i, i) / ess));
     for (int j = 0; j <= i; ++j) {
-      const double se =
-          std::sqrt((cov(i, i) * cov(j, j) + cov(i, j) * cov(i, j)) / ess);
+      const double se = std::sqrt((cov(i, i) * cov(j, j) + cov(i, j) * cov(i, j)) / ess);
       EXPECT_NEAR(m.cov(i, j), cov(i, j), 4.0 * se) << i << "," << j;
     }
   }
@@ -415,8 +392,8 @@ void CheckMixture(double w_right, LrpsMethod method, std::uint64_t seed) {
   // Mode weight: binomial error from the ESS, plus the live-point split
   // between the modes (its fluctuation ~ binomial with nlive draws).
   const double frac = WeightRightOfZero(r);
-  const double se = std::sqrt(w_right * (1.0 - w_right) *
-                              (1.0 / r.effective_sample_size + 1.0 / nlive));
+  const double se =
+      std::sqrt(w_right * (1.0 - w_right) * (1.0 / r.effective_sample_size + 1.0 / nlive));
   EXPECT_NEAR(frac, w_right, 4.0 * se);
   // Equal-weight samples split the same way.
   int n_right = 0;
@@ -424,26 +401,17 @@ void CheckMixture(double w_right, LrpsMethod method, std::uint64_t seed) {
     n_right += r.equal_weight_x(i, 0) > 0.0;
   }
   const double n_eq = static_cast<double>(r.equal_weight_x.rows());
-  EXPECT_NEAR(n_right / n_eq, frac,
-              4.0 * std::sqrt(w_right * (1.0 - w_right) / n_eq));
+  EXPECT_NEAR(n_right / n_eq, frac, 4.0 * std::sqrt(w_right * (1.0 - w_right) / n_eq));
   // The bound separated the modes while both held live points (with
   // unequal weights the lighter mode's peak is lower, so its live points
   // die out before the end).
   EXPECT_GE(max_ellipsoids, 2);
 }
 
-TEST(NestedSampler, SymmetricMixtureRwalk) {
-  CheckMixture(0.5, LrpsMethod::kRwalk, 21);
-}
-TEST(NestedSampler, SymmetricMixtureSlice) {
-  CheckMixture(0.5, LrpsMethod::kSlice, 22);
-}
-TEST(NestedSampler, AsymmetricMixtureRwalk) {
-  CheckMixture(0.3, LrpsMethod::kRwalk, 23);
-}
-TEST(NestedSampler, AsymmetricMixtureSlice) {
-  CheckMixture(0.3, LrpsMethod::kSlice, 24);
-}
+TEST(NestedSampler, SymmetricMixtureRwalk) { CheckMixture(0.5, LrpsMethod::kRwalk, 21); }
+TEST(NestedSampler, SymmetricMixtureSlice) { CheckMixture(0.5, LrpsMethod::kSlice, 22); }
+TEST(NestedSampler, AsymmetricMixtureRwalk) { CheckMixture(0.3, LrpsMethod::kRwalk, 23); }
+TEST(NestedSampler, AsymmetricMixtureSlice) { CheckMixture(0.3, LrpsMethod::kSlice, 24); }
 
 // Likelihood -inf on half of the prior (x0 < 0): the evidence counts only
 // the supported half; the -inf initial points die first with zero weight.
@@ -513,8 +481,7 @@ TEST(NestedSampler, PeriodicCoordinateWrapsAround) {
       ASSERT_GE(r.equal_weight_indices[i], 0);
     }
     EXPECT_NEAR(static_cast<double>(upper) / n, 0.5,
-                4.0 * std::sqrt(0.25 * (1.0 / r.effective_sample_size +
-                                        1.0 / o.nlive)));
+                4.0 * std::sqrt(0.25 * (1.0 / r.effective_sample_size + 1.0 / o.nlive)));
     for (int i = 0; i < r.u.rows(); ++i) {
       EXPECT_GE(r.u(i, 2), 0.0);
       EXPECT_LT(r.u(i, 2), 1.0);
@@ -522,26 +489,22 @@ TEST(NestedSampler, PeriodicCoordinateWrapsAround) {
   }
   NestedSamplerProblem bad = p;
   bad.periodic = {3};
-  EXPECT_THROW(RunNestedSampler(bad, NestedSamplerOptions{}),
-               std::invalid_argument);
+  EXPECT_THROW(RunNestedSampler(bad, NestedSamplerOptions{}), std::invalid_argument);
   bad.periodic = {1, 1};
-  EXPECT_THROW(RunNestedSampler(bad, NestedSamplerOptions{}),
-               std::invalid_argument);
+  EXPECT_THROW(RunNestedSampler(bad, NestedSamplerOptions{}), std::invalid_argument);
 }
 
 // ---------------------------------------------------------------------------
 // Determinism and parallelism.
 
-NestedSamplerResult RunSmall(LrpsMethod method, int threads,
-                             std::uint64_t seed) {
+NestedSamplerResult RunSmall(LrpsMethod method, int threads, std::uint64_t seed) {
   NestedSamplerOptions o;
   o.nlive = 200;
   o.method = method;
   o.threads = threads;
   o.seed = seed;
   o.queue_size = 8;
-  return RunNestedSampler(
-      GaussianBoxProblem({0.1, -0.2, 0.3, 0.0}, 0.4, -3.0, 3.0), o);
+  return RunNestedSampler(GaussianBoxProblem({0.1, -0.2, 0.3, 0.0}, 0.4, -3.0, 3.0), o);
 }
 
 TEST(NestedSampler, SameSeedGivesIdenticalResults) {
@@ -579,8 +542,7 @@ TEST(NestedSampler, WorkersEvaluateConcurrently) {
   p.log_likelihood = [&](const double* x) {
     if (++in_flight >= 2) overlap = true;
     if (first.exchange(false)) {
-      const auto deadline =
-          std::chrono::steady_clock::now() + std::chrono::seconds(5);
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
       while (!overlap.load() && std::chrono::steady_clock::now() < deadline) {
         std::this_thread::yield();
       }
@@ -659,9 +621,7 @@ TEST(NestedSampler, NaNLikelihoodFails) {
   std::atomic<int> calls{0};
   NestedSamplerProblem p = GaussianBoxProblem({0.0, 0.0}, 0.3, -1.0, 1.0);
   const auto inner = p.log_likelihood;
-  p.log_likelihood = [&](const double* x) {
-    return ++calls == 500 ? std::nan("") : inner(x);
-  };
+  p.log_likelihood = [&](const double* x) { return ++calls == 500 ? std::nan("") : inner(x); };
   NestedSamplerOptions o;
   o.nlive = 100;
   const NestedSamplerResult r = RunNestedSampler(p, o);
@@ -676,9 +636,7 @@ TEST(NestedSampler, NaNInInitialPointsFails) {
   NestedSamplerProblem p;
   p.dim = 2;
   p.prior_transform = BoxPrior(2, 0.0, 1.0);
-  p.log_likelihood = [](const double* x) {
-    return x[0] < 0.5 ? std::nan("") : 0.0;
-  };
+  p.log_likelihood = [](const double* x) { return x[0] < 0.5 ? std::nan("") : 0.0; };
   NestedSamplerOptions o;
   o.nlive = 20;
   const NestedSamplerResult r = RunNestedSampler(p, o);
@@ -739,20 +697,16 @@ TEST(NestedSampler, PlateauFailsInsteadOfHanging) {
 TEST(NestedSampler, StuckSamplerFailsGracefully) {
   for (LrpsMethod method : {LrpsMethod::kRwalk, LrpsMethod::kSlice}) {
     std::atomic<long> calls{0};
-    NestedSamplerProblem p =
-        GaussianBoxProblem({0.0, 0.0, 0.0}, 0.5, -2.0, 2.0);
+    NestedSamplerProblem p = GaussianBoxProblem({0.0, 0.0, 0.0}, 0.5, -2.0, 2.0);
     const auto inner = p.log_likelihood;
-    p.log_likelihood = [&](const double* x) {
-      return ++calls > 2000 ? kNegInf : inner(x);
-    };
+    p.log_likelihood = [&](const double* x) { return ++calls > 2000 ? kNegInf : inner(x); };
     NestedSamplerOptions o;
     o.nlive = 50;
     o.method = method;
     o.max_calls = 10000 * o.nlive;
     const NestedSamplerResult r = RunNestedSampler(p, o);
     if (r.status == NestedSamplerStatus::kFailed) {
-      EXPECT_THAT(r.message,
-                  ::testing::AnyOf(HasSubstr("stuck"), HasSubstr("collapsed")));
+      EXPECT_THAT(r.message, ::testing::AnyOf(HasSubstr("stuck"), HasSubstr("collapsed")));
     } else {
       EXPECT_EQ(r.status, NestedSamplerStatus::kMaxCalls) << r.message;
     }
@@ -771,8 +725,7 @@ TEST(NestedSampler, ProgressIsReported) {
   o.nlive = 100;
   o.progress_interval = 100;
   o.progress = [&](const NestedSamplerProgress& p) { seen.push_back(p); };
-  const NestedSamplerResult r =
-      RunNestedSampler(GaussianBoxProblem({0.0, 0.0}, 0.3, -2.0, 2.0), o);
+  const NestedSamplerResult r = RunNestedSampler(GaussianBoxProblem({0.0, 0.0}, 0.3, -2.0, 2.0), o);
   ASSERT_EQ(r.status, NestedSamplerStatus::kConverged);
   ASSERT_GE(seen.size(), 2u);
   EXPECT_EQ(seen.back().iteration, r.num_iterations);
@@ -787,8 +740,7 @@ TEST(NestedSampler, ResultBookkeeping) {
   NestedSamplerOptions o;
   o.nlive = 100;
   o.measure_likelihood_time = true;
-  const NestedSamplerResult r =
-      RunNestedSampler(GaussianBoxProblem({0.2, 0.1}, 0.3, -2.0, 2.0), o);
+  const NestedSamplerResult r = RunNestedSampler(GaussianBoxProblem({0.2, 0.1}, 0.3, -2.0, 2.0), o);
   ASSERT_EQ(r.status, NestedSamplerStatus::kConverged);
   const int total = static_cast<int>(r.num_iterations) + o.nlive;
   EXPECT_EQ(r.u.rows(), total);
@@ -808,8 +760,7 @@ TEST(NestedSampler, ResultBookkeeping) {
       EXPECT_DOUBLE_EQ(r.x(i, k), -2.0 + 4.0 * r.u(i, k));
     }
   }
-  EXPECT_DOUBLE_EQ(r.efficiency,
-                   static_cast<double>(r.num_iterations) / r.num_calls);
+  EXPECT_DOUBLE_EQ(r.efficiency, static_cast<double>(r.num_iterations) / r.num_calls);
   EXPECT_GT(r.num_bound_updates, 0);
   EXPECT_GT(r.likelihood_seconds, 0.0);
   EXPECT_GE(r.wall_seconds, 0.0);
@@ -849,8 +800,7 @@ TEST(NestedSampler, KishEffectiveSampleSize) {
   EXPECT_DOUBLE_EQ(KishEffectiveSampleSize({0.0, 0.0, 0.0, 0.0}), 4.0);
   EXPECT_DOUBLE_EQ(KishEffectiveSampleSize({-1000.0, kNegInf}), 1.0);
   // w = (1, 2): (3^2) / 5.
-  EXPECT_NEAR(KishEffectiveSampleSize({std::log(1.0), std::log(2.0)}), 1.8,
-              1e-14);
+  EXPECT_NEAR(KishEffectiveSampleSize({std::log(1.0), std::log(2.0)}), 1.8, 1e-14);
   EXPECT_EQ(KishEffectiveSampleSize({kNegInf}), 0.0);
 }
 
@@ -900,8 +850,8 @@ TEST(NestedSampler, ZigguratMoments) {
 // ---------------------------------------------------------------------------
 // Internals: ellipsoids.
 
-Eigen::MatrixXd RandomPoints(int d, int n, std::uint64_t seed,
-                             const Eigen::VectorXd& center, double radius) {
+Eigen::MatrixXd RandomPoints(int d, int n, std::uint64_t seed, const Eigen::VectorXd& center,
+                             double radius) {
   Rng rng(seed);
   Eigen::MatrixXd p(d, n);
   for (int j = 0; j < n; ++j) {
@@ -927,8 +877,7 @@ TEST(NestedSampler, EllipsoidVolumeAndDistance) {
   const double c = std::cos(kPi / 6), s = std::sin(kPi / 6);
   Eigen::Matrix2d rot;
   rot << c, -s, s, c;
-  const Eigen::Matrix2d shape =
-      rot * Eigen::Vector2d(4.0, 9.0).asDiagonal() * rot.transpose();
+  const Eigen::Matrix2d shape = rot * Eigen::Vector2d(4.0, 9.0).asDiagonal() * rot.transpose();
   internal::Ellipsoid e(Eigen::Vector2d(1.0, -1.0), shape);
   EXPECT_NEAR(e.log_volume(), std::log(6.0 * kPi), 1e-12);
   EXPECT_TRUE(e.Shape().isApprox(shape, 1e-12));
@@ -958,8 +907,8 @@ TEST(NestedSampler, EllipsoidVolumeAndDistance) {
 
 TEST(NestedSampler, BoundingEllipsoidContainsAllPoints) {
   for (int d : {1, 2, 5, 14}) {
-    const Eigen::MatrixXd p = RandomPoints(
-        d, 20 * d + 3, 100 + d, Eigen::VectorXd::Constant(d, 0.5), 0.1);
+    const Eigen::MatrixXd p =
+        RandomPoints(d, 20 * d + 3, 100 + d, Eigen::VectorXd::Constant(d, 0.5), 0.1);
     const internal::Ellipsoid e = internal::BoundingEllipsoid(p);
     const Eigen::VectorXd d2 = e.Distances2(p);
     EXPECT_LE(d2.maxCoeff(), 1.0) << "d=" << d;
@@ -985,8 +934,7 @@ TEST(NestedSampler, BoundingEllipsoidsSplitSeparatedClusters) {
     EXPECT_TRUE(inside) << j;
   }
   // A single cluster is not split.
-  const std::vector<internal::Ellipsoid> one =
-      internal::BoundingEllipsoids(p.leftCols(n));
+  const std::vector<internal::Ellipsoid> one = internal::BoundingEllipsoids(p.leftCols(n));
   EXPECT_EQ(one.size(), 1u);
   // Too few points per cluster (min_points = 2 d by default): no split.
   internal::MultiEllipsoidOptions mo;
@@ -1038,8 +986,7 @@ TEST(NestedSampler, LeaveOneOutMetricIsTheOtherPointsShape) {
       m.col(col) = ell.axes() * v;
     }
     const Eigen::MatrixXd expected = alpha * scatter(j);
-    EXPECT_NEAR((m * m.transpose() - expected).norm() / expected.norm(), 0.0,
-                1e-10)
+    EXPECT_NEAR((m * m.transpose() - expected).norm() / expected.norm(), 0.0, 1e-10)
         << "start " << j;
     // Apply's length ratio: |v'|^2 / |v|^2.
     Eigen::VectorXd v = Eigen::VectorXd::LinSpaced(d, -1.0, 2.0);
@@ -1049,11 +996,9 @@ TEST(NestedSampler, LeaveOneOutMetricIsTheOtherPointsShape) {
   }
   // No correction without a factor or for a point outside the ellipsoid.
   std::vector<double> e(d);
-  EXPECT_EQ(internal::LeaveOneOut::Make(ell, p.col(0).data(), 0.0, e.data()).g,
-            0.0);
+  EXPECT_EQ(internal::LeaveOneOut::Make(ell, p.col(0).data(), 0.0, e.data()).g, 0.0);
   const Eigen::VectorXd far = Eigen::VectorXd::Constant(d, 1e3);
-  EXPECT_EQ(internal::LeaveOneOut::Make(ell, far.data(), factor, e.data()).g,
-            0.0);
+  EXPECT_EQ(internal::LeaveOneOut::Make(ell, far.data(), factor, e.data()).g, 0.0);
 }
 
 // A slice sweep's directions are orthonormal, and a new sweep starts afresh.
@@ -1067,8 +1012,7 @@ TEST(NestedSampler, SweepDirectionsAreOrthonormal) {
         internal::NextSweepDirection(d, j, &rng, basis.data(), scratch.data());
       }
       const Eigen::Map<const Eigen::MatrixXd> b(basis.data(), d, d);
-      EXPECT_NEAR((b.transpose() * b - Eigen::MatrixXd::Identity(d, d)).norm(),
-                  0.0, 1e-12)
+      EXPECT_NEAR((b.transpose() * b - Eigen::MatrixXd::Identity(d, d)).norm(), 0.0, 1e-12)
           << "d=" << d;
     }
   }
@@ -1083,15 +1027,12 @@ TEST(NestedSampler, DegenerateEllipsoidsAreFinite) {
   }
   // Identical points, and fewer points than dimensions.
   const Eigen::MatrixXd same = Eigen::MatrixXd::Constant(4, 30, 0.3);
-  const Eigen::MatrixXd few =
-      RandomPoints(10, 3, 5, Eigen::VectorXd::Constant(10, 0.5), 0.1);
+  const Eigen::MatrixXd few = RandomPoints(10, 3, 5, Eigen::VectorXd::Constant(10, 0.5), 0.1);
   const Eigen::MatrixXd single = Eigen::MatrixXd::Constant(2, 1, 0.5);
-  const std::vector<const Eigen::MatrixXd*> inputs = {&line, &same, &few,
-                                                      &single};
+  const std::vector<const Eigen::MatrixXd*> inputs = {&line, &same, &few, &single};
   for (const Eigen::MatrixXd* p : inputs) {
     for (double log_min_volume : {kNegInf, -20.0}) {
-      const internal::Ellipsoid e =
-          internal::BoundingEllipsoid(*p, log_min_volume);
+      const internal::Ellipsoid e = internal::BoundingEllipsoid(*p, log_min_volume);
       EXPECT_TRUE(std::isfinite(e.log_volume()));
       EXPECT_TRUE(e.axes().allFinite());
       const Eigen::VectorXd d2 = e.Distances2(*p);
@@ -1106,8 +1047,7 @@ TEST(NestedSampler, DegenerateEllipsoidsAreFinite) {
     }
   }
   // A singular shape matrix is regularised.
-  const internal::Ellipsoid flat(Eigen::Vector2d(0.5, 0.5),
-                                 Eigen::Matrix2d::Zero());
+  const internal::Ellipsoid flat(Eigen::Vector2d(0.5, 0.5), Eigen::Matrix2d::Zero());
   EXPECT_TRUE(std::isfinite(flat.log_volume()));
   EXPECT_TRUE(std::isfinite(flat.Distance2(Eigen::Vector2d(0.6, 0.5).data())));
 }
@@ -1119,23 +1059,18 @@ TEST(NestedSampler, OneDimensionalAndUninformativeCoordinates) {
   NestedSamplerOptions o;
   o.nlive = 200;
   o.seed = 9;
-  const NestedSamplerResult r1 =
-      RunNestedSampler(GaussianBoxProblem({0.3}, 0.2, -2.0, 2.0), o);
+  const NestedSamplerResult r1 = RunNestedSampler(GaussianBoxProblem({0.3}, 0.2, -2.0, 2.0), o);
   ASSERT_EQ(r1.status, NestedSamplerStatus::kConverged) << r1.message;
-  EXPECT_NEAR(r1.log_evidence, ExactLogZGaussianBox({0.3}, 0.2, -2.0, 2.0),
-              3.0 * ErrorScale(r1));
+  EXPECT_NEAR(r1.log_evidence, ExactLogZGaussianBox({0.3}, 0.2, -2.0, 2.0), 3.0 * ErrorScale(r1));
   NestedSamplerProblem p;
   p.dim = 4;
   p.prior_transform = BoxPrior(4, -1.0, 1.0);
-  p.log_likelihood = [](const double* x) {
-    return LogGaussian(x, {0.1}, 0.05);
-  };
+  p.log_likelihood = [](const double* x) { return LogGaussian(x, {0.1}, 0.05); };
   for (LrpsMethod m : {LrpsMethod::kRwalk, LrpsMethod::kSlice}) {
     o.method = m;
     const NestedSamplerResult r = RunNestedSampler(p, o);
     ASSERT_EQ(r.status, NestedSamplerStatus::kConverged) << r.message;
-    EXPECT_NEAR(r.log_evidence, ExactLogZGaussianBox({0.1}, 0.05, -1.0, 1.0),
-                3.0 * ErrorScale(r));
+    EXPECT_NEAR(r.log_evidence, ExactLogZGaussianBox({0.1}, 0.05, -1.0, 1.0), 3.0 * ErrorScale(r));
   }
 }
 

@@ -5,10 +5,10 @@
 // fail it for a broken one (metrics/insertion_index.h).
 #include "solvers/ns_runs.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "metrics/insertion_index.h"
 #include "problems/math.h"
@@ -189,8 +189,7 @@ TEST(InsertionIndex, GoodSamplerPassesAndOneStepWalkFails) {
     bad.space = space;
     const NestedSamplerResult r = RunNestedSampler(Gaussian(5, 0.3), bad);
     const InsertionIndexTest t = TestInsertionIndices(r.insertion_index, bad.nlive);
-    EXPECT_LT(t.p_value, space == LrpsSpace::kCube ? 1e-6 : 1e-4)
-        << LrpsSpaceName(space);
+    EXPECT_LT(t.p_value, space == LrpsSpace::kCube ? 1e-6 : 1e-4) << LrpsSpaceName(space);
     if (space == LrpsSpace::kCube) {
       EXPECT_LT(t.window_p_value, 0.01);
     }

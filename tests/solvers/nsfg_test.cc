@@ -2,12 +2,12 @@
 // independent Monte-Carlo values of docs/MODEL.md §12.3 and the authors'
 // own NSFG samples. Tolerances come from the estimator's own reported error
 // (or the Monte-Carlo error of the sample moments), with fixed seeds.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
 #include <cmath>
 #include <fstream>
 #include <sstream>
-
-#include <Eigen/Dense>
-#include <gtest/gtest.h>
 
 #include "problems/factors.h"
 #include "problems/fg_io.h"
@@ -59,8 +59,9 @@ TEST(Nsfg, LinearGaussianEvidenceAndPosterior) {
   for (int i = 0; i < mean.size(); ++i) {
     EXPECT_NEAR(mean[i], lg.mean[i], 4 * std::sqrt(lg.covariance(i, i) / ess)) << i;
     for (int j = 0; j < mean.size(); ++j) {
-      const double se = std::sqrt((lg.covariance(i, i) * lg.covariance(j, j) +
-                                   lg.covariance(i, j) * lg.covariance(i, j)) / ess);
+      const double se = std::sqrt(
+          (lg.covariance(i, i) * lg.covariance(j, j) + lg.covariance(i, j) * lg.covariance(i, j)) /
+          ess);
       EXPECT_NEAR(cov(i, j), lg.covariance(i, j), 4 * se) << i << "," << j;
     }
   }

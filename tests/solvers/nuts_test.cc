@@ -3,23 +3,23 @@
 // invariance, option checks and the result record; SingleRobotRangeOnly
 // seed1 step 2 (docs/MODEL.md §12.2: NUTS does not mix between the two L0
 // modes); and map-laplace from the paper's initialisation over 20 seeds.
+#include "solvers/nuts.h"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
-
-#include <limits>
 
 #include "problems/fg_io.h"
 #include "problems/generators.h"
 #include "problems/math.h"
 #include "problems/steps.h"
 #include "solvers/mcmc_diagnostics.h"
-#include "solvers/nuts.h"
 #include "solvers/solver.h"
 #include "tests/common/linear_gaussian.h"
 #include "tests/common/seed1.h"
@@ -61,7 +61,8 @@ TEST(Nuts, CorrelatedGaussianMomentsWithinMonteCarloError) {
   // The posterior is correlated (the loops and the prior's off-diagonal).
   double max_corr = 0.0;
   for (int i = 0; i < d; ++i)
-    for (int j = 0; j < i; ++j) max_corr = std::max(max_corr, std::abs(c(i, j)) / std::sqrt(c(i, i) * c(j, j)));
+    for (int j = 0; j < i; ++j)
+      max_corr = std::max(max_corr, std::abs(c(i, j)) / std::sqrt(c(i, i) * c(j, j)));
   ASSERT_GT(max_corr, 0.5);
 
   const SolverOptions o = NutsSolverOptions(3);
@@ -96,9 +97,9 @@ TEST(Nuts, CorrelatedGaussianMomentsWithinMonteCarloError) {
       EXPECT_NEAR(cov(i, j), c(i, j),
                   4.0 * std::sqrt((c(i, i) * c(j, j) + c(i, j) * c(i, j)) / min_ess))
           << names[i] << "," << names[j];
-  std::cout << "[nuts 10-D] " << r.BriefReport() << ", min bulk ESS " << min_ess
-            << ", max R-hat " << conv.at("max_split_rhat") << ", mean depth "
-            << nd.at("mean_tree_depth") << ", " << Seconds(start) << " s\n";
+  std::cout << "[nuts 10-D] " << r.BriefReport() << ", min bulk ESS " << min_ess << ", max R-hat "
+            << conv.at("max_split_rhat") << ", mean depth " << nd.at("mean_tree_depth") << ", "
+            << Seconds(start) << " s\n";
 }
 
 TEST(Nuts, BananaMomentsWithinMonteCarloError) {
@@ -289,8 +290,7 @@ TEST(NutsSeed1, StepTwoDoesNotMixBetweenTheMirrorModesAndRhatFlagsIt) {
   const auto& conv = r.diagnostics.at("nuts").at("convergence");
   const double rhat_l0x = conv.at("per_coordinate").at("L0.x").at("split_rhat").get<double>();
   std::cout << "[nuts seed1 step 2] per-chain fractions true/mirror " << fractions.str()
-            << "; R-hat(L0.x) "
-            << rhat_l0x << ", max R-hat " << conv.at("max_split_rhat") << ", "
+            << "; R-hat(L0.x) " << rhat_l0x << ", max R-hat " << conv.at("max_split_rhat") << ", "
             << r.BriefReport() << ", " << Seconds(start) << " s\n";
   // With 8 tree-prior starts both modes are reached (this seed: see the
   // printed fractions), so R-hat flags the non-mixing.
@@ -358,7 +358,6 @@ TEST(MapLaplaceSeed1, DeadReckoningInitFallsIntoTheMirrorForSomeSeeds) {
     EXPECT_LT(mirrored, 20) << step;
   }
 }
-
 
 // The sensor network has no prior that roots a spanning tree (its anchors
 // are not variables), so map-laplace and nuts start from uniform draws in

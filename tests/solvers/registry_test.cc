@@ -45,12 +45,14 @@ TEST(SolverRegistry, UnknownNamesAreRefusedWithTheList) {
 }
 
 TEST(SolverRegistry, SuiteOptionsReachTheEntriesFields) {
-  const SolverOptions o = SolverOptionsFromJson(
-      "smc",
-      {{"nlive", 50}, {"target", "authors"}, {"box", {0, 1, 2, 3}},
-       {"smc", {{"num_particles", 123}}}, {"nuts", {{"chains", 2}}},
-       {"map_laplace", {{"num_starts", 3}}}},
-      "where");
+  const SolverOptions o = SolverOptionsFromJson("smc",
+                                                {{"nlive", 50},
+                                                 {"target", "authors"},
+                                                 {"box", {0, 1, 2, 3}},
+                                                 {"smc", {{"num_particles", 123}}},
+                                                 {"nuts", {{"chains", 2}}},
+                                                 {"map_laplace", {{"num_starts", 3}}}},
+                                                "where");
   EXPECT_EQ(o.solver, "smc");
   EXPECT_EQ(o.nested.nlive, 50);
   EXPECT_EQ(o.target, NsfgTarget::kAuthors);
@@ -81,8 +83,8 @@ TEST(SolverTypes, NamesConvertBothWays) {
     EXPECT_EQ(ParseAssociationMode(AssociationModeName(m)), m);
   for (SamplerChoice s : {SamplerChoice::kAuto, SamplerChoice::kRwalk, SamplerChoice::kSlice})
     EXPECT_EQ(ParseSamplerChoice(SamplerChoiceName(s)), s);
-  for (InitMethod i : {InitMethod::kDeadReckoning, InitMethod::kTreePrior, InitMethod::kBox,
-                       InitMethod::kValues})
+  for (InitMethod i :
+       {InitMethod::kDeadReckoning, InitMethod::kTreePrior, InitMethod::kBox, InitMethod::kValues})
     EXPECT_EQ(ParseInitMethod(InitMethodName(i)), i);
   try {
     ParseInitMethod("zeros");

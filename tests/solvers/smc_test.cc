@@ -1,12 +1,14 @@
 // smc: a correlated 10-D linear-Gaussian graph under a wide uniform box
 // (posterior moments and log Z), a 2-D banana (mean and log Z by
 // quadrature), bit-identical results for 1 and 2 threads, option checks.
+#include "solvers/smc.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 #include <chrono>
-#include <iostream>
 #include <cmath>
+#include <iostream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -14,16 +16,14 @@
 #include "problems/factors.h"
 #include "problems/math.h"
 #include "solvers/mcmc_diagnostics.h"
-#include "solvers/smc.h"
+#include "solvers/solver.h"
 #include "tests/common/linear_gaussian.h"
 #include "tests/common/test_files.h"
-#include "solvers/solver.h"
 
 namespace nsfg {
 namespace {
 
 using testing::ExpectInvalidField;
-
 
 using testing::LinearGaussian;
 using testing::MakeChainWithLoops;
@@ -61,7 +61,8 @@ TEST(Smc, CorrelatedGaussianMomentsAndEvidence) {
     EXPECT_NEAR(mean[i], lg.mean[i], kTolerance * std::sqrt(c(i, i) / n)) << i;
   for (int i = 0; i < d; ++i)
     for (int j = 0; j < d; ++j)
-      EXPECT_NEAR(cov(i, j), c(i, j), kTolerance * std::sqrt((c(i, i) * c(j, j) + c(i, j) * c(i, j)) / n))
+      EXPECT_NEAR(cov(i, j), c(i, j),
+                  kTolerance * std::sqrt((c(i, i) * c(j, j) + c(i, j) * c(i, j)) / n))
           << i << "," << j;
   ASSERT_TRUE(r.has_evidence);
   const double exact = lg.log_evidence - d * std::log(50.0);

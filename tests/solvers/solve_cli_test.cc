@@ -1,11 +1,11 @@
 // End-to-end checks of `nsfg solve`: the files it writes, their schema,
 // reproducibility, and refusals with exit status 2.
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
-#include <sstream>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "results/npy.h"
 #include "tests/common/run_nsfg.h"
@@ -82,8 +82,9 @@ TEST_F(SolveCli, SameSeedSameNumbersWhateverTheThreads) {
   for (int t = 0; t < 3; ++t) {
     const std::string out = *dir_ + "/threads" + std::to_string(t);
     const std::string threads = t == 2 ? "2" : "1";
-    const CliRun r = Nsfg("solve " + *dir_ + "/ro.fg --step 1 --nlive 150 --seed 8 --quiet --threads " +
-                          threads + " --out " + out);
+    const CliRun r =
+        Nsfg("solve " + *dir_ + "/ro.fg --step 1 --nlive 150 --seed 8 --quiet --threads " +
+             threads + " --out " + out);
     ASSERT_EQ(r.status, 0) << r.out;
     csv[t] = ReadFileText(out + "/samples.csv");
   }
@@ -95,9 +96,8 @@ TEST_F(SolveCli, BadOptionsExitTwoBeforeWork) {
   const std::string out = *dir_ + "/bad";
   for (const std::string args :
        {"--nlive 1", "--dlogz -1", "--sampler gibbs", "--target best", "--solver magic",
-        "--threads 0", "--step 9", "--box 1,0,0,1 --solver ns-uniform",
-        "--solver nuts --chains 0", "--solver nuts --target-accept 1.5",
-        "--solver nuts --init zeros"}) {
+        "--threads 0", "--step 9", "--box 1,0,0,1 --solver ns-uniform", "--solver nuts --chains 0",
+        "--solver nuts --target-accept 1.5", "--solver nuts --init zeros"}) {
     const CliRun r = Nsfg("solve " + *dir_ + "/ro.fg --quiet --out " + out + " " + args);
     EXPECT_EQ(r.status, 2) << args << ": " << r.out;
     EXPECT_EQ(r.out.rfind("nsfg: ", 0), 0u) << args << ": " << r.out;
@@ -118,8 +118,9 @@ TEST_F(SolveCli, GraphsWithoutARootAreRefusedWithTheReason) {
             "(--unreached-prior gaussian) to put every variable on that prior (with a box this is "
             "NS(UnifPr))\n");
   // With the box given, both poses are on it (hybrid NSFG with no tree).
-  const CliRun boxed = Nsfg("solve " + file + " --quiet --box -10,40,-20,20 --nlive 100 --dlogz 0.5 --out " +
-                            *dir_ + "/boxed");
+  const CliRun boxed =
+      Nsfg("solve " + file + " --quiet --box -10,40,-20,20 --nlive 100 --dlogz 0.5 --out " + *dir_ +
+           "/boxed");
   EXPECT_EQ(boxed.status, 0) << boxed.out;
 }
 

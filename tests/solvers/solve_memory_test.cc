@@ -3,11 +3,11 @@
 // memory, naming the option to lower.
 #include "bench/solve_memory.h"
 
-#include <chrono>
-#include <filesystem>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
 
 #include "tests/common/run_nsfg.h"
 #include "tests/common/test_files.h"
@@ -41,7 +41,8 @@ TEST(SolveMemory, AHugeRunIsRefusedBeforeAllocatingNamingTheOption) {
                         Case{"--solver nuts --chains 1000000 --draws 1000000", "--chains"},
                         Case{"--solver smc --num-particles 2000000000", "--num-particles"}}) {
     const auto t0 = std::chrono::steady_clock::now();
-    const auto run = testing::Nsfg("solve " + dir + "/ro.fg --quiet --out " + dir + "/out " + c.args);
+    const auto run =
+        testing::Nsfg("solve " + dir + "/ro.fg --quiet --out " + dir + "/out " + c.args);
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_EQ(run.status, 2) << c.args << ": " << run.out;

@@ -2,9 +2,9 @@
 // evidence against independent Monte Carlo (docs/MODEL.md §12.3).
 #include "solvers/tree_split.h"
 
-#include <sstream>
-
 #include <gtest/gtest.h>
+
+#include <sstream>
 
 #include "problems/fg_io.h"
 #include "problems/random.h"
@@ -74,7 +74,8 @@ TEST(TreeSplit, MultiRobotEdgesFollowTheQueueOrder) {
     const Factor& f = *g.factors()[e.factor];
     edges.push_back(f.keys()[1 - e.child] + "->" + f.keys()[e.child]);
   }
-  for (int i : s.likelihood) likelihood.push_back(g.factors()[i]->keys()[0] + g.factors()[i]->keys()[1]);
+  for (int i : s.likelihood)
+    likelihood.push_back(g.factors()[i]->keys()[0] + g.factors()[i]->keys()[1]);
   EXPECT_EQ(edges, (std::vector<std::string>{"A0->B0", "A0->C0", "A0->A1", "A1->B1", "A1->C1"}));
   EXPECT_EQ(likelihood, (std::vector<std::string>{"B0C0", "B0B1", "B1C1", "C0C1"}));
 }
@@ -87,8 +88,9 @@ TEST(TreeSplit, RefusesGraphsWithoutARootOrWithUnreachableParts) {
     SplitSpanningTree(no_prior.graph);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "cannot build the NSFG spanning tree: the graph has no prior factor that can root it");
+    EXPECT_EQ(
+        std::string(e.what()),
+        "cannot build the NSFG spanning tree: the graph has no prior factor that can root it");
   }
   const Problem disconnected = Read(
       "Variable Pose SE2 X0 0 0 0\nVariable Pose SE2 X1 20 0 0\nVariable Landmark R2 L0 1 1\n"

@@ -38,8 +38,7 @@ CorrelatedGaussian MakeCorrelatedGaussian(int d) {
   for (int i = 0; i < d; ++i) {
     for (int j = 0; j < d; ++j) g(i, j) = rng.Normal();
   }
-  const Eigen::MatrixXd q =
-      Eigen::HouseholderQR<Eigen::MatrixXd>(g).householderQ();
+  const Eigen::MatrixXd q = Eigen::HouseholderQR<Eigen::MatrixXd>(g).householderQ();
   Eigen::VectorXd s(d);
   for (int k = 0; k < d; ++k) s[k] = 0.1 * std::pow(10.0, k / (d - 1.0));
   // Precision Q diag(1/s^2) Q^T, applied as |diag(1/s) Q^T x|^2.
@@ -62,8 +61,7 @@ double ErrorScale(const NestedSamplerResult& r) {
   return std::max(r.log_evidence_error, r.log_evidence_error_simulated);
 }
 
-NestedSamplerOptions Options(LrpsMethod method, int nlive,
-                             std::uint64_t seed) {
+NestedSamplerOptions Options(LrpsMethod method, int nlive, std::uint64_t seed) {
   NestedSamplerOptions o;
   o.method = method;
   o.nlive = nlive;
@@ -79,20 +77,16 @@ NestedSamplerOptions Options(LrpsMethod method, int nlive,
 // the work gives a log Z within 3 combined errors of the default run's
 // (two independent runs: sd sqrt(e1^2 + e2^2)); the adaptive rule chose
 // more than the fixed floor (the floor alone is what issue 16 found biased).
-void CheckDefaultsConverge(int d, LrpsMethod method, int nlive,
-                           std::uint64_t seed) {
+void CheckDefaultsConverge(int d, LrpsMethod method, int nlive, std::uint64_t seed) {
   const CorrelatedGaussian c = MakeCorrelatedGaussian(d);
   const NestedSamplerOptions o = Options(method, nlive, seed);
   const NestedSamplerResult r = RunNestedSampler(c.problem, o);
   ASSERT_EQ(r.status, NestedSamplerStatus::kConverged) << r.message;
-  EXPECT_NEAR(r.log_evidence, c.exact_log_z, 3.0 * ErrorScale(r))
-      << r.BriefReport();
+  EXPECT_NEAR(r.log_evidence, c.exact_log_z, 3.0 * ErrorScale(r)) << r.BriefReport();
   const InsertionIndexTest t = TestInsertionIndices(r.insertion_index, nlive);
-  EXPECT_GT(t.p_value, 0.01) << "mean relative index "
-                             << t.mean_relative_index;
+  EXPECT_GT(t.p_value, 0.01) << "mean relative index " << t.mean_relative_index;
   EXPECT_GT(t.window_p_value, 0.01);
-  const int floor =
-      method == LrpsMethod::kRwalk ? o.walks : std::max(5, d + 3);
+  const int floor = method == LrpsMethod::kRwalk ? o.walks : std::max(5, d + 3);
   EXPECT_GT(r.final_moves, floor);
   EXPECT_GT(r.mean_moves, floor);
 
@@ -101,17 +95,17 @@ void CheckDefaultsConverge(int d, LrpsMethod method, int nlive,
   const NestedSamplerResult r2 = RunNestedSampler(c.problem, o2);
   ASSERT_EQ(r2.status, NestedSamplerStatus::kConverged) << r2.message;
   const double combined = std::hypot(ErrorScale(r), ErrorScale(r2));
-  EXPECT_NEAR(r2.log_evidence, r.log_evidence, 3.0 * combined)
-      << r.BriefReport() << "\n" << r2.BriefReport();
+  EXPECT_NEAR(r2.log_evidence, r.log_evidence, 3.0 * combined) << r.BriefReport() << "\n"
+                                                               << r2.BriefReport();
   EXPECT_NEAR(r2.log_evidence, c.exact_log_z, 3.0 * ErrorScale(r2));
   // Twice the moves per point (up to rounding and the adaptation's noise).
   EXPECT_GT(r2.mean_moves, 1.6 * r.mean_moves);
-  std::printf("d=%d %s: exact %.3f | 1x %.3f +- %.3f (moves %.1f, rho %.4f, "
-              "II p %.3g, %.2f s) | 2x %.3f +- %.3f (moves %.1f, %.2f s)\n",
-              d, method == LrpsMethod::kRwalk ? "rwalk" : "slice",
-              c.exact_log_z, r.log_evidence, ErrorScale(r), r.mean_moves,
-              r.lag1_correlation, t.p_value, r.wall_seconds, r2.log_evidence,
-              ErrorScale(r2), r2.mean_moves, r2.wall_seconds);
+  std::printf(
+      "d=%d %s: exact %.3f | 1x %.3f +- %.3f (moves %.1f, rho %.4f, "
+      "II p %.3g, %.2f s) | 2x %.3f +- %.3f (moves %.1f, %.2f s)\n",
+      d, method == LrpsMethod::kRwalk ? "rwalk" : "slice", c.exact_log_z, r.log_evidence,
+      ErrorScale(r), r.mean_moves, r.lag1_correlation, t.p_value, r.wall_seconds, r2.log_evidence,
+      ErrorScale(r2), r2.mean_moves, r2.wall_seconds);
 }
 
 TEST(NsWorkPerPoint, CorrelatedGaussian20DRwalk) {
@@ -137,8 +131,7 @@ TEST(NsWorkPerPoint, StarvedFixedWalkFailsInsertionIndexTest) {
   ASSERT_EQ(r.status, NestedSamplerStatus::kConverged) << r.message;
   EXPECT_EQ(r.final_moves, 2);
   const InsertionIndexTest t = TestInsertionIndices(r.insertion_index, 200);
-  EXPECT_LT(t.p_value, 0.01) << "mean relative index "
-                             << t.mean_relative_index;
+  EXPECT_LT(t.p_value, 0.01) << "mean relative index " << t.mean_relative_index;
 
   o.adaptive_work = true;
   const NestedSamplerResult a = RunNestedSampler(c.problem, o);
@@ -146,10 +139,10 @@ TEST(NsWorkPerPoint, StarvedFixedWalkFailsInsertionIndexTest) {
   const InsertionIndexTest ta = TestInsertionIndices(a.insertion_index, 200);
   EXPECT_GT(ta.p_value, 0.01);
   EXPECT_GT(a.final_moves, 2);
-  std::printf("starved: II p %.3g (log Z %.3f +- %.3f, exact %.3f); adaptive "
-              "floor 2: II p %.3g, moves %.1f\n",
-              t.p_value, r.log_evidence, ErrorScale(r), c.exact_log_z,
-              ta.p_value, a.mean_moves);
+  std::printf(
+      "starved: II p %.3g (log Z %.3f +- %.3f, exact %.3f); adaptive "
+      "floor 2: II p %.3g, moves %.1f\n",
+      t.p_value, r.log_evidence, ErrorScale(r), c.exact_log_z, ta.p_value, a.mean_moves);
 }
 
 // The fixed rule is kept exactly: final_moves equals walks / slices and the
