@@ -192,8 +192,9 @@ void ReferenceOptions::Validate() const {
   if (runs < 1) throw std::invalid_argument("runs: must be >= 1, got " + std::to_string(runs));
   if (samplers.empty()) throw std::invalid_argument("samplers: need at least one sampler");
   for (const std::string& s : samplers)
-    if (s != "rwalk" && s != "slice" && s != "auto")
-      throw std::invalid_argument("samplers: expected rwalk, slice or auto, got \"" + s + "\"");
+    if (s != "rwalk" && s != "slice" && s != "unif" && s != "auto")
+      throw std::invalid_argument("samplers: expected rwalk, slice, unif or auto, got \"" + s +
+                                  "\"");
   if (solver.solver != "nsfg" && solver.solver != "ns-uniform")
     throw std::invalid_argument(
         "solver: a reference is built by nested sampling (nsfg or "

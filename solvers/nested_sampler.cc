@@ -124,6 +124,7 @@ class Sampler {
     constexpr std::int64_t kUnlimited = std::numeric_limits<std::int64_t>::max();
     max_iterations_ = options.max_iterations > 0 ? options.max_iterations : kUnlimited;
     max_calls_ = options.max_calls > 0 ? options.max_calls : kUnlimited;
+    // unif: the moves of its slice fallback (fixed, not adapted).
     floor_moves_ = options.method == LrpsMethod::kRwalk ? options.walks : slices_;
     cap_moves_ = options.max_moves > 0 ? options.max_moves : std::max(floor_moves_, 10 * (d_ + 3));
     cap_moves_ = std::max(cap_moves_, floor_moves_);
@@ -140,7 +141,9 @@ class Sampler {
     config.problem = &problem_;
     config.periodic = problem.periodic;
     std::sort(config.periodic.begin(), config.periodic.end());
-    config.gaussian = ResolveLrpsSpace(options.space, d_) == LrpsSpace::kGaussian;
+    // unif draws from the bound in the cube, where the prior is uniform.
+    config.gaussian = options.method != LrpsMethod::kUnif &&
+                      ResolveLrpsSpace(options.space, d_) == LrpsSpace::kGaussian;
     if (config.gaussian) {
       for (int k = 0; k < d_; ++k) {
         if (!std::binary_search(config.periodic.begin(), config.periodic.end(), k)) {
@@ -183,7 +186,10 @@ class Sampler {
   void UpdateIntervalCalls() {
     double interval = options_.update_interval;
     if (interval <= 0.0) {
-      interval = options_.method == LrpsMethod::kRwalk ? 0.15 * moves_ : 0.9 * moves_;
+      // dynesty 1.1's defaults: 1.5 (unif), 0.15 walks (rwalk), 0.9 slices.
+      interval = options_.method == LrpsMethod::kUnif    ? 1.5
+                 : options_.method == LrpsMethod::kRwalk ? 0.15 * moves_
+                                                         : 0.9 * moves_;
     }
     update_interval_calls_ = std::max<std::int64_t>(1, std::llround(interval * n_));
   }
@@ -411,7 +417,9 @@ bool Sampler::NextReplacement(double logl_star, int* slot) {
     }
     if (BudgetSpent()) return false;
     if (failed_batches >= kMaxFailedBatches) {
-      Fail(std::string(options_.method == LrpsMethod::kRwalk ? "random walk" : "slice sampler") +
+      Fail(std::string(options_.method == LrpsMethod::kRwalk   ? "random walk"
+                       : options_.method == LrpsMethod::kSlice ? "slice sampler"
+                                                               : "uniform sampler in the bound") +
            " is stuck: every proposal of " + std::to_string(failed_batches) +
            " consecutive batches gave up at log L* = " + FormatLogL(logl_star));
       return false;
@@ -447,7 +455,9 @@ void Sampler::FitBound() {
   // shrink_bound_correlations); in the Gaussian space it only mis-whitens
   // the walks (30-D pose graph: slice 1 - rho 0.49 / dim with, 0.75 / dim
   // without it).
-  mo.shrink_correlations = options_.shrink_bound_correlations && gaussian_coords_.empty();
+  // unif needs the bound to contain the constrained prior: no shrinkage.
+  mo.shrink_correlations = options_.shrink_bound_correlations && gaussian_coords_.empty() &&
+                           options_.method != LrpsMethod::kUnif;
   // dynesty's pointvol = X / nlive: the prior volume is the Lebesgue volume
   // only in the cube; in the Gaussian space the split rule runs without this
   // floor.
@@ -539,7 +549,7 @@ bool Sampler::GenerateBatch(double logl_star) {
       return false;
     }
   }
-  if (!context.uniform) {
+  if (!context.uniform && options_.method != LrpsMethod::kUnif) {
     AdaptWork();
     AdaptScale();
     if (!(scale_ >= kMinScale)) {
@@ -931,8 +941,13 @@ void NestedSamplerOptions::Validate() const {
     InvalidOption("time_limit_seconds",
                   "must be finite and >= 0 (0 = no limit)" + Got(time_limit_seconds));
   }
-  if (method != LrpsMethod::kRwalk && method != LrpsMethod::kSlice) {
+  if (method != LrpsMethod::kRwalk && method != LrpsMethod::kSlice && method != LrpsMethod::kUnif) {
     InvalidOption("method", "is not a valid LrpsMethod");
+  }
+  if (method == LrpsMethod::kUnif && space == LrpsSpace::kGaussian) {
+    InvalidOption("space",
+                  "must be auto or cube with the unif sampler (it draws uniformly from the bound "
+                  "in the cube, where the prior is uniform)");
   }
   if (space != LrpsSpace::kAuto && space != LrpsSpace::kCube && space != LrpsSpace::kGaussian) {
     InvalidOption("space", "is not a valid LrpsSpace");

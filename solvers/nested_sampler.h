@@ -85,6 +85,19 @@
 //    `slice_step_out` the ends are stepped out until outside the slice
 //    (dynesty's rslice, Neal's fig. 3) and scale *= n_expand / (2
 //    n_contract) (dynesty's rule).
+//  * kUnif (dynesty `sample_unif`, its default below 10 dimensions): a
+//    point uniform on the union of the ellipsoids (one drawn in proportion
+//    to its volume, kept with probability 1 / the number containing it),
+//    inside the cube, one likelihood call, kept if L > L*. Always in the
+//    cube (the prior is uniform there), the bound without correlation
+//    shrinkage, refitted every 1.5 nlive calls. Exact as long as the bound
+//    covers {L > L*}; its cost grows with the bound's excess volume, so it
+//    suits low dimensions. Unlike the walks, a new point does not start at
+//    a live point, so each mode gets new points in proportion to its
+//    volume: with rwalk and slice a mode's share of the live points drifts
+//    like an urn and its posterior weight scatters between runs far beyond
+//    the reported errors (8-D sensor network, 12 runs: share of one mode
+//    0.46-0.73, sd 0.07, with equal-weight ESS ~6600).
 //
 //  * In the Gaussian space both walks use the leave-one-out metric: the
 //    bound's shape without the start point's own contribution (a rank-one
@@ -176,7 +189,7 @@
 namespace nsfg {
 
 // Likelihood-restricted prior sampler used once the bound is active.
-enum class LrpsMethod { kRwalk, kSlice };
+enum class LrpsMethod { kRwalk, kSlice, kUnif };
 
 // The coordinates the LRPS moves in (see NestedSamplerOptions::space).
 enum class LrpsSpace {

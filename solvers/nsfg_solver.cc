@@ -85,7 +85,9 @@ SolverResult RunNested(const Model& model, const SolverOptions& options) {
   r.effective_sample_size = ns.effective_sample_size;
   r.diagnostics["nested_sampling"] = {
       {"nlive", ns.nlive},
-      {"sampler", nested.method == LrpsMethod::kRwalk ? "rwalk" : "slice"},
+      {"sampler", nested.method == LrpsMethod::kRwalk   ? "rwalk"
+                  : nested.method == LrpsMethod::kSlice ? "slice"
+                                                        : "unif"},
       {"space", LrpsSpaceName(ResolveLrpsSpace(nested.space, model.dimension()))},
       {"num_bound_updates", ns.num_bound_updates},
       {"num_ellipsoids", ns.num_ellipsoids},
@@ -426,8 +428,10 @@ void AddNestedSamplingFlags(SolverFlags* flags) {
   app->add_option("--nlive", n.nlive, "Live points")->capture_default_str();
   app->add_option("--dlogz", n.dlogz, "Stopping criterion on remaining log Z")
       ->capture_default_str();
-  app->add_option("--sampler", o->sampler,
-                  "LRPS: auto (rwalk up to 20 dimensions, slice above), rwalk or slice")
+  app->add_option(
+         "--sampler", o->sampler,
+         "LRPS: auto (rwalk up to 20 dimensions, slice above), rwalk, slice or unif (uniform "
+         "draws from the bound, for multi-modal graphs below ~10 dimensions)")
       ->capture_default_str();
   auto space = std::make_shared<std::string>(LrpsSpaceName(n.space));
   app->add_option("--space", *space,
@@ -603,6 +607,9 @@ NestedSamplerOptions NestedOptionsOf(const SolverOptions& options, int dim) {
       break;
     case SamplerChoice::kSlice:
       nested.method = LrpsMethod::kSlice;
+      break;
+    case SamplerChoice::kUnif:
+      nested.method = LrpsMethod::kUnif;
       break;
     case SamplerChoice::kAuto:
       nested.method = dim > kAutoSliceDimension ? LrpsMethod::kSlice : LrpsMethod::kRwalk;

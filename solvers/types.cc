@@ -39,6 +39,8 @@ const char* SamplerChoiceName(SamplerChoice sampler) {
       return "rwalk";
     case SamplerChoice::kSlice:
       return "slice";
+    case SamplerChoice::kUnif:
+      return "unif";
   }
   return "?";
 }
@@ -47,7 +49,8 @@ SamplerChoice ParseSamplerChoice(const std::string& name) {
   if (name == "auto") return SamplerChoice::kAuto;
   if (name == "rwalk") return SamplerChoice::kRwalk;
   if (name == "slice") return SamplerChoice::kSlice;
-  Unknown("auto, rwalk or slice", name);
+  if (name == "unif") return SamplerChoice::kUnif;
+  Unknown("auto, unif, rwalk or slice", name);
 }
 
 const char* InitMethodName(InitMethod init) {

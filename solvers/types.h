@@ -49,11 +49,12 @@ enum class SamplerChoice {
   kAuto,   // rwalk up to kAutoSliceDimension dimensions, slice above
   kRwalk,  // random walk shaped by the multi-ellipsoid bound
   kSlice,  // whitened random-direction slice sampling
+  kUnif,   // uniform draws from the multi-ellipsoid bound (rejection)
 };
 // The dimension above which kAuto switches from rwalk to slice (dynesty
 // 1.1's rule, as the authors' Plaza1 runs used it).
 inline constexpr int kAutoSliceDimension = 20;
-const char* SamplerChoiceName(SamplerChoice sampler);  // "auto", "rwalk", "slice"
+const char* SamplerChoiceName(SamplerChoice sampler);  // "auto", "rwalk", "slice", "unif"
 SamplerChoice ParseSamplerChoice(const std::string& name);
 
 // The initialisation of map-laplace and nuts (MapLaplaceOptions::init,

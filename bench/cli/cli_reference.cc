@@ -159,7 +159,8 @@ void AddReferenceCommand(CLI::App& app) {
   sub->add_flag("--all-steps", cli->all_steps, "One reference per time step");
   sub->add_option("--runs", cli->options.runs, "Independent runs (>= 2 to certify)")
       ->capture_default_str();
-  sub->add_option("--samplers", cli->samplers, "Samplers cycled over the runs (rwalk, slice, auto)")
+  sub->add_option("--samplers", cli->samplers,
+                  "Samplers cycled over the runs (rwalk, slice, unif, auto)")
       ->delimiter(',')
       ->capture_default_str();
   sub->add_option("--threads", cli->options.threads, "Worker threads (results do not depend on it)")

@@ -141,10 +141,10 @@ ProposalWorker::ProposalWorker(const LrpsConfig& config)
       dir_(config.dim),
       step_(config.dim),
       cube_(config.gaussian ? config.dim : 0),
-      basis_(config.method == LrpsMethod::kSlice ? static_cast<std::size_t>(config.dim) * config.dim
+      basis_(config.method != LrpsMethod::kRwalk ? static_cast<std::size_t>(config.dim) * config.dim
                                                  : 0),
       loo_(config.dim),
-      dots_(config.method == LrpsMethod::kSlice ? config.dim : 0) {
+      dots_(config.method != LrpsMethod::kRwalk ? config.dim : 0) {
   NSFG_CHECK(config.dim >= 1 && config.problem != nullptr) << "bad config";
 }
 
@@ -221,6 +221,8 @@ void ProposalWorker::Propose(const BatchContext& context, Rng* rng, double* u_ou
   try {
     if (context.uniform) {
       Uniform(context, rng, u_out, x_out, result);
+    } else if (config_.method == LrpsMethod::kUnif) {
+      UniformInBound(context, rng, u_out, x_out, result);
     } else if (config_.method == LrpsMethod::kRwalk) {
       Rwalk(context, rng, u_out, x_out, result);
     } else {
@@ -244,6 +246,80 @@ void ProposalWorker::Uniform(const BatchContext& /*context*/, Rng* rng, double* 
     x_out[k] = x_eval_[k];
   }
   if (ok) result->logl = logl;
+}
+
+// dynesty 1.1 `sample_unif` with its multi-ellipsoid bound (`MultiEllipsoid.sample`
+// with `return_q`): an ellipsoid k is drawn with probability V_k / sum V, a
+// point uniformly inside it, and the point is kept with probability 1 / q,
+// q the number of ellipsoids that contain it, so the kept points are
+// uniform on the union. Points outside the cube are redrawn without a
+// likelihood call (the prior is uniform on the cube and periodic
+// coordinates need no wrapping: the union is cut by the cube, not folded).
+// Unlike rwalk and slice, the new point does not start from a live point,
+// so it lands in each mode in proportion to the mode's share of the bound's
+// volume, not of the live points (no mode-weight noise from the lineage).
+// Draws are made until one has L > L* (the batch's), at most
+// kUnifCallsPerDim (d + 3) likelihood calls; then the proposal is a slice
+// walk from a live point instead (context.moves moves, the window's scale
+// 1). The bound's excess volume explodes when a mode holds too few live
+// points to get an ellipsoid of its own (fewer than 2 d: one ellipsoid then
+// spans both modes; 6-D, two modes of sd 0.02: 18.6 M calls without the
+// fallback, in the last 170 of 4700 iterations). Which of the two a proposal
+// uses depends on the bound and the random numbers, not on where the
+// result lands, and each gives a point of the constrained prior, so the
+// mixture does too.
+void ProposalWorker::UniformInBound(const BatchContext& context, Rng* rng, double* u_out,
+                                    double* x_out, ProposalResult* result) {
+  const int d = config_.dim;
+  constexpr std::int64_t kUnifCallsPerDim = 4;
+  const std::int64_t max_calls = kUnifCallsPerDim * (d + 3);
+  NSFG_CHECK(context.ellipsoids != nullptr && !context.ellipsoids->empty()) << "no bound";
+  const std::vector<Ellipsoid>& ells = *context.ellipsoids;
+  const std::size_t m = ells.size();
+  double log_total = kNegInf;
+  for (const Ellipsoid& e : ells) log_total = LogAddExp(log_total, e.log_volume());
+  // A bound almost entirely outside the cube would loop for long: give up
+  // (kStuck) after this many draws, like a walk that cannot move.
+  constexpr std::int64_t kMaxDraws = 1000000;
+  for (std::int64_t draw = 0; draw < kMaxDraws; ++draw) {
+    std::size_t k = 0;
+    if (m > 1) {
+      double r = rng->Uniform();
+      for (k = 0; k + 1 < m; ++k) {
+        r -= std::exp(ells[k].log_volume() - log_total);
+        if (r < 0.0) break;
+      }
+    }
+    const Ellipsoid& ell = ells[k];
+    RandomInBall(d, rng, dir_.data());
+    const double* axes = ell.axes().data();
+    bool inside = true;
+    for (int i = 0; i < d && inside; ++i) {
+      double v = ell.center()[i];
+      for (int j = 0; j <= i; ++j) v += axes[static_cast<std::ptrdiff_t>(j) * d + i] * dir_[j];
+      u_eval_[i] = v;
+      inside = v > 0.0 && v < 1.0;
+    }
+    if (!inside) continue;
+    if (m > 1) {
+      int q = 0;
+      for (const Ellipsoid& e : ells) q += e.Contains(u_eval_.data());
+      if (q > 1 && rng->Uniform() * q >= 1.0) continue;
+    }
+    double logl = kNegInf;
+    const bool ok = Evaluate(&logl, result);
+    if (!ok || logl > context.logl_star) {
+      for (int i = 0; i < d; ++i) {
+        u_out[i] = u_eval_[i];
+        x_out[i] = x_eval_[i];
+      }
+      if (ok) result->logl = logl;
+      result->moves = 1;
+      return;
+    }
+    if (result->ncall >= max_calls) break;
+  }
+  Slice(context, rng, u_out, x_out, result);
 }
 
 const Ellipsoid& ProposalWorker::Start(const BatchContext& context, Rng* rng, double* logl) {

@@ -227,6 +227,8 @@ class ProposalWorker {
                ProposalResult* result);
   void Rwalk(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
              ProposalResult* result);
+  void UniformInBound(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
+                      ProposalResult* result);
   void Slice(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
              ProposalResult* result);
   // Starts a chain: copies a random eligible live point into u_cur_/x_cur_

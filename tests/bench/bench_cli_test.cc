@@ -32,6 +32,7 @@ using testing::ReadFileText;
 namespace fs = std::filesystem;
 using nlohmann::json;
 using testing::Nsfg;
+using testing::SpawnQuietNsfg;
 
 std::map<std::string, json> RecordsById(const std::string& dir) {
   std::map<std::string, json> out;
@@ -323,16 +324,8 @@ TEST(BenchCli, BudgetStoppedJobsAreUnconvergedAndStarvedReferencesGiveNoMetrics)
 TEST(BenchCli, KilledRunResumesWithoutLossOrDuplicates) {
   const std::string base = FreshTestDir("nsfg_bench");
   const std::string dir = base + "/suite";
-  const pid_t pid = fork();
+  const pid_t pid = SpawnQuietNsfg({"bench", "smoke", "--out", dir, "--threads", "1"});
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int fd = open("/dev/null", O_WRONLY);
-    dup2(fd, 1);
-    dup2(fd, 2);
-    execl(NSFG_BINARY, NSFG_BINARY, "bench", "smoke", "--out", dir.c_str(), "--threads", "1",
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // Kill the runner as soon as the first record exists.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   std::map<std::string, std::string> before;
@@ -468,16 +461,8 @@ TEST(BenchCli, ACrashedJobIsRecordedAsFailed) {
                   "time_limit_seconds": 120}]})");
   WriteFileAtomically(dir + "/suite.json", suite.dump());
   const std::string out = dir + "/out";
-  const pid_t runner = fork();
+  const pid_t runner = SpawnQuietNsfg({"bench", dir + "/suite.json", "--out", out});
   ASSERT_GE(runner, 0);
-  if (runner == 0) {
-    const int fd = open("/dev/null", O_WRONLY);
-    dup2(fd, 1);
-    dup2(fd, 2);
-    execl(NSFG_BINARY, NSFG_BINARY, "bench", (dir + "/suite.json").c_str(), "--out", out.c_str(),
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // Wait for the slow job's process, then crash it from outside.
   const std::string slow = "range-only-s02.3.slow.r0";
   std::vector<pid_t> pids;

@@ -40,6 +40,7 @@ namespace {
 using nlohmann::json;
 using testing::FreshTestDir;
 using testing::Nsfg;
+using testing::SpawnQuietNsfg;
 namespace fs = std::filesystem;
 
 constexpr int kTinyJobs = 6;
@@ -114,16 +115,8 @@ TEST(BenchFaults, SigtermThenSigkillMidRunThenResumeEqualsAnUninterruptedRun) {
   const std::string base = FreshTestDir("faults");
   const std::string suite = WriteTinySuite(base);
   const std::string dir = base + "/killed";
-  const pid_t pid = fork();
+  const pid_t pid = SpawnQuietNsfg({"bench", suite, "--out", dir, "--threads", "1"});
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int fd = open("/dev/null", O_WRONLY);
-    dup2(fd, 1);
-    dup2(fd, 2);
-    execl(NSFG_BINARY, NSFG_BINARY, "bench", suite.c_str(), "--out", dir.c_str(), "--threads", "1",
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // Preempt as soon as the first record exists: SIGTERM, then SIGKILL after
   // a 20 ms grace period (Slurm sends SIGKILL after KillWait).
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);

@@ -39,6 +39,7 @@ using nlohmann::json;
 using testing::FreshTestDir;
 using ::testing::HasSubstr;
 using testing::Nsfg;
+using testing::SpawnQuietNsfg;
 namespace fs = std::filesystem;
 
 std::map<std::string, json> Records(const std::string& dir) {
@@ -251,16 +252,8 @@ TEST(ExternalSolvers, ResumeAfterKill9FinishesTheExternalJobs) {
   const std::string base = FreshTestDir("external");
   const std::string suite = WriteExternalSuite(base);
   const std::string dir = base + "/killed";
-  const pid_t pid = fork();
+  const pid_t pid = SpawnQuietNsfg({"bench", suite, "--out", dir, "--threads", "1"});
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int fd = open("/dev/null", O_WRONLY);
-    dup2(fd, 1);
-    dup2(fd, 2);
-    execl(NSFG_BINARY, NSFG_BINARY, "bench", suite.c_str(), "--out", dir.c_str(), "--threads", "1",
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // kill -9 while the first external job runs (its job folder exists).
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   bool seen = false;
@@ -309,8 +302,9 @@ TEST(ExternalExamples, NumpyParticleSmootherIsATableRow) {
   EXPECT_NEAR(sir["metrics"]["truth"]["rmse"].get<double>(),
               records.at("range-only-s01.2.nsfg.r0")["metrics"]["truth"]["rmse"].get<double>(),
               5.0);
-  if (sir["metrics"]["reference_status"]["certified"].get<bool>())
+  if (sir["metrics"]["reference_status"]["certified"].get<bool>()) {
     EXPECT_LT(sir["metrics"]["reference"]["c2st"].get<double>(), 0.6);
+  }
   const auto table = Nsfg("table " + dir);
   EXPECT_THAT(table.out, HasSubstr("| sir |"));
   EXPECT_THAT(table.out, HasSubstr("| sir-2k |"));

@@ -157,8 +157,9 @@ TEST(Suite, ShardsPartitionTheJobsByProblem) {
     // A reference is built in the shard of its problem, where its jobs run.
     for (const SuiteReference& r : ExpandReferences(e.suite, e.facts))
       for (const Job& j : e.jobs)
-        if (j.reference_address == r.address)
+        if (j.reference_address == r.address) {
           EXPECT_EQ(ShardOf(r.problem, n), ShardOf(j.problem, n));
+        }
     // Round-robin: every shard gets a problem when n <= 22.
     std::set<int> used;
     for (const auto& [id, s] : shard_of_job) used.insert(s);

@@ -18,7 +18,9 @@
 namespace nsfg::testing {
 
 inline void ExpectFiniteNumbers(const nlohmann::json& j, const std::string& where) {
-  if (j.is_number_float()) EXPECT_TRUE(std::isfinite(j.get<double>())) << where;
+  if (j.is_number_float()) {
+    EXPECT_TRUE(std::isfinite(j.get<double>())) << where;
+  }
   if (j.is_object())
     for (const auto& [k, v] : j.items()) ExpectFiniteNumbers(v, where + "/" + k);
   if (j.is_array())

@@ -256,6 +256,10 @@ TEST(NestedSampler, Gaussian10DRwalk) { CheckGaussianBox(10, LrpsMethod::kRwalk,
 
 TEST(NestedSampler, Gaussian10DSlice) { CheckGaussianBox(10, LrpsMethod::kSlice, 300, 14); }
 
+TEST(NestedSampler, Gaussian2DUnif) { CheckGaussianBox(2, LrpsMethod::kUnif, 400, 15); }
+
+TEST(NestedSampler, Gaussian6DUnif) { CheckGaussianBox(6, LrpsMethod::kUnif, 400, 16); }
+
 // The reported error is honest: over 20 seeds, at least 18 runs (90 %) are
 // within 2 sigma of the exact log Z, sigma = the larger of the two error
 // estimates (they agree to first order; neither includes LRPS correlation).
@@ -412,6 +416,58 @@ TEST(NestedSampler, SymmetricMixtureRwalk) { CheckMixture(0.5, LrpsMethod::kRwal
 TEST(NestedSampler, SymmetricMixtureSlice) { CheckMixture(0.5, LrpsMethod::kSlice, 22); }
 TEST(NestedSampler, AsymmetricMixtureRwalk) { CheckMixture(0.3, LrpsMethod::kRwalk, 23); }
 TEST(NestedSampler, AsymmetricMixtureSlice) { CheckMixture(0.3, LrpsMethod::kSlice, 24); }
+TEST(NestedSampler, SymmetricMixtureUnif) { CheckMixture(0.5, LrpsMethod::kUnif, 25); }
+TEST(NestedSampler, AsymmetricMixtureUnif) { CheckMixture(0.3, LrpsMethod::kUnif, 26); }
+
+// Mode weights that come out right run after run. Two narrow modes (sd
+// 0.02, weights 0.3 / 0.7) in [-1, 1]^6: the modes separate early and each
+// is then compressed by ~19 nats. A walk's new point starts at a live point
+// of the same mode, so each mode's share of the live points drifts like an
+// urn and its posterior weight scatters between runs with sd ~ sqrt(w (1 -
+// w) H / nlive) ~ 0.1 here; unif draws from the whole bound, so the weight's
+// scatter is that of a binomial with ~nlive draws (sd ~ 0.03 at nlive 200).
+// Eight runs, a seed each: every weight within 4 sd of 0.3 with the
+// binomial sd, and their sample sd below 0.07.
+TEST(NestedSampler, UnifModeWeightsScatterOnlyBinomially) {
+  const int d = 6, nlive = 200, runs = 8;
+  const double w = 0.3, s = 0.02;
+  std::vector<double> right(d, 0.4), left(d, -0.4);
+  right[1] = -0.2;
+  NestedSamplerProblem p;
+  p.dim = d;
+  p.prior_transform = BoxPrior(d, -1.0, 1.0);
+  p.log_likelihood = [=](const double* x) {
+    return LogAddExp(std::log(w) + LogGaussian(x, right, s),
+                     std::log(1.0 - w) + LogGaussian(x, left, s));
+  };
+  const double exact = -d * std::log(2.0);
+  std::vector<double> weights;
+  for (int r = 0; r < runs; ++r) {
+    NestedSamplerOptions o;
+    o.nlive = nlive;
+    o.dlogz = 0.1;
+    o.method = LrpsMethod::kUnif;
+    o.seed = 610 + r;
+    const NestedSamplerResult res = RunNestedSampler(p, o);
+    ASSERT_EQ(res.status, NestedSamplerStatus::kConverged) << res.message;
+    EXPECT_NEAR(res.log_evidence, exact, 4.0 * ErrorScale(res)) << res.BriefReport();
+    weights.push_back(WeightRightOfZero(res));
+    const double se = std::sqrt(w * (1.0 - w) * (1.0 / res.effective_sample_size + 1.0 / nlive));
+    EXPECT_NEAR(weights.back(), w, 4.0 * se) << "run " << r;
+  }
+  double mean = 0.0, var = 0.0;
+  for (double v : weights) mean += v / runs;
+  for (double v : weights) var += (v - mean) * (v - mean) / (runs - 1);
+  EXPECT_LT(std::sqrt(var), 0.07) << "mean " << mean;
+}
+
+TEST(NestedSampler, UnifRefusesTheGaussianSpace) {
+  NestedSamplerOptions o;
+  o.method = LrpsMethod::kUnif;
+  o.space = LrpsSpace::kGaussian;
+  EXPECT_THAT([&] { o.Validate(); },
+              ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("unif")));
+}
 
 // Likelihood -inf on half of the prior (x0 < 0): the evidence counts only
 // the supported half; the -inf initial points die first with zero weight.
