@@ -374,7 +374,10 @@ TEST(G2oIo, RoundTripThroughTheWriter) {
   const std::string w3 = WriteText(diagonal);
   EXPECT_EQ(WriteText(ReadText(w3)), w3);
   EXPECT_NE(w3.find("EDGE_SE2 0 1 1 0.1 0.5 100 0 0 100 0 400\n"), std::string::npos) << w3;
-  const auto* e = dynamic_cast<const SE2BetweenFactor*>(ReadText(w2).graph.factors()[2].get());
+  // Kept in a variable: a pointer into a temporary Problem's graph dangles
+  // (UBSan's vptr check caught it under tests/harden.sh).
+  const Problem reread = ReadText(w2);
+  const auto* e = dynamic_cast<const SE2BetweenFactor*>(reread.graph.factors()[2].get());
   ASSERT_NE(e, nullptr);
   Eigen::Matrix3d info;
   info << 50, 5, 1, 5, 80, -2, 1, -2, 400;
