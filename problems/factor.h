@@ -13,10 +13,14 @@
 //  * LogLikelihoodAndGradient: the same value and its exact gradient by
 //    forward-mode automatic differentiation (ceres::Jet over each factor's
 //    templated Evaluate<T>, implemented once in FactorImpl,
-//    problems/factors/factor_impl.h). TypedLogLikelihood exposes that
-//    templated Evaluate<T> at the scalar types FactorImpl differentiates
-//    with, so that a factor built from others (the mixtures' components)
-//    evaluates them through this interface, whatever their class.
+//    problems/factors/factor_impl.h), or in closed form for the classes
+//    on the hot paths (SE(2) prior and between, the range factors:
+//    AnalyticLogLikelihoodAndGradient, tested against the Jets).
+//    TypedLogLikelihood exposes that templated Evaluate<T> at the scalar
+//    types FactorImpl differentiates with (for the closed-form classes, the
+//    chain rule through their gradient), so that a factor built from others
+//    (the mixtures' components) evaluates them through this interface,
+//    whatever their class.
 //  * Residual: for factors that are Gaussian in some error e, a whitened
 //    residual r with l = -0.5 |r|^2 + LogNormalizer() + extra, where `extra`
 //    is 0 except for SE(2) Gaussians, whose density in (x, y, theta)

@@ -66,8 +66,8 @@ class FlatEvaluator {
   // sum_f l_f(x) over all factors.
   double LogPosterior(const double* x) const;
   // sum_f l_f(x) and its gradient (layout dimension numbers written to
-  // `gradient`), by each factor's forward-mode AD
-  // (Factor::LogLikelihoodAndGradient). Where the sum is -inf the whole
+  // `gradient`), by each factor's Factor::LogLikelihoodAndGradient
+  // (closed form or forward-mode AD). Where the sum is -inf the whole
   // gradient is 0; it is never NaN for finite x.
   double LogPosteriorAndGradient(const double* x, double* gradient) const;
   // l_f(x) of factor i.

@@ -85,6 +85,45 @@ class Pose2T {
     return Vector3(half * (k * t_[0] + t_[1]), half * (-t_[0] + k * t_[1]), th);
   }
 
+  // Log with its Jacobian H = d Log / d(x, y, theta) (GTSAM's Pose2::Logmap
+  // with OptionalJacobian): the same branch and the same operations as Log()
+  // for the value, so it is Log()'s to the bit. With h = theta / 2, k = cot h
+  // and e_xy = h [[k, 1], [-1, k]] t:
+  //   d e_xy / d t     = h [[k, 1], [-1, k]],
+  //   d e_xy / d theta = (t_y + c t_x, c t_y - t_x) / 2,  c = cot h - h / sin^2 h,
+  //   d e_theta / d(x, y, theta) = (0, 0, 1).
+  // c = (sin h cos h - h) / sin^2 h cancels as h -> 0 (c ~ -2h/3): below
+  // |h| = 0.02 its series -2h/3 - 4h^3/45 - 4h^5/315 (truncation < 2e-13
+  // relative), where differentiating Log's formula term by term, as forward
+  // AD does, loses ~eps |t| / |theta| (1e-6 of 3 at theta = 2e-9, t = 30).
+  // Below |theta| = 1e-10, where Log() is the identity, H = I (the
+  // derivative of that branch, which is what forward AD through Log() gives).
+  Vector3 Log(Eigen::Matrix<T, 3, 3>* H) const {
+    using std::abs;
+    using std::sin;
+    using std::tan;
+    const T th = theta_;
+    H->setIdentity();
+    if (abs(th) < T(1e-10)) return Vector3(t_[0], t_[1], th);
+    const T half = th / T(2);
+    const T k = T(1) / tan(half);
+    T c;
+    if (abs(half) < T(0.02)) {
+      const T h2 = half * half;
+      c = -half * (T(2) / T(3) + h2 * (T(4) / T(45) + h2 * (T(4) / T(315))));
+    } else {
+      const T s = sin(half);
+      c = k - half / (s * s);
+    }
+    (*H)(0, 0) = half * k;
+    (*H)(0, 1) = half;
+    (*H)(1, 0) = -half;
+    (*H)(1, 1) = half * k;
+    (*H)(0, 2) = T(0.5) * (t_[1] + c * t_[0]);
+    (*H)(1, 2) = T(0.5) * (c * t_[1] - t_[0]);
+    return Vector3(half * (k * t_[0] + t_[1]), half * (-t_[0] + k * t_[1]), th);
+  }
+
   // Right-plus (manif): this * Exp(xi).
   Pose2T Plus(const Vector3& xi) const { return Compose(Exp(xi)); }
   // Right-minus: Log(other^-1 * this).
@@ -115,6 +154,22 @@ T LogExpJacobianCorrection(const T& theta) {
   if (abs(theta) < T(1e-5)) return T(0);
   const T s = sin(theta / T(2));
   return log(theta * theta / (T(4) * s * s));
+}
+
+// d log J(theta) / d theta = 2 / theta - cot(theta / 2) = 1/h - cot h
+// (h = theta / 2): 0 below |theta| = 1e-5, where LogExpJacobianCorrection is
+// the constant 0; below |h| = 0.02 its series h/3 + h^3/45 + 2h^5/945
+// (truncation < 1e-13 relative; the difference cancels as ~h/3 of 1/h).
+// The derivative of the log-map density correction, for the analytic SE(2)
+// gradients.
+inline double LogExpJacobianCorrectionDerivative(double theta) {
+  if (std::abs(theta) < 1e-5) return 0.0;
+  const double h = 0.5 * theta;
+  if (std::abs(h) < 0.02) {
+    const double h2 = h * h;
+    return h * (1.0 / 3.0 + h2 * (1.0 / 45.0 + h2 * (2.0 / 945.0)));
+  }
+  return 1.0 / h - 1.0 / std::tan(h);
 }
 
 }  // namespace nsfg

@@ -32,6 +32,7 @@ nsfg_test(problems_test
     problems/generators_test.cc
     problems/cli_test.cc
     problems/gradient_test.cc
+    problems/analytic_gradient_test.cc
     problems/sha256_test.cc
     problems/linear_gaussian_test.cc
     problems/numeric_safety_test.cc

@@ -1,5 +1,6 @@
 #include "problems/factors/between.h"
 
+#include <cmath>
 #include <memory>
 
 #include "problems/internal/format.h"
@@ -21,7 +22,43 @@ SE2BetweenFactor::SE2BetweenFactor(Key key_i, Key key_j, const Eigen::Vector3d& 
     RequireFinite(measured_xyt[i], i == 0 ? "dx" : i == 1 ? "dy" : "dtheta");
   measured_ = Pose2(measured_xyt[0], measured_xyt[1], measured_xyt[2]);
   measured_inv_ = measured_.Inverse();
+  inv_cos_ = std::cos(measured_inv_.theta());
+  inv_sin_ = std::sin(measured_inv_.theta());
   noise_ = GaussianNoise<3>::FromCovariance(covariance, "covariance");
+}
+
+double SE2BetweenFactor::AnalyticLogLikelihoodAndGradient(const double* const* x,
+                                                          double* const* gradient) const {
+  // E = M^-1 (Xi^-1 Xj) with the operations of Error<double> (Pose2T's
+  // Inverse and Compose), so that l is LogLikelihood's value. Xi^-1 has
+  // heading wrap(-theta_i), whose rotation is Ri^T (cos is even and sin odd)
+  // except at theta_i = -pi, where wrap(-theta_i) = -pi too.
+  const double* ti = x[0];
+  const double* tj = x[1];
+  const double theta_i = WrapAngle(ti[2]), theta_j = WrapAngle(tj[2]);
+  const double c = std::cos(theta_i), s = std::sin(theta_i);
+  const double theta_inv = WrapAngle(-theta_i);
+  const double s_inv = theta_inv == -theta_i ? -s : std::sin(theta_inv);
+  const double ix = -(c * ti[0] + s * ti[1]), iy = -(-s * ti[0] + c * ti[1]);
+  const double qx = ix + (c * tj[0] - s_inv * tj[1]), qy = iy + (s_inv * tj[0] + c * tj[1]);
+  const double theta_q = WrapAngle(theta_inv + theta_j);
+  const double px = measured_inv_.x() + (inv_cos_ * qx - inv_sin_ * qy);
+  const double py = measured_inv_.y() + (inv_sin_ * qx + inv_cos_ * qy);
+  Eigen::Vector3d g;  // dl/d(px, py, phi)
+  const double l =
+      SE2TangentLogLikelihoodAndGradient(Pose2(px, py, measured_inv_.theta() + theta_q), &g);
+  // Through p = tm + Rm q: dl/dq = Rm^T dl/dp.
+  const double gqx = inv_cos_ * g[0] + inv_sin_ * g[1];
+  const double gqy = -inv_sin_ * g[0] + inv_cos_ * g[1];
+  // Through q = Ri^T (tj - ti): dl/dtj = Ri dl/dq = -dl/dti.
+  const double gx = c * gqx - s * gqy, gy = s * gqx + c * gqy;
+  gradient[0][0] = -gx;
+  gradient[0][1] = -gy;
+  gradient[0][2] = gqx * qy - gqy * qx - g[2];
+  gradient[1][0] = gx;
+  gradient[1][1] = gy;
+  gradient[1][2] = g[2];
+  return l;
 }
 
 void SE2BetweenFactor::Generate(int child, const double* u, const double* const* x,

@@ -36,6 +36,14 @@ class SE2BetweenFactor
     return m_inv.Compose(xi.Between(xj)).Log();
   }
 
+  // l and its gradient in closed form (FactorImpl uses it instead of AD):
+  // E = M^-1 Xi^-1 Xj = (p, phi) with q = Ri^T (tj - ti), p = tm + Rm q,
+  // phi = theta_m + theta_j - theta_i; dl/dE from
+  // SE2TangentLogLikelihoodAndGradient (the Gaussian in Log E and the
+  // log J(phi) correction), then dq/dti = -Ri^T, dq/dtj = Ri^T,
+  // dq/dtheta_i = (q_y, -q_x), dphi/dtheta_i = -1, dphi/dtheta_j = 1.
+  double AnalyticLogLikelihoodAndGradient(const double* const* x, double* const* gradient) const;
+
   bool CanGenerate(int child) const override { return child == 0 || child == 1; }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
   std::string FgFields() const override;
@@ -46,6 +54,9 @@ class SE2BetweenFactor
   Eigen::Vector3d measured_raw_;
   Pose2 measured_;
   Pose2 measured_inv_;
+  // cos and sin of measured_inv_'s heading (its rotation Rm in the analytic
+  // gradient; what Pose2T::Rotation computes in Error).
+  double inv_cos_, inv_sin_;
   Eigen::Matrix3d covariance_raw_;
 };
 

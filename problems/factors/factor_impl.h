@@ -73,7 +73,11 @@ void SanitizeComponent(T* v) {
 // Gradient: forward mode with ceres::Jet<double, N>, N = 3 for factors of at
 // most 3 coordinates, 6 up to 6 coordinates (every binary factor), and
 // chunks of 8 derivative directions otherwise (data-association mixtures
-// over many landmarks: one pass per chunk).
+// over many landmarks: one pass per chunk); or, for a class that has one,
+// its closed-form Derived::AnalyticLogLikelihoodAndGradient (the SE(2)
+// prior and between factors and the range factors: with the Jets a
+// whole-graph gradient cost 11.6-11.8x a value on the 30-D pose graph and
+// Plaza1, with these 1.1-1.3x; bench/micro BM_GraphGradient_*).
 //
 // MAP Jacobian: one pass with ceres::Jet<double, D>, D the factor's total
 // number of coordinates (at most kMaxMapCoordinates), seeded and read back
@@ -101,17 +105,37 @@ class FactorImpl : public Factor {
   double TypedLogLikelihood(const double* const* x) const override {
     return derived().template Evaluate<double>(x);
   }
-  Jet3 TypedLogLikelihood(const Jet3* const* x) const override {
-    return derived().template Evaluate<Jet3>(x);
-  }
-  Jet6 TypedLogLikelihood(const Jet6* const* x) const override {
-    return derived().template Evaluate<Jet6>(x);
-  }
-  Jet8 TypedLogLikelihood(const Jet8* const* x) const override {
-    return derived().template Evaluate<Jet8>(x);
+  Jet3 TypedLogLikelihood(const Jet3* const* x) const override { return TypedJet(x); }
+  Jet6 TypedLogLikelihood(const Jet6* const* x) const override { return TypedJet(x); }
+  Jet8 TypedLogLikelihood(const Jet8* const* x) const override { return TypedJet(x); }
+
+  // Classes with a closed-form gradient (the SE(2) prior and between
+  // factors and the range factors) define
+  //   double AnalyticLogLikelihoodAndGradient(const double* const* x,
+  //                                           double* const* gradient) const
+  // returning l and writing every partial derivative; the conventions of
+  // FinishGradient (-inf and NaN, non-finite partials) are applied to it as
+  // to the AD gradient, which every other class uses. (A function, not a
+  // constant: Derived is incomplete where this base is instantiated.)
+  static constexpr bool HasAnalyticGradient() {
+    return requires(const Derived& d, const double* const* p, double* const* g) {
+      d.AnalyticLogLikelihoodAndGradient(p, g);
+    };
   }
 
   double LogLikelihoodAndGradient(const double* const* x, double* const* gradient) const override {
+    InitDimensions();
+    if constexpr (HasAnalyticGradient()) {
+      return FinishGradient(x, derived().AnalyticLogLikelihoodAndGradient(x, gradient), gradient);
+    } else {
+      return AutoDiffLogLikelihoodAndGradient(x, gradient);
+    }
+  }
+
+  // The forward-AD gradient whatever the class: what LogLikelihoodAndGradient
+  // is without an analytic override, and the reference the analytic ones are
+  // tested against (tests/problems/analytic_gradient_test.cc).
+  double AutoDiffLogLikelihoodAndGradient(const double* const* x, double* const* gradient) const {
     InitDimensions();
     double l;
     if (total_dim_ <= 3) {
@@ -121,17 +145,7 @@ class FactorImpl : public Factor {
     } else {
       l = Gradient<8>(x, gradient);
     }
-    if (std::isnan(l)) {
-      if (HasNaNInput(x)) return l;
-      l = kNegInf;
-    }
-    const int n = num_keys();
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < dims_[i]; ++j) {
-        double& g = gradient[i][j];
-        if (l == kNegInf || !std::isfinite(g)) g = 0.0;
-      }
-    return l;
+    return FinishGradient(x, l, gradient);
   }
 
   bool MapResidual(const double* const* x, double* r, double* const* jacobians) const override {
@@ -178,6 +192,48 @@ class FactorImpl : public Factor {
 
  private:
   const Derived& derived() const { return static_cast<const Derived&>(*this); }
+
+  // The gradient conventions of Factor::LogLikelihoodAndGradient: NaN from
+  // overflow at finite inputs is -inf, where the gradient is 0; non-finite
+  // partial derivatives (non-differentiable points) are 0.
+  double FinishGradient(const double* const* x, double l, double* const* gradient) const {
+    if (std::isnan(l)) {
+      if (HasNaNInput(x)) return l;
+      l = kNegInf;
+    }
+    const int n = num_keys();
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < dims_[i]; ++j) {
+        double& g = gradient[i][j];
+        if (l == kNegInf || !std::isfinite(g)) g = 0.0;
+      }
+    return l;
+  }
+
+  // Evaluate<Jet> for the mixtures' components (problems/factors/mixtures.h);
+  // for a class with an analytic gradient, the chain rule through it instead:
+  // l(x.a) with derivative sum_k dl/dx_k x_k.v. NaN partials (a range at
+  // d = 0) make every direction NaN, as the Jet pass does.
+  template <typename J>
+  J TypedJet(const J* const* x) const {
+    if constexpr (HasAnalyticGradient()) {
+      constexpr int kMaxKeys = 2, kMaxDim = 3;
+      InitDimensions();
+      const int n = num_keys();
+      NSFG_CHECK(n <= kMaxKeys) << TypeName() << ": an analytic gradient over " << n << " keys";
+      double values[kMaxKeys][kMaxDim], partials[kMaxKeys][kMaxDim];
+      const double* p[kMaxKeys] = {values[0], values[1]};
+      double* g[kMaxKeys] = {partials[0], partials[1]};
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < dims_[i]; ++j) values[i][j] = x[i][j].a;
+      J out(derived().AnalyticLogLikelihoodAndGradient(p, g));
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < dims_[i]; ++j) out.v += partials[i][j] * x[i][j].v;
+      return out;
+    } else {
+      return derived().template Evaluate<J>(x);
+    }
+  }
 
   // One forward pass per chunk of N derivative directions.
   template <int N>

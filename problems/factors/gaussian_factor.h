@@ -98,6 +98,24 @@ class GaussianFactor : public FactorImpl<Derived> {
     return true;
   }
 
+  // For kSE2Tangent classes whose error is e = Log(E) of an SE(2) pose E
+  // computed in closed form: l at E (Evaluate<double>'s value, to the bit,
+  // when E is computed with Error's operations) and *grad = dl/dE over E's
+  // (x, y, theta), by the chain rule through Pose2T::Log's Jacobian H:
+  //   dl/de = -U^T U e,   dl/dE = H^T dl/de + (0, 0, d log J(e_theta) / d theta)
+  // (docs/MODEL.md §1.3). The analytic gradients of the SE(2) prior and
+  // between factors chain this through their E(x).
+  double SE2TangentLogLikelihoodAndGradient(const Pose2& pose, Eigen::Vector3d* grad) const
+      requires(kDensity == ErrorDensity::kSE2Tangent) {
+    Eigen::Matrix3d h;
+    const Eigen::Vector3d e = pose.Log(&h);
+    const Eigen::Vector3d r = noise_.Whiten(e);
+    const double l = -0.5 * r.squaredNorm() + noise_.log_normalizer();
+    *grad = -(h.transpose() * (noise_.sqrt_information().transpose() * r));
+    (*grad)[2] += LogExpJacobianCorrectionDerivative(e[2]);
+    return l + LogExpJacobianCorrection(e[2]);
+  }
+
   int ResidualDimension() const override { return kErrorDim; }
   void Residual(const double* const* x, double* r) const override {
     ResidualT(x, r);

@@ -1,5 +1,6 @@
 #include "problems/factors/priors.h"
 
+#include <cmath>
 #include <memory>
 
 #include "problems/internal/format.h"
@@ -22,7 +23,26 @@ SE2PriorFactor::SE2PriorFactor(Key key, const Eigen::Vector3d& mean_xyt,
   if (keyword_ != "covariance" && keyword_ != "information")
     throw InputError("expected \"covariance\" or \"information\", got \"" + keyword_ + "\"");
   mean_ = Pose2(mean_xyt[0], mean_xyt[1], mean_xyt[2]);
+  mean_inv_ = mean_.Inverse();
+  inv_cos_ = std::cos(mean_inv_.theta());
+  inv_sin_ = std::sin(mean_inv_.theta());
   noise_ = internal::NoiseFrom<3>(keyword_, matrix);
+}
+
+double SE2PriorFactor::AnalyticLogLikelihoodAndGradient(const double* const* x,
+                                                        double* const* gradient) const {
+  // E = P^-1 X with the operations of Error<double> (P^-1 composed with X),
+  // so that l is LogLikelihood's value.
+  const double* t = x[0];
+  const double px = mean_inv_.x() + (inv_cos_ * t[0] - inv_sin_ * t[1]);
+  const double py = mean_inv_.y() + (inv_sin_ * t[0] + inv_cos_ * t[1]);
+  Eigen::Vector3d g;  // dl/d(px, py, phi)
+  const double l =
+      SE2TangentLogLikelihoodAndGradient(Pose2(px, py, mean_inv_.theta() + WrapAngle(t[2])), &g);
+  gradient[0][0] = inv_cos_ * g[0] + inv_sin_ * g[1];
+  gradient[0][1] = -inv_sin_ * g[0] + inv_cos_ * g[1];
+  gradient[0][2] = g[2];
+  return l;
 }
 
 SE2PriorFactor* SE2PriorFactor::Create(Key key, const Pose2& mean,

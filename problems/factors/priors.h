@@ -36,6 +36,12 @@ class SE2PriorFactor
     return mean.Between(pose).Log();
   }
 
+  // l and its gradient in closed form (FactorImpl uses it instead of AD):
+  // E = P^-1 X = (p, phi), p = t_inv + R(-theta_P) t, phi = theta - theta_P;
+  // dl/dE from SE2TangentLogLikelihoodAndGradient, then dl/dt = R(-theta_P)^T
+  // dl/dp and dl/dtheta = dl/dphi.
+  double AnalyticLogLikelihoodAndGradient(const double* const* x, double* const* gradient) const;
+
   bool CanGenerate(int child) const override { return child == 0; }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
   std::string FgFields() const override;
@@ -45,6 +51,10 @@ class SE2PriorFactor
  private:
   Eigen::Vector3d mean_raw_;
   Pose2 mean_;
+  // P^-1 and the cos and sin of its heading (what Error computes from mean_
+  // at every call).
+  Pose2 mean_inv_;
+  double inv_cos_, inv_sin_;
   std::string keyword_;
   Eigen::Matrix3d matrix_raw_;
 };

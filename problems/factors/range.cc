@@ -1,5 +1,6 @@
 #include "problems/factors/range.h"
 
+#include <cmath>
 #include <memory>
 
 #include "problems/internal/format.h"
@@ -39,6 +40,25 @@ RangeFactor::RangeFactor(Kind kind, Key key1, Key key2, double range, double sig
   if (range < 0.0) throw InputError("range must be non-negative, got " + FormatDouble(range));
   RequirePositive(sigma, "sigma");
   noise_ = ScalarNoise(sigma);
+}
+
+double RangeFactor::AnalyticLogLikelihoodAndGradient(const double* const* x,
+                                                     double* const* gradient) const {
+  // d and l with the operations of Distance and ScalarNoise::LogDensity, so
+  // that l is LogLikelihood's value.
+  const double dx = x[0][0] - x[1][0], dy = x[0][1] - x[1][1];
+  const double d = std::sqrt(dx * dx + dy * dy);
+  const double e = d - range_;
+  const double sigma = noise_.sigma();
+  const double k = -e / (sigma * sigma) / d;  // (dl/dd) / d
+  gradient[0][0] = k * dx;
+  gradient[0][1] = k * dy;
+  gradient[1][0] = -k * dx;
+  gradient[1][1] = -k * dy;
+  // The headings of SE(2) keys do not enter d.
+  if (kind_ != Kind::kR2R2) gradient[0][2] = 0.0;
+  if (kind_ == Kind::kSE2SE2) gradient[1][2] = 0.0;
+  return LogNormal1(e, sigma);
 }
 
 const char* RangeFactor::TypeName() const { return ClassName(kind_); }
@@ -136,6 +156,18 @@ R2RangePriorFactor::R2RangePriorFactor(Key key, const Eigen::Vector2d& center, d
   if (range < 0.0) throw InputError("mu must be non-negative, got " + FormatDouble(range));
   RequirePositive(sigma, "sigma");
   noise_ = ScalarNoise(sigma);
+}
+
+double R2RangePriorFactor::AnalyticLogLikelihoodAndGradient(const double* const* x,
+                                                            double* const* gradient) const {
+  const double dx = x[0][0] - center_[0], dy = x[0][1] - center_[1];
+  const double d = std::sqrt(dx * dx + dy * dy);
+  const double e = d - range_;
+  const double sigma = noise_.sigma();
+  const double k = -e / (sigma * sigma) / d;  // (dl/dd) / d
+  gradient[0][0] = k * dx;
+  gradient[0][1] = k * dy;
+  return LogNormal1(e, sigma);
 }
 
 void R2RangePriorFactor::Generate(int, const double* u, const double* const*, double* out) const {

@@ -67,6 +67,11 @@ class RangeFactor : public GaussianFactor<RangeFactor, ScalarNoise> {
     return e;
   }
 
+  // l and its gradient in closed form (FactorImpl uses it instead of AD):
+  // dl/dt_1 = -(e / sigma^2) (t_1 - t_2) / d = -dl/dt_2, 0 for headings (at
+  // d = 0 the partials are NaN, which FactorImpl sets to 0, as with AD).
+  double AnalyticLogLikelihoodAndGradient(const double* const* x, double* const* gradient) const;
+
   bool CanGenerate(int child) const override;
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
@@ -107,6 +112,10 @@ class R2RangePriorFactor : public GaussianFactor<R2RangePriorFactor, ScalarNoise
     e(0) = Distance(x) - range_;
     return e;
   }
+
+  // l and dl/dP = -(e / sigma^2) (P - c) / d in closed form (FactorImpl uses
+  // it instead of AD; NaN at d = 0, set to 0 there).
+  double AnalyticLogLikelihoodAndGradient(const double* const* x, double* const* gradient) const;
 
   bool CanGenerate(int child) const override { return child == 0; }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
