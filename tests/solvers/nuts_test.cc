@@ -324,7 +324,16 @@ TEST(NutsSeed1, CommonStartStaysInOneModeAndRhatCannotSeeIt) {
   const double rhat_l0x = conv.at("per_coordinate").at("L0.x").at("split_rhat").get<double>();
   std::cout << "[nuts seed1 step 2, common start] pooled true-mode fraction " << pooled
             << " (NSFG ~0.5), R-hat(L0.x) " << rhat_l0x << "\n";
-  EXPECT_EQ(pooled, 1.0);
+  // No draw near the mirror point (160, 0), and (almost) all within 40 of
+  // the truth: with the Jet gradient every draw was, with the closed-form
+  // gradient (the same up to rounding, which the warm-up amplifies into
+  // other trajectories) one of the 2000 falls outside the 40 radius.
+  int near_mirror = 0;
+  for (int i = 0; i < r.samples.samples.rows(); ++i)
+    near_mirror +=
+        std::hypot(r.samples.samples(i, l0) - 160.0, r.samples.samples(i, l0 + 1)) < 40.0;
+  EXPECT_EQ(near_mirror, 0);
+  EXPECT_GT(pooled, 0.99);
   EXPECT_LT(rhat_l0x, 1.05);
 }
 
