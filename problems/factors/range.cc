@@ -32,6 +32,20 @@ double PlanarDistance(const double* a, const double* b) {
 
 }  // namespace internal
 
+namespace {
+
+// l = N1(d - range; sigma) of d = |(dx, dy)| and k = (dl/dd) / d, so that
+// dl/d(dx, dy) = k (dx, dy); d and l with the operations of the classes'
+// Distance and ScalarNoise::LogDensity, so that l is LogLikelihood's value.
+double RangeLogLikelihood(double dx, double dy, double range, double sigma, double* k) {
+  const double d = std::sqrt(dx * dx + dy * dy);
+  const double e = d - range;
+  *k = -e / (sigma * sigma) / d;
+  return LogNormal1(e, sigma);
+}
+
+}  // namespace
+
 // --- RangeFactor -------------------------------------------------------------
 
 RangeFactor::RangeFactor(Kind kind, Key key1, Key key2, double range, double sigma)
@@ -44,13 +58,9 @@ RangeFactor::RangeFactor(Kind kind, Key key1, Key key2, double range, double sig
 
 double RangeFactor::AnalyticLogLikelihoodAndGradient(const double* const* x,
                                                      double* const* gradient) const {
-  // d and l with the operations of Distance and ScalarNoise::LogDensity, so
-  // that l is LogLikelihood's value.
   const double dx = x[0][0] - x[1][0], dy = x[0][1] - x[1][1];
-  const double d = std::sqrt(dx * dx + dy * dy);
-  const double e = d - range_;
-  const double sigma = noise_.sigma();
-  const double k = -e / (sigma * sigma) / d;  // (dl/dd) / d
+  double k;
+  const double l = RangeLogLikelihood(dx, dy, range_, noise_.sigma(), &k);
   gradient[0][0] = k * dx;
   gradient[0][1] = k * dy;
   gradient[1][0] = -k * dx;
@@ -58,7 +68,7 @@ double RangeFactor::AnalyticLogLikelihoodAndGradient(const double* const* x,
   // The headings of SE(2) keys do not enter d.
   if (kind_ != Kind::kR2R2) gradient[0][2] = 0.0;
   if (kind_ == Kind::kSE2SE2) gradient[1][2] = 0.0;
-  return LogNormal1(e, sigma);
+  return l;
 }
 
 const char* RangeFactor::TypeName() const { return ClassName(kind_); }
@@ -161,13 +171,11 @@ R2RangePriorFactor::R2RangePriorFactor(Key key, const Eigen::Vector2d& center, d
 double R2RangePriorFactor::AnalyticLogLikelihoodAndGradient(const double* const* x,
                                                             double* const* gradient) const {
   const double dx = x[0][0] - center_[0], dy = x[0][1] - center_[1];
-  const double d = std::sqrt(dx * dx + dy * dy);
-  const double e = d - range_;
-  const double sigma = noise_.sigma();
-  const double k = -e / (sigma * sigma) / d;  // (dl/dd) / d
+  double k;
+  const double l = RangeLogLikelihood(dx, dy, range_, noise_.sigma(), &k);
   gradient[0][0] = k * dx;
   gradient[0][1] = k * dy;
-  return LogNormal1(e, sigma);
+  return l;
 }
 
 void R2RangePriorFactor::Generate(int, const double* u, const double* const*, double* out) const {
