@@ -561,6 +561,8 @@ void RunExternalJob(const std::string& dir, const json& job, const json& p, cons
   json statistics = NullStatistics();
   statistics["solver_status"] = "external";
   statistics["solve_seconds"] = run.wall_seconds;
+  statistics["solve_seconds_source"] = "command";
+  statistics["command_wall_seconds"] = run.wall_seconds;
   statistics["command_exit_status"] =
       run.started && run.signal == 0 ? json(run.exit_status) : json(nullptr);
   (*record)["statistics"] = statistics;
@@ -572,10 +574,16 @@ void RunExternalJob(const std::string& dir, const json& job, const json& p, cons
   if (run.exit_status != 0)
     throw InputError("the command exited with status " + std::to_string(run.exit_status) + tail);
   cli::Estimate estimate;
+  std::optional<double> reported;
   try {
     estimate = ReadExternalOutput(out_dir, spec.output, layout);
+    reported = ReadReportedSolveSeconds(out_dir);
   } catch (const InputError& e) {
     throw InputError(std::string("the command's output: ") + e.what() + tail);
+  }
+  if (reported) {
+    (*record)["statistics"]["solve_seconds"] = *reported;
+    (*record)["statistics"]["solve_seconds_source"] = "reported";
   }
   // The estimate as a SolverResult, so that result.json, samples.npy, the
   // truth metrics and the plots treat it as any solve.

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -218,6 +219,20 @@ cli::Estimate ReadExternalOutput(const std::string& out_dir, const std::string& 
     return cli::ReadG2oEstimate(in("estimate.g2o"), layout);
   }
   throw InputError("output \"" + output + "\": expected samples, gaussian, tum or g2o");
+}
+
+std::optional<double> ReadReportedSolveSeconds(const std::string& out_dir) {
+  const std::string path = out_dir + "/timing.json";
+  if (!fs::exists(path)) return std::nullopt;
+  std::ifstream in(path);
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) throw InputError(path + ": not valid JSON");
+  if (!j.is_object() || j.size() != 1 || !j.contains("solve_seconds"))
+    throw InputError(path + ": expected {\"solve_seconds\": SECONDS} and nothing else");
+  const nlohmann::json& v = j.at("solve_seconds");
+  if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0.0)
+    throw InputError(path + ": solve_seconds must be a finite number >= 0, got " + v.dump());
+  return v.get<double>();
 }
 
 }  // namespace nsfg

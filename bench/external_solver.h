@@ -33,11 +33,18 @@
 //             R2 variables)
 //   g2o       estimate.g2o: the optimised vertices (a point), or with a
 //             COVARIANCE_* record per vertex a Gaussian (bench/estimate_io.h)
-// A non-zero exit, a signal, a missing or malformed output is a `failed`
-// record whose error carries the command's last stderr lines.
+// Optionally also timing.json {"solve_seconds": S}: the estimator's own
+// measure of its solve (e.g. without an interpreter's start-up, or the
+// recorded time of a replayed run). The record's statistics.solve_seconds
+// is then S (solve_seconds_source "reported"), else the command's wall time
+// ("command"); command_wall_seconds is always the measured wall time.
+// A non-zero exit, a signal, a missing or malformed output (timing.json
+// included) is a `failed` record whose error carries the command's last
+// stderr lines.
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -99,5 +106,10 @@ std::string LastLines(const std::string& path, int max_lines = 5);
 // aligned to `layout` by name. Throws InputError naming the file.
 cli::Estimate ReadExternalOutput(const std::string& out_dir, const std::string& output,
                                  const Layout& layout);
+
+// The solve time the command reported in out_dir/timing.json, or nullopt
+// when it wrote none. Throws InputError naming the file for malformed JSON,
+// another key, or a value that is not a finite number >= 0.
+std::optional<double> ReadReportedSolveSeconds(const std::string& out_dir);
 
 }  // namespace nsfg

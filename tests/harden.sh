@@ -7,7 +7,7 @@
 # skipped with a message when clang++ is missing. Steps:
 #  1. configure build-asan (clang, ASan + UBSan, -fno-sanitize-recover=all,
 #     -O1, libFuzzer coverage: NSFG_BUILD_FUZZERS=ON) and build only what runs
-#     below: the ten fuzz_* targets, nsfg_fuzz_replay, the nsfg program (the
+#     below: the eleven fuzz_* targets, nsfg_fuzz_replay, the nsfg program (the
 #     CLI tests run it) and the test programs of the subset;
 #  2. seed one corpus per target from tests/fuzz/seeds, tests/fuzz/regressions,
 #     tests/data, the shared data folder (when present) and files the Release
@@ -31,7 +31,7 @@ asan="${NSFG_ASAN_BUILD_DIR:-$root/build-asan}"
 jobs="${NSFG_JOBS:-$(nproc)}"
 seconds="${NSFG_FUZZ_SECONDS:-20}"
 shared="${NSFG_SHARED_DATA:-$root/../shared/data}"
-targets=(fg g2o toro tum csv npy gaussian_json suite bench_records reference_store)
+targets=(fg g2o toro tum csv npy gaussian_json g2o_estimate suite bench_records reference_store)
 
 if ! command -v clang++ >/dev/null; then
   echo "harden: clang++ not found, skipping the fuzzers and the sanitizer tests" >&2

@@ -3,7 +3,11 @@
 # suite (bench/examples/authors_replay.json): copies RUN_DIR/step<K>.sample
 # (or RUN_DIR/step<K>, GTSAM's Laplace samples) and its _ordering file to
 # OUT/samples.sample and OUT/samples_ordering, which the runner reads as the
-# authors' sample format (bench/external_solver.h, output "samples").
+# authors' sample format (bench/external_solver.h, output "samples"), and
+# the run's recorded time of that step (entry K of RUN_DIR/step_timing,
+# ../shared/spec/REFERENCE.md; measured on the authors' machine) to
+# OUT/timing.json, so the record's solve_seconds is the authors' time, not
+# the copy's. A run without step_timing (the shipped GTSAM run) gets none.
 #   replay_authors.sh RUN_DIR STEP OUT
 set -eu
 if [ $# -ne 3 ]; then
@@ -23,3 +27,8 @@ ordering=$run/step${step}_ordering
 [ -f "$ordering" ] || { echo "replay_authors.sh: $ordering: missing" >&2; exit 2; }
 cp "$samples" "$out/samples.sample"
 cp "$ordering" "$out/samples_ordering"
+if [ -f "$run/step_timing" ]; then
+  seconds=$(awk -v k="$step" '{ if (NF > k) print $(k + 1) }' "$run/step_timing")
+  [ -n "$seconds" ] || { echo "replay_authors.sh: $run/step_timing has no step $step" >&2; exit 2; }
+  printf '{"solve_seconds": %s}\n' "$seconds" > "$out/timing.json"
+fi

@@ -152,6 +152,20 @@ std::string WriteExternalSuite(const std::string& dir) {
        {{"command", {"cp", "{problem}", "{out}/estimate.g2o"}},
         {"input", "g2o"},
         {"output", "g2o"}}},
+      {"ext-timed",
+       {{"command",
+         {"sh", "-c",
+          "cp {problem} {out}/estimate.g2o && printf '\\173\"solve_seconds\": 12.5\\175' > "
+          "{out}/timing.json"}},
+        {"input", "g2o"},
+        {"output", "g2o"}}},
+      {"ext-badtime",
+       {{"command",
+         {"sh", "-c",
+          "cp {problem} {out}/estimate.g2o && printf '\\173\"solve_seconds\": -1\\175' > "
+          "{out}/timing.json"}},
+        {"input", "g2o"},
+        {"output", "g2o"}}},
       {"ext-exit",
        {{"command", {"sh", "-c", "echo first >&2; echo it went wrong >&2; exit 3"}},
         {"output", "samples"}}},
@@ -182,7 +196,7 @@ TEST(ExternalSolvers, RunBesideBuiltInSolversAndFailAsRecords) {
   const auto run = Nsfg("bench " + suite + " --out " + dir + " --threads 2 --quiet");
   ASSERT_EQ(run.status, 0) << run.out;
   const auto records = Records(dir);
-  ASSERT_EQ(records.size(), 8u);
+  ASSERT_EQ(records.size(), 10u);
   const std::string p = "pose-graph-s02.2.";
   for (const char* label : {"nsfg", "map-laplace", "ext-map", "ext-g2o"}) {
     const json& r = records.at(p + label + ".r0");
@@ -223,6 +237,22 @@ TEST(ExternalSolvers, RunBesideBuiltInSolversAndFailAsRecords) {
   const Problem input = ReadProblemFile(dir + "/jobs/" + p + "ext-g2o.r0/input/problem.g2o");
   const Problem truth = ReadFgFile(dir + "/problems/pose-graph-s02.fg");
   EXPECT_NE(input.ground_truth.At("X2"), truth.ground_truth.At("X2"));
+
+  // A command's own solve time (timing.json; printf's \173 and \175 are
+  // the braces, which in the command would be placeholders) is the
+  // record's solve time, the measured wall time stays beside it, and a
+  // malformed one fails the job.
+  EXPECT_EQ(point["statistics"]["solve_seconds_source"], "command");
+  EXPECT_EQ(point["statistics"]["solve_seconds"], point["statistics"]["command_wall_seconds"]);
+  const json& timed = records.at(p + "ext-timed.r0");
+  EXPECT_EQ(timed["status"], "ok") << timed["error"];
+  EXPECT_EQ(timed["statistics"]["solve_seconds"], 12.5);
+  EXPECT_EQ(timed["statistics"]["solve_seconds_source"], "reported");
+  EXPECT_LT(timed["statistics"]["command_wall_seconds"].get<double>(), 12.5);
+  const json& badtime = records.at(p + "ext-badtime.r0");
+  EXPECT_EQ(badtime["status"], "failed");
+  EXPECT_THAT(badtime["error"].get<std::string>(),
+              HasSubstr("timing.json: solve_seconds must be a finite number >= 0, got -1"));
 
   const json& exit = records.at(p + "ext-exit.r0");
   EXPECT_EQ(exit["status"], "failed");
@@ -268,7 +298,7 @@ TEST(ExternalSolvers, ResumeAfterKill9FinishesTheExternalJobs) {
   const auto resumed = Nsfg("bench " + suite + " --out " + dir + " --threads 2 --resume --quiet");
   ASSERT_EQ(resumed.status, 0) << resumed.out;
   const auto records = Records(dir);
-  ASSERT_EQ(records.size(), 8u);
+  ASSERT_EQ(records.size(), 10u);
   EXPECT_EQ(records.at("pose-graph-s02.2.ext-map.r0")["status"], "ok");
   EXPECT_EQ(records.at("pose-graph-s02.2.ext-g2o.r0")["status"], "ok");
   EXPECT_EQ(records.at("pose-graph-s02.2.ext-slow.r0")["status"], "timeout");
@@ -328,6 +358,15 @@ TEST(ExternalExamples, AuthorsShippedRunsAreTableRows) {
   EXPECT_LT(records.at("ro-seed1.2.authors-nuts.r0")["metrics"]["truth"]["rmse"].get<double>(),
             2.0);
   EXPECT_EQ(records.at("ro-seed1.2.authors-nuts.r0")["statistics"]["num_samples"], 7200);
+  // The authors' recorded times of step 2 (their step_timing files) are the
+  // rows' solve times; the GTSAM run ships none, so its row has the copy's.
+  const json& nuts = records.at("ro-seed1.2.authors-nuts.r0")["statistics"];
+  EXPECT_EQ(nuts["solve_seconds_source"], "reported");
+  EXPECT_NEAR(nuts["solve_seconds"].get<double>(), 430.998, 1e-3);
+  EXPECT_NEAR(records.at("ro-seed1.2.authors-smc.r0")["statistics"]["solve_seconds"].get<double>(),
+              150.044, 1e-3);
+  EXPECT_EQ(records.at("ro-seed1.2.authors-gtsam.r0")["statistics"]["solve_seconds_source"],
+            "command");
   const auto table = Nsfg("table " + dir);
   EXPECT_THAT(table.out, HasSubstr("| authors-gtsam |"));
 }

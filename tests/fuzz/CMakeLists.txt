@@ -6,7 +6,7 @@
 #    fuzz_replay.NAME run on the committed regression inputs
 #    (regressions/NAME/: every finding of the fuzzers) and seeds
 #    (seeds/NAME/), so plain Release ctest replays them too.
-set(NSFG_FUZZ_TARGETS fg g2o toro tum csv npy gaussian_json suite bench_records
+set(NSFG_FUZZ_TARGETS fg g2o toro tum csv npy gaussian_json g2o_estimate suite bench_records
     reference_store)
 set(NSFG_FUZZ_TARGETS ${NSFG_FUZZ_TARGETS} PARENT_SCOPE)
 
