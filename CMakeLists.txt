@@ -32,6 +32,18 @@ if(NSFG_SANITIZE)
   add_compile_definitions(NSFG_SANITIZE=1)
 endif()
 
+# The sanitized build compiles the code that only drives the libraries (the
+# nsfg program's command-line files, the test programs, the fuzz targets)
+# without optimisation: a clang -O1 ASan compile of such a file takes 1.5-2.5x
+# as long as at -O0 (cli_solve.cc 25 s against 10 s), and the sanitized
+# tests spend their time in the libraries, which keep the build type's
+# flags (tests/harden.sh: -O1). Release builds are unaffected.
+function(nsfg_driver target)
+  if(NSFG_SANITIZE)
+    target_compile_options(${target} PRIVATE -O0)
+  endif()
+endfunction()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)

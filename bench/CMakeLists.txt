@@ -26,6 +26,7 @@ add_executable(nsfg cli/nsfg_main.cc cli/cli_info.cc cli/cli_generate.cc cli/cli
 target_include_directories(nsfg PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(nsfg PRIVATE nsfg::bench nsfg::estimate_io CLI11::CLI11)
 nsfg_warnings(nsfg)
+nsfg_driver(nsfg)
 
 if(NSFG_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

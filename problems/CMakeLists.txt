@@ -22,6 +22,7 @@ add_library(nsfg_problems
   values.cc
   sample_set.cc
   factor.cc
+  gaussian_noise.cc
   # --- factor classes: one family per header (problems/factors.h) ---
   factors/factor_class.cc
   factors/priors.cc

@@ -5,9 +5,7 @@
 // normaliser -0.5 log det(2 pi Sigma).
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <string>
 
 #include "problems/core.h"
@@ -25,31 +23,14 @@ class GaussianNoise {
   GaussianNoise() = default;
 
   // Throws InputError("<field> ...") if the matrix is not finite, not
-  // symmetric, or not positive definite.
+  // symmetric, or not positive definite. (Defined in gaussian_noise.cc and
+  // instantiated there for N = 2, 3: the eigen-decompositions cost seconds
+  // of compile time in every file that would instantiate them.)
   static GaussianNoise FromCovariance(const Matrix& covariance,
-                                      const std::string& field = "covariance") {
-    Check(covariance, field);
-    GaussianNoise noise;
-    noise.covariance_ = covariance;
-    const Matrix information = covariance.inverse();
-    Eigen::LLT<Matrix> llt(0.5 * (information + information.transpose()));
-    noise.sqrt_information_ = llt.matrixU();
-    Eigen::SelfAdjointEigenSolver<Matrix> eig(covariance);
-    noise.sqrt_covariance_ = eig.eigenvectors() * eig.eigenvalues().cwiseSqrt().asDiagonal() *
-                             eig.eigenvectors().transpose();
-    noise.log_normalizer_ = -0.5 * (N * kLogTwoPi + eig.eigenvalues().array().log().sum());
-    return noise;
-  }
-
+                                      const std::string& field = "covariance");
   static GaussianNoise FromInformation(const Matrix& information,
-                                       const std::string& field = "information") {
-    Check(information, field);
-    return FromCovariance(information.inverse(), field);
-  }
-
-  static GaussianNoise Isotropic(double sigma) {
-    return FromCovariance(Matrix::Identity() * sigma * sigma, "sigma");
-  }
+                                       const std::string& field = "information");
+  static GaussianNoise Isotropic(double sigma);
 
   const Matrix& covariance() const { return covariance_; }
   const Matrix& sqrt_information() const { return sqrt_information_; }
@@ -70,20 +51,15 @@ class GaussianNoise {
   Vector Color(const Vector& z) const { return sqrt_covariance_ * z; }
 
  private:
-  static void Check(const Matrix& m, const std::string& field) {
-    if (!m.allFinite()) throw InputError(field + " has a non-finite entry");
-    const double scale = m.cwiseAbs().maxCoeff();
-    if (!((m - m.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * scale))
-      throw InputError(field + " is not symmetric");
-    Eigen::SelfAdjointEigenSolver<Matrix> eig(m);
-    if (!(eig.eigenvalues().minCoeff() > 0.0))
-      throw InputError(field + " is not positive definite");
-  }
+  static void Check(const Matrix& m, const std::string& field);
 
   Matrix covariance_ = Matrix::Identity();
   Matrix sqrt_information_ = Matrix::Identity();
   Matrix sqrt_covariance_ = Matrix::Identity();
   double log_normalizer_ = -0.5 * N * kLogTwoPi;
 };
+
+extern template class GaussianNoise<2>;
+extern template class GaussianNoise<3>;
 
 }  // namespace nsfg

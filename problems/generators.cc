@@ -11,59 +11,20 @@
 #include <utility>
 
 #include "problems/factors.h"
+#include "problems/internal/generator_checks.h"
 #include "problems/internal/generator_params.h"
 #include "problems/random.h"
 
 namespace nsfg {
 namespace {
 
-// --- Validation ---------------------------------------------------------------
-
-[[noreturn]] void Invalid(const std::string& field, const std::string& message) {
-  throw std::invalid_argument(field + " " + message);
-}
-
-std::string Str(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-void RequireAtLeast(int value, int lo, const char* field) {
-  if (value < lo)
-    Invalid(field, "must be at least " + std::to_string(lo) + ", got " + std::to_string(value));
-}
-
-void RequireAtMost(int value, int hi, const char* field) {
-  if (value > hi)
-    Invalid(field, "must be at most " + std::to_string(hi) + ", got " + std::to_string(value));
-}
-
-void RequirePositive(double value, const char* field) {
-  if (!(std::isfinite(value) && value > 0.0))
-    Invalid(field, "must be positive and finite, got " + Str(value));
-}
-
-void RequireProbability(double value, const char* field) {
-  if (!(value >= 0.0 && value <= 1.0)) Invalid(field, "must be in [0, 1], got " + Str(value));
-}
-
-void RequireSigmas(const Eigen::Vector3d& sigmas, const char* field) {
-  for (int i = 0; i < 3; ++i)
-    if (!(std::isfinite(sigmas[i]) && sigmas[i] > 0.0))
-      Invalid(field, "must be three positive finite standard deviations (x, y, theta), got " +
-                         Str(sigmas[i]) + " at position " + std::to_string(i));
-}
+using generator_checks::kExistenceStream;  // generator_checks.h
+using generator_checks::kGeometryStream;
+using generator_checks::kNoiseStream;
+using generator_checks::kOrderStream;
+using generator_checks::kSelectionStream;
 
 // --- Shared pieces --------------------------------------------------------------
-
-enum Stream : std::uint64_t {
-  kGeometryStream = 0,
-  kNoiseStream = 1,
-  kExistenceStream = 2,
-  kSelectionStream = 3,
-  kOrderStream = 4,
-};
 
 nlohmann::json Metadata(const char* kind, nlohmann::json parameters, std::uint64_t seed) {
   nlohmann::json meta = nlohmann::json::object();
@@ -229,12 +190,12 @@ void Shuffle(std::vector<T>* items, Rng& rng) {
 // --- 1. Pose graph --------------------------------------------------------------
 
 void PoseGraphOptions::Validate() const {
-  RequireAtLeast(num_poses, 1, "num_poses");
-  RequireAtLeast(grid_size, 2, "grid_size");
-  RequirePositive(cell_scale, "cell_scale");
-  RequireProbability(loop_closure_probability, "loop_closure_probability");
-  RequireSigmas(prior_sigmas, "prior_sigmas");
-  RequireSigmas(odometry_sigmas, "odometry_sigmas");
+  generator_checks::RequireAtLeast(num_poses, 1, "num_poses");
+  generator_checks::RequireAtLeast(grid_size, 2, "grid_size");
+  generator_checks::RequirePositive(cell_scale, "cell_scale");
+  generator_checks::RequireProbability(loop_closure_probability, "loop_closure_probability");
+  generator_checks::RequireSigmas(prior_sigmas, "prior_sigmas");
+  generator_checks::RequireSigmas(odometry_sigmas, "odometry_sigmas");
 }
 
 Problem GeneratePoseGraph(const PoseGraphOptions& o, std::uint64_t seed) {
@@ -268,17 +229,18 @@ Problem GeneratePoseGraph(const PoseGraphOptions& o, std::uint64_t seed) {
 // --- 2. Single-robot range-only ---------------------------------------------------
 
 void RangeOnlyOptions::Validate() const {
-  RequireAtLeast(num_poses, 1, "num_poses");
-  RequireAtLeast(first_vertex, 1, "first_vertex");
-  RequireAtLeast(area_vertices, 2, "area_vertices");
-  RequireAtLeast(num_landmarks, 1, "num_landmarks");
+  generator_checks::RequireAtLeast(num_poses, 1, "num_poses");
+  generator_checks::RequireAtLeast(first_vertex, 1, "first_vertex");
+  generator_checks::RequireAtLeast(area_vertices, 2, "area_vertices");
+  generator_checks::RequireAtLeast(num_landmarks, 1, "num_landmarks");
   const int side = first_vertex + area_vertices;
-  RequireAtMost(num_landmarks, side * side - area_vertices * area_vertices, "num_landmarks");
-  RequirePositive(cell_scale, "cell_scale");
-  RequireProbability(range_probability, "range_probability");
-  RequirePositive(range_sigma, "range_sigma");
-  RequireSigmas(odometry_sigmas, "odometry_sigmas");
-  RequireSigmas(prior_sigmas, "prior_sigmas");
+  generator_checks::RequireAtMost(num_landmarks, side * side - area_vertices * area_vertices,
+                                  "num_landmarks");
+  generator_checks::RequirePositive(cell_scale, "cell_scale");
+  generator_checks::RequireProbability(range_probability, "range_probability");
+  generator_checks::RequirePositive(range_sigma, "range_sigma");
+  generator_checks::RequireSigmas(odometry_sigmas, "odometry_sigmas");
+  generator_checks::RequireSigmas(prior_sigmas, "prior_sigmas");
 }
 
 Problem GenerateRangeOnly(const RangeOnlyOptions& o, std::uint64_t seed) {
@@ -339,15 +301,15 @@ constexpr char kRobotNames[] = "ABCDEFGHIJ";
 }
 
 void MultiRobotRangeOptions::Validate() const {
-  RequireAtLeast(num_robots, 1, "num_robots");
-  RequireAtMost(num_robots, 10, "num_robots");
-  RequireAtLeast(num_poses, 1, "num_poses");
-  RequireAtLeast(grid_size, 2, "grid_size");
-  RequirePositive(cell_scale, "cell_scale");
-  RequireProbability(range_probability, "range_probability");
-  RequirePositive(range_sigma, "range_sigma");
-  RequireSigmas(prior_sigmas, "prior_sigmas");
-  RequireSigmas(odometry_sigmas, "odometry_sigmas");
+  generator_checks::RequireAtLeast(num_robots, 1, "num_robots");
+  generator_checks::RequireAtMost(num_robots, 10, "num_robots");
+  generator_checks::RequireAtLeast(num_poses, 1, "num_poses");
+  generator_checks::RequireAtLeast(grid_size, 2, "grid_size");
+  generator_checks::RequirePositive(cell_scale, "cell_scale");
+  generator_checks::RequireProbability(range_probability, "range_probability");
+  generator_checks::RequirePositive(range_sigma, "range_sigma");
+  generator_checks::RequireSigmas(prior_sigmas, "prior_sigmas");
+  generator_checks::RequireSigmas(odometry_sigmas, "odometry_sigmas");
 }
 
 Problem GenerateMultiRobotRange(const MultiRobotRangeOptions& o, std::uint64_t seed) {
@@ -405,10 +367,10 @@ Problem GenerateMultiRobotRange(const MultiRobotRangeOptions& o, std::uint64_t s
 // --- 4. Sensor network localization -------------------------------------------------
 
 void SensorNetworkOptions::Validate() const {
-  RequireAtLeast(num_unknown, 1, "num_unknown");
-  RequireAtLeast(num_anchors, 0, "num_anchors");
-  RequirePositive(range_sigma, "range_sigma");
-  RequirePositive(detection_scale, "detection_scale");
+  generator_checks::RequireAtLeast(num_unknown, 1, "num_unknown");
+  generator_checks::RequireAtLeast(num_anchors, 0, "num_anchors");
+  generator_checks::RequirePositive(range_sigma, "range_sigma");
+  generator_checks::RequirePositive(detection_scale, "detection_scale");
 }
 
 Problem GenerateSensorNetwork(const SensorNetworkOptions& o, std::uint64_t seed) {
@@ -466,24 +428,26 @@ Problem GenerateSensorNetwork(const SensorNetworkOptions& o, std::uint64_t seed)
 // --- 5. Range-only with ambiguous data association ------------------------------------
 
 void AmbiguousRangeOptions::Validate() const {
-  RequireAtLeast(num_poses, 1, "num_poses");
-  RequirePositive(side_length, "side_length");
+  generator_checks::RequireAtLeast(num_poses, 1, "num_poses");
+  generator_checks::RequirePositive(side_length, "side_length");
   if (!std::isfinite(turn_radians))
-    Invalid("turn_radians", "must be finite, got " + Str(turn_radians));
-  if (landmarks.empty()) Invalid("landmarks", "must hold at least one landmark");
+    generator_checks::Invalid("turn_radians",
+                              "must be finite, got " + generator_checks::Str(turn_radians));
+  if (landmarks.empty()) generator_checks::Invalid("landmarks", "must hold at least one landmark");
   for (const Point2& l : landmarks)
-    if (!l.allFinite()) Invalid("landmarks", "must have finite coordinates");
-  RequireProbability(ambiguous_fraction, "ambiguous_fraction");
+    if (!l.allFinite()) generator_checks::Invalid("landmarks", "must have finite coordinates");
+  generator_checks::RequireProbability(ambiguous_fraction, "ambiguous_fraction");
   const int L = static_cast<int>(landmarks.size());
   if (ambiguous_fraction > 0.0 && L < 2)
-    Invalid("landmarks", "must hold at least 2 landmarks for ambiguous ranges, got 1");
+    generator_checks::Invalid("landmarks",
+                              "must hold at least 2 landmarks for ambiguous ranges, got 1");
   if (num_components != 0) {
-    RequireAtLeast(num_components, 2, "num_components");
-    RequireAtMost(num_components, L, "num_components");
+    generator_checks::RequireAtLeast(num_components, 2, "num_components");
+    generator_checks::RequireAtMost(num_components, L, "num_components");
   }
-  RequirePositive(range_sigma, "range_sigma");
-  RequireSigmas(prior_sigmas, "prior_sigmas");
-  RequireSigmas(odometry_sigmas, "odometry_sigmas");
+  generator_checks::RequirePositive(range_sigma, "range_sigma");
+  generator_checks::RequireSigmas(prior_sigmas, "prior_sigmas");
+  generator_checks::RequireSigmas(odometry_sigmas, "odometry_sigmas");
 }
 
 Problem GenerateAmbiguousRange(const AmbiguousRangeOptions& o, std::uint64_t seed) {

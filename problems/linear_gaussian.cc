@@ -14,6 +14,7 @@
 
 #include "problems/factors.h"
 #include "problems/generators.h"
+#include "problems/internal/generator_checks.h"
 #include "problems/internal/generator_params.h"
 #include "problems/math.h"
 #include "problems/pose2.h"
@@ -179,25 +180,7 @@ double BuildSystem(const FactorGraph& graph, const Layout& layout, const Eigen::
   return cost;
 }
 
-// --- Generator helpers
-// ----------------------------------------------------------
-
-[[noreturn]] void Invalid(const std::string& field, const std::string& message) {
-  throw std::invalid_argument(field + " " + message);
-}
-
-std::string Str(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-void RequirePositive(double value, const char* field) {
-  if (!(std::isfinite(value) && value > 0.0))
-    Invalid(field, "must be positive and finite, got " + Str(value));
-}
-
-constexpr std::uint64_t kNoiseStream = 1;  // as problems/generators.h
+using generator_checks::kNoiseStream;  // generator_checks.h
 
 }  // namespace
 
@@ -287,8 +270,9 @@ GaussianTruth ExactLinearGaussianPosterior(const FactorGraph& graph) {
   }
   out.log_evidence = log_p + 0.5 * d * kLogTwoPi + 0.5 * out.log_det_covariance;
   if (!std::isfinite(out.log_evidence))
-    throw InputError("linear-gaussian: non-finite log evidence (log p~(mean) = " + Str(log_p) +
-                     ", log det covariance = " + Str(out.log_det_covariance) + ")");
+    throw InputError(
+        "linear-gaussian: non-finite log evidence (log p~(mean) = " + generator_checks::Str(log_p) +
+        ", log det covariance = " + generator_checks::Str(out.log_det_covariance) + ")");
   return out;
 }
 
@@ -341,7 +325,8 @@ GaussianTruth LaplaceGaussianPosterior(const FactorGraph& graph, const Values& i
   const double log_p = evaluator.LogPosterior(x.data());
   out.log_evidence = log_p + 0.5 * d * kLogTwoPi + 0.5 * out.log_det_covariance;
   if (!std::isfinite(out.log_evidence))
-    throw InputError("laplace truth: non-finite log evidence (log p~(MAP) = " + Str(log_p) + ")");
+    throw InputError("laplace truth: non-finite log evidence (log p~(MAP) = " +
+                     generator_checks::Str(log_p) + ")");
   return out;
 }
 
@@ -357,16 +342,19 @@ Space ParseLinearGaussianSpace(const std::string& name) {
 }
 
 void LinearGaussianOptions::Validate() const {
-  if (num_poses < 1) Invalid("num_poses", "must be at least 1, got " + std::to_string(num_poses));
+  if (num_poses < 1)
+    generator_checks::Invalid("num_poses", "must be at least 1, got " + std::to_string(num_poses));
   if (space != Space::kR2 && space != Space::kSE2)
-    Invalid("space", std::string("must be r2 or se2, got ") + SpaceName(space));
-  if (grid_size < 2) Invalid("grid_size", "must be at least 2, got " + std::to_string(grid_size));
-  RequirePositive(cell_scale, "cell_scale");
+    generator_checks::Invalid("space", std::string("must be r2 or se2, got ") + SpaceName(space));
+  if (grid_size < 2)
+    generator_checks::Invalid("grid_size", "must be at least 2, got " + std::to_string(grid_size));
+  generator_checks::RequirePositive(cell_scale, "cell_scale");
   if (!(loop_fraction >= 0.0 && loop_fraction <= 1.0))
-    Invalid("loop_fraction", "must be in [0, 1], got " + Str(loop_fraction));
-  RequirePositive(prior_sigma, "prior_sigma");
-  RequirePositive(odometry_sigma, "odometry_sigma");
-  RequirePositive(rotation_sigma, "rotation_sigma");
+    generator_checks::Invalid("loop_fraction",
+                              "must be in [0, 1], got " + generator_checks::Str(loop_fraction));
+  generator_checks::RequirePositive(prior_sigma, "prior_sigma");
+  generator_checks::RequirePositive(odometry_sigma, "odometry_sigma");
+  generator_checks::RequirePositive(rotation_sigma, "rotation_sigma");
 }
 
 Problem GenerateLinearGaussian(const LinearGaussianOptions& o, std::uint64_t seed) {

@@ -13,6 +13,7 @@
 
 #include "problems/core.h"
 #include "problems/factors.h"
+#include "problems/internal/generator_checks.h"
 #include "problems/internal/generator_params.h"
 #include "problems/internal/text_parse.h"
 #include "problems/random.h"
@@ -20,8 +21,8 @@
 namespace nsfg {
 namespace {
 
-constexpr std::uint64_t kSelectionStream = 3;
-constexpr std::uint64_t kOrderStream = 4;
+using generator_checks::kOrderStream;  // problems/generators.h's streams
+using generator_checks::kSelectionStream;
 
 // The authors' stationarity thresholds (GeslingPalaza2EFG.py).
 constexpr double kStillDistance = 1e-2;  // metres

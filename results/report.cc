@@ -87,14 +87,8 @@ std::string SortValue(double v) {
   return std::string(" data-v=\"") + buffer + "\"";
 }
 
-const TableMetric* MetricByKey(const std::string& key) {
-  for (const TableMetric& m : TableMetrics())
-    if (m.key == key) return &m;
-  return nullptr;
-}
-
 std::string Title(const std::string& key) {
-  const TableMetric* m = MetricByKey(key);
+  const TableMetric* m = FindTableMetric(key);
   return m ? m->markdown : key;
 }
 

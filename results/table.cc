@@ -557,13 +557,18 @@ SummaryTable Summarize(const std::vector<BenchRecord>& records) {
   return table;
 }
 
+const TableMetric* FindTableMetric(const std::string& key) {
+  for (const TableMetric& m : TableMetrics())
+    if (m.key == key) return &m;
+  return nullptr;
+}
+
 namespace {
 
 const TableMetric& MetricByKey(const std::string& key) {
-  for (const TableMetric& m : TableMetrics())
-    if (m.key == key) return m;
-  NSFG_CHECK(false) << "unknown metric " << key;
-  return TableMetrics().front();
+  const TableMetric* m = FindTableMetric(key);
+  NSFG_CHECK(m != nullptr) << "unknown metric " << key;
+  return *m;
 }
 
 // The dagger of a negative unbiased estimate (the tables' footnote).

@@ -71,6 +71,8 @@ struct TableMetric {
   bool in_default_table = true;
 };
 const std::vector<TableMetric>& TableMetrics();
+// The metric with this key, or nullptr.
+const TableMetric* FindTableMetric(const std::string& key);
 // "/metrics/reference/": the prefix of the reference metrics' pointers.
 inline constexpr const char* kReferenceMetricsPointer = "/metrics/reference/";
 bool IsReferenceMetric(const TableMetric& metric);

@@ -125,6 +125,16 @@ fi
 stamp "fuzzing done (${seconds} s per target)"
 
 # --- the sanitizer subset of the tests ---
+# Left out (they run in the Release ctest): five tests that train C2ST
+# classifiers on thousands of samples, 56-157 s each under ASan, 405 of the
+# subset's 590 CPU-seconds (commit 3ca6ced). The same code runs here in the
+# smaller C2ST and eval tests (C2st.ShiftedGaussianIn5dReachesBayesAccuracy,
+# EvalCli.GaussianCandidateGetsNeesAndLogDensity, ...).
+slow='^(small\.EvalCliAuthors\.ScoresTheAuthorsNutsAndGtsamAgainstNsfg'
+slow+='|small\.EvalTum\.SamplesGetC2stUnlessSkipped'
+slow+='|small\.EvalCli\.ReorderedColumnsAreAlignedByName'
+slow+='|small\.EvalCli\.ResultDirectoryAndCsvGiveTheSameScores'
+slow+='|C2st\.FourteenDimensionalSameDistribution)$'
 ctest --test-dir "$asan" --output-on-failure -j "$jobs" \
-  -L '^(problems_test|metrics_test|results_test|solvers_small_test|fuzz)$'
+  -L '^(problems_test|metrics_test|results_test|solvers_small_test|fuzz)$' -E "$slow"
 stamp "sanitizer tests done"

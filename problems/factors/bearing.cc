@@ -55,4 +55,9 @@ std::vector<FactorClass> SE2BearingFactor::FgClasses() {
       {"SE2BearingLikelihoodFactor", parse, nullptr, {"X0 X1 0.3 0.2", "X1 X2 -0.5 0.3 0.5 4"}}};
 }
 
+// The members of the bases, instantiated here only (extern template in
+// bearing.h; problems/factors/factor_impl.h "Compile time").
+template class FactorImpl<SE2BearingFactor>;
+template class GaussianFactor<SE2BearingFactor, ScalarNoise>;
+
 }  // namespace nsfg

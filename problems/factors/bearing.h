@@ -10,6 +10,13 @@
 
 namespace nsfg {
 
+// The classes of this header. Their bases' members are instantiated once,
+// in bearing.cc, not in every file that includes this header
+// (problems/factors/factor_impl.h, "Compile time").
+class SE2BearingFactor;
+extern template class FactorImpl<SE2BearingFactor>;
+extern template class GaussianFactor<SE2BearingFactor, ScalarNoise>;
+
 // SE2BearingLikelihoodFactor (X1, X2; b; sigma; min/max range):
 // e = theta2 - theta1 - b, l = N1(e; sigma), unwrapped as in the reference
 // (it constrains the relative heading). Its reference sampling rule places

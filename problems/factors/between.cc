@@ -152,4 +152,11 @@ std::vector<FactorClass> R2BetweenFactor::FgClasses() {
            {"L0 L1 1 2 covariance 0.5 0.1 0.1 0.6", "L0 L2 -1 0.5 precision 3 0.5 0.5 2"}}};
 }
 
+// The members of the bases, instantiated here only (extern template in
+// between.h; problems/factors/factor_impl.h "Compile time").
+template class FactorImpl<SE2BetweenFactor>;
+template class GaussianFactor<SE2BetweenFactor, GaussianNoise<3>, ErrorDensity::kSE2Tangent>;
+template class FactorImpl<R2BetweenFactor>;
+template class GaussianFactor<R2BetweenFactor, GaussianNoise<2>>;
+
 }  // namespace nsfg

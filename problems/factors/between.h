@@ -13,6 +13,16 @@
 
 namespace nsfg {
 
+// The classes of this header. Their bases' members are instantiated once,
+// in between.cc, not in every file that includes this header
+// (problems/factors/factor_impl.h, "Compile time").
+class SE2BetweenFactor;
+class R2BetweenFactor;
+extern template class FactorImpl<SE2BetweenFactor>;
+extern template class GaussianFactor<SE2BetweenFactor, GaussianNoise<3>, ErrorDensity::kSE2Tangent>;
+extern template class FactorImpl<R2BetweenFactor>;
+extern template class GaussianFactor<R2BetweenFactor, GaussianNoise<2>>;
+
 // 3.2 SE2RelativeGaussianLikelihoodFactor (Xi, Xj; measurement M; Sigma)
 //   xi = Log(M^-1 Xi^-1 Xj), l = log N(xi; 0, Sigma) + log J(xi_theta).
 //   Rules: Xj = Xi M Exp(S z); Xi = Xj (M Exp(S z))^-1.

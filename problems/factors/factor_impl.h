@@ -9,6 +9,14 @@
 // Derivatives use ceres::Jet, which is header-only: nsfg::problems includes
 // ceres/jet.h but does not link the Ceres library (docs/ARCHITECTURE.md,
 // "The factor seam").
+//
+// Compile time: clang instantiates every member of FactorImpl<Derived> (the
+// Jet passes of every arity) in each file where Derived is defined, i.e.
+// in every file that includes its header, which cost ~5 s per file for the
+// classes of problems/factors.h. So each class header declares
+// `extern template class FactorImpl<Derived>;` (and its GaussianFactor
+// base) and its .cc instantiates them, once (all but the header-only
+// SE2PointObservationFactor). A new class does the same.
 #pragma once
 
 #include <ceres/jet.h>

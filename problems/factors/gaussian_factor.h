@@ -105,8 +105,12 @@ class GaussianFactor : public FactorImpl<Derived> {
   //   dl/de = -U^T U e,   dl/dE = H^T dl/de + (0, 0, d log J(e_theta) / d theta)
   // (docs/MODEL.md §1.3). The analytic gradients of the SE(2) prior and
   // between factors chain this through their E(x).
+  // (A member template, so that the explicit instantiations of the classes'
+  // bases do not instantiate it for the other densities: clang 14 ignores
+  // the constraint of a plain member there.)
+  template <ErrorDensity kD = kDensity>
   double SE2TangentLogLikelihoodAndGradient(const Pose2& pose, Eigen::Vector3d* grad) const
-      requires(kDensity == ErrorDensity::kSE2Tangent) {
+      requires(kD == ErrorDensity::kSE2Tangent) {
     Eigen::Matrix3d h;
     const Eigen::Vector3d e = pose.Log(&h);
     const Eigen::Vector3d r = noise_.Whiten(e);

@@ -359,4 +359,9 @@ std::vector<FactorClass> NullHypothesisFactor::FgClasses() {
             "NullSigmaScale 5"}}};
 }
 
+// The members of the bases, instantiated here only (extern template in
+// mixtures.h; problems/factors/factor_impl.h "Compile time").
+template class FactorImpl<DataAssociationFactor>;
+template class FactorImpl<NullHypothesisFactor>;
+
 }  // namespace nsfg

@@ -15,6 +15,14 @@
 
 namespace nsfg {
 
+// The classes of this header. Their bases' members are instantiated once,
+// in mixtures.cc, not in every file that includes this header
+// (problems/factors/factor_impl.h, "Compile time").
+class DataAssociationFactor;
+class NullHypothesisFactor;
+extern template class FactorImpl<DataAssociationFactor>;
+extern template class FactorImpl<NullHypothesisFactor>;
+
 namespace internal {
 
 // The MAP cost of a mixture as a max-mixture (Olson and Agarwal 2013; what

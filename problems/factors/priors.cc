@@ -113,4 +113,11 @@ std::vector<FactorClass> R2PriorFactor::FgClasses() {
   return {{"UnaryR2GaussianPriorFactor", parse, nullptr, {"L0 1 2 covariance 0.5 0.1 0.1 0.6"}}};
 }
 
+// The members of the bases, instantiated here only (extern template in
+// priors.h; problems/factors/factor_impl.h "Compile time").
+template class FactorImpl<SE2PriorFactor>;
+template class GaussianFactor<SE2PriorFactor, GaussianNoise<3>, ErrorDensity::kSE2Tangent>;
+template class FactorImpl<R2PriorFactor>;
+template class GaussianFactor<R2PriorFactor, GaussianNoise<2>>;
+
 }  // namespace nsfg

@@ -12,6 +12,16 @@
 
 namespace nsfg {
 
+// The classes of this header. Their bases' members are instantiated once,
+// in priors.cc, not in every file that includes this header
+// (problems/factors/factor_impl.h, "Compile time").
+class SE2PriorFactor;
+class R2PriorFactor;
+extern template class FactorImpl<SE2PriorFactor>;
+extern template class GaussianFactor<SE2PriorFactor, GaussianNoise<3>, ErrorDensity::kSE2Tangent>;
+extern template class FactorImpl<R2PriorFactor>;
+extern template class GaussianFactor<R2PriorFactor, GaussianNoise<2>>;
+
 // 3.1 UnarySE2ApproximateGaussianPriorFactor (pose X; mean P; Sigma)
 //   xi = Log(P^-1 X), l = log N(xi; 0, Sigma) + log J(xi_theta).
 //   Rule: X = P Exp(S z), S = Sigma^{1/2}.

@@ -201,4 +201,11 @@ std::vector<FactorClass> R2RangePriorFactor::FgClasses() {
   return {{"UnaryR2RangeGaussianPriorFactor", parse, nullptr, {"L0 1 1 3 0.5"}}};
 }
 
+// The members of the bases, instantiated here only (extern template in
+// range.h; problems/factors/factor_impl.h "Compile time").
+template class FactorImpl<RangeFactor>;
+template class GaussianFactor<RangeFactor, ScalarNoise>;
+template class FactorImpl<R2RangePriorFactor>;
+template class GaussianFactor<R2RangePriorFactor, ScalarNoise>;
+
 }  // namespace nsfg

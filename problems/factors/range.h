@@ -17,6 +17,16 @@
 
 namespace nsfg {
 
+// The classes of this header. Their bases' members are instantiated once,
+// in range.cc, not in every file that includes this header
+// (problems/factors/factor_impl.h, "Compile time").
+class RangeFactor;
+class R2RangePriorFactor;
+extern template class FactorImpl<RangeFactor>;
+extern template class GaussianFactor<RangeFactor, ScalarNoise>;
+extern template class FactorImpl<R2RangePriorFactor>;
+extern template class GaussianFactor<R2RangePriorFactor, ScalarNoise>;
+
 // log f - log q for a child drawn on a ring of radius rho = r + sigma z around
 // its parent, at distance d: q(d) = [N(d; r, s) + N(-d; r, s)] / (2 pi d)
 // (the second term folds negative radii), so

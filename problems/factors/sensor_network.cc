@@ -136,4 +136,8 @@ std::vector<FactorClass> SensorRangeFactor::FgClasses() {
            {"L0 L1 3 0.5 1 4", "L0 L2 3 0.5 0 4"}}};
 }
 
+// The members of the bases, instantiated here only (extern template in
+// sensor_network.h; problems/factors/factor_impl.h "Compile time").
+template class FactorImpl<SensorRangeFactor>;
+
 }  // namespace nsfg

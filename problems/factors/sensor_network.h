@@ -11,6 +11,12 @@
 
 namespace nsfg {
 
+// The classes of this header. Their bases' members are instantiated once,
+// in sensor_network.cc, not in every file that includes this header
+// (problems/factors/factor_impl.h, "Compile time").
+class SensorRangeFactor;
+extern template class FactorImpl<SensorRangeFactor>;
+
 // Measured range y, std sigma, detection flag w, detection scale R;
 // s^2 = sigma^2 R^2/(sigma^2 + R^2), m = R^2 y/(sigma^2 + R^2). At distance d:
 //   w = 1: l = -(d - m)^2 / (2 s^2)       (constants dropped, as the authors)

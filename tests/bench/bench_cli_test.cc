@@ -62,6 +62,7 @@ json Deterministic(const json& r) {
   json s = r["statistics"];
   s.erase("solve_seconds");
   s.erase("likelihood_seconds");
+  s.erase("command_wall_seconds");  // an external command's wall time
   return {
       {"seed", r["seed"]}, {"status", r["status"]}, {"statistics", s}, {"metrics", r["metrics"]}};
 }

@@ -19,6 +19,7 @@
 // form or by quadrature, within 4 Monte-Carlo standard errors.
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <functional>

@@ -186,7 +186,7 @@ def load(d):
         with open(p) as f:
             r = json.load(f)
         s = dict(r["statistics"])
-        for k in ("solve_seconds", "likelihood_seconds"):
+        for k in ("solve_seconds", "likelihood_seconds", "command_wall_seconds"):
             s.pop(k, None)
         out[r["job_id"]] = {"status": r["status"], "seed": r["seed"], "threads": r["threads"],
                             "statistics": s, "metrics": r["metrics"]}
