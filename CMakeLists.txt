@@ -32,12 +32,14 @@ if(NSFG_SANITIZE)
   add_compile_definitions(NSFG_SANITIZE=1)
 endif()
 
-# The sanitized build compiles the code that only drives the libraries (the
-# nsfg program's command-line files, the test programs, the fuzz targets)
-# without optimisation: a clang -O1 ASan compile of such a file takes 1.5-2.5x
-# as long as at -O0 (cli_solve.cc 25 s against 10 s), and the sanitized
-# tests spend their time in the libraries, which keep the build type's
-# flags (tests/harden.sh: -O1). Release builds are unaffected.
+# The sanitized build compiles the nsfg program's command-line files (option
+# parsing and output; the work is in the libraries) without optimisation: a
+# clang -O1 ASan compile of cli_solve.cc takes 20 s, at -O0 11 s. Not the
+# test programs or fuzz targets: their own code evaluates factors and
+# metrics through header templates, and at -O0 some sanitized tests ran
+# 5-25x longer (LinearGaussian.ExactMatchesBruteForceIntegrationIn2DAnd4D
+# 12.6 s -> 329 s) and the fg fuzzer made a third of the executions.
+# Release builds are unaffected.
 function(nsfg_driver target)
   if(NSFG_SANITIZE)
     target_compile_options(${target} PRIVATE -O0)

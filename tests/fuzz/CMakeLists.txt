@@ -19,7 +19,6 @@ target_link_libraries(nsfg_fuzz_support PUBLIC nsfg::problems nsfg::results nsfg
 # the solvers); the other targets need only problems and results.
 set(NSFG_FUZZ_NEED_BENCH suite reference_store)
 nsfg_warnings(nsfg_fuzz_support)
-nsfg_driver(nsfg_fuzz_support)
 
 set(sources)
 foreach(t ${NSFG_FUZZ_TARGETS})
@@ -28,7 +27,6 @@ endforeach()
 add_executable(nsfg_fuzz_replay replay_main.cc ${sources})
 target_link_libraries(nsfg_fuzz_replay PRIVATE nsfg_fuzz_support nsfg::bench)
 nsfg_warnings(nsfg_fuzz_replay)
-nsfg_driver(nsfg_fuzz_replay)
 # One translation unit for all targets (they only define uniquely named
 # statics): the replay costs one compile in the Release build of CI.
 set_target_properties(nsfg_fuzz_replay PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
@@ -57,7 +55,6 @@ if(NSFG_BUILD_FUZZERS)
     endif()
     target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
     nsfg_warnings(fuzz_${t})
-    nsfg_driver(fuzz_${t})
   endforeach()
   list(TRANSFORM NSFG_FUZZ_TARGETS PREPEND fuzz_ OUTPUT_VARIABLE fuzzers)
   add_custom_target(nsfg_fuzzers DEPENDS ${fuzzers})
