@@ -342,16 +342,12 @@ Space ParseLinearGaussianSpace(const std::string& name) {
 }
 
 void LinearGaussianOptions::Validate() const {
-  if (num_poses < 1)
-    generator_checks::Invalid("num_poses", "must be at least 1, got " + std::to_string(num_poses));
+  generator_checks::RequireAtLeast(num_poses, 1, "num_poses");
   if (space != Space::kR2 && space != Space::kSE2)
     generator_checks::Invalid("space", std::string("must be r2 or se2, got ") + SpaceName(space));
-  if (grid_size < 2)
-    generator_checks::Invalid("grid_size", "must be at least 2, got " + std::to_string(grid_size));
+  generator_checks::RequireAtLeast(grid_size, 2, "grid_size");
   generator_checks::RequirePositive(cell_scale, "cell_scale");
-  if (!(loop_fraction >= 0.0 && loop_fraction <= 1.0))
-    generator_checks::Invalid("loop_fraction",
-                              "must be in [0, 1], got " + generator_checks::Str(loop_fraction));
+  generator_checks::RequireProbability(loop_fraction, "loop_fraction");
   generator_checks::RequirePositive(prior_sigma, "prior_sigma");
   generator_checks::RequirePositive(odometry_sigma, "odometry_sigma");
   generator_checks::RequirePositive(rotation_sigma, "rotation_sigma");
