@@ -27,6 +27,7 @@
 #include "problems/random.h"
 #include "problems/steps.h"
 #include "results/npy.h"
+#include "results/record.h"
 #include "results/table.h"
 
 namespace nsfg {
@@ -199,16 +200,6 @@ std::vector<std::string> SolverOrder(const std::vector<BenchRecord>& records) {
   return order;
 }
 
-nlohmann::json ReadJson(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path + ": not valid JSON: " + e.what());
-  }
-}
-
 // samples.npy of a result directory with its column names (result.json).
 struct Samples {
   Eigen::MatrixXd rows;
@@ -222,7 +213,7 @@ struct Samples {
 Samples ReadSamples(const std::string& dir) {
   Samples s;
   s.rows = ReadNpy(dir + "/samples.npy");
-  const nlohmann::json j = ReadJson(dir + "/result.json");
+  const nlohmann::json j = ReadJsonFile(dir + "/result.json");
   if (!j.contains("columns") || !j["columns"].is_array())
     throw InputError(dir + "/result.json: missing field /columns (the sample column names)");
   for (const auto& c : j["columns"]) s.columns.push_back(c.get<std::string>());
@@ -276,7 +267,7 @@ std::string ReferenceDirOf(const BenchRecord& r) {
 
 bool ReferenceCertified(const std::string& rdir) {
   if (!fs::is_regular_file(rdir + "/certificate.json")) return false;
-  const nlohmann::json c = ReadJson(rdir + "/certificate.json");
+  const nlohmann::json c = ReadJsonFile(rdir + "/certificate.json");
   return c.value("certified", false);
 }
 
@@ -1134,7 +1125,7 @@ struct Anchor {
 std::vector<Anchor> ReadAnchors(const std::string& path) {
   std::vector<Anchor> anchors;
   if (path.empty()) return anchors;
-  const nlohmann::json j = ReadJson(path);
+  const nlohmann::json j = ReadJsonFile(path);
   if (!j.is_object() || !j.contains("anchors") || !j["anchors"].is_array())
     throw InputError(path + ": expected an object with an \"anchors\" array");
   for (std::size_t i = 0; i < j["anchors"].size(); ++i) {

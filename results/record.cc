@@ -54,7 +54,8 @@ nlohmann::json ReadJsonFile(const std::string& path) {
   if (!in) throw InputError(path + ": cannot read");
   try {
     return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
+    // parse_error, and out_of_range for a number beyond a double (406).
     throw InputError(path + ": not valid JSON: " + e.what());
   }
 }

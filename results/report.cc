@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "problems/core.h"
+#include "results/record.h"
 
 namespace nsfg {
 
@@ -33,13 +34,7 @@ bool IsDistance(const std::string& key) {
 
 json ReadJsonOrNull(const fs::path& path) {
   if (!fs::is_regular_file(path)) return nullptr;
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": cannot open");
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw InputError(path.string() + ": not valid JSON: " + e.what());
-  }
+  return ReadJsonFile(path.string());
 }
 
 double NumberAt(const json& j, const std::string& pointer) {

@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "problems/core.h"
+#include "results/record.h"
 
 namespace nsfg {
 
@@ -342,15 +343,7 @@ std::vector<BenchRecord> ReadBenchRecords(const std::vector<std::string>& dirs) 
     std::sort(files.begin(), files.end());
     for (const fs::path& file : files) {
       const std::string path = file.string();
-      std::ifstream in(file);
-      if (!in) throw InputError(path + ": cannot open");
-      nlohmann::json j;
-      try {
-        j = nlohmann::json::parse(in);
-      } catch (const nlohmann::json::parse_error& e) {
-        throw InputError(path + ": not valid JSON: " + e.what());
-      }
-      BenchRecord r = ParseBenchRecord(j, path, dir);
+      BenchRecord r = ParseBenchRecord(ReadJsonFile(path), path, dir);
       if (!records.empty() && r.suite != records.front().suite)
         throw InputError(path + ": suite \"" + r.suite + "\" differs from suite \"" +
                          records.front().suite + "\" of " + records.front().path +
