@@ -46,6 +46,23 @@ function(nsfg_driver target)
   endif()
 endfunction()
 
+# Precompiled headers (compile time, issue 12: CI builds the project twice,
+# in Release and sanitized). The third-party headers nearly every file
+# includes are parsed once per target instead of once per file: in a
+# sanitized build, clang spent 42 % of its time in the front end, most of it
+# in Eigen/Core (1.3 s a file), nlohmann/json.hpp (1.2 s), Ceres's Jet and
+# the standard library; CLI11 costs 2-7 s in each file of the nsfg program.
+# Targets of one or two files (fuzz targets, the replay) do without.
+option(NSFG_PCH "Precompile the common third-party headers once per target" ON)
+set(NSFG_PCH_COMMON <algorithm> <cmath> <cstdint> <filesystem> <functional> <limits> <map>
+    <memory> <sstream> <stdexcept> <string> <unordered_map> <utility> <vector>
+    <Eigen/Core> <nlohmann/json.hpp> <ceres/jet.h>)
+function(nsfg_pch target)
+  if(NSFG_PCH)
+    target_precompile_headers(${target} PRIVATE ${NSFG_PCH_COMMON} ${ARGN})
+  endif()
+endfunction()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)

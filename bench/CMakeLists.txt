@@ -17,6 +17,7 @@ target_include_directories(nsfg_bench PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(nsfg_bench PUBLIC nsfg::problems nsfg::solvers nsfg::metrics nsfg::results
                                         nsfg::estimate_io)
 nsfg_warnings(nsfg_bench)
+nsfg_pch(nsfg_bench)
 
 # The `nsfg` program: bench/cli/ holds its only sources (nsfg_main.cc and
 # one file per verb). Built here so that it stays at build/bench/nsfg.
@@ -26,6 +27,7 @@ add_executable(nsfg cli/nsfg_main.cc cli/cli_info.cc cli/cli_generate.cc cli/cli
 target_include_directories(nsfg PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(nsfg PRIVATE nsfg::bench nsfg::estimate_io CLI11::CLI11)
 nsfg_warnings(nsfg)
+nsfg_pch(nsfg <CLI/CLI.hpp>)
 nsfg_driver(nsfg)
 
 if(NSFG_BUILD_BENCHMARKS)

@@ -52,3 +52,4 @@ target_include_directories(nsfg_problems SYSTEM PUBLIC
                            $<TARGET_PROPERTY:Ceres::ceres,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_features(nsfg_problems PUBLIC cxx_std_20)
 nsfg_warnings(nsfg_problems)
+nsfg_pch(nsfg_problems)

@@ -13,3 +13,4 @@ target_include_directories(nsfg_results PUBLIC ${PROJECT_SOURCE_DIR}
 target_link_libraries(nsfg_results PUBLIC nsfg::core nlohmann_json::nlohmann_json)
 target_compile_features(nsfg_results PUBLIC cxx_std_20)
 nsfg_warnings(nsfg_results)
+nsfg_pch(nsfg_results)

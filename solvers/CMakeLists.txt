@@ -32,3 +32,4 @@ target_link_libraries(nsfg_solvers
   CLI11::CLI11)
 target_compile_features(nsfg_solvers PUBLIC cxx_std_20)
 nsfg_warnings(nsfg_solvers)
+nsfg_pch(nsfg_solvers <CLI/CLI.hpp>)

@@ -13,6 +13,7 @@ function(nsfg_test name)
     NSFG_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
     NSFG_BINARY="$<TARGET_FILE:nsfg>")
   nsfg_warnings(${name})
+  nsfg_pch(${name} <gtest/gtest.h> <gmock/gmock.h>)
   # Labelled by program, so that a build holding only some of them (the
   # sanitizer subset, tests/harden.sh) can select what it built.
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${ARG_PREFIX}"
