@@ -40,7 +40,15 @@ if ((${#missing[@]})); then
     --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+# With the sanitizer run (NSFG_HARDEN=1 and clang present), the tests it runs
+# in full are not also built and run in Release (tests/CMakeLists.txt,
+# NSFG_SKIP_SANITIZED_TESTS).
+skip_sanitized=OFF
+if [[ "$mode" == test && "${NSFG_HARDEN:-0}" == 1 ]] && command -v clang++ >/dev/null; then
+  skip_sanitized=ON
+fi
+cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release \
+  -DNSFG_SKIP_SANITIZED_TESTS="$skip_sanitized" >/dev/null
 # The main job builds only what it runs (the nsfg program); the test mode
 # builds everything (the test programs too).
 if [[ "$mode" == test ]]; then

@@ -20,46 +20,63 @@ function(nsfg_test name)
                        PROPERTIES LABELS ${name})
 endfunction()
 
-nsfg_test(problems_test
-  SOURCES
-    problems/pose2_test.cc
-    problems/factors_test.cc
-    problems/sampling_rule_test.cc
-    problems/fg_io_test.cc
-    problems/malformed_test.cc
-    problems/g2o_io_test.cc
-    problems/steps_test.cc
-    problems/shared_data_test.cc
-    problems/generators_test.cc
-    problems/cli_test.cc
-    problems/gradient_test.cc
-    problems/analytic_gradient_test.cc
-    problems/sha256_test.cc
-    problems/linear_gaussian_test.cc
-    problems/numeric_safety_test.cc
-    problems/problem_file_test.cc
-    problems/factor_class_test.cc
-  LIBS nsfg::problems)
+# With tests/harden.sh in the same run (bench/quickstart.sh test with
+# NSFG_HARDEN=1), the Release build leaves out the tests that the sanitized
+# build runs in full: problems_test, results_test and five solvers test files
+# (NSFG_SANITIZED_SOLVERS_TESTS). Nothing is dropped: metrics_test and the
+# eval tests stay, because harden skips their C2ST-heavy tests.
+option(NSFG_SKIP_SANITIZED_TESTS
+       "Leave out the tests that tests/harden.sh runs under the sanitizers" OFF)
+set(NSFG_SANITIZED_SOLVERS_TESTS
+    solvers/tree_split_test.cc
+    solvers/solve_cli_test.cc
+    solvers/mcmc_diagnostics_test.cc
+    solvers/ns_runs_test.cc
+    solvers/solve_memory_test.cc)
+set(solvers_release_only)
+if(NOT NSFG_SKIP_SANITIZED_TESTS)
+  set(solvers_release_only ${NSFG_SANITIZED_SOLVERS_TESTS})
+endif()
+
+if(NOT NSFG_SKIP_SANITIZED_TESTS)
+  nsfg_test(problems_test
+    SOURCES
+      problems/pose2_test.cc
+      problems/factors_test.cc
+      problems/sampling_rule_test.cc
+      problems/fg_io_test.cc
+      problems/malformed_test.cc
+      problems/g2o_io_test.cc
+      problems/steps_test.cc
+      problems/shared_data_test.cc
+      problems/generators_test.cc
+      problems/cli_test.cc
+      problems/gradient_test.cc
+      problems/analytic_gradient_test.cc
+      problems/sha256_test.cc
+      problems/linear_gaussian_test.cc
+      problems/numeric_safety_test.cc
+      problems/problem_file_test.cc
+      problems/factor_class_test.cc
+    LIBS nsfg::problems)
+  add_dependencies(problems_test nsfg)  # its CLI tests run the nsfg program
+endif()
 
 nsfg_test(solvers_test
   SOURCES
     solvers/nested_sampler_test.cc
     solvers/work_per_point_test.cc
-    solvers/tree_split_test.cc
     solvers/hybrid_prior_test.cc
     solvers/nsfg_test.cc
-    solvers/solve_cli_test.cc
     solvers/eval_cli_test.cc
     solvers/eval_tum_test.cc
     solvers/map_laplace_test.cc
     solvers/smc_test.cc
-    solvers/mcmc_diagnostics_test.cc
     solvers/nuts_test.cc
-    solvers/ns_runs_test.cc
     solvers/bridge_sampling_test.cc
     solvers/closed_form_test.cc
-    solvers/solve_memory_test.cc
     solvers/registry_test.cc
+    ${solvers_release_only}
     solvers/factor_cost_test.cc
   # Ceres for the factor-cost adapter's ceres::CostFunction.
   LIBS nsfg::solvers nsfg::results nsfg::metrics Ceres::ceres)
@@ -73,20 +90,15 @@ nsfg_test(solvers_test
 if(NSFG_SANITIZE)
   nsfg_test(solvers_small_test
     SOURCES
-      solvers/tree_split_test.cc
-      solvers/solve_cli_test.cc
+      ${NSFG_SANITIZED_SOLVERS_TESTS}
       solvers/eval_cli_test.cc
       solvers/eval_tum_test.cc
-      solvers/mcmc_diagnostics_test.cc
-      solvers/ns_runs_test.cc
-      solvers/solve_memory_test.cc
     LIBS nsfg::solvers nsfg::results nsfg::metrics
     PREFIX small.)
   add_dependencies(solvers_small_test nsfg)
 endif()
 
 # The CLI tests run the nsfg program.
-add_dependencies(problems_test nsfg)
 add_dependencies(solvers_test nsfg)
 
 nsfg_test(metrics_test
@@ -100,11 +112,13 @@ nsfg_test(metrics_test
   LIBS nsfg::metrics)
 
 # Tables and plots of suite directories (`nsfg table`, `nsfg plot`).
-nsfg_test(results_test
-  SOURCES
-    results/table_test.cc
-    results/report_test.cc
-  LIBS nsfg::results)
+if(NOT NSFG_SKIP_SANITIZED_TESTS)
+  nsfg_test(results_test
+    SOURCES
+      results/table_test.cc
+      results/report_test.cc
+    LIBS nsfg::results)
+endif()
 
 # nsfg bench (suites library, the runner end to end), nsfg table, nsfg
 # plot and nsfg report (in headless Chromium when installed) through the
