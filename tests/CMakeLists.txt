@@ -33,12 +33,9 @@ set(NSFG_SANITIZED_SOLVERS_TESTS
     solvers/mcmc_diagnostics_test.cc
     solvers/ns_runs_test.cc
     solvers/solve_memory_test.cc)
-set(solvers_release_only)
+set(solvers_release_only)  # added to solvers_test below
 if(NOT NSFG_SKIP_SANITIZED_TESTS)
   set(solvers_release_only ${NSFG_SANITIZED_SOLVERS_TESTS})
-endif()
-
-if(NOT NSFG_SKIP_SANITIZED_TESTS)
   nsfg_test(problems_test
     SOURCES
       problems/pose2_test.cc
