@@ -6,7 +6,8 @@ option(NSFG_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
 option(NSFG_WERROR "Treat compiler warnings as errors" OFF)
 # Hardening builds (README "Sanitizers and fuzzing"): ASan + UBSan on every
 # target, and the libFuzzer targets of tests/fuzz (clang only; implies the
-# sanitizers, and adds -fsanitize=fuzzer-no-link coverage everywhere).
+# sanitizers, and adds -fsanitize=fuzzer-no-link coverage to the code the
+# fuzzers run: nsfg_fuzz_coverage below).
 option(NSFG_SANITIZE "Build everything with ASan + UBSan (-fno-sanitize-recover=all)" OFF)
 option(NSFG_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (clang; implies NSFG_SANITIZE)" OFF)
 
@@ -20,8 +21,17 @@ if(NSFG_BUILD_FUZZERS)
     message(FATAL_ERROR "NSFG_BUILD_FUZZERS needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
   endif()
   set(NSFG_SANITIZE ON)
-  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
+# libFuzzer's coverage (edge counters and a callback on every comparison,
+# -fsanitize=fuzzer-no-link) only where it guides the fuzzers: the readers'
+# libraries and the fuzz targets. Not the solvers, the metrics, the nsfg
+# program or the test programs: there it only slowed the sanitizer tests
+# (their numeric loops call the comparison hook on every branch).
+function(nsfg_fuzz_coverage target)
+  if(NSFG_BUILD_FUZZERS)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
+endfunction()
 if(NSFG_SANITIZE)
   # Applied to every target (libraries, tests, the nsfg program), so a
   # sanitized test also runs a sanitized `nsfg`. Any report aborts the

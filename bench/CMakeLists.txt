@@ -6,6 +6,7 @@ add_library(nsfg::estimate_io ALIAS nsfg_estimate_io)
 target_include_directories(nsfg_estimate_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(nsfg_estimate_io PUBLIC nsfg::problems nsfg::results)
 nsfg_warnings(nsfg_estimate_io)
+nsfg_fuzz_coverage(nsfg_estimate_io)
 
 # nsfg::bench — suites, the bench runner, references, the solve-output
 # writer and the plots (also linked by the tests).
@@ -18,6 +19,7 @@ target_link_libraries(nsfg_bench PUBLIC nsfg::problems nsfg::solvers nsfg::metri
                                         nsfg::estimate_io)
 nsfg_warnings(nsfg_bench)
 nsfg_pch(nsfg_bench)
+nsfg_fuzz_coverage(nsfg_bench)
 
 # The `nsfg` program: bench/cli/ holds its only sources (nsfg_main.cc and
 # one file per verb). Built here so that it stays at build/bench/nsfg.

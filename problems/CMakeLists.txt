@@ -15,6 +15,7 @@ target_include_directories(nsfg_core PUBLIC ${PROJECT_SOURCE_DIR}
 target_link_libraries(nsfg_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_features(nsfg_core PUBLIC cxx_std_20)
 nsfg_warnings(nsfg_core)
+nsfg_fuzz_coverage(nsfg_core)
 
 # nsfg::problems — the factor-graph model, files and problem generators.
 add_library(nsfg_problems
@@ -53,3 +54,4 @@ target_include_directories(nsfg_problems SYSTEM PUBLIC
 target_compile_features(nsfg_problems PUBLIC cxx_std_20)
 nsfg_warnings(nsfg_problems)
 nsfg_pch(nsfg_problems)
+nsfg_fuzz_coverage(nsfg_problems)

@@ -14,3 +14,4 @@ target_link_libraries(nsfg_results PUBLIC nsfg::core nlohmann_json::nlohmann_jso
 target_compile_features(nsfg_results PUBLIC cxx_std_20)
 nsfg_warnings(nsfg_results)
 nsfg_pch(nsfg_results)
+nsfg_fuzz_coverage(nsfg_results)

@@ -33,3 +33,11 @@ target_link_libraries(nsfg_solvers
 target_compile_features(nsfg_solvers PUBLIC cxx_std_20)
 nsfg_warnings(nsfg_solvers)
 nsfg_pch(nsfg_solvers <CLI/CLI.hpp>)
+# The suite reader checks solver names and options through the registry, so
+# the suite and reference-store fuzzers get its coverage (the rest of the
+# solvers does without: nsfg_fuzz_coverage in the top CMakeLists.txt).
+if(NSFG_BUILD_FUZZERS)
+  # (clang refuses a precompiled header built without the flag)
+  set_source_files_properties(registry.cc PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link
+                                                     SKIP_PRECOMPILE_HEADERS ON)
+endif()

@@ -19,6 +19,7 @@ target_link_libraries(nsfg_fuzz_support PUBLIC nsfg::problems nsfg::results nsfg
 # the solvers); the other targets need only problems and results.
 set(NSFG_FUZZ_NEED_BENCH suite reference_store)
 nsfg_warnings(nsfg_fuzz_support)
+nsfg_fuzz_coverage(nsfg_fuzz_support)
 
 set(sources)
 foreach(t ${NSFG_FUZZ_TARGETS})
@@ -55,6 +56,7 @@ if(NSFG_BUILD_FUZZERS)
     endif()
     target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
     nsfg_warnings(fuzz_${t})
+    nsfg_fuzz_coverage(fuzz_${t})
   endforeach()
   list(TRANSFORM NSFG_FUZZ_TARGETS PREPEND fuzz_ OUTPUT_VARIABLE fuzzers)
   add_custom_target(nsfg_fuzzers DEPENDS ${fuzzers})
