@@ -47,24 +47,48 @@ Eigen::MatrixXd Prepare(const Eigen::MatrixXd& m, const Layout& layout,
                        options.circular_scale);
 }
 
-double SquaredDistance(const Eigen::MatrixXd& a, int i, const Eigen::MatrixXd& b, int j) {
-  return (a.row(i) - b.row(j)).squaredNorm();
-}
+// Points as the columns of a matrix, so that each point's coordinates are
+// contiguous: the O(n^2) statistics below read a pair's coordinates with a
+// plain loop instead of two strided Eigen rows (an eval of a 14-D posterior
+// spent most of its time there, and 20x more under the sanitizers, where
+// Eigen's row expressions are not inlined).
+class Points {
+ public:
+  explicit Points(const Eigen::MatrixXd& rows) : columns_(rows.transpose()) {}
+  int size() const { return static_cast<int>(columns_.cols()); }
+  double SquaredDistance(int i, const Points& other, int j) const {
+    const int d = static_cast<int>(columns_.rows());
+    const double* a = columns_.data() + static_cast<std::ptrdiff_t>(i) * d;
+    const double* b = other.columns_.data() + static_cast<std::ptrdiff_t>(j) * d;
+    double sum = 0.0;
+    for (int k = 0; k < d; ++k) {
+      const double t = a[k] - b[k];
+      sum += t * t;
+    }
+    return sum;
+  }
 
-// Sum over pairs of f(|x_i - y_j|^2); `within` skips i == j and counts each
-// unordered pair twice (f is symmetric), so it equals the sum over i != j.
+ private:
+  Eigen::MatrixXd columns_;
+};
+
+// Sum over pairs of f(|x_i - y_j|^2); `within` (x and y the same set) skips
+// i == j and counts each unordered pair twice (f is symmetric), so it equals
+// the sum over i != j.
 template <typename F>
 double PairSum(const Eigen::MatrixXd& x, const Eigen::MatrixXd& y, bool within, F f) {
+  const Points px(x);
   double sum = 0.0;
-  const int n = static_cast<int>(x.rows());
-  const int m = static_cast<int>(y.rows());
+  const int n = px.size();
   if (within) {
     for (int i = 0; i < n; ++i) {
-      for (int j = i + 1; j < n; ++j) sum += 2.0 * f(SquaredDistance(x, i, x, j));
+      for (int j = i + 1; j < n; ++j) sum += 2.0 * f(px.SquaredDistance(i, px, j));
     }
   } else {
+    const Points py(y);
+    const int m = py.size();
     for (int i = 0; i < n; ++i) {
-      for (int j = 0; j < m; ++j) sum += f(SquaredDistance(x, i, y, j));
+      for (int j = 0; j < m; ++j) sum += f(px.SquaredDistance(i, py, j));
     }
   }
   return sum;
@@ -135,10 +159,11 @@ Eigen::MatrixXd ResampleEqualWeights(const SampleSet& samples, int n, std::uint6
 double MedianPairwiseDistance(const Eigen::MatrixXd& pooled) {
   const int n = static_cast<int>(pooled.rows());
   if (n < 2) throw InputError("median heuristic needs at least 2 samples");
+  const Points points(pooled);
   std::vector<double> d;
   d.reserve(static_cast<std::size_t>(n) * (n - 1) / 2);
   for (int i = 0; i < n; ++i) {
-    for (int j = i + 1; j < n; ++j) d.push_back(std::sqrt(SquaredDistance(pooled, i, pooled, j)));
+    for (int j = i + 1; j < n; ++j) d.push_back(std::sqrt(points.SquaredDistance(i, points, j)));
   }
   // Lower median for an even count (as numpy's median would average; the
   // difference is immaterial for a bandwidth).
