@@ -32,9 +32,10 @@ class EvalCli : public ::testing::Test {
       ASSERT_EQ(r.status, 0) << r.out;
     }
   }
-  nlohmann::json Eval(const std::string& candidate, int expect_status = 0) {
+  nlohmann::json Eval(const std::string& candidate, int expect_status = 0,
+                      const std::string& options = "") {
     const CliRun r = Nsfg("eval --json --problem " + problem_ + " --step 1 --reference " + dir_ +
-                          "/ref --candidate " + candidate);
+                          "/ref --candidate " + candidate + options);
     EXPECT_EQ(r.status, expect_status) << r.out;
     if (r.status != 0) {
       last_error_ = r.out;
@@ -85,9 +86,12 @@ TEST_F(EvalCli, GaussianCandidateGetsNeesAndLogDensity) {
     "mean": [80, 40, 1.57, 0, 0, 80, 60, 1.57],
     "covariance": [[1,0,0,0,0,0,0,0],[0,1,0,0,0,0,0,0],[0,0,0.01,0,0,0,0,0],[0,0,0,100,0,0,0,0],
                    [0,0,0,0,100,0,0,0],[0,0,0,0,0,1,0,0],[0,0,0,0,0,0,1,0],[0,0,0,0,0,0,0,0.01]]})";
-  const nlohmann::json j = Eval(dir_ + "/g.json");
+  // A small C2ST: its classifier is most of the test's time (35 s of 36 in
+  // the sanitizer run); the scores of drawn samples are checked above.
+  const nlohmann::json j = Eval(dir_ + "/g.json", 0, " --c2st-max-samples 200");
   ASSERT_FALSE(j.is_null());
   EXPECT_TRUE(j["gaussian"].contains("nees"));
+  EXPECT_TRUE(j["c2st"].is_object()) << j.dump();
   EXPECT_EQ(j["gaussian"]["nees_dof"], 8);
   EXPECT_TRUE(j["candidate"]["samples_drawn_from_gaussian"].get<bool>());
 }

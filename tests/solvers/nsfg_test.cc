@@ -205,8 +205,9 @@ Factor AmbiguousDataAssociationFactor Observer X1 Observed L1 L2 Weights 0.3 0.7
 // SingleRobotRangeOnly seed1 (docs/MODEL.md §12.3).
 
 SolverResult SolveSeed1(int step, NsfgTarget target, const std::string& solver = "nsfg",
-                        std::uint64_t seed = 1) {
+                        std::uint64_t seed = 1, int nlive = 0) {
   SolverOptions o;  // the authors' settings: nlive 1000, dlogz 0.01, rwalk
+  if (nlive > 0) o.nested.nlive = nlive;
   o.solver = solver;
   o.target = target;
   o.seed = seed;
@@ -319,17 +320,19 @@ TEST(NsUniformSeed1, EvidenceIsUnbiased) {
 // evidences differ by the log of the box volume. The Kish size of nested
 // sampling's weights ignores the correlation of the random walks (for
 // NS(UnifPr) its error is about 4x too small), so the Monte-Carlo error is
-// taken from the spread over independent seeds instead.
+// taken from the spread over independent seeds instead. At nlive 400
+// rather than the authors' 1000 (the test took 84 s): the tolerances scale
+// with that spread, so the check is as strict relative to the noise.
 TEST(NsUniformSeed1, SamplesAndEvidenceAgreeWithNsfg) {
   NSFG_REQUIRE_SHARED_DATA();
-  const int step = 3, runs = 5;
+  const int step = 3, runs = 5, nlive = 400;
   std::vector<Eigen::VectorXd> means[2];
   std::vector<double> log_z[2];
   double log_volume = 0.0;
   for (int k = 0; k < 2; ++k) {
     for (int seed = 1; seed <= runs; ++seed) {
       const SolverResult r =
-          SolveSeed1(step, NsfgTarget::kExact, k == 0 ? "nsfg" : "ns-uniform", seed);
+          SolveSeed1(step, NsfgTarget::kExact, k == 0 ? "nsfg" : "ns-uniform", seed, nlive);
       ASSERT_EQ(r.status, SolverStatus::kConverged) << r.message;
       Eigen::VectorXd mean;
       Eigen::MatrixXd cov;
