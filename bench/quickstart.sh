@@ -4,15 +4,18 @@
 #                              then its tables, plots and HTML report
 #   bench/quickstart.sh test   run the whole test suite
 # Works as root on a fresh Debian 12 machine (apt-get is quiet when all is
-# present). Environment: NSFG_BUILD_DIR (default build), NSFG_JOBS (nproc).
+# present). Environment: NSFG_BUILD_DIR (default build), NSFG_JOBS (nproc),
+# NSFG_HARDEN (test mode: 1, the default, also runs tests/harden.sh, the
+# fuzzers and the sanitizer tests; 0 leaves them out).
 set -euo pipefail
 
 mode="${1:-main}"
+harden="${NSFG_HARDEN:-1}"
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${NSFG_BUILD_DIR:-$root/build}"
 jobs="${NSFG_JOBS:-$(nproc)}"
 
-packages=(build-essential cmake git libeigen3-dev libceres-dev nlohmann-json3-dev
+packages=(build-essential cmake ninja-build git libeigen3-dev libceres-dev nlohmann-json3-dev
           libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev
           gnuplot-nox fonts-dejavu-core)
 # The Slurm job-array test (tests/slurm) starts a one-node Slurm cluster;
@@ -24,8 +27,8 @@ packages=(build-essential cmake git libeigen3-dev libceres-dev nlohmann-json3-de
 # sanitizer test subset (tests/harden.sh).
 if [[ "$mode" == test ]]; then
   packages+=(slurmctld slurmd slurm-client munge python3 python3-numpy chromium)
-  # Only with NSFG_HARDEN=1 (see below): a large download otherwise unused.
-  if [[ "${NSFG_HARDEN:-0}" == 1 ]]; then packages+=(clang libclang-rt-14-dev); fi
+  # Not with NSFG_HARDEN=0 (see below): a large download otherwise unused.
+  if [[ "$harden" == 1 ]]; then packages+=(clang libclang-rt-14-dev); fi
 fi
 missing=()
 for p in "${packages[@]}"; do
@@ -40,14 +43,20 @@ if ((${#missing[@]})); then
     --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-# With the sanitizer run (NSFG_HARDEN=1 and clang present), the tests it runs
+# With the sanitizer run (harden on and clang present), the tests it runs
 # in full are not also built and run in Release (tests/CMakeLists.txt,
 # NSFG_SKIP_SANITIZED_TESTS).
 skip_sanitized=OFF
-if [[ "$mode" == test && "${NSFG_HARDEN:-0}" == 1 ]] && command -v clang++ >/dev/null; then
+if [[ "$mode" == test && "$harden" == 1 ]] && command -v clang++ >/dev/null; then
   skip_sanitized=ON
 fi
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release \
+# Ninja for a new build folder: it compiles a library's dependants while the
+# library links, where make waits target by target (a cold sanitized build
+# on 2 cores kept 1.73 cores busy with make and 1.98 with Ninja). A folder
+# configured before keeps its generator.
+generator=()
+if [[ ! -f "$build/CMakeCache.txt" ]] && command -v ninja >/dev/null; then generator=(-G Ninja); fi
+cmake "${generator[@]}" -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release \
   -DNSFG_SKIP_SANITIZED_TESTS="$skip_sanitized" >/dev/null
 # The main job builds only what it runs (the nsfg program); the test mode
 # builds everything (the test programs too).
@@ -60,13 +69,12 @@ fi
 case "$mode" in
   test)
     ctest --test-dir "$build" --output-on-failure -j "$jobs"
-    # Fuzzers and ASan + UBSan tests (README "Sanitizers and fuzzing"):
-    # opt-in with NSFG_HARDEN=1 until their cold cost on a 2-core CI machine
-    # is measured against the 30-minute CI budget.
-    if [[ "${NSFG_HARDEN:-0}" == 1 ]]; then
+    # Fuzzers and ASan + UBSan tests (README "Sanitizers and fuzzing"), in
+    # CI too; NSFG_HARDEN=0 leaves them out.
+    if [[ "$harden" == 1 ]]; then
       bash "$root/tests/harden.sh" "$build"
     else
-      echo "nsfg: fuzzers and sanitizer tests skipped (NSFG_HARDEN=1 runs tests/harden.sh)" >&2
+      echo "nsfg: fuzzers and sanitizer tests skipped (NSFG_HARDEN=0)" >&2
     fi
     ;;
   main)

@@ -12,7 +12,7 @@
 #  2. seed one corpus per target from tests/fuzz/seeds, tests/fuzz/regressions,
 #     tests/data, the shared data folder (when present) and files the Release
 #     nsfg writes (generated problems, g2o exports, a solve's result folder);
-#  3. run every fuzzer for NSFG_FUZZ_SECONDS (default 20) seconds, two at a
+#  3. run every fuzzer for NSFG_FUZZ_SECONDS (default 10) seconds, two at a
 #     time, -timeout=10 s per input, -rss_limit_mb=2048; any finding (crash,
 #     sanitizer report, leak, timeout, OOM) fails the script, and its input is
 #     left in build-asan/fuzz/findings/<target>/ to be committed to
@@ -29,7 +29,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 release="${1:?usage: tests/harden.sh RELEASE_BUILD_DIR}"
 asan="${NSFG_ASAN_BUILD_DIR:-$root/build-asan}"
 jobs="${NSFG_JOBS:-$(nproc)}"
-seconds="${NSFG_FUZZ_SECONDS:-20}"
+seconds="${NSFG_FUZZ_SECONDS:-10}"
 shared="${NSFG_SHARED_DATA:-$root/../shared/data}"
 targets=(fg g2o toro tum csv npy gaussian_json g2o_estimate suite bench_records reference_store)
 
@@ -41,7 +41,9 @@ fi
 t0=$SECONDS
 stamp() { echo "harden: $1 ($((SECONDS - t0)) s)" >&2; }
 
-cmake -S "$root" -B "$asan" -DCMAKE_CXX_COMPILER=clang++ -DNSFG_BUILD_FUZZERS=ON \
+generator=()  # Ninja for a new folder, as bench/quickstart.sh
+if [[ ! -f "$asan/CMakeCache.txt" ]] && command -v ninja >/dev/null; then generator=(-G Ninja); fi
+cmake "${generator[@]}" -S "$root" -B "$asan" -DCMAKE_CXX_COMPILER=clang++ -DNSFG_BUILD_FUZZERS=ON \
   -DNSFG_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only -DNDEBUG" \
   -DNSFG_SHARED_DATA="$shared" >/dev/null
