@@ -3,8 +3,8 @@
 #
 #   tests/harden.sh RELEASE_BUILD_DIR
 #
-# Run by `bench/quickstart.sh test` after the Release tests (so by .ci/run),
-# skipped with a message when clang++ is missing. Steps:
+# Run by `bench/quickstart.sh test` after the Release tests (so by .ci/run;
+# NSFG_HARDEN=0 leaves it out); fails when clang++ is missing. Steps:
 #  1. configure build-asan (clang, ASan + UBSan, -fno-sanitize-recover=all,
 #     -O1, libFuzzer coverage: NSFG_BUILD_FUZZERS=ON) and build only what runs
 #     below: the eleven fuzz_* targets, nsfg_fuzz_replay, the nsfg program (the
@@ -34,8 +34,10 @@ shared="${NSFG_SHARED_DATA:-$root/../shared/data}"
 targets=(fg g2o toro tum csv npy gaussian_json g2o_estimate suite bench_records reference_store)
 
 if ! command -v clang++ >/dev/null; then
-  echo "harden: clang++ not found, skipping the fuzzers and the sanitizer tests" >&2
-  exit 0
+  # bench/quickstart.sh test installs it; a missing clang must not pass for
+  # a clean sanitizer run.
+  echo "harden: clang++ not found: install clang and libclang-rt-14-dev (bench/quickstart.sh test does), or run the tests with NSFG_HARDEN=0" >&2
+  exit 1
 fi
 
 t0=$SECONDS
