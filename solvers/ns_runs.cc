@@ -129,6 +129,15 @@ struct SortedRun {
   std::vector<int> thread;
   std::vector<int> present;  // threads that hold points
   double shift = 0.0;        // nominal log Z
+  // What Replicate would otherwise recompute for every point of every
+  // replicate (the bootstrap was a quarter of an `nsfg reference`'s CPU,
+  // mostly in log1p and exp), the same expressions so the numbers do not
+  // change: by the number of threads alive a (0..present.size()), the
+  // nominal shrinkage log1p(1 / a) and log1p(-exp(-shrinkage)); by sorted
+  // point k, the trapezoid's log of the mean likelihood with the point
+  // before it and with itself (the next copy of a resampled thread).
+  std::vector<double> shrink, log_dvol_factor;
+  std::vector<double> log_avg_prev, log_avg_self;
 };
 
 SortedRun Sort(const NsThreadedRun& run) {
@@ -147,6 +156,21 @@ SortedRun Sort(const NsThreadedRun& run) {
   for (int t = 0; t < run.num_threads; ++t)
     if (seen[t]) s.present.push_back(t);
   s.shift = ComputeRunWeights(run).log_evidence;
+  const int n = static_cast<int>(s.present.size());
+  s.shrink.resize(n + 1);
+  s.log_dvol_factor.resize(n + 1);
+  for (int a = 0; a <= n; ++a) {
+    s.shrink[a] = std::log1p(1.0 / a);
+    s.log_dvol_factor[a] = std::log1p(-std::exp(-s.shrink[a]));
+  }
+  s.log_avg_prev.assign(total, kNegInf);
+  s.log_avg_self.assign(total, kNegInf);
+  for (int k = 0; k < total; ++k) {
+    const double l = s.logl[k];
+    if (l == kNegInf) continue;
+    s.log_avg_self[k] = LogAddExp(l, l) + std::log(0.5);
+    if (k > 0) s.log_avg_prev[k] = LogAddExp(s.logl[k - 1], l) + std::log(0.5);
+  }
   return s;
 }
 
@@ -166,15 +190,24 @@ double Replicate(const SortedRun& s, int num_threads, Rng* rng, bool resample_th
   if (weights) weights->assign(total, 0.0);
   int alive = static_cast<int>(s.present.size());
   double log_x = 0.0, prev = kNegInf, acc = 0.0;
+  int last = -1;  // the sorted point processed last (prev is its likelihood)
   for (int k = 0; k < total; ++k) {
     const int m = multiplicity[s.thread[k]];
     const double l = s.logl[k];
     for (int c = 0; c < m; ++c) {
-      const double shrink =
-          jitter ? internal::ZigguratExponential(rng) / alive : std::log1p(1.0 / alive);
+      double shrink, log_dvol_factor;
+      if (jitter) {
+        shrink = internal::ZigguratExponential(rng) / alive;
+        log_dvol_factor = std::log1p(-std::exp(-shrink));
+      } else {
+        shrink = s.shrink[alive];
+        log_dvol_factor = s.log_dvol_factor[alive];
+      }
       if (l != kNegInf) {
-        const double log_avg = LogAddExp(prev, l) + std::log(0.5);
-        const double term = std::exp(log_avg + log_x + std::log1p(-std::exp(-shrink)) - s.shift);
+        const double log_avg = c > 0                    ? s.log_avg_self[k]
+                               : k > 0 && last == k - 1 ? s.log_avg_prev[k]
+                                                        : LogAddExp(prev, l) + std::log(0.5);
+        const double term = std::exp(log_avg + log_x + log_dvol_factor - s.shift);
         acc += term;
         if (weights) (*weights)[k] += term;
       }
@@ -182,6 +215,7 @@ double Replicate(const SortedRun& s, int num_threads, Rng* rng, bool resample_th
       log_x -= shrink;
       if (s.is_last[k]) --alive;
     }
+    if (m > 0) last = k;
   }
   return acc;
 }
