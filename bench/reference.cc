@@ -7,6 +7,7 @@
 #include <exception>
 #include <memory>
 #include <mutex>
+#include <numeric>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -317,7 +318,16 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
   // Progress: one line every few seconds with each running run's state.
   std::vector<std::string> run_state(num_runs, "waiting");
   auto last_line = std::chrono::steady_clock::now();
-  ParallelTasks(num_runs, concurrent, [&](int r) {
+  // Slice runs start first: they make more calls per iteration than rwalk
+  // runs (seed1 step 3: 1.1 s against 0.7 s), and when the runs outnumber
+  // the threads, starting the long ones first shortens the wall time
+  // (longest first). Each run's result does not depend on when it starts.
+  std::vector<int> start_order(num_runs);
+  std::iota(start_order.begin(), start_order.end(), 0);
+  std::stable_partition(start_order.begin(), start_order.end(),
+                        [&](int r) { return ref.run_samplers[r] == "slice"; });
+  ParallelTasks(num_runs, concurrent, [&](int t) {
+    const int r = start_order[t];
     SolverOptions o = options.solver;
     o.seed = ref.run_seeds[r];
     o.sampler = ref.run_samplers[r];
