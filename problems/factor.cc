@@ -28,4 +28,8 @@ void Factor::Generate(int child, const double*, const double* const*, double*) c
   NSFG_CHECK(false) << TypeName() << " cannot generate variable slot " << child;
 }
 
+void Factor::GenerateFromNormals(int child, const double*, const double* const*, double*) const {
+  NSFG_CHECK(false) << TypeName() << " has no normal-space rule for slot " << child;
+}
+
 }  // namespace nsfg

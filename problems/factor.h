@@ -139,6 +139,14 @@ class Factor {
   // (0, 1); x[j] for j != child are the parents (x[child] is not read).
   virtual void Generate(int child, const double* u, const double* const* x,
                         double* child_out) const;
+  // Whether Generate maps every coordinate of u through the standard normal
+  // quantile before anything else (the Gaussian priors and betweens). Then
+  // GenerateFromNormals(child, z, ...) is Generate(child, Phi(z), ...)
+  // without the round trip through u: the nested sampler's Gaussian space
+  // (NestedSamplerProblem::normal_coords) hands it z directly.
+  virtual bool NormalGenerate() const { return false; }
+  virtual void GenerateFromNormals(int child, const double* z, const double* const* x,
+                                   double* child_out) const;
   virtual double LogTreeCorrection(int /*child*/, const double* const* /*x*/) const { return 0.0; }
   // Whether LogTreeCorrection can be non-zero (false for Gaussian rules).
   virtual bool HasTreeCorrection() const { return false; }

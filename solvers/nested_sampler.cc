@@ -152,6 +152,17 @@ class Sampler {
       }
     }
     gaussian_coords_ = config.gaussian_coords;
+    // The latent coordinates the transform takes as they are (the problem's
+    // normal_coords); the others go through Phi.
+    if (config.gaussian && !problem.normal_coords.empty()) {
+      config.from_normals = true;
+      for (int k : config.gaussian_coords) {
+        if (!std::binary_search(problem.normal_coords.begin(), problem.normal_coords.end(), k))
+          config.cdf_coords.push_back(k);
+      }
+    } else {
+      config.cdf_coords = config.gaussian_coords;
+    }
     // As FitBound: the correlation shrinkage applies only in the cube.
     leave_one_out_ =
         options.leave_one_out_whitening && !(options.shrink_bound_correlations && !config.gaussian);
@@ -1012,6 +1023,20 @@ void NestedSamplerProblem::Validate() const {
           "dim)" +
           Got(sorted[i]));
     }
+  }
+  for (std::size_t i = 0; i < normal_coords.size(); ++i) {
+    const int k = normal_coords[i];
+    if (k < 0 || k >= dim || (i > 0 && k <= normal_coords[i - 1]) ||
+        std::binary_search(sorted.begin(), sorted.end(), k)) {
+      throw std::invalid_argument(
+          "NestedSamplerProblem.normal_coords must be sorted, distinct, in [0, dim) and not "
+          "periodic" +
+          Got(k));
+    }
+  }
+  if (!normal_coords.empty() && !prior_transform_from_normals) {
+    throw std::invalid_argument(
+        "NestedSamplerProblem.prior_transform_from_normals is empty but normal_coords is not");
   }
 }
 

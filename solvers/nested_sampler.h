@@ -387,6 +387,16 @@ struct NestedSamplerProblem {
   // that straddles the boundary stays connected. Such a u may be exactly 0.
   // Indices in [0, dim), no duplicates.
   std::vector<int> periodic;
+  // Optional, for the Gaussian LRPS space (NestedSamplerOptions::space):
+  // coordinates k whose transform starts with u_k -> Phi^-1(u_k) (sorted,
+  // distinct, not periodic), and prior_transform_from_normals(v, x), which
+  // must equal prior_transform(u, x) for u_k = Phi(v_k) at those
+  // coordinates and u_k = v_k elsewhere. The sampler then hands its latent
+  // z to them directly instead of computing Phi(z) for the transform to
+  // invert (two special functions per coordinate and call). Ignored in the
+  // cube space.
+  std::vector<int> normal_coords;
+  std::function<void(const double* v, double* x)> prior_transform_from_normals;
 
   // Throws std::invalid_argument naming the first invalid field.
   void Validate() const;

@@ -54,6 +54,14 @@ SolverResult RunNested(const Model& model, const SolverOptions& options) {
   problem.prior_transform = [&model](const double* u, double* x) { model.PriorTransform(u, x); };
   problem.log_likelihood = [&model](const double* x) { return model.LogLikelihood(x); };
   problem.periodic = model.PeriodicCoordinates();
+  // NSFG's Gaussian tree factors take the Gaussian space's latent normals
+  // directly (NestedSamplerProblem::normal_coords).
+  if constexpr (requires { model.NormalCoordinates(); }) {
+    problem.normal_coords = model.NormalCoordinates();
+    problem.prior_transform_from_normals = [&model](const double* v, double* x) {
+      model.PriorTransformFromNormals(v, x);
+    };
+  }
   const NestedSamplerOptions nested = NestedOptionsOf(options, problem.dim);
   const NestedSamplerResult ns = RunNestedSampler(problem, nested);
 

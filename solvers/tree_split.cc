@@ -187,25 +187,52 @@ NsfgModel::NsfgModel(const FactorGraph& graph, NsfgTarget target, const Unreache
   for (int i : split_.likelihood) likelihood_.push_back(make(i, -1));
 }
 
-void NsfgModel::PriorTransform(const double* u, double* x) const {
+void NsfgModel::PriorTransform(const double* u, double* x) const { Transform(u, false, x); }
+
+void NsfgModel::PriorTransformFromNormals(const double* v, double* x) const {
+  Transform(v, true, x);
+}
+
+void NsfgModel::Transform(const double* v, bool normals, double* x) const {
   constexpr int kStack = 32;
   const double* pointers[kStack];
   for (const Step& s : tree_) {
     for (std::size_t j = 0; j < s.offsets.size(); ++j) pointers[j] = x + s.offsets[j];
     const int off = s.offsets[s.child];
-    s.factor->Generate(s.child, u + off, pointers, x + off);
+    if (normals && s.factor->NormalGenerate()) {
+      s.factor->GenerateFromNormals(s.child, v + off, pointers, x + off);
+    } else {
+      s.factor->Generate(s.child, v + off, pointers, x + off);
+    }
   }
   const UnreachedPrior& p = unreached_prior_;
   for (const auto& [i, kind] : unreached_coords_) {
     if (kind == 2) {
-      x[i] = -kPi + kTwoPi * u[i];
+      x[i] = -kPi + kTwoPi * v[i];
     } else if (p.kind == UnreachedPrior::Kind::kBox) {
-      x[i] = kind == 1 ? p.box.y_min + (p.box.y_max - p.box.y_min) * u[i]
-                       : p.box.x_min + (p.box.x_max - p.box.x_min) * u[i];
+      x[i] = kind == 1 ? p.box.y_min + (p.box.y_max - p.box.y_min) * v[i]
+                       : p.box.x_min + (p.box.x_max - p.box.x_min) * v[i];
     } else {
-      x[i] = (kind == 1 ? p.mean_y : p.mean_x) + p.sigma * NormalQuantile(u[i]);
+      const double z = normals ? v[i] : NormalQuantile(v[i]);
+      x[i] = (kind == 1 ? p.mean_y : p.mean_x) + p.sigma * z;
     }
   }
+}
+
+std::vector<int> NsfgModel::NormalCoordinates() const {
+  std::vector<int> out;
+  for (const Step& s : tree_) {
+    if (!s.factor->NormalGenerate()) continue;
+    const int off = s.offsets[s.child];
+    const int n = layout_.variables()[layout_.IndexOf(s.factor->keys()[s.child])].dimension();
+    for (int k = 0; k < n; ++k) out.push_back(off + k);
+  }
+  if (unreached_prior_.kind == UnreachedPrior::Kind::kGaussian) {
+    for (const auto& [i, kind] : unreached_coords_)
+      if (kind != 2) out.push_back(i);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 double NsfgModel::LogUnreachedPrior(const double* x) const {

@@ -119,6 +119,15 @@ class NsfgModel {
   // x = T(u): roots, then edges in order (ptform, docs/MODEL.md §4.7), then
   // the unreached variables from their own prior.
   void PriorTransform(const double* u, double* x) const;
+  // The coordinates whose transform starts with the standard normal
+  // quantile (the children of tree factors with Factor::NormalGenerate and,
+  // for the Gaussian unreached prior, the unreached positions), sorted; and
+  // the transform that takes z = Phi^-1(u) at those coordinates and u
+  // elsewhere: PriorTransformFromNormals(v, x) = PriorTransform(u, x) with
+  // u = Phi(v) at NormalCoordinates(), without the round trip (the nested
+  // sampler's Gaussian space, NestedSamplerProblem::normal_coords).
+  std::vector<int> NormalCoordinates() const;
+  void PriorTransformFromNormals(const double* v, double* x) const;
   // log p(x_U) of the unreached prior (0 without unreached variables; -inf
   // outside the box). The log density of the exact target's posterior is
   // the graph's log posterior plus this (bench/reference.cc's bridge check).
@@ -145,6 +154,8 @@ class NsfgModel {
     std::vector<int> offsets;  // per key
   };
   double Evaluate(const Step& s, const double* x) const;
+  // PriorTransform (normals false) or PriorTransformFromNormals.
+  void Transform(const double* v, bool normals, double* x) const;
 
   const FactorGraph* graph_;
   NsfgTarget target_;

@@ -63,7 +63,13 @@ double SE2BetweenFactor::AnalyticLogLikelihoodAndGradient(const double* const* x
 
 void SE2BetweenFactor::Generate(int child, const double* u, const double* const* x,
                                 double* out) const {
-  const Pose2 step = measured_.Compose(Pose2::Exp(noise_.Color(internal::Quantiles3(u))));
+  const Eigen::Vector3d z = internal::Quantiles3(u);
+  GenerateFromNormals(child, z.data(), x, out);
+}
+
+void SE2BetweenFactor::GenerateFromNormals(int child, const double* z, const double* const* x,
+                                           double* out) const {
+  const Pose2 step = measured_.Compose(Pose2::Exp(noise_.Color(Eigen::Vector3d(z[0], z[1], z[2]))));
   if (child == 1) {
     Pose2::FromArray(x[0]).Compose(step).ToArray(out);
   } else {
@@ -117,7 +123,13 @@ R2BetweenFactor::R2BetweenFactor(Key key1, Key key2, const Eigen::Vector2d& meas
 
 void R2BetweenFactor::Generate(int child, const double* u, const double* const* x,
                                double* out) const {
-  const Eigen::Vector2d e = noise_.Color(internal::Quantiles2(u));
+  const Eigen::Vector2d z = internal::Quantiles2(u);
+  GenerateFromNormals(child, z.data(), x, out);
+}
+
+void R2BetweenFactor::GenerateFromNormals(int child, const double* z, const double* const* x,
+                                          double* out) const {
+  const Eigen::Vector2d e = noise_.Color(Eigen::Vector2d(z[0], z[1]));
   const double sign = child == 1 ? 1.0 : -1.0;
   const double* parent = x[1 - child];
   out[0] = parent[0] + sign * (measured_[0] + e[0]);

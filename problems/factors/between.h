@@ -56,6 +56,9 @@ class SE2BetweenFactor
 
   bool CanGenerate(int child) const override { return child == 0 || child == 1; }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
+  bool NormalGenerate() const override { return true; }
+  void GenerateFromNormals(int child, const double* z, const double* const* x,
+                           double* out) const override;
   std::string FgFields() const override;
 
   const Pose2& measured() const { return measured_; }
@@ -93,6 +96,9 @@ class R2BetweenFactor : public GaussianFactor<R2BetweenFactor, GaussianNoise<2>>
 
   bool CanGenerate(int child) const override { return child == 0 || child == 1; }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
+  bool NormalGenerate() const override { return true; }
+  void GenerateFromNormals(int child, const double* z, const double* const* x,
+                           double* out) const override;
   std::string FgFields() const override;
 
   const Eigen::Vector2d& measured() const { return measured_; }

@@ -51,8 +51,15 @@ SE2PriorFactor* SE2PriorFactor::Create(Key key, const Pose2& mean,
                             "covariance", covariance);
 }
 
-void SE2PriorFactor::Generate(int, const double* u, const double* const*, double* out) const {
-  mean_.Compose(Pose2::Exp(noise_.Color(internal::Quantiles3(u)))).ToArray(out);
+void SE2PriorFactor::Generate(int child, const double* u, const double* const* x,
+                              double* out) const {
+  const Eigen::Vector3d z = internal::Quantiles3(u);
+  GenerateFromNormals(child, z.data(), x, out);
+}
+
+void SE2PriorFactor::GenerateFromNormals(int, const double* z, const double* const*,
+                                         double* out) const {
+  mean_.Compose(Pose2::Exp(noise_.Color(Eigen::Vector3d(z[0], z[1], z[2])))).ToArray(out);
 }
 
 std::string SE2PriorFactor::FgFields() const {
@@ -89,8 +96,15 @@ R2PriorFactor::R2PriorFactor(Key key, const Eigen::Vector2d& mean,
   noise_ = internal::NoiseFrom<2>(keyword_, matrix);
 }
 
-void R2PriorFactor::Generate(int, const double* u, const double* const*, double* out) const {
-  const Eigen::Vector2d p = mean_ + noise_.Color(internal::Quantiles2(u));
+void R2PriorFactor::Generate(int child, const double* u, const double* const* x,
+                             double* out) const {
+  const Eigen::Vector2d z = internal::Quantiles2(u);
+  GenerateFromNormals(child, z.data(), x, out);
+}
+
+void R2PriorFactor::GenerateFromNormals(int, const double* z, const double* const*,
+                                        double* out) const {
+  const Eigen::Vector2d p = mean_ + noise_.Color(Eigen::Vector2d(z[0], z[1]));
   out[0] = p[0];
   out[1] = p[1];
 }

@@ -54,6 +54,9 @@ class SE2PriorFactor
 
   bool CanGenerate(int child) const override { return child == 0; }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
+  bool NormalGenerate() const override { return true; }
+  void GenerateFromNormals(int child, const double* z, const double* const* x,
+                           double* out) const override;
   std::string FgFields() const override;
 
   const Pose2& mean() const { return mean_; }
@@ -89,6 +92,9 @@ class R2PriorFactor : public GaussianFactor<R2PriorFactor, GaussianNoise<2>> {
 
   bool CanGenerate(int child) const override { return child == 0; }
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
+  bool NormalGenerate() const override { return true; }
+  void GenerateFromNormals(int child, const double* z, const double* const* x,
+                           double* out) const override;
   std::string FgFields() const override;
 
   const Eigen::Vector2d& mean() const { return mean_; }

@@ -170,8 +170,12 @@ bool ProposalWorker::Evaluate(double* logl, ProposalResult* result) {
   const NestedSamplerProblem& p = *config_.problem;
   if (config_.gaussian) {
     for (int k = 0; k < config_.dim; ++k) cube_[k] = u_eval_[k];
-    for (int k : config_.gaussian_coords) cube_[k] = NormalCdf(u_eval_[k]);
-    p.prior_transform(cube_.data(), x_eval_.data());
+    for (int k : config_.cdf_coords) cube_[k] = NormalCdf(u_eval_[k]);
+    if (config_.from_normals) {
+      p.prior_transform_from_normals(cube_.data(), x_eval_.data());
+    } else {
+      p.prior_transform(cube_.data(), x_eval_.data());
+    }
   } else {
     p.prior_transform(u_eval_.data(), x_eval_.data());
   }

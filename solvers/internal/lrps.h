@@ -52,6 +52,11 @@ struct LrpsConfig {
   // ones stay in [0, 1). Sorted.
   bool gaussian = false;
   std::vector<int> gaussian_coords;
+  // kGaussian: the latent coordinates mapped by Phi before the transform;
+  // with from_normals, the others of gaussian_coords are the problem's
+  // normal_coords, passed as they are to prior_transform_from_normals.
+  bool from_normals = false;
+  std::vector<int> cdf_coords;
   // Slice: step the window's ends out (NestedSamplerOptions::slice_step_out)
   // or shrink the window only.
   bool slice_step_out = true;

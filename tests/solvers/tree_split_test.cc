@@ -4,9 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "problems/fg_io.h"
+#include "problems/generators.h"
+#include "problems/linear_gaussian.h"
 #include "problems/random.h"
 #include "problems/steps.h"
 #include "tests/common/graphs.h"
@@ -157,6 +161,57 @@ TEST(NsfgModel, MonteCarloEvidenceOfSeed1Step1) {
     }
     const double se = std::sqrt((m2 - m * m) / n) / m;
     EXPECT_NEAR(log_z, expected, 4 * se + 0.006) << NsfgTargetName(target);
+  }
+}
+
+// The Gaussian LRPS space hands the model its latent normals at
+// NormalCoordinates() (NestedSamplerProblem::normal_coords): the transform
+// from normals must be the cube transform at u = Phi(z) there, on every
+// factor family that has the rule (SE(2) and R2 priors and betweens), next
+// to ones that do not (range, mixtures) and the Gaussian unreached prior.
+TEST(NsfgModel, TransformFromNormalsIsTheCubeTransformAtPhiOfZ) {
+  UnreachedPrior gaussian;
+  gaussian.kind = UnreachedPrior::Kind::kGaussian;
+  gaussian.mean_x = 0.3;
+  gaussian.sigma = 2.0;
+  struct Case {
+    const char* name;
+    FactorGraph graph;
+    UnreachedPrior unreached;
+    int min_normal;  // coordinates at least
+  };
+  const std::vector<Case> cases = {
+      {"pose graph", GeneratePoseGraph(PoseGraphOptions{}, 3).graph, UnreachedPrior(), 30},
+      {"range-only", GenerateRangeOnly(RangeOnlyOptions{}, 4).graph, UnreachedPrior(), 12},
+      {"ambiguous range", GenerateAmbiguousRange(AmbiguousRangeOptions{}, 5).graph,
+       UnreachedPrior(), 3},
+      {"linear-Gaussian", GenerateLinearGaussian(LinearGaussianOptions{}, 6).graph,
+       UnreachedPrior(), 4},
+      {"sensor network, Gaussian unreached prior",
+       GenerateSensorNetwork(SensorNetworkOptions{}, 0).graph, gaussian, 2}};
+  for (const Case& c : cases) {
+    const NsfgModel model(c.graph, NsfgTarget::kExact, c.unreached);
+    const std::vector<int> normal = model.NormalCoordinates();
+    EXPECT_GE(static_cast<int>(normal.size()), c.min_normal) << c.name;
+    EXPECT_TRUE(std::is_sorted(normal.begin(), normal.end())) << c.name;
+    const std::vector<int> periodic = model.PeriodicCoordinates();
+    for (int k : normal) EXPECT_EQ(std::count(periodic.begin(), periodic.end(), k), 0) << c.name;
+    const int d = model.dimension();
+    Rng rng(17);
+    std::vector<double> u(d), v(d), a(d), b(d);
+    for (int trial = 0; trial < 200; ++trial) {
+      for (int k = 0; k < d; ++k) u[k] = v[k] = rng.UniformOpen();
+      for (int k : normal) {
+        v[k] = 3.0 * (2.0 * rng.UniformOpen() - 1.0);  // z in (-3, 3)
+        u[k] = 0.5 * std::erfc(-v[k] / std::sqrt(2.0));
+      }
+      model.PriorTransform(u.data(), a.data());
+      model.PriorTransformFromNormals(v.data(), b.data());
+      for (int k = 0; k < d; ++k) {
+        ASSERT_NEAR(a[k], b[k], 1e-9 * (1.0 + std::abs(a[k])))
+            << c.name << ", coordinate " << k << ", trial " << trial;
+      }
+    }
   }
 }
 
