@@ -63,8 +63,7 @@ double SE2BetweenFactor::AnalyticLogLikelihoodAndGradient(const double* const* x
 
 void SE2BetweenFactor::Generate(int child, const double* u, const double* const* x,
                                 double* out) const {
-  const Eigen::Vector3d z = internal::Quantiles3(u);
-  GenerateFromNormals(child, z.data(), x, out);
+  internal::GenerateThroughQuantiles<3>(*this, child, u, x, out);
 }
 
 void SE2BetweenFactor::GenerateFromNormals(int child, const double* z, const double* const* x,
@@ -123,8 +122,7 @@ R2BetweenFactor::R2BetweenFactor(Key key1, Key key2, const Eigen::Vector2d& meas
 
 void R2BetweenFactor::Generate(int child, const double* u, const double* const* x,
                                double* out) const {
-  const Eigen::Vector2d z = internal::Quantiles2(u);
-  GenerateFromNormals(child, z.data(), x, out);
+  internal::GenerateThroughQuantiles<2>(*this, child, u, x, out);
 }
 
 void R2BetweenFactor::GenerateFromNormals(int child, const double* z, const double* const* x,

@@ -157,12 +157,15 @@ std::string MatrixFields(const Eigen::Matrix<double, N, N>& m) {
   return FormatDoubles(v);
 }
 
-// z = Phi^-1(u) element-wise.
-inline Eigen::Vector2d Quantiles2(const double* u) {
-  return Eigen::Vector2d(NormalQuantile(u[0]), NormalQuantile(u[1]));
-}
-inline Eigen::Vector3d Quantiles3(const double* u) {
-  return Eigen::Vector3d(NormalQuantile(u[0]), NormalQuantile(u[1]), NormalQuantile(u[2]));
+// Generate of a factor whose rule starts with the normal quantile of each of
+// the child's N coordinates (Factor::NormalGenerate): z = Phi^-1(u)
+// element-wise, then the factor's GenerateFromNormals.
+template <int N, typename F>
+void GenerateThroughQuantiles(const F& factor, int child, const double* u, const double* const* x,
+                              double* out) {
+  double z[N];
+  for (int k = 0; k < N; ++k) z[k] = NormalQuantile(u[k]);
+  factor.GenerateFromNormals(child, z, x, out);
 }
 
 }  // namespace internal

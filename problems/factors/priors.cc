@@ -53,8 +53,7 @@ SE2PriorFactor* SE2PriorFactor::Create(Key key, const Pose2& mean,
 
 void SE2PriorFactor::Generate(int child, const double* u, const double* const* x,
                               double* out) const {
-  const Eigen::Vector3d z = internal::Quantiles3(u);
-  GenerateFromNormals(child, z.data(), x, out);
+  internal::GenerateThroughQuantiles<3>(*this, child, u, x, out);
 }
 
 void SE2PriorFactor::GenerateFromNormals(int, const double* z, const double* const*,
@@ -98,8 +97,7 @@ R2PriorFactor::R2PriorFactor(Key key, const Eigen::Vector2d& mean,
 
 void R2PriorFactor::Generate(int child, const double* u, const double* const* x,
                              double* out) const {
-  const Eigen::Vector2d z = internal::Quantiles2(u);
-  GenerateFromNormals(child, z.data(), x, out);
+  internal::GenerateThroughQuantiles<2>(*this, child, u, x, out);
 }
 
 void R2PriorFactor::GenerateFromNormals(int, const double* z, const double* const*,
