@@ -97,50 +97,60 @@ SampleSet MergedPoints(const std::vector<SolverResult>& runs, const std::vector<
 }
 
 // Per column, the effective sample size of a run's weighted marginal CDF:
-// min over the quartiles q of the pooled marginal (`cuts`) of
-// F(q) (1 - F(q)) / Var_bootstrap(F(q)), at most the Kish size. The
-// bootstrap (threads resampled) carries the nested
-// sampling noise of how much mass each region gets, which Kish's weight
-// count does not see.
+// min over the quartiles q of the pooled marginal (`cuts`, increasing in
+// each column) of F(q) (1 - F(q)) / Var_bootstrap(F(q)), at most the Kish
+// size. The bootstrap (threads resampled) carries the nested sampling
+// noise of how much mass each region gets, which Kish's weight count does
+// not see.
 std::vector<double> CdfEffectiveSizes(const NsThreadedRun& run, const SampleSet& points,
                                       const Eigen::MatrixXd& cuts, int replicates,
-                                      std::uint64_t seed, int threads) {
-  const std::vector<std::vector<double>> boot = BootstrapWeights(run, replicates, seed, threads);
+                                      std::uint64_t seed) {
   const Eigen::VectorXd w = points.NormalizedWeights();
   const double kish = points.EffectiveSampleSize();
   const int d = static_cast<int>(points.samples.cols());
   const int nq = static_cast<int>(cuts.rows());
   const int n = points.size();
-  const int nb = static_cast<int>(boot.size());
-  // below(i, c nq + q) = [x_ic <= cut_qc]; the replicates' CDF values at
-  // every cut are the product F = B below (B: replicates x points), summed
-  // over chunks of points to bound the memory.
-  constexpr int kChunk = 2048;
-  Eigen::MatrixXd f_boot = Eigen::MatrixXd::Zero(nb, d * nq);
-  Eigen::RowVectorXd f = Eigen::RowVectorXd::Zero(d * nq);
-  Eigen::MatrixXd below(kChunk, d * nq), b(nb, kChunk);
-  for (int start = 0; start < n; start += kChunk) {
-    const int m = std::min(kChunk, n - start);
+  // bin(k, c): how many of column c's cuts lie below the value of the k-th
+  // point in death order, so F(q) is the mass of the bins 0..q.
+  const std::vector<int> order = DeathOrder(run);
+  std::vector<std::uint8_t> bin(static_cast<std::size_t>(n) * d);
+  for (int k = 0; k < n; ++k) {
     for (int c = 0; c < d; ++c) {
-      const bool circular = points.layout.IsCircularCoordinate(c);
-      for (int i = 0; i < m; ++i) {
-        const double x = points.samples(start + i, c);
-        const double v = circular ? WrapAngle(x) : x;
-        for (int q = 0; q < nq; ++q) below(i, c * nq + q) = v <= cuts(q, c) ? 1.0 : 0.0;
-      }
+      const double x = points.samples(order[k], c);
+      const double v = points.layout.IsCircularCoordinate(c) ? WrapAngle(x) : x;
+      int j = 0;
+      while (j < nq && v > cuts(j, c)) ++j;
+      bin[static_cast<std::size_t>(k) * d + c] = static_cast<std::uint8_t>(j);
     }
-    for (int r = 0; r < nb; ++r)
-      b.row(r).head(m) = Eigen::Map<const Eigen::RowVectorXd>(boot[r].data() + start, m);
-    f_boot.noalias() += b.leftCols(m) * below.topRows(m);
-    f.noalias() += w.segment(start, m).transpose() * below.topRows(m);
   }
+  const int nbins = nq + 1;
+  auto cdf = [&](const auto& weight_of, double* f) {  // f: d nq values
+    std::vector<double> mass(static_cast<std::size_t>(d) * nbins, 0.0);
+    for (int k = 0; k < n; ++k) {
+      const double wk = weight_of(k);
+      const std::uint8_t* bk = &bin[static_cast<std::size_t>(k) * d];
+      for (int c = 0; c < d; ++c) mass[c * nbins + bk[c]] += wk;
+    }
+    for (int c = 0; c < d; ++c) {
+      double cum = 0.0;
+      for (int q = 0; q < nq; ++q) f[c * nq + q] = cum += mass[c * nbins + q];
+    }
+  };
+  Eigen::MatrixXd f_boot(replicates, d * nq);
+  Eigen::RowVectorXd f(d * nq);
+  cdf([&](int k) { return w[order[k]]; }, f.data());
+  std::vector<double> row(d * nq);
+  ForEachBootstrapWeights(run, replicates, seed, [&](int b, const std::vector<double>& weights) {
+    cdf([&](int k) { return weights[k]; }, row.data());
+    f_boot.row(b) = Eigen::Map<const Eigen::RowVectorXd>(row.data(), d * nq);
+  });
   std::vector<double> out(d, kish);
   for (int c = 0; c < d; ++c) {
     for (int q = 0; q < nq; ++q) {
       const int k = c * nq + q;
       const double mean = f_boot.col(k).mean();
-      const double var =
-          std::max((f_boot.col(k).array() - mean).square().sum() / std::max(nb - 1, 1), 1e-300);
+      const double var = std::max(
+          (f_boot.col(k).array() - mean).square().sum() / std::max(replicates - 1, 1), 1e-300);
       const double fq = std::clamp(f[k], 1e-6, 1 - 1e-6);
       out[c] = std::min(out[c], fq * (1 - fq) / var);
     }
@@ -262,6 +272,7 @@ nlohmann::json Reference::CertificateJson() const {
           {"num_runs", static_cast<int>(runs.size())},
           {"wall_seconds", wall_seconds},
           {"num_calls", pooled.num_calls},
+          {"phase_seconds", phase_seconds},
           {"checks", checks_json},
           {"runs", runs_json}};
 }
@@ -332,6 +343,13 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     o.seed = ref.run_seeds[r];
     o.sampler = ref.run_samplers[r];
     o.threads = per_run_threads;
+    // NSFG references sample in the Gaussian space at every dimension
+    // unless --space says otherwise (README, "Certified references"):
+    // seed1 step 3 (14-D) needs 1.1 M calls there against 2.9 M in the
+    // cube, and its reported error is calibrated there too
+    // (ReferenceSeed1.ReportedErrorIsCalibratedAtStepThree).
+    if (o.solver == "nsfg" && o.nested.space == LrpsSpace::kAuto && o.sampler != "unif")
+      o.nested.space = LrpsSpace::kGaussian;
     o.nested.progress = nullptr;
     if (options.progress) {
       o.nested.progress_interval = 100;
@@ -360,6 +378,12 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     }
   });
 
+  auto phase_start = start;
+  auto end_phase = [&](const char* name) {
+    ref.phase_seconds[name] = Seconds(phase_start);
+    phase_start = std::chrono::steady_clock::now();
+  };
+  end_phase("runs");
   const std::vector<SolverResult>& runs = ref.runs;
   // No likelihood factors: every run sampled the tree prior directly.
   const bool direct = runs[0].diagnostics.contains("direct_sampling");
@@ -391,6 +415,7 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     });
   }
 
+  end_phase("run_bootstrap");
   // The pooled run.
   SolverResult& pooled = ref.pooled;
   pooled.solver = options.solver.solver;
@@ -485,6 +510,7 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
   pooled.diagnostics["reference"] = {
       {"runs", num_runs}, {"spread_error", spread_error}, {"bootstrap_error", bootstrap_error}};
 
+  end_phase("pooled");
   // Per-run table.
   for (int r = 0; r < num_runs; ++r) {
     const SolverResult& run = runs[r];
@@ -572,13 +598,17 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     // One run against the others: KS (and the sets for C2ST).
     const int d = pooled.weighted.layout.dimension();
     std::vector<SampleSet> single(num_runs), others(num_runs);
-    for (int r = 0; r < num_runs; ++r) {
-      single[r] = MergedPoints(runs, {r});
+    ParallelTasks(2 * num_runs, options.threads, [&](int t) {
+      const int r = t / 2;
+      if (t % 2 == 0) {
+        single[r] = MergedPoints(runs, {r});
+        return;
+      }
       std::vector<int> rest;
       for (int q = 0; q < num_runs; ++q)
         if (q != r) rest.push_back(q);
       others[r] = MergedPoints(runs, rest);
-    }
+    });
     double min_p = 1.0;
     std::string worst_column;
     nlohmann::json ks_runs = nlohmann::json::array();
@@ -591,8 +621,11 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
         std::vector<double> v(rows.rows());
         for (int i = 0; i < rows.rows(); ++i)
           v[i] = pooled.samples.layout.IsCircularCoordinate(c) ? WrapAngle(rows(i, c)) : rows(i, c);
-        std::sort(v.begin(), v.end());
-        for (int q = 0; q < 3; ++q) cuts(q, c) = v[(q + 1) * (v.size() - 1) / 4];
+        for (int q = 0; q < 3; ++q) {
+          const auto at = v.begin() + (q + 1) * (v.size() - 1) / 4;
+          std::nth_element(v.begin(), at, v.end());
+          cuts(q, c) = *at;
+        }
       }
     }
     std::vector<std::vector<double>> ess_single(num_runs), ess_others(num_runs);
@@ -606,11 +639,14 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
         run.Append(runs[q].weighted_log_likelihood, runs[q].weighted_thread, runs[q].nlive);
       const std::uint64_t seed = Rng(options.seed, kBootstrapStream + 2000 + t)();
       (t % 2 == 0 ? ess_single[r] : ess_others[r]) =
-          CdfEffectiveSizes(run, t % 2 == 0 ? single[r] : others[r], cuts, kCdfReplicates, seed, 1);
+          CdfEffectiveSizes(run, t % 2 == 0 ? single[r] : others[r], cuts, kCdfReplicates, seed);
+    });
+    std::vector<std::vector<KsResult>> run_ks(num_runs);
+    ParallelTasks(num_runs, options.threads, [&](int r) {
+      run_ks[r] = WeightedMarginalKs(single[r], others[r], &ess_single[r], &ess_others[r]);
     });
     for (int r = 0; r < num_runs; ++r) {
-      const std::vector<KsResult> ks =
-          WeightedMarginalKs(single[r], others[r], &ess_single[r], &ess_others[r]);
+      const std::vector<KsResult>& ks = run_ks[r];
       double run_min = 1.0;
       std::string run_worst;
       for (const KsResult& k : ks) {
@@ -636,6 +672,7 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
                               min_p, ">", options.alpha / (num_runs * d));
     ks.details = {{"worst_column", worst_column}, {"runs", ks_runs}};
     ref.checks.push_back(ks);
+    end_phase("marginal_ks");
 
     if (options.c2st) {
       // Rows per class: at most c2st_samples, at most half of any set's ESS.
@@ -681,6 +718,7 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     } else {
       ref.checks.push_back(NotApplicable("posterior_c2st", "disabled (--no-c2st)"));
     }
+    end_phase("posterior_c2st");
 
     // An independent evidence: bridge sampling from the pooled samples
     // against a normal proposal fitted to them (solvers/bridge_sampling.h).
@@ -738,6 +776,7 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
       }
     }
 
+    end_phase("bridge_sampling");
     // Data-association weights.
     const std::vector<HypothesisWeights> pooled_weights =
         ParseAssociationWeights(AssociationWeights(graph, pooled.weighted));
@@ -767,6 +806,7 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
       c.details = {{"total_variation", tvs}, {"floor", floor}};
       ref.checks.push_back(c);
     }
+    end_phase("association_weights");
   }
   ref.certified = true;
   for (const ReferenceCheck& c : ref.checks)

@@ -129,6 +129,10 @@ struct Reference {
   std::vector<ReferenceCheck> checks;
   bool certified = false;
   double wall_seconds = 0.0;
+  // Wall seconds of each phase ("runs", "run_bootstrap", "pooled",
+  // "marginal_ks", "posterior_c2st", "bridge_sampling",
+  // "association_weights"), in the order they ran.
+  nlohmann::json phase_seconds = nlohmann::json::object();
   // Per-run table: seed, sampler, status, log Z, reported error, bootstrap
   // error, calls, seconds, insertion-index p-values.
   nlohmann::json runs_json = nlohmann::json::array();

@@ -13,7 +13,6 @@
 #include "solvers/internal/ziggurat.h"
 
 namespace nsfg {
-namespace {
 
 // Death order: increasing log L, ties (and -inf) in index order.
 std::vector<int> DeathOrder(const NsThreadedRun& run) {
@@ -23,6 +22,8 @@ std::vector<int> DeathOrder(const NsThreadedRun& run) {
                    [&](int a, int b) { return run.log_likelihood[a] < run.log_likelihood[b]; });
   return order;
 }
+
+namespace {
 
 // is_last[k]: sorted point k is the last point of its thread.
 std::vector<char> LastOfThread(const NsThreadedRun& run, const std::vector<int>& order) {
@@ -131,14 +132,21 @@ struct SortedRun {
   double shift = 0.0;        // nominal log Z
   // What Replicate would otherwise recompute for every point of every
   // replicate (the bootstrap was a quarter of an `nsfg reference`'s CPU,
-  // mostly in log1p and exp), the same expressions so the numbers do not
-  // change: by the number of threads alive a (0..present.size()), the
-  // nominal shrinkage log1p(1 / a) and log1p(-exp(-shrinkage)); by sorted
-  // point k, the trapezoid's log of the mean likelihood with the point
-  // before it and with itself (the next copy of a resampled thread).
-  std::vector<double> shrink, log_dvol_factor;
-  std::vector<double> log_avg_prev, log_avg_self;
+  // mostly in log1p and exp): by the number of threads alive a
+  // (0..present.size()), the shrinkage log1p(1 / a), log1p(-exp(-shrink))
+  // and, for the linear-space sums, exp(-shrink) = a / (a + 1) and
+  // 1 - exp(-shrink); by sorted point k, the likelihood relative to the
+  // nominal evidence, exp(logl - shift) (0 where that is not safely inside
+  // the range of a double; those points take the log-space expression).
+  std::vector<double> shrink, log_dvol_factor, shrink_factor, dvol_factor;
+  std::vector<double> relative_l;
 };
+
+// Linear-space sums are used while the prior volume is above exp(-kLinearRange)
+// and the likelihood below exp(kLinearRange) times the nominal evidence, so
+// that neither factor of a term leaves the range of a double; beyond it the
+// log-space expression (one exp per term) takes over.
+constexpr double kLinearRange = 600.0;
 
 SortedRun Sort(const NsThreadedRun& run) {
   SortedRun s;
@@ -159,24 +167,28 @@ SortedRun Sort(const NsThreadedRun& run) {
   const int n = static_cast<int>(s.present.size());
   s.shrink.resize(n + 1);
   s.log_dvol_factor.resize(n + 1);
+  s.shrink_factor.resize(n + 1);
+  s.dvol_factor.resize(n + 1);
   for (int a = 0; a <= n; ++a) {
     s.shrink[a] = std::log1p(1.0 / a);
     s.log_dvol_factor[a] = std::log1p(-std::exp(-s.shrink[a]));
+    s.shrink_factor[a] = std::exp(-s.shrink[a]);
+    s.dvol_factor[a] = -std::expm1(-s.shrink[a]);
   }
-  s.log_avg_prev.assign(total, kNegInf);
-  s.log_avg_self.assign(total, kNegInf);
+  s.relative_l.assign(total, 0.0);
   for (int k = 0; k < total; ++k) {
-    const double l = s.logl[k];
-    if (l == kNegInf) continue;
-    s.log_avg_self[k] = LogAddExp(l, l) + std::log(0.5);
-    if (k > 0) s.log_avg_prev[k] = LogAddExp(s.logl[k - 1], l) + std::log(0.5);
+    const double r = s.logl[k] - s.shift;
+    if (r < kLinearRange) s.relative_l[k] = std::exp(r);  // 0 for -inf
   }
   return s;
 }
 
 // One replicate: threads resampled (multiplicities) and shrinkage drawn;
 // returns Z / exp(shift) and, if weights != nullptr, each sorted point's
-// weight (summed over its copies, relative to exp(shift)).
+// weight (summed over its copies, relative to exp(shift)). Each term is
+// the trapezoid 0.5 (L_prev + L) X (1 - t) of a copy, t its shrinkage
+// factor; without jitter it is summed in linear space from the tables
+// (no exp per term) while that is safe (kLinearRange).
 double Replicate(const SortedRun& s, int num_threads, Rng* rng, bool resample_threads, bool jitter,
                  std::vector<double>* weights) {
   const int total = static_cast<int>(s.logl.size());
@@ -189,11 +201,11 @@ double Replicate(const SortedRun& s, int num_threads, Rng* rng, bool resample_th
   }
   if (weights) weights->assign(total, 0.0);
   int alive = static_cast<int>(s.present.size());
-  double log_x = 0.0, prev = kNegInf, acc = 0.0;
-  int last = -1;  // the sorted point processed last (prev is its likelihood)
+  double log_x = 0.0, x = 1.0, prev = kNegInf, prev_relative = 0.0, acc = 0.0;
   for (int k = 0; k < total; ++k) {
     const int m = multiplicity[s.thread[k]];
     const double l = s.logl[k];
+    const bool linear_l = l - s.shift < kLinearRange;
     for (int c = 0; c < m; ++c) {
       double shrink, log_dvol_factor;
       if (jitter) {
@@ -204,18 +216,21 @@ double Replicate(const SortedRun& s, int num_threads, Rng* rng, bool resample_th
         log_dvol_factor = s.log_dvol_factor[alive];
       }
       if (l != kNegInf) {
-        const double log_avg = c > 0                    ? s.log_avg_self[k]
-                               : k > 0 && last == k - 1 ? s.log_avg_prev[k]
-                                                        : LogAddExp(prev, l) + std::log(0.5);
-        const double term = std::exp(log_avg + log_x + log_dvol_factor - s.shift);
+        double term;
+        if (!jitter && linear_l && log_x > -kLinearRange) {
+          term = 0.5 * (prev_relative + s.relative_l[k]) * x * s.dvol_factor[alive];
+        } else {
+          term = std::exp(LogAddExp(prev, l) + std::log(0.5) + log_x + log_dvol_factor - s.shift);
+        }
         acc += term;
         if (weights) (*weights)[k] += term;
       }
       prev = l;
+      prev_relative = s.relative_l[k];
       log_x -= shrink;
+      if (!jitter) x *= s.shrink_factor[alive];
       if (s.is_last[k]) --alive;
     }
-    if (m > 0) last = k;
   }
   return acc;
 }
@@ -249,22 +264,21 @@ NsBootstrap BootstrapEvidence(const NsThreadedRun& run, int replicates, std::uin
   return out;
 }
 
-std::vector<std::vector<double>> BootstrapWeights(const NsThreadedRun& run, int replicates,
-                                                  std::uint64_t seed, int threads) {
+void ForEachBootstrapWeights(const NsThreadedRun& run, int replicates, std::uint64_t seed,
+                             const std::function<void(int, const std::vector<double>&)>& fn) {
   run.Validate();
-  if (replicates < 1) throw std::invalid_argument("BootstrapWeights: replicates must be >= 1");
+  if (replicates < 1)
+    throw std::invalid_argument("ForEachBootstrapWeights: replicates must be >= 1");
   const SortedRun s = Sort(run);
-  const int total = static_cast<int>(s.logl.size());
-  std::vector<std::vector<double>> out(replicates, std::vector<double>(total, 0.0));
-  if (!std::isfinite(s.shift) || s.present.empty()) return out;
-  internal::WorkerPool pool(std::max(1, threads));
-  pool.ParallelFor(replicates, [&](int b, int) {
-    Rng rng(seed, static_cast<std::uint64_t>(b));
-    std::vector<double> sorted_weights;
-    const double acc = Replicate(s, run.num_threads, &rng, true, false, &sorted_weights);
-    for (int k = 0; k < total; ++k) out[b][s.order[k]] = acc > 0 ? sorted_weights[k] / acc : 0.0;
-  });
-  return out;
+  std::vector<double> weights(s.logl.size(), 0.0);
+  for (int b = 0; b < replicates; ++b) {
+    if (std::isfinite(s.shift) && !s.present.empty()) {
+      Rng rng(seed, static_cast<std::uint64_t>(b));
+      const double acc = Replicate(s, run.num_threads, &rng, true, false, &weights);
+      for (double& w : weights) w = acc > 0 ? w / acc : 0.0;
+    }
+    fn(b, weights);
+  }
 }
 
 }  // namespace nsfg

@@ -39,6 +39,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace nsfg {
@@ -92,12 +93,20 @@ struct NsBootstrap {
 NsBootstrap BootstrapEvidence(const NsThreadedRun& run, int replicates, std::uint64_t seed,
                               bool resample_threads = true, bool jitter = false, int threads = 1);
 
+// Death order of a run's points (increasing log L; ties in index order),
+// NsRunWeights::order without the weights.
+std::vector<int> DeathOrder(const NsThreadedRun& run);
+
 // `replicates` bootstrap replicates of the points' normalised posterior
 // weights (threads resampled, expected volumes; a point whose thread is
-// drawn m times gets the sum of its m copies' weights), indexed like the
-// input: out[b][i]. For the sampling variance of posterior expectations
-// (Higson et al. 2018), e.g. the effective sample size of a marginal CDF.
-std::vector<std::vector<double>> BootstrapWeights(const NsThreadedRun& run, int replicates,
-                                                  std::uint64_t seed, int threads = 1);
+// drawn m times gets the sum of its m copies' weights), streamed:
+// fn(b, weights) for every replicate b, in order, from the calling thread,
+// with weights[k] the weight of point DeathOrder(run)[k] (summing to 1, or
+// all 0 if the replicate has no mass). For the sampling variance of
+// posterior expectations (Higson et al. 2018), e.g. the effective sample
+// size of a marginal CDF. Replicate b draws from Rng(seed, b). O(replicates
+// N) after one sort, and O(N) memory.
+void ForEachBootstrapWeights(const NsThreadedRun& run, int replicates, std::uint64_t seed,
+                             const std::function<void(int, const std::vector<double>&)>& fn);
 
 }  // namespace nsfg

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -168,6 +169,8 @@ TEST(Reference, ReportedErrorIsCalibratedOnALinearGaussianGraph) {
   for (double x : z) m += x / z.size();
   for (double x : z) v += (x - m) * (x - m) / (z.size() - 1);
   const double sd = std::sqrt(v);
+  std::cout << "(log Z - truth) / reported error over " << z.size() << " seeds: mean " << m
+            << ", sd " << sd << "\n";
   EXPECT_GE(sd, 0.7);
   EXPECT_LE(sd, 1.3);
   EXPECT_LT(std::abs(m), 3 * sd / std::sqrt(z.size())) << "biased evidence";
@@ -230,6 +233,8 @@ TEST(ReferenceSeed1, ReportedErrorIsCalibratedAtStepThree) {
   for (double x : z) m += x / z.size();
   for (double x : z) v += (x - m) * (x - m) / (z.size() - 1);
   const double sd = std::sqrt(v);
+  std::cout << "(log Z - truth) / reported error over " << z.size() << " seeds: mean " << m
+            << ", sd " << sd << "\n";
   EXPECT_GE(sd, 0.7);
   EXPECT_LE(sd, 1.3);
   EXPECT_LT(std::abs(m), 3.5 * sd / std::sqrt(z.size())) << "biased evidence";
