@@ -143,6 +143,42 @@ TEST(NsRuns, BootstrapIsDeterministicAndThreadIndependent) {
   EXPECT_NE(a.log_evidence, c.log_evidence);
 }
 
+// Without resampling or jitter a replicate is the run itself, so its log Z
+// is the nominal one, whether the bootstrap sums its terms in linear space
+// (an ordinary run) or falls back to log space (a run whose prior volume
+// goes below exp(-600) and whose likelihood exceeds the evidence by more
+// than exp(600)); the streamed weights of every replicate sum to 1.
+TEST(NsRuns, BootstrapWithoutResamplingIsTheNominalRunAtAnyScale) {
+  NestedSamplerOptions o;
+  o.nlive = 100;
+  o.seed = 4;
+  const NsThreadedRun ordinary = Threaded(RunNestedSampler(Gaussian(2, 0.5), o));
+  NsThreadedRun extreme;  // 3 threads, 4500 points, log L from -5000 to 3000
+  for (int k = 0; k < 4500; ++k) {
+    extreme.log_likelihood.push_back(-5000.0 + 8000.0 * k / 4499);
+    extreme.thread.push_back(k % 3);
+  }
+  extreme.num_threads = 3;
+  for (const NsThreadedRun* run : std::vector<const NsThreadedRun*>{&ordinary, &extreme}) {
+    const double nominal = ComputeRunWeights(*run).log_evidence;
+    const NsBootstrap b = BootstrapEvidence(*run, 3, 5, false, false, 1);
+    for (double v : b.log_evidence)
+      EXPECT_NEAR(v, nominal, 1e-9 * std::max(1.0, std::abs(nominal)));
+    int replicates = 0;
+    ForEachBootstrapWeights(*run, 4, 6, [&](int r, const std::vector<double>& w) {
+      EXPECT_EQ(r, replicates++);
+      double sum = 0.0;
+      for (double x : w) {
+        EXPECT_TRUE(std::isfinite(x) && x >= 0.0);
+        sum += x;
+      }
+      EXPECT_NEAR(sum, 1.0, 1e-12);
+    });
+    EXPECT_EQ(replicates, 4);
+  }
+  EXPECT_GT(ComputeRunWeights(extreme).log_evidence, 1000.0);  // the fallback was needed
+}
+
 TEST(NsRuns, InvalidRunsAreRefused) {
   NsThreadedRun run;
   run.log_likelihood = {0.0, 1.0};
