@@ -201,7 +201,6 @@ nlohmann::json Number(double v) {
 
 void ReferenceOptions::Validate() const {
   if (runs < 1) throw std::invalid_argument("runs: must be >= 1, got " + std::to_string(runs));
-  if (samplers.empty()) throw std::invalid_argument("samplers: need at least one sampler");
   for (const std::string& s : samplers)
     if (s != "rwalk" && s != "slice" && s != "unif" && s != "auto")
       throw std::invalid_argument("samplers: expected rwalk, slice, unif or auto, got \"" + s +
@@ -225,8 +224,14 @@ void ReferenceOptions::Validate() const {
   if (c2st_max_hidden_width < 0) throw std::invalid_argument("c2st_max_hidden_width: must be >= 0");
   if (insertion_window < 0) throw std::invalid_argument("insertion_window: must be >= 0");
   SolverOptions probe = solver;
-  probe.sampler = samplers[0];
+  probe.sampler = samplers.empty() ? "rwalk" : samplers[0];
   probe.Validate();
+}
+
+std::vector<std::string> ReferenceOptions::SamplersFor(int dim) const {
+  if (!samplers.empty()) return samplers;
+  if (dim > kAutoSliceDimension) return {"slice"};
+  return {"rwalk", "slice"};
 }
 
 nlohmann::json ReferenceOptions::ToJson() const {
@@ -315,10 +320,11 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
   const int num_runs = options.runs;
   Reference ref;
   ref.runs.resize(num_runs);
+  const std::vector<std::string> samplers = options.SamplersFor(graph.dimension());
   for (int r = 0; r < num_runs; ++r) {
     Rng rng(options.seed, kRunSeedStream + static_cast<std::uint64_t>(r));
     ref.run_seeds.push_back(rng());
-    ref.run_samplers.push_back(options.samplers[r % options.samplers.size()]);
+    ref.run_samplers.push_back(samplers[r % samplers.size()]);
   }
 
   // The runs, spread over the threads (each result is independent of the

@@ -69,8 +69,12 @@ struct ReferenceOptions {
   // Independent runs (>= 2 for a certificate; 1 gives an uncertified
   // reference with the per-run checks only).
   int runs = 4;
-  // Samplers cycled over the runs ("rwalk", "slice" or "auto").
-  std::vector<std::string> samplers = {"rwalk", "slice"};
+  // Samplers cycled over the runs ("rwalk", "slice", "unif" or "auto").
+  // Empty (the default): rwalk, slice up to kAutoSliceDimension (20)
+  // dimensions, slice only above, where rwalk runs are not trustworthy
+  // (they disagree with slice and with exact values there; README,
+  // "Certified references").
+  std::vector<std::string> samplers;
   // Per-run solver options: solver nsfg (or ns-uniform with its box), the
   // nested-sampling settings and the target. Its seed, threads, sampler
   // and time limit are set per run from the fields here.
@@ -105,6 +109,8 @@ struct ReferenceOptions {
   // Throws std::invalid_argument naming the first invalid field.
   void Validate() const;
   nlohmann::json ToJson() const;
+  // The samplers cycled over the runs of a graph of dimension `dim`.
+  std::vector<std::string> SamplersFor(int dim) const;
 };
 
 struct ReferenceCheck {

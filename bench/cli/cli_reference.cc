@@ -26,7 +26,7 @@ struct ReferenceCli {
   std::string target = "exact";
   std::vector<double> box;
   std::vector<double> unreached_mean;
-  std::vector<std::string> samplers = {"rwalk", "slice"};
+  std::vector<std::string> samplers;  // empty: by dimension (ReferenceOptions)
   bool no_c2st = false;
   bool quiet = false;
   std::string space = LrpsSpaceName(NestedSamplerOptions{}.space);
@@ -160,9 +160,9 @@ void AddReferenceCommand(CLI::App& app) {
   sub->add_option("--runs", cli->options.runs, "Independent runs (>= 2 to certify)")
       ->capture_default_str();
   sub->add_option("--samplers", cli->samplers,
-                  "Samplers cycled over the runs (rwalk, slice, unif, auto)")
-      ->delimiter(',')
-      ->capture_default_str();
+                  "Samplers cycled over the runs (rwalk, slice, unif, auto); default rwalk,slice "
+                  "up to 20 dimensions, slice above")
+      ->delimiter(',');
   sub->add_option("--threads", cli->options.threads, "Worker threads (results do not depend on it)")
       ->capture_default_str();
   sub->add_option("--time-limit", cli->options.time_limit_seconds,

@@ -131,6 +131,17 @@ TEST(Reference, OneRunIsNotACertificate) {
   EXPECT_FALSE(FindCheck(ref, "runs")->passed);
 }
 
+// The default samplers: rwalk and slice alternate up to 20 dimensions,
+// slice only above; an explicit list is kept at any dimension.
+TEST(Reference, DefaultSamplersDependOnTheDimension) {
+  ReferenceOptions o;
+  EXPECT_EQ(o.SamplersFor(14), (std::vector<std::string>{"rwalk", "slice"}));
+  EXPECT_EQ(o.SamplersFor(20), (std::vector<std::string>{"rwalk", "slice"}));
+  EXPECT_EQ(o.SamplersFor(21), (std::vector<std::string>{"slice"}));
+  o.samplers = {"rwalk", "slice"};
+  EXPECT_EQ(o.SamplersFor(95), (std::vector<std::string>{"rwalk", "slice"}));
+}
+
 TEST(Reference, OptionsAreValidatedBeforeWork) {
   ReferenceOptions o;
   o.runs = 0;
