@@ -792,10 +792,13 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     } else {
       double worst_tv = 0.0;
       nlohmann::json tvs = nlohmann::json::array();
-      for (int r = 0; r < num_runs; ++r) {
-        const double tv =
+      std::vector<double> run_tv(num_runs);
+      ParallelTasks(num_runs, options.threads, [&](int r) {
+        run_tv[r] =
             MaxTotalVariation(ParseAssociationWeights(AssociationWeights(graph, single[r])),
                               ParseAssociationWeights(AssociationWeights(graph, others[r])));
+      });
+      for (double tv : run_tv) {
         tvs.push_back(tv);
         worst_tv = std::max(worst_tv, tv);
       }

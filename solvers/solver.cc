@@ -72,34 +72,54 @@ std::string SolverResult::BriefReport() const {
 nlohmann::json AssociationWeights(const FactorGraph& graph, const SampleSet& points) {
   nlohmann::json out = nlohmann::json::array();
   if (points.size() == 0) return out;
-  const Eigen::VectorXd w = points.NormalizedWeights();
+  struct Hypotheses {
+    int factor;
+    const DataAssociationFactor* da;
+    std::vector<int> offsets;
+    std::vector<double> posterior;
+  };
+  std::vector<Hypotheses> factors;
+  std::size_t max_keys = 0;
+  int max_components = 0;
   for (int i = 0; i < graph.num_factors(); ++i) {
     const auto* da = dynamic_cast<const DataAssociationFactor*>(graph.factors()[i].get());
     if (!da) continue;
-    const int k = da->num_components();
-    std::vector<int> offsets;
-    for (const Key& key : da->keys()) offsets.push_back(points.layout.OffsetOf(key));
-    std::vector<double> a(k), posterior(k, 0.0);
-    std::vector<const double*> ptrs(offsets.size());
-    for (int n = 0; n < points.size(); ++n) {
-      if (w[n] == 0.0) continue;
-      const Eigen::VectorXd row = points.samples.row(n);
-      for (std::size_t j = 0; j < offsets.size(); ++j) ptrs[j] = row.data() + offsets[j];
-      da->ComponentLogLikelihoods(ptrs.data(), a.data());
-      const double norm = LogSumExp(a);
+    Hypotheses h{i, da, {}, std::vector<double>(da->num_components(), 0.0)};
+    for (const Key& key : da->keys()) h.offsets.push_back(points.layout.OffsetOf(key));
+    max_keys = std::max(max_keys, h.offsets.size());
+    max_components = std::max(max_components, da->num_components());
+    factors.push_back(std::move(h));
+  }
+  if (factors.empty()) return out;
+  const Eigen::VectorXd w = points.NormalizedWeights();
+  // Points outer, factors inner: each row is copied once (the rows of the
+  // column-major sample matrix are strided).
+  Eigen::VectorXd row(points.samples.cols());
+  std::vector<double> a(max_components);
+  std::vector<const double*> ptrs(max_keys);
+  for (int n = 0; n < points.size(); ++n) {
+    if (w[n] == 0.0) continue;
+    row = points.samples.row(n).transpose();
+    for (Hypotheses& h : factors) {
+      const int k = h.da->num_components();
+      for (std::size_t j = 0; j < h.offsets.size(); ++j) ptrs[j] = row.data() + h.offsets[j];
+      h.da->ComponentLogLikelihoods(ptrs.data(), a.data());
+      const double norm = LogSumExp(a.data(), k);
       if (!std::isfinite(norm)) {
-        for (int c = 0; c < k; ++c) posterior[c] += w[n] / k;  // 1/K, docs/MODEL.md §14.2
+        for (int c = 0; c < k; ++c) h.posterior[c] += w[n] / k;  // 1/K, docs/MODEL.md §14.2
         continue;
       }
-      for (int c = 0; c < k; ++c) posterior[c] += w[n] * std::exp(a[c] - norm);
+      for (int c = 0; c < k; ++c) h.posterior[c] += w[n] * std::exp(a[c] - norm);
     }
+  }
+  for (const Hypotheses& h : factors) {
     std::vector<double> prior;
-    for (int c = 0; c < k; ++c) prior.push_back(da->weight(c));
-    out.push_back({{"factor", i},
-                   {"observer", da->keys()[0]},
-                   {"observed", da->observed()},
+    for (int c = 0; c < h.da->num_components(); ++c) prior.push_back(h.da->weight(c));
+    out.push_back({{"factor", h.factor},
+                   {"observer", h.da->keys()[0]},
+                   {"observed", h.da->observed()},
                    {"prior", prior},
-                   {"posterior", posterior}});
+                   {"posterior", h.posterior}});
   }
   return out;
 }
