@@ -42,6 +42,11 @@ json SmokeSuite() {
   // A third problem, so that a 3-task Slurm array gives every task work.
   json ro2 = Generated("range-only", "range-only", 2, {{"num_poses", 3}});
   ro2["solvers"] = {"nsfg", "map-laplace"};
+  // Its reference is broken on purpose, so that the smoke suite exercises
+  // the uncertified path: random walks of one step and the fixed work (the
+  // new point is then its start's neighbour). Measured: its rwalk runs
+  // disagree with its slice runs (marginal_ks, posterior_c2st fail).
+  ro2["reference_options"] = {{"walks", 1}, {"adaptive_work", false}};
   problems.push_back(ro2);
   return {{"schema", kSuiteSchema},
           {"name", "smoke"},
@@ -50,9 +55,9 @@ json SmokeSuite() {
           {"time_limit_seconds", 120},
           // The references get more live points than the nsfg jobs: at nlive
           // 100 the runs disagree in their marginal KS check. Measured: with
-          // these settings range-only-s01's reference is certified, the other
-          // two fail marginal_ks (pose-graph-s01 also at nsfg reference's
-          // defaults), so the smoke suite exercises both paths.
+          // these settings range-only-s01's and pose-graph-s01's references
+          // are certified; range-only-s02's is broken on purpose (below), so
+          // the smoke suite exercises both paths.
           {"reference_options", {{"nlive", 400}, {"dlogz", 0.05}}},
           {"solvers",
            {{"nsfg", {{"options", {{"nlive", 100}, {"dlogz", 0.1}}}}},

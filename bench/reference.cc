@@ -349,13 +349,6 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     o.seed = ref.run_seeds[r];
     o.sampler = ref.run_samplers[r];
     o.threads = per_run_threads;
-    // NSFG references sample in the Gaussian space at every dimension
-    // unless --space says otherwise (README, "Certified references"):
-    // seed1 step 3 (14-D) needs 1.1 M calls there against 2.9 M in the
-    // cube, and its reported error is calibrated there too
-    // (ReferenceSeed1.ReportedErrorIsCalibratedAtStepThree).
-    if (o.solver == "nsfg" && o.nested.space == LrpsSpace::kAuto && o.sampler != "unif")
-      o.nested.space = LrpsSpace::kGaussian;
     o.nested.progress = nullptr;
     if (options.progress) {
       o.nested.progress_interval = 100;

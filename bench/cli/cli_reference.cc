@@ -177,7 +177,8 @@ void AddReferenceCommand(CLI::App& app) {
   sub->add_option("--dlogz", cli->options.solver.nested.dlogz, "Stopping criterion per run")
       ->capture_default_str();
   sub->add_option("--space", cli->space,
-                  "LRPS coordinates: auto (cube up to 20 dimensions, gaussian above), gaussian "
+                  "LRPS coordinates: auto (nsfg: gaussian, except the unif sampler; ns-uniform: cube "
+                  "up to 20 dimensions, gaussian above), gaussian "
                   "(z = Phi^-1(u), prior N(0, I)) or cube (the unit hypercube, as dynesty)")
       ->check(CLI::IsMember({"auto", "cube", "gaussian"}))
       ->capture_default_str();
