@@ -449,10 +449,11 @@ void AddNestedSamplingFlags(SolverFlags* flags) {
          "draws from the bound, for multi-modal graphs below ~10 dimensions)")
       ->capture_default_str();
   auto space = std::make_shared<std::string>(LrpsSpaceName(n.space));
-  app->add_option("--space", *space,
-                  "LRPS coordinates: auto (nsfg: gaussian, except the unif sampler; ns-uniform: cube "
-                  "up to 20 dimensions, gaussian above), gaussian "
-                  "(z = Phi^-1(u), prior N(0, I)) or cube (the unit hypercube, as dynesty)")
+  app->add_option(
+         "--space", *space,
+         "LRPS coordinates: auto (nsfg: gaussian, except the unif sampler; ns-uniform: cube "
+         "up to 20 dimensions, gaussian above), gaussian "
+         "(z = Phi^-1(u), prior N(0, I)) or cube (the unit hypercube, as dynesty)")
       ->check(CLI::IsMember({"auto", "cube", "gaussian"}))
       ->capture_default_str();
   flags->after_parse.push_back([space, &n]() { n.space = ParseLrpsSpace(*space); });

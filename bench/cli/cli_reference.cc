@@ -176,10 +176,11 @@ void AddReferenceCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--dlogz", cli->options.solver.nested.dlogz, "Stopping criterion per run")
       ->capture_default_str();
-  sub->add_option("--space", cli->space,
-                  "LRPS coordinates: auto (nsfg: gaussian, except the unif sampler; ns-uniform: cube "
-                  "up to 20 dimensions, gaussian above), gaussian "
-                  "(z = Phi^-1(u), prior N(0, I)) or cube (the unit hypercube, as dynesty)")
+  sub->add_option(
+         "--space", cli->space,
+         "LRPS coordinates: auto (nsfg: gaussian, except the unif sampler; ns-uniform: cube "
+         "up to 20 dimensions, gaussian above), gaussian "
+         "(z = Phi^-1(u), prior N(0, I)) or cube (the unit hypercube, as dynesty)")
       ->check(CLI::IsMember({"auto", "cube", "gaussian"}))
       ->capture_default_str();
   sub->add_option("--walks", cli->options.solver.nested.walks,
