@@ -16,6 +16,7 @@
 #include "problems/factors.h"
 #include "problems/fg_io.h"
 #include "problems/generators.h"
+#include "problems/math.h"
 #include "problems/random.h"
 #include "problems/steps.h"
 #include "solvers/tree_split.h"
@@ -134,9 +135,13 @@ void RunGraph(benchmark::State& state, const std::string& relative, int fallback
   state.SetItemsProcessed(state.iterations());
 }
 
-// NSFG's hypercube transform (the spanning tree) and likelihood (the rest,
-// with the exact-target corrections) on the whole graph.
-void RunNsfg(benchmark::State& state, const std::string& relative, int fallback, bool transform) {
+// NSFG's hypercube transform (the spanning tree), its Gaussian-space
+// transform (the Gaussian tree factors take their latent normals z, the
+// other coordinates u = Phi(z); NsfgModel::PriorTransformFromNormals, what
+// a solve in the Gaussian space calls) and likelihood (the rest, with the
+// exact-target corrections) on the whole graph.
+enum class NsfgPart { kTransform, kTransformFromNormals, kLikelihood };
+void RunNsfg(benchmark::State& state, const std::string& relative, int fallback, NsfgPart part) {
   const Problem p = LoadGraph(relative, fallback);
   if (p.graph.num_variables() == 0) {
     state.SkipWithError(("missing " + SharedData() + "/" + relative).c_str());
@@ -146,19 +151,28 @@ void RunNsfg(benchmark::State& state, const std::string& relative, int fallback,
   const int d = model.dimension();
   Rng rng(3);
   constexpr int kPoints = 64;
-  std::vector<std::vector<double>> us(kPoints, std::vector<double>(d)), xs = us;
+  std::vector<std::vector<double>> us(kPoints, std::vector<double>(d)), xs = us, vs = us;
   for (int k = 0; k < kPoints; ++k) {
     for (double& v : us[k]) v = rng.UniformOpen();
     model.PriorTransform(us[k].data(), xs[k].data());
+    vs[k] = us[k];
+    for (int c : model.NormalCoordinates()) vs[k][c] = NormalQuantile(us[k][c]);
   }
   std::vector<double> out(d);
   int i = 0;
   for (auto _ : state) {
-    if (transform) {
-      model.PriorTransform(us[i].data(), out.data());
-      benchmark::DoNotOptimize(out.data());
-    } else {
-      benchmark::DoNotOptimize(model.LogLikelihood(xs[i].data()));
+    switch (part) {
+      case NsfgPart::kTransform:
+        model.PriorTransform(us[i].data(), out.data());
+        benchmark::DoNotOptimize(out.data());
+        break;
+      case NsfgPart::kTransformFromNormals:
+        model.PriorTransformFromNormals(vs[i].data(), out.data());
+        benchmark::DoNotOptimize(out.data());
+        break;
+      case NsfgPart::kLikelihood:
+        benchmark::DoNotOptimize(model.LogLikelihood(xs[i].data()));
+        break;
     }
     i = (i + 1) & (kPoints - 1);
   }
@@ -186,16 +200,42 @@ BENCHMARK(BM_GraphGradient_PoseGraph30);
 BENCHMARK(BM_GraphGradient_Plaza1_95);
 BENCHMARK(BM_GraphGradient_Plaza1ADA06_95);
 
-void BM_NsfgTransform_RangeOnly14(benchmark::State& s) { RunNsfg(s, kRangeOnly, 0, true); }
-void BM_NsfgTransform_PoseGraph30(benchmark::State& s) { RunNsfg(s, kPoseGraph, 1, true); }
-void BM_NsfgTransform_Plaza1_95(benchmark::State& s) { RunNsfg(s, kPlaza1, -1, true); }
-void BM_NsfgLikelihood_RangeOnly14(benchmark::State& s) { RunNsfg(s, kRangeOnly, 0, false); }
-void BM_NsfgLikelihood_PoseGraph30(benchmark::State& s) { RunNsfg(s, kPoseGraph, 1, false); }
-void BM_NsfgLikelihood_Plaza1_95(benchmark::State& s) { RunNsfg(s, kPlaza1, -1, false); }
-void BM_NsfgLikelihood_Plaza1ADA06_95(benchmark::State& s) { RunNsfg(s, kPlaza1Ada, -1, false); }
+void BM_NsfgTransform_RangeOnly14(benchmark::State& s) {
+  RunNsfg(s, kRangeOnly, 0, NsfgPart::kTransform);
+}
+void BM_NsfgTransform_PoseGraph30(benchmark::State& s) {
+  RunNsfg(s, kPoseGraph, 1, NsfgPart::kTransform);
+}
+void BM_NsfgTransform_Plaza1_95(benchmark::State& s) {
+  RunNsfg(s, kPlaza1, -1, NsfgPart::kTransform);
+}
+void BM_NsfgTransformFromNormals_RangeOnly14(benchmark::State& s) {
+  RunNsfg(s, kRangeOnly, 0, NsfgPart::kTransformFromNormals);
+}
+void BM_NsfgTransformFromNormals_PoseGraph30(benchmark::State& s) {
+  RunNsfg(s, kPoseGraph, 1, NsfgPart::kTransformFromNormals);
+}
+void BM_NsfgTransformFromNormals_Plaza1_95(benchmark::State& s) {
+  RunNsfg(s, kPlaza1, -1, NsfgPart::kTransformFromNormals);
+}
+void BM_NsfgLikelihood_RangeOnly14(benchmark::State& s) {
+  RunNsfg(s, kRangeOnly, 0, NsfgPart::kLikelihood);
+}
+void BM_NsfgLikelihood_PoseGraph30(benchmark::State& s) {
+  RunNsfg(s, kPoseGraph, 1, NsfgPart::kLikelihood);
+}
+void BM_NsfgLikelihood_Plaza1_95(benchmark::State& s) {
+  RunNsfg(s, kPlaza1, -1, NsfgPart::kLikelihood);
+}
+void BM_NsfgLikelihood_Plaza1ADA06_95(benchmark::State& s) {
+  RunNsfg(s, kPlaza1Ada, -1, NsfgPart::kLikelihood);
+}
 BENCHMARK(BM_NsfgTransform_RangeOnly14);
 BENCHMARK(BM_NsfgTransform_PoseGraph30);
 BENCHMARK(BM_NsfgTransform_Plaza1_95);
+BENCHMARK(BM_NsfgTransformFromNormals_RangeOnly14);
+BENCHMARK(BM_NsfgTransformFromNormals_PoseGraph30);
+BENCHMARK(BM_NsfgTransformFromNormals_Plaza1_95);
 BENCHMARK(BM_NsfgLikelihood_RangeOnly14);
 BENCHMARK(BM_NsfgLikelihood_PoseGraph30);
 BENCHMARK(BM_NsfgLikelihood_Plaza1_95);

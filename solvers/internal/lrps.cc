@@ -144,7 +144,8 @@ ProposalWorker::ProposalWorker(const LrpsConfig& config)
       basis_(config.method != LrpsMethod::kRwalk ? static_cast<std::size_t>(config.dim) * config.dim
                                                  : 0),
       loo_(config.dim),
-      dots_(config.method != LrpsMethod::kRwalk ? config.dim : 0) {
+      dots_(config.method != LrpsMethod::kRwalk ? config.dim : 0),
+      sweep_order_(config.method != LrpsMethod::kRwalk ? config.dim : 0) {
   NSFG_CHECK(config.dim >= 1 && config.problem != nullptr) << "bad config";
 }
 
@@ -558,9 +559,27 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
   double rank_start = ranks ? LiveRank(context, logl) : 0.0;
   for (int s = 0; s < context.moves; ++s) {
     ++result->moves;
-    NextSweepDirection(d, s % d, rng, basis_.data(), dots_.data());
-    std::copy(basis_.data() + static_cast<std::ptrdiff_t>(s % d) * d,
-              basis_.data() + static_cast<std::ptrdiff_t>(s % d + 1) * d, dir_.data());
+    // The first sweep draws its orthonormal directions one by one; later
+    // sweeps of the same walk reuse them in a fresh random order (a
+    // systematic Gibbs scan in a fixed random rotation, its order shuffled
+    // per sweep), which saves the Gram-Schmidt products (a quarter of a
+    // 95-D run's time) while every direction stays independent of the
+    // walk's state, so each move still preserves the constrained prior.
+    const int j = s % d;
+    int column = j;
+    if (s < d) {
+      NextSweepDirection(d, j, rng, basis_.data(), dots_.data());
+    } else {
+      if (j == 0) {
+        for (int k = 0; k < d; ++k) sweep_order_[k] = k;
+        for (int k = d - 1; k > 0; --k)
+          std::swap(sweep_order_[k],
+                    sweep_order_[rng->UniformInt(static_cast<std::uint64_t>(k) + 1)]);
+      }
+      column = sweep_order_[j];
+    }
+    std::copy(basis_.data() + static_cast<std::ptrdiff_t>(column) * d,
+              basis_.data() + static_cast<std::ptrdiff_t>(column + 1) * d, dir_.data());
     // |n'|^2 = 1 - |w|^2 (e . n)^2: the direction's whitened length in A's
     // coordinates, where spread2 is measured.
     const double dir2 = loo.Apply(loo_.data(), d, dir_.data());

@@ -250,6 +250,7 @@ class ProposalWorker {
   AlignedArray basis_;            // slice: the sweep's orthonormal directions
   AlignedArray loo_;              // slice: unit A^-1 (x0 - c) of the start
   AlignedArray dots_;             // slice: NextSweepDirection's scratch
+  std::vector<int> sweep_order_;  // slice: the order of a later sweep
 };
 
 // Fills out[0..dim) with a point uniform in the unit ball: dir / |dir| with
