@@ -145,6 +145,10 @@ ProposalWorker::ProposalWorker(const LrpsConfig& config)
                                                  : 0),
       loo_(config.dim),
       dots_(config.method != LrpsMethod::kRwalk ? config.dim : 0),
+      basis_a_(config.method != LrpsMethod::kRwalk
+                   ? static_cast<std::size_t>(config.dim) * config.dim
+                   : 0),
+      loo_a_(config.dim),
       sweep_order_(config.method != LrpsMethod::kRwalk ? config.dim : 0) {
   NSFG_CHECK(config.dim >= 1 && config.problem != nullptr) << "bad config";
 }
@@ -557,6 +561,10 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
       loo_.data());
   const bool ranks = context.sorted_logl != nullptr && context.num_sorted > 0;
   double rank_start = ranks ? LiveRank(context, logl) : 0.0;
+  if (loo.g != 0.0) {
+    std::copy(loo_.data(), loo_.data() + d, dir_.data());
+    ScaledMatVec(d, 1.0, axes, dir_.data(), loo_a_.data());
+  }
   for (int s = 0; s < context.moves; ++s) {
     ++result->moves;
     // The first sweep draws its orthonormal directions one by one; later
@@ -578,12 +586,26 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
       }
       column = sweep_order_[j];
     }
-    std::copy(basis_.data() + static_cast<std::ptrdiff_t>(column) * d,
-              basis_.data() + static_cast<std::ptrdiff_t>(column + 1) * d, dir_.data());
-    // |n'|^2 = 1 - |w|^2 (e . n)^2: the direction's whitened length in A's
-    // coordinates, where spread2 is measured.
-    const double dir2 = loo.Apply(loo_.data(), d, dir_.data());
-    ScaledMatVec(d, scale, axes, dir_.data(), step_.data());
+    // The u-space step for the whitened direction n (column `column` of
+    // the basis) less the start's own direction (LeaveOneOut): n' = n - g
+    // (e . n) e, so scale A n' = scale (A n - g (e . n) A e); A n is kept
+    // from the first sweep for the later ones, A e from the walk's start.
+    // |n'|^2 = 1 - |w|^2 (e . n)^2 is the direction's whitened length in
+    // A's coordinates, where spread2 is measured.
+    const double* n = basis_.data() + static_cast<std::ptrdiff_t>(column) * d;
+    double* an = basis_a_.data() + static_cast<std::ptrdiff_t>(column) * d;
+    if (s < d) {
+      std::copy(n, n + d, dir_.data());
+      ScaledMatVec(d, 1.0, axes, dir_.data(), an);
+    }
+    double dir2 = 1.0, gen = 0.0;
+    if (loo.g != 0.0) {
+      double en = 0.0;
+      for (int k = 0; k < d; ++k) en += loo_[k] * n[k];
+      dir2 = 1.0 - loo.w2 * en * en;
+      gen = loo.g * en;
+    }
+    for (int k = 0; k < d; ++k) step_[k] = scale * (an[k] - gen * loo_a_[k]);
     if (config_.gaussian) {
       norm2_max = LatentNorm2(u_cur_.data()) + 2.0 * ZigguratExponential(rng);
     }

@@ -250,6 +250,8 @@ class ProposalWorker {
   AlignedArray basis_;            // slice: the sweep's orthonormal directions
   AlignedArray loo_;              // slice: unit A^-1 (x0 - c) of the start
   AlignedArray dots_;             // slice: NextSweepDirection's scratch
+  AlignedArray basis_a_;          // slice: A times each basis direction
+  AlignedArray loo_a_;            // slice: A e of the leave-one-out correction
   std::vector<int> sweep_order_;  // slice: the order of a later sweep
 };
 
