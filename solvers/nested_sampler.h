@@ -67,7 +67,9 @@
 //    directions n in the ellipsoid's whitened coordinates (the u-space
 //    direction scale A n) that come in sweeps: every dim consecutive
 //    directions are a random orthonormal basis (PolyChord's choice; a sweep
-//    is a Gibbs scan in a random rotation), each uniform on the sphere. Each
+//    is a Gibbs scan in a random rotation), each uniform on the sphere; a
+//    walk's later sweeps reuse its first sweep's basis in a fresh random
+//    order (the directions never depend on the walk's state). Each
 //    move places a window of length |scale A n| at a random offset around
 //    the current point and shrinks it towards the point until a proposal is
 //    inside the slice (Neal 2003, Ann. Stat. 31(3), fig. 5; his limited
