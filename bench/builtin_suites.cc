@@ -42,11 +42,12 @@ json SmokeSuite() {
   // A third problem, so that a 3-task Slurm array gives every task work.
   json ro2 = Generated("range-only", "range-only", 2, {{"num_poses", 3}});
   ro2["solvers"] = {"nsfg", "map-laplace"};
-  // Its reference is broken on purpose, so that the smoke suite exercises
-  // the uncertified path: random walks of one step and the fixed work (the
-  // new point is then its start's neighbour). Measured: its rwalk runs
-  // disagree with its slice runs (marginal_ks, posterior_c2st fail).
-  ro2["reference_options"] = {{"walks", 1}, {"adaptive_work", false}};
+  // Its reference is starved on purpose, so that the smoke suite exercises
+  // the uncertified path deterministically: its runs stop at the call
+  // budget (check `converged` fails). A statistically broken sampler (one-
+  // step walks) failed the checks with one version of the slice walks and
+  // passed them with the next, so it did not make a reliable fixture.
+  ro2["reference_options"] = {{"max_calls", 20000}};
   problems.push_back(ro2);
   return {{"schema", kSuiteSchema},
           {"name", "smoke"},
@@ -56,7 +57,7 @@ json SmokeSuite() {
           // The references get more live points than the nsfg jobs: at nlive
           // 100 the runs disagree in their marginal KS check. Measured: with
           // these settings range-only-s01's and pose-graph-s01's references
-          // are certified; range-only-s02's is broken on purpose (below), so
+          // are certified; range-only-s02's is starved on purpose (below), so
           // the smoke suite exercises both paths.
           {"reference_options", {{"nlive", 400}, {"dlogz", 0.05}}},
           {"solvers",

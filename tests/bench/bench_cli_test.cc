@@ -180,9 +180,11 @@ TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
   EXPECT_THAT(resumed.out, ::testing::HasSubstr("0 to run, 0 reference(s) to build"));
   EXPECT_EQ(ReadFileText(dir + "/a/records/" + a.begin()->first + ".json"), before);
 
-  // The smoke suite exercises both outcomes (measured with its settings):
-  // a certified reference gives its jobs reference metrics; an uncertified
-  // one gives none, and the table says why.
+  // The smoke suite exercises both outcomes: a certified reference gives
+  // its jobs reference metrics; an uncertified one (range-only-s02's,
+  // starved of calls on purpose) gives none, and the table says why (the
+  // wording for a certificate that fails a statistical check is checked in
+  // tests/results/table_test.cc).
   const std::vector<std::string> certified = ReferenceDirs(dir + "/a", true);
   const std::vector<std::string> uncertified = ReferenceDirs(dir + "/a", false);
   ASSERT_FALSE(certified.empty());
@@ -190,7 +192,8 @@ TEST(BenchCli, SmokeSuiteRecordsFollowTheSchemaAndAreDeterministic) {
   const auto table = Nsfg("table " + dir + "/a");
   ASSERT_EQ(table.status, 0) << table.out;
   EXPECT_THAT(table.out, ::testing::HasSubstr("Reference metrics missing"));
-  EXPECT_THAT(table.out, ::testing::HasSubstr("the reference is not certified (failed checks: "));
+  EXPECT_THAT(table.out, ::testing::HasSubstr("range-only-s02 step 2: the reference is unconverged "
+                                              "(failed checks: converged)"));
   for (const std::string& u : uncertified)
     EXPECT_THAT(table.out, ::testing::HasSubstr(fs::path(u).filename().string().substr(0, 12)));
   for (const std::string& c : certified)
