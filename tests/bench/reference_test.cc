@@ -208,15 +208,14 @@ TEST(ReferenceSeed1, StepsOneAndThreeAreCertifiedAtTheDefaults) {
   ExpectSeed1StepCertified(3);
 }
 
-// Disabled: with the adaptive work per point (the default since this
-// session), step 2 (the bimodal mirror-mode step) at seed 102 fails the
-// windowed insertion-index check in one slice run (7 windows of 1000, one at
-// Bonferroni-corrected p = 5.4e-4 against 0.01 / 8; whole-run p = 0.97; log Z
-// 0.054 +- 0.04 against MC 0.03, every other check passes). Before the
-// adaptive work it was certified (log Z 0.054 +- 0.039). Whether this is a
-// phase where the walks do not decorrelate (the mode split) or a false alarm
-// (~0.5 % under the null) is open; enable when settled.
-TEST(ReferenceSeed1, DISABLED_StepTwoIsCertifiedAtTheDefaults) {
+// Step 2 is the bimodal mirror-mode step. It was disabled while one slice
+// run at seed 102 failed the windowed insertion-index check (cube space,
+// adaptive work); in the Gaussian space (NSFG's default since commit
+// 03969af) it is certified at seed 102 with log Z 0.03 against the Monte
+// Carlo 0.03. Its known weakness is elsewhere: the mirror modes' weights
+// drift between runs, and at reference seeds 1-6 two of six references
+// failed marginal_ks (README, "Certified references").
+TEST(ReferenceSeed1, StepTwoIsCertifiedAtTheDefaults) {
   NSFG_REQUIRE_SHARED_DATA();
   ExpectSeed1StepCertified(2);
 }
