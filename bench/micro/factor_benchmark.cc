@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "problems/factor_graph.h"
 #include "problems/factors.h"
@@ -200,46 +201,33 @@ BENCHMARK(BM_GraphGradient_PoseGraph30);
 BENCHMARK(BM_GraphGradient_Plaza1_95);
 BENCHMARK(BM_GraphGradient_Plaza1ADA06_95);
 
-void BM_NsfgTransform_RangeOnly14(benchmark::State& s) {
-  RunNsfg(s, kRangeOnly, 0, NsfgPart::kTransform);
-}
-void BM_NsfgTransform_PoseGraph30(benchmark::State& s) {
-  RunNsfg(s, kPoseGraph, 1, NsfgPart::kTransform);
-}
-void BM_NsfgTransform_Plaza1_95(benchmark::State& s) {
-  RunNsfg(s, kPlaza1, -1, NsfgPart::kTransform);
-}
-void BM_NsfgTransformFromNormals_RangeOnly14(benchmark::State& s) {
-  RunNsfg(s, kRangeOnly, 0, NsfgPart::kTransformFromNormals);
-}
-void BM_NsfgTransformFromNormals_PoseGraph30(benchmark::State& s) {
-  RunNsfg(s, kPoseGraph, 1, NsfgPart::kTransformFromNormals);
-}
-void BM_NsfgTransformFromNormals_Plaza1_95(benchmark::State& s) {
-  RunNsfg(s, kPlaza1, -1, NsfgPart::kTransformFromNormals);
-}
-void BM_NsfgLikelihood_RangeOnly14(benchmark::State& s) {
-  RunNsfg(s, kRangeOnly, 0, NsfgPart::kLikelihood);
-}
-void BM_NsfgLikelihood_PoseGraph30(benchmark::State& s) {
-  RunNsfg(s, kPoseGraph, 1, NsfgPart::kLikelihood);
-}
-void BM_NsfgLikelihood_Plaza1_95(benchmark::State& s) {
-  RunNsfg(s, kPlaza1, -1, NsfgPart::kLikelihood);
-}
-void BM_NsfgLikelihood_Plaza1ADA06_95(benchmark::State& s) {
-  RunNsfg(s, kPlaza1Ada, -1, NsfgPart::kLikelihood);
-}
-BENCHMARK(BM_NsfgTransform_RangeOnly14);
-BENCHMARK(BM_NsfgTransform_PoseGraph30);
-BENCHMARK(BM_NsfgTransform_Plaza1_95);
-BENCHMARK(BM_NsfgTransformFromNormals_RangeOnly14);
-BENCHMARK(BM_NsfgTransformFromNormals_PoseGraph30);
-BENCHMARK(BM_NsfgTransformFromNormals_Plaza1_95);
-BENCHMARK(BM_NsfgLikelihood_RangeOnly14);
-BENCHMARK(BM_NsfgLikelihood_PoseGraph30);
-BENCHMARK(BM_NsfgLikelihood_Plaza1_95);
-BENCHMARK(BM_NsfgLikelihood_Plaza1ADA06_95);
+// BM_NsfgTransform_*, BM_NsfgTransformFromNormals_* and BM_NsfgLikelihood_*
+// on each graph (the likelihood also on the ambiguous Plaza1 variant).
+const bool kNsfgBenchmarksRegistered = [] {
+  struct Graph {
+    const char* name;
+    const char* file;
+    int fallback;
+    bool transform;  // also the two transforms
+  };
+  const Graph graphs[] = {{"RangeOnly14", kRangeOnly, 0, true},
+                          {"PoseGraph30", kPoseGraph, 1, true},
+                          {"Plaza1_95", kPlaza1, -1, true},
+                          {"Plaza1ADA06_95", kPlaza1Ada, -1, false}};
+  const std::pair<const char*, NsfgPart> parts[] = {
+      {"BM_NsfgTransform_", NsfgPart::kTransform},
+      {"BM_NsfgTransformFromNormals_", NsfgPart::kTransformFromNormals},
+      {"BM_NsfgLikelihood_", NsfgPart::kLikelihood}};
+  for (const auto& [prefix, part] : parts) {
+    for (const Graph& g : graphs) {
+      if (part != NsfgPart::kLikelihood && !g.transform) continue;
+      benchmark::RegisterBenchmark(
+          (std::string(prefix) + g.name).c_str(),
+          [g, part = part](benchmark::State& s) { RunNsfg(s, g.file, g.fallback, part); });
+    }
+  }
+  return true;
+}();
 
 }  // namespace
 }  // namespace nsfg
