@@ -124,8 +124,9 @@ std::vector<double> CdfEffectiveSizes(const NsThreadedRun& run, const SampleSet&
     }
   }
   const int nbins = nq + 1;
+  std::vector<double> mass(static_cast<std::size_t>(d) * nbins);
   auto cdf = [&](const auto& weight_of, double* f) {  // f: d nq values
-    std::vector<double> mass(static_cast<std::size_t>(d) * nbins, 0.0);
+    std::fill(mass.begin(), mass.end(), 0.0);
     for (int k = 0; k < n; ++k) {
       const double wk = weight_of(k);
       const std::uint8_t* bk = &bin[static_cast<std::size_t>(k) * d];
@@ -673,18 +674,20 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     ref.checks.push_back(ks);
     end_phase("marginal_ks");
 
+    // The first against the second half of the runs: the floors of the
+    // C2ST and association checks (independent runs, so they include the
+    // run-to-run noise of nested sampling).
+    std::vector<int> first_runs, second_runs;
+    for (int r = 0; r < num_runs; ++r) (r < num_runs / 2 ? first_runs : second_runs).push_back(r);
+    const SampleSet half_a = MergedPoints(runs, first_runs);
+    const SampleSet half_b = MergedPoints(runs, second_runs);
+
     if (options.c2st) {
       // Rows per class: at most c2st_samples, at most half of any set's ESS.
       double min_ess = pooled.weighted.EffectiveSampleSize();
       for (int r = 0; r < num_runs; ++r)
         min_ess =
             std::min({min_ess, single[r].EffectiveSampleSize(), others[r].EffectiveSampleSize()});
-      // Floor: the first against the second half of the runs (independent
-      // runs, so it includes the run-to-run noise of nested sampling).
-      std::vector<int> first_runs, second_runs;
-      for (int r = 0; r < num_runs; ++r) (r < num_runs / 2 ? first_runs : second_runs).push_back(r);
-      const SampleSet half_a = MergedPoints(runs, first_runs);
-      const SampleSet half_b = MergedPoints(runs, second_runs);
       min_ess = std::min({min_ess, half_a.EffectiveSampleSize(), half_b.EffectiveSampleSize()});
       const int n = std::max(20, std::min(options.c2st_samples, static_cast<int>(min_ess / 2)));
       std::vector<double> accuracy(num_runs + 1, 0.5);
@@ -795,11 +798,9 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
         tvs.push_back(tv);
         worst_tv = std::max(worst_tv, tv);
       }
-      std::vector<int> first, second;
-      for (int r = 0; r < num_runs; ++r) (r < num_runs / 2 ? first : second).push_back(r);
-      const double floor = MaxTotalVariation(
-          ParseAssociationWeights(AssociationWeights(graph, MergedPoints(runs, first))),
-          ParseAssociationWeights(AssociationWeights(graph, MergedPoints(runs, second))));
+      const double floor =
+          MaxTotalVariation(ParseAssociationWeights(AssociationWeights(graph, half_a)),
+                            ParseAssociationWeights(AssociationWeights(graph, half_b)));
       ReferenceCheck c = Check("association_weights",
                                "hypothesis weights of each run agree with the other runs: "
                                "largest total variation, at most 3 floor + 0.01 (floor: first "
