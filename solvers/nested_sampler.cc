@@ -138,6 +138,7 @@ class Sampler {
     config.method = options.method;
     config.measure_time = options.measure_likelihood_time;
     config.slice_step_out = options.slice_step_out;
+    config.mode_jumps = options.method == LrpsMethod::kUnif ? 0 : options.mode_jumps;
     config.problem = &problem_;
     config.periodic = problem.periodic;
     std::sort(config.periodic.begin(), config.periodic.end());
@@ -258,6 +259,7 @@ class Sampler {
   bool leave_one_out_ = false;
   std::int64_t bound_proposals_ = 0;
   std::int64_t bound_moves_ = 0;
+  std::int64_t mode_jump_proposals_ = 0, mode_jump_accepts_ = 0;
   std::vector<double> spread2_;
   std::vector<double> loo_factor_;  // see BatchContext::loo_factor
   std::int64_t max_iterations_ = 0;
@@ -600,7 +602,7 @@ void Sampler::AdaptScale() {
     std::int64_t moves = 0, ncall = 0;
     for (int j = 0; j < q; ++j) {
       moves += batch_[j].moves;
-      ncall += batch_[j].ncall;
+      ncall += batch_[j].ncall - batch_[j].jump_calls;
     }
     if (moves > 0) {
       const double extra = static_cast<double>(ncall - moves) / moves;
@@ -640,6 +642,8 @@ void Sampler::AdaptWork() {
   for (int j = 0; j < batch_size_; ++j) {
     bound_moves_ += batch_[j].moves;
     ++bound_proposals_;
+    mode_jump_proposals_ += batch_[j].jump_proposals;
+    mode_jump_accepts_ += batch_[j].jump_accepts;
     // A walk that gave up is discarded; its (zero) jumps say nothing about
     // the mixing of the walks that are used.
     if (batch_[j].outcome != ProposalOutcome::kOk) continue;
@@ -746,6 +750,8 @@ void Sampler::Finalize(bool include_live) {
       bound_proposals_ > 0 ? static_cast<double>(bound_moves_) / bound_proposals_ : 0.0;
   res.lag1_correlation = bound_proposals_ > 0 ? lag1_correlation_ : 0.0;
   res.sweep_logl_correlation = sweep_logl_correlation_;
+  res.mode_jump_proposals = mode_jump_proposals_;
+  res.mode_jump_accepts = mode_jump_accepts_;
 
   // Assemble the points: dead, then live by increasing logl.
   const int num_dead = static_cast<int>(niter_);
@@ -993,6 +999,9 @@ void NestedSamplerOptions::Validate() const {
     InvalidOption("vol_check", "must be finite and >= 1" + Got(vol_check));
   }
   if (queue_size < 1) InvalidOption("queue_size", "must be >= 1" + Got(queue_size));
+  if (mode_jumps < 0 || mode_jumps > 100) {
+    InvalidOption("mode_jumps", "must be in [0, 100]" + Got(mode_jumps));
+  }
   if (threads < 1 || threads > 1024) {
     InvalidOption("threads", "must be in [1, 1024]" + Got(threads));
   }

@@ -106,6 +106,18 @@
 //    downdate; internal/lrps.h, LeaveOneOut), so that the kernel does not
 //    depend on where it starts (`leave_one_out_whitening`).
 //
+// Mode jumps (mode_jumps; rwalk and slice, not in dynesty). Before its
+// moves, a walk makes mode_jumps Metropolis-Hastings proposals that carry
+// its point from an ellipsoid of the bound that contains it to the same
+// whitened position in another one (Tjelmeland & Hegstad 2001; the
+// acceptance ratio has the volume ratio as Jacobian; internal/lrps.cc).
+// Without them, a walk stays in its start's mode, so each mode's share of
+// the live points drifts like an urn and its posterior weight scatters
+// between runs beyond the reported errors (which fails the marginal KS
+// check of a reference); an accepted jump moves a point between modes in
+// proportion to their constrained prior mass. The leave-one-out metric is
+// that of the walk's live start, taken before the jumps.
+//
 // Work per point (adaptive_work, the default; not in dynesty). A walk of T
 // moves that preserves the constrained prior returns a point that is still
 // correlated with its start, a live point; the correlated live set shrinks
@@ -343,6 +355,20 @@ struct NestedSamplerOptions {
   // (no correlation shrinkage there). false (for tests) uses the bound as it
   // is, which biases log Z upwards at high dim / nlive.
   bool leave_one_out_whitening = true;
+  // rwalk and slice: mode-jump proposals at the start of every walk, each
+  // carrying the point from one of the bound's ellipsoids to the same
+  // whitened position in another (Metropolis-Hastings; "Mode jumps" in the
+  // file comment). Only when the bound has 2 or more ellipsoids. Each jump
+  // costs at most one call and O(m dim^2) for m ellipsoids (seed1 step 3
+  // reference with 16: +6 % calls, 1.11x wall). Measured: two 6-D modes
+  // (tests/solvers/nested_sampler_test.cc), weight sd over 8 runs 0.14
+  // without jumps and 0.013-0.022 with 4; the 8-D sensor network (6 seeds)
+  // 0.044 without, 0.031 with 4, 0.012 with 16, and 2 of 4 references
+  // certified with 16 (0 of 4 without). Off by default (0): with 16, 2 of
+  // 10 references of a 10-D linear-Gaussian graph failed the insertion-
+  // index check (0 of 10 without), not yet understood (README, "Mode
+  // jumps").
+  int mode_jumps = 0;
   // Proposals generated per batch from one snapshot. Results depend on it
   // (not on `threads`); use queue_size >= threads for parallel speed-up.
   // Larger values waste more stale proposals (fraction ~ queue_size / (2
@@ -465,6 +491,10 @@ struct NestedSamplerResult {
   // Slice: the last estimate of the correlation of log L's live-rank between
   // the ends of consecutive sweeps (NaN if never measured).
   double sweep_logl_correlation = 0.0;
+  // Mode jumps (rwalk, slice): proposed, and accepted (the walk then
+  // continues from the new point).
+  std::int64_t mode_jump_proposals = 0;
+  std::int64_t mode_jump_accepts = 0;
 
   // Points: the num_iterations dead points in death order, followed (if
   // add_live) by the final live points in increasing likelihood order.

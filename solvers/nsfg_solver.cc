@@ -116,6 +116,9 @@ SolverResult RunNested(const Model& model, const SolverOptions& options) {
       {"sweep_logl_correlation", std::isfinite(ns.sweep_logl_correlation)
                                      ? nlohmann::json(ns.sweep_logl_correlation)
                                      : nlohmann::json(nullptr)},
+      {"mode_jumps", nested.mode_jumps},
+      {"mode_jump_proposals", ns.mode_jump_proposals},
+      {"mode_jump_accepts", ns.mode_jump_accepts},
       {"calls_per_iteration",
        ns.num_iterations > 0 ? static_cast<double>(ns.num_calls) / ns.num_iterations : 0.0},
   };
@@ -408,6 +411,7 @@ void NestedSamplingFromJson(JsonFields* f, SolverOptions* o) {
   f->Double("target_correlation", &n.target_correlation);
   f->Int("max_moves", &n.max_moves);
   f->Double("work_factor", &n.work_factor);
+  f->Int("mode_jumps", &n.mode_jumps);
   f->Double("enlarge", &n.enlarge);
   f->Int("queue_size", &n.queue_size);
   f->Bool("add_live", &n.add_live);
@@ -430,6 +434,7 @@ void NestedSamplingToJson(const SolverOptions& o, nlohmann::json* j) {
       {"target_correlation", n.target_correlation},
       {"max_moves", n.max_moves},
       {"work_factor", n.work_factor},
+      {"mode_jumps", n.mode_jumps},
       {"enlarge", n.enlarge},
       {"queue_size", n.queue_size},
       {"add_live", n.add_live},
@@ -481,6 +486,11 @@ void AddNestedSamplingFlags(SolverFlags* flags) {
       ->capture_default_str();
   app->add_option("--max-moves", n.max_moves,
                   "Adaptive work: cap on moves per new point (0 = max(floor, 10 (dim + 3)))")
+      ->capture_default_str();
+  app->add_option("--mode-jumps", n.mode_jumps,
+                  "rwalk/slice: mode-jump proposals per walk (from one ellipsoid of the bound to "
+                  "another; they move new points between modes by constrained prior mass, not "
+                  "by live points); 0 = none")
       ->capture_default_str();
   app->add_option("--queue-size", n.queue_size,
                   "Proposals per batch (results depend on it, not on --threads)")

@@ -203,6 +203,9 @@ void AddReferenceCommand(CLI::App& app) {
   sub->add_option("--max-moves", cli->options.solver.nested.max_moves,
                   "Adaptive work: cap on moves per new point (0 = max(floor, 10 (dim + 3)))")
       ->capture_default_str();
+  sub->add_option("--mode-jumps", cli->options.solver.nested.mode_jumps,
+                  "Mode-jump proposals per walk (0 = none)")
+      ->capture_default_str();
   sub->add_option("--max-calls", cli->options.solver.nested.max_calls,
                   "Likelihood-call budget per run (0 = no limit)")
       ->capture_default_str();

@@ -165,6 +165,17 @@ bool ProposalWorker::InSupport(double* v) const {
   return true;
 }
 
+bool ProposalWorker::InSupportUnwrapped(const double* v) const {
+  if (!config_.gaussian) return InCube(v, config_.dim);
+  for (int k : config_.periodic) {
+    if (!(v[k] >= 0.0 && v[k] < 1.0)) return false;
+  }
+  for (int k : config_.gaussian_coords) {
+    if (!(std::abs(v[k]) < 8.0)) return false;
+  }
+  return true;
+}
+
 double ProposalWorker::LatentNorm2(const double* v) const {
   double s = 0.0;
   for (int k : config_.gaussian_coords) s += v[k] * v[k];
@@ -201,6 +212,13 @@ bool ProposalWorker::Evaluate(double* logl, ProposalResult* result) {
   }
   *logl = value;
   return true;
+}
+
+void ProposalWorker::CopyEval(double* u_out, double* x_out) const {
+  for (int k = 0; k < config_.dim; ++k) {
+    u_out[k] = u_eval_[k];
+    x_out[k] = x_eval_[k];
+  }
 }
 
 void ProposalWorker::CopyOut(double* u_out, double* x_out) const {
@@ -284,37 +302,12 @@ void ProposalWorker::UniformInBound(const BatchContext& context, Rng* rng, doubl
   const std::int64_t max_calls = kUnifCallsPerDim * (d + 3);
   NSFG_CHECK(context.ellipsoids != nullptr && !context.ellipsoids->empty()) << "no bound";
   const std::vector<Ellipsoid>& ells = *context.ellipsoids;
-  const std::size_t m = ells.size();
   double log_total = kNegInf;
   for (const Ellipsoid& e : ells) log_total = LogAddExp(log_total, e.log_volume());
   // A bound almost entirely outside the cube would loop for long: give up
-  // (kStuck) after this many draws, like a walk that cannot move.
+  // (kStuck, below) after this many draws, like a walk that cannot move.
   constexpr std::int64_t kMaxDraws = 1000000;
-  for (std::int64_t draw = 0; draw < kMaxDraws; ++draw) {
-    std::size_t k = 0;
-    if (m > 1) {
-      double r = rng->Uniform();
-      for (k = 0; k + 1 < m; ++k) {
-        r -= std::exp(ells[k].log_volume() - log_total);
-        if (r < 0.0) break;
-      }
-    }
-    const Ellipsoid& ell = ells[k];
-    RandomInBall(d, rng, dir_.data());
-    const double* axes = ell.axes().data();
-    bool inside = true;
-    for (int i = 0; i < d && inside; ++i) {
-      double v = ell.center()[i];
-      for (int j = 0; j <= i; ++j) v += axes[static_cast<std::ptrdiff_t>(j) * d + i] * dir_[j];
-      u_eval_[i] = v;
-      inside = v > 0.0 && v < 1.0;
-    }
-    if (!inside) continue;
-    if (m > 1) {
-      int q = 0;
-      for (const Ellipsoid& e : ells) q += e.Contains(u_eval_.data());
-      if (q > 1 && rng->Uniform() * q >= 1.0) continue;
-    }
+  while (DrawInUnion(ells, log_total, kMaxDraws, rng)) {
     double logl = kNegInf;
     const bool ok = Evaluate(&logl, result);
     if (!ok || logl > context.logl_star) {
@@ -329,6 +322,120 @@ void ProposalWorker::UniformInBound(const BatchContext& context, Rng* rng, doubl
     if (result->ncall >= max_calls) break;
   }
   Slice(context, rng, u_out, x_out, result);
+}
+
+bool ProposalWorker::DrawInUnion(const std::vector<Ellipsoid>& ells, double log_total,
+                                 std::int64_t max_draws, Rng* rng) {
+  const int d = config_.dim;
+  const std::size_t m = ells.size();
+  for (std::int64_t draw = 0; draw < max_draws; ++draw) {
+    std::size_t k = 0;
+    if (m > 1) {
+      double r = rng->Uniform();
+      for (k = 0; k + 1 < m; ++k) {
+        r -= std::exp(ells[k].log_volume() - log_total);
+        if (r < 0.0) break;
+      }
+    }
+    const Ellipsoid& ell = ells[k];
+    RandomInBall(d, rng, dir_.data());
+    const double* axes = ell.axes().data();
+    for (int i = 0; i < d; ++i) {
+      double v = ell.center()[i];
+      for (int j = 0; j <= i; ++j) v += axes[static_cast<std::ptrdiff_t>(j) * d + i] * dir_[j];
+      u_eval_[i] = v;
+    }
+    if (!InSupportUnwrapped(u_eval_.data())) continue;
+    if (m > 1) {
+      int q = 0;
+      for (const Ellipsoid& e : ells) q += e.Contains(u_eval_.data());
+      if (q > 1 && rng->Uniform() * q >= 1.0) continue;
+    }
+    return true;
+  }
+  return false;
+}
+
+// Mode jumps (Tjelmeland & Hegstad 2001, Scand. J. Stat. 28, 205: mode
+// jumping proposals). A walk from a live point stays in that point's mode,
+// so each mode's share of the live points drifts like an urn (see kUnif in
+// nested_sampler.h) and its posterior weight scatters between runs. When
+// the bound has split into ellipsoids (clusters of live points), a jump
+// takes the current point u from an ellipsoid i that contains it (one of
+// the n(u) containing it, uniformly) to the same whitened position in
+// another ellipsoid j (one of the m - 1 others, uniformly):
+//   u' = c_j + A_j A_i^-1 (u - c_i),
+// so a point at some depth in one Gaussian-like mode lands at the same
+// depth in another. The reverse jump (j -> i from u') maps u' back to u, so
+// with the Jacobian |det A_j / det A_i| = V_j / V_i the move is accepted
+// with probability
+//   min(1, [pi(u') / pi(u)] (V_j / V_i) n(u) / n(u'))
+// if L(u') > L* (pi the prior density: uniform in the cube, N(0, I) in the
+// Gaussian space); a u outside every ellipsoid has no jump (none can reach
+// it either). The kernel preserves the constrained prior whatever the
+// bound, and its moves carry points between modes in proportion to the
+// modes' constrained prior mass, not to their live points: a restoring
+// pull on the urn. Proposals outside the support (periodic coordinates are
+// not wrapped: u' must lie in [0, 1) there) or rejected by the ratio
+// before the constraint cost no call.
+bool ProposalWorker::ModeJumps(const BatchContext& context, Rng* rng, double* logl,
+                               ProposalResult* result) {
+  const std::vector<Ellipsoid>& ells = *context.ellipsoids;
+  const int m = static_cast<int>(ells.size());
+  if (config_.mode_jumps <= 0 || m < 2) return true;
+  const int d = config_.dim;
+  if (jump_which_.size() < ells.size()) {
+    jump_which_.resize(ells.size());
+    jump_other_.resize(ells.size());
+  }
+  auto containing = [&](const double* u, int* which) {
+    int n = 0;
+    for (int k = 0; k < m; ++k) {
+      if (ells[k].Contains(u)) which[n++] = k;
+    }
+    return n;
+  };
+  // The ellipsoids containing the current point: counted once, then taken
+  // over from an accepted jump's target.
+  int n_from = containing(u_cur_.data(), jump_which_.data());
+  for (int jump = 0; jump < config_.mode_jumps && n_from > 0; ++jump) {
+    const int i = jump_which_[rng->UniformInt(static_cast<std::uint64_t>(n_from))];
+    int j = static_cast<int>(rng->UniformInt(static_cast<std::uint64_t>(m - 1)));
+    if (j >= i) ++j;
+    ++result->jump_proposals;
+    ells[i].Whiten(u_cur_.data(), dir_.data());
+    const double* axes = ells[j].axes().data();
+    for (int r = 0; r < d; ++r) {
+      double v = ells[j].center()[r];
+      for (int c = 0; c <= r; ++c) v += axes[static_cast<std::ptrdiff_t>(c) * d + r] * dir_[c];
+      u_eval_[r] = v;
+    }
+    if (!InSupportUnwrapped(u_eval_.data())) continue;
+    // Accept if log U < log_ratio - log n(u'). n(u') >= 1, so a U above the
+    // ratio at n(u') = 1 rejects without counting the ellipsoids around u'.
+    double log_ratio = ells[j].log_volume() - ells[i].log_volume() + std::log(n_from);
+    if (config_.gaussian) {
+      log_ratio += 0.5 * (LatentNorm2(u_cur_.data()) - LatentNorm2(u_eval_.data()));
+    }
+    const double log_u = -ZigguratExponential(rng);
+    if (log_u >= log_ratio) continue;
+    // u' is in ellipsoid j up to rounding; if rounding put it outside, the
+    // reverse jump could not be proposed: reject.
+    const int n_to = containing(u_eval_.data(), jump_other_.data());
+    if (n_to == 0 || log_u >= log_ratio - std::log(n_to)) continue;
+    double value = kNegInf;
+    ++result->jump_calls;
+    if (!Evaluate(&value, result)) return false;
+    if (value > context.logl_star) {
+      std::swap(u_cur_, u_eval_);
+      std::swap(x_cur_, x_eval_);
+      std::swap(jump_which_, jump_other_);
+      n_from = n_to;
+      *logl = value;
+      ++result->jump_accepts;
+    }
+  }
+  return true;
 }
 
 const Ellipsoid& ProposalWorker::Start(const BatchContext& context, Rng* rng, double* logl) {
@@ -377,6 +484,10 @@ void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out,
       context.loo_factor != nullptr ? (*context.loo_factor)[&ell - context.ellipsoids->data()]
                                     : 0.0,
       loo_.data());
+  if (!ModeJumps(context, rng, &logl, result)) {
+    CopyEval(u_out, x_out);
+    return;
+  }
   const double* axes = ell.axes().data();
   const double logl_star = context.logl_star;
   const double scale = context.scale;
@@ -416,10 +527,7 @@ void ProposalWorker::Rwalk(const BatchContext& context, Rng* rng, double* u_out,
     }
     double logl_prop = kNegInf;
     if (!Evaluate(&logl_prop, result)) {
-      for (int k = 0; k < d; ++k) {
-        u_out[k] = u_eval_[k];
-        x_out[k] = x_eval_[k];
-      }
+      CopyEval(u_out, x_out);
       result->accept = accept;
       result->reject = reject;
       return;
@@ -547,18 +655,16 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
     }
     return Evaluate(value, result);
   };
-  auto fail_non_finite = [&]() {
-    for (int k = 0; k < d; ++k) {
-      u_out[k] = u_eval_[k];
-      x_out[k] = x_eval_[k];
-    }
-  };
+  auto fail_non_finite = [&]() { CopyEval(u_out, x_out); };
 
   const LeaveOneOut loo = LeaveOneOut::Make(
       ell, u_cur_.data(),
       context.loo_factor != nullptr ? (*context.loo_factor)[&ell - context.ellipsoids->data()]
                                     : 0.0,
       loo_.data());
+  // The leave-one-out direction is the live start's, taken before a jump:
+  // the bound's metric holds that point whether or not the walk leaves it.
+  if (!ModeJumps(context, rng, &logl, result)) return fail_non_finite();
   const bool ranks = context.sorted_logl != nullptr && context.num_sorted > 0;
   double rank_start = ranks ? LiveRank(context, logl) : 0.0;
   if (loo.g != 0.0) {

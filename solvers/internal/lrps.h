@@ -60,6 +60,8 @@ struct LrpsConfig {
   // Slice: step the window's ends out (NestedSamplerOptions::slice_step_out)
   // or shrink the window only.
   bool slice_step_out = true;
+  // NestedSamplerOptions::mode_jumps.
+  int mode_jumps = 0;
 };
 
 // The read-only snapshot a batch of proposals is generated from.
@@ -155,6 +157,11 @@ struct ProposalResult {
   // Slice: the live-ranks of log L at the start and the end of every full
   // sweep.
   RankPairSums rank_pairs;
+  // Mode jumps proposed, evaluated (inside the support and not rejected by
+  // the prior and volume ratio; included in ncall) and accepted.
+  std::int64_t jump_proposals = 0;
+  std::int64_t jump_calls = 0;
+  std::int64_t jump_accepts = 0;
   double likelihood_seconds = 0.0;
   double bad_logl = 0.0;
   std::exception_ptr error;
@@ -226,6 +233,9 @@ class ProposalWorker {
   // LrpsSpace::kCube; for kGaussian, the periodic coordinates in [0, 1) and
   // every latent with 0 < Phi(z) < 1 in double precision (|z| < 8).
   bool InSupport(double* v) const;
+  // InSupport without wrapping: periodic coordinates must lie in [0, 1)
+  // (the open cube for kCube, as UniformInBound's draws).
+  bool InSupportUnwrapped(const double* v) const;
   // Sum of z^2 over the Gaussian latents of v (0 for kCube).
   double LatentNorm2(const double* v) const;
   void Uniform(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
@@ -236,10 +246,22 @@ class ProposalWorker {
                       ProposalResult* result);
   void Slice(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
              ProposalResult* result);
+  // Draws u_eval_ uniformly on the union of `ells` (log_total the log of
+  // their summed volumes) cut by the prior's support, periodic coordinates
+  // unwrapped (in [0, 1)); false if none of max_draws draws landed there.
+  bool DrawInUnion(const std::vector<Ellipsoid>& ells, double log_total, std::int64_t max_draws,
+                   Rng* rng);
+  // Mode jumps at a walk's start (u_cur_, *logl): config_.mode_jumps
+  // proposals that carry the point from an ellipsoid of the bound to the
+  // same whitened position in another (see lrps.cc). False on a non-finite
+  // log-likelihood (u_eval_/x_eval_ hold the point).
+  bool ModeJumps(const BatchContext& context, Rng* rng, double* logl, ProposalResult* result);
   // Starts a chain: copies a random eligible live point into u_cur_/x_cur_
   // and returns the ellipsoid to use.
   const Ellipsoid& Start(const BatchContext& context, Rng* rng, double* logl);
   void CopyOut(double* u_out, double* x_out) const;
+  // Copies u_eval_/x_eval_ (a point that failed to evaluate) out.
+  void CopyEval(double* u_out, double* x_out) const;
 
   LrpsConfig config_;
   AlignedArray u_cur_, x_cur_;    // current chain state
@@ -253,6 +275,8 @@ class ProposalWorker {
   AlignedArray basis_a_;          // slice: A times each basis direction
   AlignedArray loo_a_;            // slice: A e of the leave-one-out correction
   std::vector<int> sweep_order_;  // slice: the order of a later sweep
+  std::vector<int> jump_which_;   // mode jumps: the ellipsoids containing u_cur_
+  std::vector<int> jump_other_;   // mode jumps: those containing a proposal
 };
 
 // Fills out[0..dim) with a point uniform in the unit ball: dir / |dir| with

@@ -15,6 +15,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -158,6 +159,7 @@ TEST(NestedSampler, OptionsValidateRejectsBadFields) {
   bad([](auto& o) { o.vol_dec = 0.0; }, "vol_dec");
   bad([](auto& o) { o.vol_check = 0.5; }, "vol_check");
   bad([](auto& o) { o.queue_size = 0; }, "queue_size");
+  bad([](auto& o) { o.mode_jumps = -1; }, "mode_jumps");
   bad([](auto& o) { o.threads = 0; }, "threads");
   bad([](auto& o) { o.num_shrinkage_draws = -1; }, "num_shrinkage_draws");
   bad([](auto& o) { o.progress_interval = -1; }, "progress_interval");
@@ -459,6 +461,65 @@ TEST(NestedSampler, UnifModeWeightsScatterOnlyBinomially) {
   for (double v : weights) mean += v / runs;
   for (double v : weights) var += (v - mean) * (v - mean) / (runs - 1);
   EXPECT_LT(std::sqrt(var), 0.07) << "mean " << mean;
+}
+
+// The same two modes with slice walks in the Gaussian space, with and
+// without mode jumps (NestedSamplerOptions::mode_jumps). Without them each
+// mode's share of the live points drifts like an urn; the jumps carry
+// points between the two ellipsoids of the bound by constrained prior mass.
+// Eight runs each, a seed per run: with jumps every weight within 4
+// binomial sd of 0.3 and their sample sd below 0.07.
+std::vector<double> SliceModeWeights(int mode_jumps, std::uint64_t seed0, double* jump_rate) {
+  const int d = 6, nlive = 200, runs = 8;
+  const double w = 0.3, s = 0.02;
+  std::vector<double> right(d, 0.4), left(d, -0.4);
+  right[1] = -0.2;
+  NestedSamplerProblem p;
+  p.dim = d;
+  p.prior_transform = BoxPrior(d, -1.0, 1.0);
+  p.log_likelihood = [=](const double* x) {
+    return LogAddExp(std::log(w) + LogGaussian(x, right, s),
+                     std::log(1.0 - w) + LogGaussian(x, left, s));
+  };
+  const double exact = -d * std::log(2.0);
+  std::vector<double> weights;
+  double proposed = 0.0, accepted = 0.0;
+  for (int r = 0; r < runs; ++r) {
+    NestedSamplerOptions o;
+    o.nlive = nlive;
+    o.dlogz = 0.1;
+    o.method = LrpsMethod::kSlice;
+    o.space = LrpsSpace::kGaussian;
+    o.mode_jumps = mode_jumps;
+    o.seed = seed0 + r;
+    const NestedSamplerResult res = RunNestedSampler(p, o);
+    EXPECT_EQ(res.status, NestedSamplerStatus::kConverged) << res.message;
+    EXPECT_NEAR(res.log_evidence, exact, 4.0 * ErrorScale(res)) << res.BriefReport();
+    weights.push_back(WeightRightOfZero(res));
+    proposed += static_cast<double>(res.mode_jump_proposals);
+    accepted += static_cast<double>(res.mode_jump_accepts);
+  }
+  *jump_rate = proposed > 0.0 ? accepted / proposed : 0.0;
+  return weights;
+}
+
+double SampleSd(const std::vector<double>& v) {
+  double mean = 0.0, var = 0.0;
+  for (double x : v) mean += x / v.size();
+  for (double x : v) var += (x - mean) * (x - mean) / (v.size() - 1);
+  return std::sqrt(var);
+}
+
+TEST(NestedSampler, ModeJumpsKeepSliceModeWeightsBinomial) {
+  double rate0 = 0.0, rate = 0.0;
+  const std::vector<double> without = SliceModeWeights(0, 640, &rate0);
+  const std::vector<double> with = SliceModeWeights(4, 660, &rate);
+  std::printf("slice mode weight sd: %.3f without mode jumps, %.3f with (acceptance %.3f)\n",
+              SampleSd(without), SampleSd(with), rate);
+  EXPECT_EQ(rate0, 0.0);
+  EXPECT_GT(rate, 0.05);
+  for (double v : with) EXPECT_NEAR(v, 0.3, 4.0 * std::sqrt(0.3 * 0.7 / 200.0));
+  EXPECT_LT(SampleSd(with), 0.07);
 }
 
 TEST(NestedSampler, UnifRefusesTheGaussianSpace) {
