@@ -364,9 +364,10 @@ struct NestedSamplerOptions {
   // (tests/solvers/nested_sampler_test.cc), weight sd over 8 runs 0.14
   // without jumps and 0.013-0.022 with 4; the 8-D sensor network (6 seeds)
   // 0.044 without, 0.031 with 4, 0.012 with 16, and 2 of 4 references
-  // certified with 16 (0 of 4 without). Off by default (0): with 16, 2 of
-  // 10 references of a 10-D linear-Gaussian graph failed the insertion-
-  // index check (0 of 10 without), not yet understood (README, "Mode
+  // certified with 16 (0 of 4 without). Off by default (0): on the
+  // range-only mirror modes the bound splits into many pieces of one
+  // curved mode, few jumps cross (acceptance 4-6 %), and the paper suite
+  // certified 21 of 25 references with 16 jumps as without (README, "Mode
   // jumps").
   int mode_jumps = 0;
   // Proposals generated per batch from one snapshot. Results depend on it
