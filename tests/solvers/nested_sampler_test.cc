@@ -428,50 +428,23 @@ TEST(NestedSampler, AsymmetricMixtureUnif) { CheckMixture(0.3, LrpsMethod::kUnif
 // urn and its posterior weight scatters between runs with sd ~ sqrt(w (1 -
 // w) H / nlive) ~ 0.1 here; unif draws from the whole bound, so the weight's
 // scatter is that of a binomial with ~nlive draws (sd ~ 0.03 at nlive 200).
-// Eight runs, a seed each: every weight within 4 sd of 0.3 with the
-// binomial sd, and their sample sd below 0.07.
-TEST(NestedSampler, UnifModeWeightsScatterOnlyBinomially) {
-  const int d = 6, nlive = 200, runs = 8;
-  const double w = 0.3, s = 0.02;
-  std::vector<double> right(d, 0.4), left(d, -0.4);
-  right[1] = -0.2;
-  NestedSamplerProblem p;
-  p.dim = d;
-  p.prior_transform = BoxPrior(d, -1.0, 1.0);
-  p.log_likelihood = [=](const double* x) {
-    return LogAddExp(std::log(w) + LogGaussian(x, right, s),
-                     std::log(1.0 - w) + LogGaussian(x, left, s));
-  };
-  const double exact = -d * std::log(2.0);
+// Eight runs with `options` (nlive 200, a seed each from seed0): each one
+// converged with log Z within 4 errors of the exact value.
+struct ModeWeightRuns {
   std::vector<double> weights;
-  for (int r = 0; r < runs; ++r) {
-    NestedSamplerOptions o;
-    o.nlive = nlive;
-    o.dlogz = 0.1;
-    o.method = LrpsMethod::kUnif;
-    o.seed = 610 + r;
-    const NestedSamplerResult res = RunNestedSampler(p, o);
-    ASSERT_EQ(res.status, NestedSamplerStatus::kConverged) << res.message;
-    EXPECT_NEAR(res.log_evidence, exact, 4.0 * ErrorScale(res)) << res.BriefReport();
-    weights.push_back(WeightRightOfZero(res));
-    const double se = std::sqrt(w * (1.0 - w) * (1.0 / res.effective_sample_size + 1.0 / nlive));
-    EXPECT_NEAR(weights.back(), w, 4.0 * se) << "run " << r;
+  std::vector<double> binomial_sd;  // per run, from its ESS and nlive
+  double jump_acceptance = 0.0;     // over all runs (0 without jumps)
+  double Sd() const {
+    double mean = 0.0, var = 0.0;
+    for (double v : weights) mean += v / weights.size();
+    for (double v : weights) var += (v - mean) * (v - mean) / (weights.size() - 1);
+    return std::sqrt(var);
   }
-  double mean = 0.0, var = 0.0;
-  for (double v : weights) mean += v / runs;
-  for (double v : weights) var += (v - mean) * (v - mean) / (runs - 1);
-  EXPECT_LT(std::sqrt(var), 0.07) << "mean " << mean;
-}
-
-// The same two modes with slice walks in the Gaussian space, with and
-// without mode jumps (NestedSamplerOptions::mode_jumps). Without them each
-// mode's share of the live points drifts like an urn; the jumps carry
-// points between the two ellipsoids of the bound by constrained prior mass.
-// Eight runs each, a seed per run: with jumps every weight within 4
-// binomial sd of 0.3 and their sample sd below 0.07.
-std::vector<double> SliceModeWeights(int mode_jumps, std::uint64_t seed0, double* jump_rate) {
-  const int d = 6, nlive = 200, runs = 8;
-  const double w = 0.3, s = 0.02;
+};
+constexpr double kModeWeight = 0.3;
+ModeWeightRuns RunTwoNarrowModes(NestedSamplerOptions options, std::uint64_t seed0) {
+  const int d = 6, runs = 8;
+  const double w = kModeWeight, s = 0.02;
   std::vector<double> right(d, 0.4), left(d, -0.4);
   right[1] = -0.2;
   NestedSamplerProblem p;
@@ -482,44 +455,53 @@ std::vector<double> SliceModeWeights(int mode_jumps, std::uint64_t seed0, double
                      std::log(1.0 - w) + LogGaussian(x, left, s));
   };
   const double exact = -d * std::log(2.0);
-  std::vector<double> weights;
+  options.nlive = 200;
+  options.dlogz = 0.1;
+  ModeWeightRuns out;
   double proposed = 0.0, accepted = 0.0;
   for (int r = 0; r < runs; ++r) {
-    NestedSamplerOptions o;
-    o.nlive = nlive;
-    o.dlogz = 0.1;
-    o.method = LrpsMethod::kSlice;
-    o.space = LrpsSpace::kGaussian;
-    o.mode_jumps = mode_jumps;
-    o.seed = seed0 + r;
-    const NestedSamplerResult res = RunNestedSampler(p, o);
+    options.seed = seed0 + r;
+    const NestedSamplerResult res = RunNestedSampler(p, options);
     EXPECT_EQ(res.status, NestedSamplerStatus::kConverged) << res.message;
     EXPECT_NEAR(res.log_evidence, exact, 4.0 * ErrorScale(res)) << res.BriefReport();
-    weights.push_back(WeightRightOfZero(res));
+    out.weights.push_back(WeightRightOfZero(res));
+    out.binomial_sd.push_back(
+        std::sqrt(w * (1.0 - w) * (1.0 / res.effective_sample_size + 1.0 / options.nlive)));
     proposed += static_cast<double>(res.mode_jump_proposals);
     accepted += static_cast<double>(res.mode_jump_accepts);
   }
-  *jump_rate = proposed > 0.0 ? accepted / proposed : 0.0;
-  return weights;
+  out.jump_acceptance = proposed > 0.0 ? accepted / proposed : 0.0;
+  return out;
 }
 
-double SampleSd(const std::vector<double>& v) {
-  double mean = 0.0, var = 0.0;
-  for (double x : v) mean += x / v.size();
-  for (double x : v) var += (x - mean) * (x - mean) / (v.size() - 1);
-  return std::sqrt(var);
+// unif: every weight within 4 binomial sd of 0.3, their sample sd below 0.07.
+TEST(NestedSampler, UnifModeWeightsScatterOnlyBinomially) {
+  NestedSamplerOptions o;
+  o.method = LrpsMethod::kUnif;
+  const ModeWeightRuns runs = RunTwoNarrowModes(o, 610);
+  for (std::size_t r = 0; r < runs.weights.size(); ++r)
+    EXPECT_NEAR(runs.weights[r], kModeWeight, 4.0 * runs.binomial_sd[r]) << "run " << r;
+  EXPECT_LT(runs.Sd(), 0.07);
 }
 
+// Slice walks in the Gaussian space, with and without mode jumps
+// (NestedSamplerOptions::mode_jumps). The jumps carry points between the
+// two ellipsoids of the bound by constrained prior mass: with them every
+// weight within 4 binomial sd of 0.3 and their sample sd below 0.07.
 TEST(NestedSampler, ModeJumpsKeepSliceModeWeightsBinomial) {
-  double rate0 = 0.0, rate = 0.0;
-  const std::vector<double> without = SliceModeWeights(0, 640, &rate0);
-  const std::vector<double> with = SliceModeWeights(4, 660, &rate);
+  NestedSamplerOptions o;
+  o.method = LrpsMethod::kSlice;
+  o.space = LrpsSpace::kGaussian;
+  const ModeWeightRuns without = RunTwoNarrowModes(o, 640);
+  o.mode_jumps = 4;
+  const ModeWeightRuns with = RunTwoNarrowModes(o, 660);
   std::printf("slice mode weight sd: %.3f without mode jumps, %.3f with (acceptance %.3f)\n",
-              SampleSd(without), SampleSd(with), rate);
-  EXPECT_EQ(rate0, 0.0);
-  EXPECT_GT(rate, 0.05);
-  for (double v : with) EXPECT_NEAR(v, 0.3, 4.0 * std::sqrt(0.3 * 0.7 / 200.0));
-  EXPECT_LT(SampleSd(with), 0.07);
+              without.Sd(), with.Sd(), with.jump_acceptance);
+  EXPECT_EQ(without.jump_acceptance, 0.0);
+  EXPECT_GT(with.jump_acceptance, 0.05);
+  for (std::size_t r = 0; r < with.weights.size(); ++r)
+    EXPECT_NEAR(with.weights[r], kModeWeight, 4.0 * with.binomial_sd[r]) << "run " << r;
+  EXPECT_LT(with.Sd(), 0.07);
 }
 
 TEST(NestedSampler, UnifRefusesTheGaussianSpace) {
