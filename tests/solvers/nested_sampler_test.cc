@@ -440,6 +440,13 @@ struct ModeWeightRuns {
     for (double v : weights) var += (v - mean) * (v - mean) / (weights.size() - 1);
     return std::sqrt(var);
   }
+  // Every weight within 4 binomial sd of the truth, their sample sd below
+  // 0.07 (the urn's is ~0.1).
+  void ExpectBinomialScatter(double truth) const {
+    for (std::size_t r = 0; r < weights.size(); ++r)
+      EXPECT_NEAR(weights[r], truth, 4.0 * binomial_sd[r]) << "run " << r;
+    EXPECT_LT(Sd(), 0.07);
+  }
 };
 constexpr double kModeWeight = 0.3;
 ModeWeightRuns RunTwoNarrowModes(NestedSamplerOptions options, std::uint64_t seed0) {
@@ -478,10 +485,7 @@ ModeWeightRuns RunTwoNarrowModes(NestedSamplerOptions options, std::uint64_t see
 TEST(NestedSampler, UnifModeWeightsScatterOnlyBinomially) {
   NestedSamplerOptions o;
   o.method = LrpsMethod::kUnif;
-  const ModeWeightRuns runs = RunTwoNarrowModes(o, 610);
-  for (std::size_t r = 0; r < runs.weights.size(); ++r)
-    EXPECT_NEAR(runs.weights[r], kModeWeight, 4.0 * runs.binomial_sd[r]) << "run " << r;
-  EXPECT_LT(runs.Sd(), 0.07);
+  RunTwoNarrowModes(o, 610).ExpectBinomialScatter(kModeWeight);
 }
 
 // Slice walks in the Gaussian space, with and without mode jumps
@@ -499,9 +503,7 @@ TEST(NestedSampler, ModeJumpsKeepSliceModeWeightsBinomial) {
               without.Sd(), with.Sd(), with.jump_acceptance);
   EXPECT_EQ(without.jump_acceptance, 0.0);
   EXPECT_GT(with.jump_acceptance, 0.05);
-  for (std::size_t r = 0; r < with.weights.size(); ++r)
-    EXPECT_NEAR(with.weights[r], kModeWeight, 4.0 * with.binomial_sd[r]) << "run " << r;
-  EXPECT_LT(with.Sd(), 0.07);
+  with.ExpectBinomialScatter(kModeWeight);
 }
 
 TEST(NestedSampler, UnifRefusesTheGaussianSpace) {
