@@ -311,10 +311,7 @@ void ProposalWorker::UniformInBound(const BatchContext& context, Rng* rng, doubl
     double logl = kNegInf;
     const bool ok = Evaluate(&logl, result);
     if (!ok || logl > context.logl_star) {
-      for (int i = 0; i < d; ++i) {
-        u_out[i] = u_eval_[i];
-        x_out[i] = x_eval_[i];
-      }
+      CopyEval(u_out, x_out);
       if (ok) result->logl = logl;
       result->moves = 1;
       return;
