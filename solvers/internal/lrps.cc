@@ -302,30 +302,13 @@ void ProposalWorker::UniformInBound(const BatchContext& context, Rng* rng, doubl
   const std::int64_t max_calls = kUnifCallsPerDim * (d + 3);
   NSFG_CHECK(context.ellipsoids != nullptr && !context.ellipsoids->empty()) << "no bound";
   const std::vector<Ellipsoid>& ells = *context.ellipsoids;
+  const std::size_t m = ells.size();
   double log_total = kNegInf;
   for (const Ellipsoid& e : ells) log_total = LogAddExp(log_total, e.log_volume());
   // A bound almost entirely outside the cube would loop for long: give up
-  // (kStuck, below) after this many draws, like a walk that cannot move.
+  // (kStuck) after this many draws, like a walk that cannot move.
   constexpr std::int64_t kMaxDraws = 1000000;
-  while (DrawInUnion(ells, log_total, kMaxDraws, rng)) {
-    double logl = kNegInf;
-    const bool ok = Evaluate(&logl, result);
-    if (!ok || logl > context.logl_star) {
-      CopyEval(u_out, x_out);
-      if (ok) result->logl = logl;
-      result->moves = 1;
-      return;
-    }
-    if (result->ncall >= max_calls) break;
-  }
-  Slice(context, rng, u_out, x_out, result);
-}
-
-bool ProposalWorker::DrawInUnion(const std::vector<Ellipsoid>& ells, double log_total,
-                                 std::int64_t max_draws, Rng* rng) {
-  const int d = config_.dim;
-  const std::size_t m = ells.size();
-  for (std::int64_t draw = 0; draw < max_draws; ++draw) {
+  for (std::int64_t draw = 0; draw < kMaxDraws; ++draw) {
     std::size_t k = 0;
     if (m > 1) {
       double r = rng->Uniform();
@@ -337,20 +320,30 @@ bool ProposalWorker::DrawInUnion(const std::vector<Ellipsoid>& ells, double log_
     const Ellipsoid& ell = ells[k];
     RandomInBall(d, rng, dir_.data());
     const double* axes = ell.axes().data();
-    for (int i = 0; i < d; ++i) {
+    bool inside = true;
+    for (int i = 0; i < d && inside; ++i) {
       double v = ell.center()[i];
       for (int j = 0; j <= i; ++j) v += axes[static_cast<std::ptrdiff_t>(j) * d + i] * dir_[j];
       u_eval_[i] = v;
+      inside = v > 0.0 && v < 1.0;
     }
-    if (!InSupportUnwrapped(u_eval_.data())) continue;
+    if (!inside) continue;
     if (m > 1) {
       int q = 0;
       for (const Ellipsoid& e : ells) q += e.Contains(u_eval_.data());
       if (q > 1 && rng->Uniform() * q >= 1.0) continue;
     }
-    return true;
+    double logl = kNegInf;
+    const bool ok = Evaluate(&logl, result);
+    if (!ok || logl > context.logl_star) {
+      CopyEval(u_out, x_out);
+      if (ok) result->logl = logl;
+      result->moves = 1;
+      return;
+    }
+    if (result->ncall >= max_calls) break;
   }
-  return false;
+  Slice(context, rng, u_out, x_out, result);
 }
 
 // Mode jumps (Tjelmeland & Hegstad 2001, Scand. J. Stat. 28, 205: mode

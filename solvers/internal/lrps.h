@@ -234,7 +234,7 @@ class ProposalWorker {
   // every latent with 0 < Phi(z) < 1 in double precision (|z| < 8).
   bool InSupport(double* v) const;
   // InSupport without wrapping: periodic coordinates must lie in [0, 1)
-  // (the open cube for kCube, as UniformInBound's draws).
+  // (the open cube for kCube); for mode jumps, which do not wrap.
   bool InSupportUnwrapped(const double* v) const;
   // Sum of z^2 over the Gaussian latents of v (0 for kCube).
   double LatentNorm2(const double* v) const;
@@ -246,11 +246,6 @@ class ProposalWorker {
                       ProposalResult* result);
   void Slice(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
              ProposalResult* result);
-  // Draws u_eval_ uniformly on the union of `ells` (log_total the log of
-  // their summed volumes) cut by the prior's support, periodic coordinates
-  // unwrapped (in [0, 1)); false if none of max_draws draws landed there.
-  bool DrawInUnion(const std::vector<Ellipsoid>& ells, double log_total, std::int64_t max_draws,
-                   Rng* rng);
   // Mode jumps at a walk's start (u_cur_, *logl): config_.mode_jumps
   // proposals that carry the point from an ellipsoid of the bound to the
   // same whitened position in another (see lrps.cc). False on a non-finite
