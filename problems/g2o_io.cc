@@ -81,8 +81,7 @@ template <int N>
 bool InvertSpd(const Eigen::Matrix<double, N, N>& m, Eigen::Matrix<double, N, N>* inverse) {
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> eig(m);
   if (eig.info() != Eigen::Success || !(eig.eigenvalues().minCoeff() > 0.0)) return false;
-  const Eigen::Matrix<double, N, N> inv = m.inverse();
-  *inverse = 0.5 * (inv + inv.transpose());
+  *inverse = SpdInverse<N>(m);
   return inverse->allFinite();
 }
 
@@ -397,9 +396,9 @@ void ApplyToroEquivalences(ParsedFile* file, const std::string& path) {
       }
       // TORO's merge of two edges v1 -> x.
       Edge& e1 = edges[parallel];
-      const Eigen::Matrix3d i1 = Eigen::Matrix3d(e1.covariance).inverse();
-      const Eigen::Matrix3d i2 = c1x.inverse();
-      const Eigen::Matrix3d cm = (i1 + i2).inverse();
+      const Eigen::Matrix3d i1 = SpdInverse<3>(Eigen::Matrix3d(e1.covariance));
+      const Eigen::Matrix3d i2 = SpdInverse<3>(c1x);
+      const Eigen::Matrix3d cm = SpdInverse<3>(Eigen::Matrix3d(i1 + i2));
       const Eigen::Matrix3d s1 = cm * i1, s2 = cm * i2;
       const Eigen::Vector3d p1x = e1.measured;
       const Eigen::Vector3d p = s1 * p1x + s2 * t1x;
@@ -560,10 +559,39 @@ long CanonicalId(const Key& key, char prefix) {
   return id;
 }
 
+std::string FactorLabel(const Factor& f) {
+  std::string keys;
+  for (const Key& k : f.keys()) keys += (keys.empty() ? "" : ", ") + k;
+  return std::string("factor ") + f.TypeName() + " (" + keys + ")";
+}
+
+// The information matrix I = Sigma^-1 as g2o's upper triangle, after the
+// reader's own checks on I (InvertSpd, then the covariance check of
+// GaussianNoise), so that what is written reads back; the written numbers
+// are I's exact bits (FormatDouble). A covariance so ill-conditioned that
+// its rounded inverse is no longer positive definite is an InputError
+// naming the factor.
 template <int N>
-std::string UpperTriangle(const Eigen::Matrix<double, N, N>& covariance) {
-  Eigen::Matrix<double, N, N> info;
-  NSFG_CHECK(InvertSpd<N>(covariance, &info)) << "a factor's covariance is not invertible";
+std::string UpperTriangle(const Eigen::Matrix<double, N, N>& covariance, const Factor& f) {
+  Eigen::Matrix<double, N, N> info, back;
+  bool readable = InvertSpd<N>(covariance, &info) && InvertSpd<N>(info, &back);
+  if (readable) {
+    try {
+      GaussianNoise<N>::FromCovariance(back, "covariance");
+    } catch (const InputError&) {
+      readable = false;
+    }
+  }
+  if (!readable) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> eig(covariance);
+    const auto magnitude = eig.eigenvalues().cwiseAbs();
+    throw InputError(FactorLabel(f) +
+                     " cannot be written to g2o: its covariance is too ill-conditioned "
+                     "(condition number " +
+                     FormatDouble(magnitude.maxCoeff() / magnitude.minCoeff()) +
+                     ") for its inverse, the information matrix g2o stores, to read back as "
+                     "positive definite");
+  }
   std::string out;
   for (int r = 0; r < N; ++r)
     for (int c = r; c < N; ++c) {
@@ -673,24 +701,22 @@ void WriteG2o(const Problem& problem, std::ostream& out) {
       const Pose2& m = b->measured();
       text << "EDGE_SE2 " << ids.at(b->keys()[0]) << " " << ids.at(b->keys()[1]) << " "
            << FormatDouble(m.x()) << " " << FormatDouble(m.y()) << " " << FormatDouble(m.theta())
-           << UpperTriangle<3>(b->noise().covariance()) << "\n";
+           << UpperTriangle<3>(b->noise().covariance(), *b) << "\n";
     } else if (const auto* o = dynamic_cast<const SE2PointObservationFactor*>(raw)) {
       text << "EDGE_SE2_XY " << ids.at(o->keys()[0]) << " " << ids.at(o->keys()[1]) << " "
            << FormatDouble(o->measured()[0]) << " " << FormatDouble(o->measured()[1])
-           << UpperTriangle<2>(o->noise().covariance()) << "\n";
+           << UpperTriangle<2>(o->noise().covariance(), *o) << "\n";
     } else if (const auto* p = dynamic_cast<const SE2PriorFactor*>(raw)) {
       const Pose2& m = p->mean();
       text << "EDGE_PRIOR_SE2 " << ids.at(p->keys()[0]) << " " << FormatDouble(m.x()) << " "
            << FormatDouble(m.y()) << " " << FormatDouble(m.theta())
-           << UpperTriangle<3>(p->noise().covariance()) << "\n";
+           << UpperTriangle<3>(p->noise().covariance(), *p) << "\n";
     } else if (const auto* q = dynamic_cast<const R2PriorFactor*>(raw)) {
       text << "EDGE_PRIOR_XY " << ids.at(q->keys()[0]) << " " << FormatDouble(q->mean()[0]) << " "
-           << FormatDouble(q->mean()[1]) << UpperTriangle<2>(q->noise().covariance()) << "\n";
+           << FormatDouble(q->mean()[1]) << UpperTriangle<2>(q->noise().covariance(), *q) << "\n";
     } else {
-      std::string keys;
-      for (const Key& k : f->keys()) keys += (keys.empty() ? "" : ", ") + k;
-      throw InputError(std::string("factor ") + f->TypeName() + " (" + keys +
-                       ") cannot be written to g2o (supported: "
+      throw InputError(FactorLabel(*f) +
+                       " cannot be written to g2o (supported: "
                        "SE2RelativeGaussianLikelihoodFactor, " +
                        SE2PointObservationFactor::kTypeName +
                        ", UnarySE2ApproximateGaussianPriorFactor, UnaryR2GaussianPriorFactor)");

@@ -2,7 +2,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <Eigen/LU>
 
 namespace nsfg {
 
@@ -12,8 +11,11 @@ GaussianNoise<N> GaussianNoise<N>::FromCovariance(const Matrix& covariance,
   Check(covariance, field);
   GaussianNoise noise;
   noise.covariance_ = covariance;
-  const Matrix information = covariance.inverse();
-  Eigen::LLT<Matrix> llt(0.5 * (information + information.transpose()));
+  const Matrix information = SpdInverse<N>(covariance);
+  Eigen::LLT<Matrix> llt(information);
+  if (llt.info() != Eigen::Success)
+    throw InputError(field +
+                     " is too ill-conditioned: its inverse is not numerically positive definite");
   noise.sqrt_information_ = llt.matrixU();
   Eigen::SelfAdjointEigenSolver<Matrix> eig(covariance);
   noise.sqrt_covariance_ = eig.eigenvectors() * eig.eigenvalues().cwiseSqrt().asDiagonal() *
@@ -26,7 +28,7 @@ template <int N>
 GaussianNoise<N> GaussianNoise<N>::FromInformation(const Matrix& information,
                                                    const std::string& field) {
   Check(information, field);
-  return FromCovariance(information.inverse(), field);
+  return FromCovariance(SpdInverse<N>(information), field);
 }
 
 template <int N>
@@ -44,7 +46,16 @@ void GaussianNoise<N>::Check(const Matrix& m, const std::string& field) {
   if (!(eig.eigenvalues().minCoeff() > 0.0)) throw InputError(field + " is not positive definite");
 }
 
+template <int N>
+Eigen::Matrix<double, N, N> SpdInverse(const Eigen::Matrix<double, N, N>& m) {
+  using Matrix = Eigen::Matrix<double, N, N>;
+  const Matrix inverse = m.ldlt().solve(Matrix::Identity());
+  return 0.5 * (inverse + inverse.transpose());
+}
+
 template class GaussianNoise<2>;
 template class GaussianNoise<3>;
+template Eigen::Matrix2d SpdInverse<2>(const Eigen::Matrix2d&);
+template Eigen::Matrix3d SpdInverse<3>(const Eigen::Matrix3d&);
 
 }  // namespace nsfg

@@ -62,4 +62,13 @@ class GaussianNoise {
 extern template class GaussianNoise<2>;
 extern template class GaussianNoise<3>;
 
+// The inverse of a symmetric positive definite matrix, by LDLT, symmetrised;
+// relative error about cond(m) * epsilon. (Eigen's inverse() of a fixed 3x3
+// is the cofactor formula, which loses every digit once cond(m) is ~1e11: for
+// the covariance of a g2o information matrix with eigenvalues 1, 4e10,
+// 2.6e11 it returns a matrix 100 % off, not positive definite.) Instantiated
+// in gaussian_noise.cc for N = 2, 3.
+template <int N>
+Eigen::Matrix<double, N, N> SpdInverse(const Eigen::Matrix<double, N, N>& m);
+
 }  // namespace nsfg

@@ -536,6 +536,56 @@ TEST(G2oIo, InformationNotPositiveDefinite) {
             "bad.g2o:3: information matrix is not positive definite");
 }
 
+// An information matrix with eigenvalues 1, 4.1e10, 2.6e11 (cond 2.6e11, a
+// fuzz finding of TORO: regressions/toro/ill_conditioned_information.graph).
+// Eigen's cofactor inverse() of its covariance was 100 % off and not positive
+// definite, so the factor whitened with garbage and the written g2o did not
+// read back; by LDLT both agree with the file to cond * epsilon.
+const char kIllConditionedEdge[] =
+    "EDGE_SE2 0 1 1 0 0 244897166815.83316 49497917427.031921 5127796171.4273148 "
+    "51347147397.84671 -7370316313.0214424 1816812508.5840607\n";
+
+Eigen::Matrix3d IllConditionedInformation() {
+  Eigen::Matrix3d info;
+  info << 244897166815.83316, 49497917427.031921, 5127796171.4273148,  //
+      49497917427.031921, 51347147397.84671, -7370316313.0214424,      //
+      5127796171.4273148, -7370316313.0214424, 1816812508.5840607;
+  return info;
+}
+
+Eigen::Matrix3d WhiteningInformation(const Problem& p, int factor) {
+  const auto* e = dynamic_cast<const SE2BetweenFactor*>(p.graph.factors()[factor].get());
+  if (e == nullptr) return Eigen::Matrix3d::Zero();
+  const Eigen::Matrix3d u = e->noise().sqrt_information();
+  return u.transpose() * u;
+}
+
+TEST(G2oIo, IllConditionedInformationWhitensAndRoundTrips) {
+  const Problem p =
+      ReadText("VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\n" + std::string(kIllConditionedEdge));
+  ASSERT_EQ(p.graph.num_factors(), 2);  // the anchor prior, the edge
+  const Eigen::Matrix3d info = IllConditionedInformation();
+  ExpectMatrixNear(WhiteningInformation(p, 1), info, 1e-4);
+  const Problem back = ReadText(WriteText(p), "again.g2o");
+  ExpectMatrixNear(WhiteningInformation(back, 1), info, 1e-4);
+}
+
+TEST(G2oIo, WriterRefusesACovarianceWhoseInverseIsNotPositiveDefinite) {
+  // cond ~1e19: the reader's eigenvalue checks pass, but the rounded inverse
+  // of the covariance is not positive definite, so what g2o would store could
+  // not be read back.
+  const Problem p = ReadText(
+      "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\n"
+      "EDGE_SE2 0 1 1 0 0 6.119235053764055e+18 3.5669534053991027e+17 "
+      "-2.7897162205942149e+18 1.0619252490772419e+19 -3.5011280067100498e+18 "
+      "2.3234430271199043e+18\n");
+  const std::string error = WriteError(p);
+  EXPECT_EQ(error.find("factor SE2RelativeGaussianLikelihoodFactor (X0, X1) cannot be written to "
+                       "g2o: its covariance is too ill-conditioned (condition number "),
+            0u)
+      << error;
+}
+
 TEST(G2oIo, EdgeToUnknownVertex) {
   EXPECT_EQ(ReadError("VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 7 1 0 0 1 0 0 1 0 1\n"),
             "bad.g2o:3: EDGE_SE2 refers to unknown vertex 7");
