@@ -150,6 +150,12 @@ class Factor {
   virtual double LogTreeCorrection(int /*child*/, const double* const* /*x*/) const { return 0.0; }
   // Whether LogTreeCorrection can be non-zero (false for Gaussian rules).
   virtual bool HasTreeCorrection() const { return false; }
+  // The entries of the child's u that Generate turns into an angle
+  // 2 pi (u - 1/2) (a ring's bearing, an SE(2) child's uniform heading), so
+  // that the child is a periodic function of them with period 1: the nested
+  // sampler wraps them (NestedSamplerProblem::periodic) instead of cutting a
+  // mode at the bearing +-pi in two. Sorted; empty for Gaussian rules.
+  virtual std::vector<int> PeriodicGenerateCoordinates(int /*child*/) const { return {}; }
 
   // The fields after "Factor <TypeName>" on an .fg line, with numbers in
   // shortest round-trip form so that write -> read is lossless.

@@ -142,6 +142,9 @@ class Sampler {
     config.problem = &problem_;
     config.periodic = problem.periodic;
     std::sort(config.periodic.begin(), config.periodic.end());
+    periodic_ = config.periodic;
+    periodic_shift_.assign(periodic_.size(), 0.0);
+    config.periodic_shift = &periodic_shift_;
     // unif draws from the bound in the cube, where the prior is uniform.
     config.gaussian = options.method != LrpsMethod::kUnif &&
                       ResolveLrpsSpace(options.space, d_) == LrpsSpace::kGaussian;
@@ -185,6 +188,16 @@ class Sampler {
   bool NextReplacement(double logl_star, int* slot);
   bool GenerateBatch(double logl_star);
   void MaybeUpdateBound();
+  // Before each bound fit: rotates every periodic coordinate's circle so
+  // that the widest gap between the live points is at the cut 0 = 1, and
+  // the live points are one piece that the ellipsoids can fit (without it a
+  // posterior at the cut, e.g. a heading near +-pi, is fitted as one
+  // ellipsoid across the whole [0, 1), and 54-D multi-robot references
+  // failed marginal_ks and posterior_c2st). The prior on the circle is
+  // uniform, so a rotation changes nothing else; live_u_ holds the rotated
+  // coordinates, periodic_shift_ the rotation (LrpsConfig::periodic_shift),
+  // and dead points and results are stored unrotated.
+  void RecenterPeriodic();
   void FitBound();
   void AdaptScale();
   void AdaptWork();
@@ -282,6 +295,9 @@ class Sampler {
   // LrpsSpace::kGaussian: the latent coordinates (live_u_ and dead_ hold z
   // there; the result holds u = Phi(z)).
   std::vector<int> gaussian_coords_;
+  std::vector<int> periodic_;           // sorted periodic coordinates
+  std::vector<double> periodic_shift_;  // their rotations (RecenterPeriodic)
+  std::vector<double> unrotated_;       // scratch: one point unrotated
 
   bool bound_active_ = false;
   std::vector<Ellipsoid> ellipsoids_;
@@ -460,7 +476,33 @@ void Sampler::MaybeUpdateBound() {
   }
 }
 
+void Sampler::RecenterPeriodic() {
+  std::vector<double> values(n_);
+  for (std::size_t j = 0; j < periodic_.size(); ++j) {
+    const int k = periodic_[j];
+    for (int i = 0; i < n_; ++i) values[i] = live_u_[static_cast<std::size_t>(i) * d_ + k];
+    std::sort(values.begin(), values.end());
+    // The widest gap between circle neighbours; the wrap gap first, so that
+    // points already in one piece are not moved.
+    double widest = values.front() + 1.0 - values.back();
+    double cut = 0.0;
+    for (int i = 1; i < n_; ++i) {
+      if (values[i] - values[i - 1] > widest) {
+        widest = values[i] - values[i - 1];
+        cut = 0.5 * (values[i] + values[i - 1]);
+      }
+    }
+    if (cut == 0.0) continue;
+    for (int i = 0; i < n_; ++i) {
+      double& u = live_u_[static_cast<std::size_t>(i) * d_ + k];
+      u = internal::Wrap01(u - cut);
+    }
+    periodic_shift_[j] = internal::Wrap01(periodic_shift_[j] - cut);
+  }
+}
+
 void Sampler::FitBound() {
+  RecenterPeriodic();
   internal::MultiEllipsoidOptions mo;
   mo.vol_dec = options_.vol_dec;
   mo.vol_check = options_.vol_check;
@@ -716,7 +758,9 @@ void Sampler::RecordDeath(int worst) {
   ++niter_;
   log_volume_ = -static_cast<double>(niter_) * dlv_;
   const std::size_t off = static_cast<std::size_t>(worst) * d_;
-  dead_.Append(&live_u_[off], &live_x_[off], logl);
+  unrotated_.assign(live_u_.begin() + off, live_u_.begin() + off + d_);
+  internal::UnrotatePeriodic(periodic_, periodic_shift_, unrotated_.data());
+  dead_.Append(unrotated_.data(), &live_x_[off], logl);
   dead_thread_.push_back(worst);
 }
 
@@ -780,8 +824,11 @@ void Sampler::Finalize(bool include_live) {
   for (int k = 0; k < num_live; ++k) {
     const int i = num_dead + k;
     const int src = live_order[k];
+    unrotated_.assign(live_u_.begin() + static_cast<std::ptrdiff_t>(src) * d_,
+                      live_u_.begin() + static_cast<std::ptrdiff_t>(src + 1) * d_);
+    internal::UnrotatePeriodic(periodic_, periodic_shift_, unrotated_.data());
     for (int c = 0; c < d_; ++c) {
-      res.u(i, c) = live_u_[static_cast<std::size_t>(src) * d_ + c];
+      res.u(i, c) = unrotated_[c];
       res.x(i, c) = live_x_[static_cast<std::size_t>(src) * d_ + c];
     }
     logl[i] = EffectiveLogL(live_logl_[src]);

@@ -207,7 +207,7 @@ nlohmann::json PriorJson(const FactorGraph& graph, const NsfgModel& model) {
 
 SolverResult SolveNsfgMixture(const FactorGraph& graph, const SolverOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  const NsfgModel model(graph, options.target, UnreachedPriorOf(options));
+  const NsfgModel model(graph, options.target, UnreachedPriorOf(options), TreeRuleOf(options));
   SolverResult r;
   if (!model.HasLikelihood()) {
     // The tree prior is the posterior: i.i.d. ancestral samples, log Z = 0.
@@ -235,6 +235,7 @@ SolverResult SolveNsfgMixture(const FactorGraph& graph, const SolverOptions& opt
   r.wall_seconds = Seconds(start);
   r.diagnostics["target"] = NsfgTargetName(options.target);
   r.diagnostics["tree"] = SplitJson(graph, model.split());
+  r.diagnostics["tree"]["rule"] = TreeRuleName(model.tree_rule());
   r.diagnostics["prior"] = PriorJson(graph, model);
   return r;
 }
@@ -528,6 +529,7 @@ void NsfgFromJson(JsonFields* f, SolverOptions* o) {
   } catch (const std::invalid_argument& e) {
     throw InputError(f->Where("association") + ": " + e.what());
   }
+  f->String("tree", &o->tree);
   f->Int("direct_samples", &o->direct_samples);
   f->Int("max_association_combinations", &o->max_association_combinations);
   // Hybrid NSFG: the prior of the variables the spanning tree cannot reach.
@@ -545,6 +547,7 @@ void NsfgToJson(const SolverOptions& o, nlohmann::json* j) {
   NestedSamplingToJson(o, j);
   (*j)["target"] = NsfgTargetName(o.target);
   (*j)["association"] = AssociationModeName(o.association);
+  (*j)["tree"] = o.tree;
   (*j)["direct_samples"] = o.direct_samples;
   if (o.association == AssociationMode::kEvidence)
     (*j)["max_association_combinations"] = o.max_association_combinations;
@@ -562,6 +565,7 @@ void NsfgValidate(const SolverOptions& o) {
         "association: the evidence route needs target exact (evidences of the authors' target "
         "depend on the spanning tree, which changes between hypotheses)");
   UnreachedPriorOf(o).Validate();
+  if (o.tree != "auto") ParseTreeRule(o.tree);
 }
 
 void AddNsfgFlags(SolverFlags* flags) {
@@ -589,6 +593,11 @@ void AddNsfgFlags(SolverFlags* flags) {
       throw std::invalid_argument(std::string("--association: ") + e.what());
     }
   });
+  app->add_option("--tree", o->tree,
+                  "nsfg: spanning tree: informative (Gaussian edges first, a range ring only "
+                  "where none reaches), authors (Algorithm 1's queue order) or auto (authors "
+                  "for --target authors, else informative)")
+      ->capture_default_str();
   app->add_option("--max-combinations", o->max_association_combinations,
                   "Evidence route: refuse above this many combinations")
       ->capture_default_str();
@@ -643,6 +652,12 @@ NestedSamplerOptions NestedOptionsOf(const SolverOptions& options, int dim) {
       break;
   }
   return nested;
+}
+
+TreeRule TreeRuleOf(const SolverOptions& options) {
+  if (options.tree == "auto")
+    return options.target == NsfgTarget::kAuthors ? TreeRule::kAuthors : TreeRule::kInformative;
+  return ParseTreeRule(options.tree);
 }
 
 UnreachedPrior UnreachedPriorOf(const SolverOptions& options) {

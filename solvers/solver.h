@@ -72,6 +72,10 @@ struct SolverOptions {
 
   // NSFG target (docs/MODEL.md §14.1).
   NsfgTarget target = NsfgTarget::kExact;
+  // NSFG spanning tree (solvers/tree_split.h TreeRule): "informative",
+  // "authors", or "auto" (default: the authors' tree for the authors'
+  // target, whose posterior depends on it; informative for the exact one).
+  std::string tree = "auto";
   // Number of i.i.d. samples drawn when the tree prior is the posterior
   // (no likelihood factors; docs/MODEL.md §4.9). 0 means nested.nlive.
   int direct_samples = 0;
@@ -189,6 +193,9 @@ SolverResult Solve(const FactorGraph& graph, const SolverOptions& options);
 // whether a graph with no root prior may be solved: box_given or the
 // Gaussian chosen).
 UnreachedPrior UnreachedPriorOf(const SolverOptions& options);
+// The tree rule of `options.tree` ("auto" resolved by the target);
+// std::invalid_argument for another name.
+TreeRule TreeRuleOf(const SolverOptions& options);
 
 // For every data-association factor of `graph`, the posterior weight of
 // each hypothesis: the mean over `points` (weighted) of the responsibilities

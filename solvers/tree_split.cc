@@ -1,5 +1,6 @@
 #include "solvers/tree_split.h"
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <stdexcept>
@@ -9,28 +10,137 @@
 
 namespace nsfg {
 
-TreeSplit SplitSpanningTree(const FactorGraph& graph, bool allow_unreached) {
-  const std::string prefix = "cannot build the NSFG spanning tree: ";
+namespace {
+
+// Whether factor i can extend the tree now: exactly one end sampled, and its
+// rule generates the other end (never a higher-dimensional variable from a
+// lower-dimensional one). Sets *child.
+bool CanExtend(const FactorGraph& graph, int i, const std::unordered_set<Key>& sampled,
+               int* child) {
+  const Factor& f = *graph.factors()[i];
+  const bool s0 = sampled.count(f.keys()[0]) > 0, s1 = sampled.count(f.keys()[1]) > 0;
+  if (s0 == s1) return false;
+  *child = s0 ? 1 : 0;
+  const int parent_dim = graph.variable(f.keys()[1 - *child]).dimension();
+  const int child_dim = graph.variable(f.keys()[*child]).dimension();
+  return parent_dim >= child_dim && f.CanGenerate(*child);
+}
+
+bool BothSampled(const FactorGraph& graph, int i, const std::unordered_set<Key>& sampled) {
+  const Factor& f = *graph.factors()[i];
+  return sampled.count(f.keys()[0]) > 0 && sampled.count(f.keys()[1]) > 0;
+}
+
+struct Factors {
   std::vector<int> unary, null_hypo, mixture, binary;
+};
+
+// Algorithm 1's FIFO over `queue` (authors' order): pop the front; both ends
+// sampled -> `likelihood`, one end and a rule -> tree edge, else push it
+// back; returns when the queue is empty or a full pass made no progress.
+void RunFifo(const FactorGraph& graph, std::deque<int>* queue, std::unordered_set<Key>* sampled,
+             TreeSplit* split, std::vector<int>* likelihood) {
+  std::size_t stalled = 0;  // consecutive pops without progress
+  while (!queue->empty() && stalled < queue->size()) {
+    const int i = queue->front();
+    queue->pop_front();
+    int child = -1;
+    if (BothSampled(graph, i, *sampled)) {
+      likelihood->push_back(i);
+      stalled = 0;
+    } else if (CanExtend(graph, i, *sampled, &child)) {
+      split->edges.push_back({i, child});
+      sampled->insert(graph.factors()[i]->keys()[child]);
+      stalled = 0;
+    } else {
+      queue->push_back(i);  // deferred: maybe the child is reached otherwise
+      ++stalled;
+    }
+  }
+}
+
+// The authors' edges: one FIFO of the binary factors in graph order, then
+// the null-hypothesis mixtures once it first empties or stalls.
+void AuthorsEdges(const FactorGraph& graph, const Factors& c, std::unordered_set<Key>* sampled,
+                  TreeSplit* split) {
+  std::deque<int> queue(c.binary.begin(), c.binary.end());
+  RunFifo(graph, &queue, sampled, split, &split->likelihood);
+  queue.insert(queue.end(), c.null_hypo.begin(), c.null_hypo.end());
+  RunFifo(graph, &queue, sampled, split, &split->likelihood);
+  split->likelihood.insert(split->likelihood.end(), queue.begin(), queue.end());
+}
+
+// TreeRule::kInformative (tree_split.h): the FIFO over the edges without a
+// ring, one ring edge whenever it stalls. The likelihood: every binary and
+// null-hypothesis factor not in the tree, in graph order.
+void InformativeEdges(const FactorGraph& graph, const Factors& c, std::unordered_set<Key>* sampled,
+                      TreeSplit* split) {
+  std::deque<int> queue;
+  std::vector<int> ring;
+  auto add = [&](const std::vector<int>& factors) {
+    for (int i : factors)
+      (graph.factors()[i]->HasTreeCorrection() ? ring.push_back(i) : queue.push_back(i));
+  };
+  add(c.binary);
+  bool null_added = c.null_hypo.empty();
+  std::vector<int> closed;  // both ends sampled: likelihood, in graph order below
+  for (;;) {
+    RunFifo(graph, &queue, sampled, split, &closed);
+    bool extended = false;
+    for (auto it = ring.begin(); it != ring.end() && !extended; ++it) {
+      int child = -1;
+      if (!CanExtend(graph, *it, *sampled, &child)) continue;
+      split->edges.push_back({*it, child});
+      sampled->insert(graph.factors()[*it]->keys()[child]);
+      ring.erase(it);
+      extended = true;
+    }
+    if (extended) continue;
+    if (null_added) break;
+    add(c.null_hypo);
+    null_added = true;
+  }
+  std::vector<bool> in_tree(graph.num_factors(), false);
+  for (const TreeEdge& e : split->edges) in_tree[e.factor] = true;
+  for (int i = 0; i < graph.num_factors(); ++i) {
+    const FactorRole role = graph.factors()[i]->Role();
+    if ((role == FactorRole::kBinary || role == FactorRole::kNullHypo) && !in_tree[i])
+      split->likelihood.push_back(i);
+  }
+}
+
+bool SameEdges(const TreeSplit& a, const TreeSplit& b) {
+  if (a.edges.size() != b.edges.size()) return false;
+  std::vector<std::pair<int, int>> ea, eb;
+  for (const TreeEdge& e : a.edges) ea.emplace_back(e.factor, e.child);
+  for (const TreeEdge& e : b.edges) eb.emplace_back(e.factor, e.child);
+  std::sort(ea.begin(), ea.end());
+  std::sort(eb.begin(), eb.end());
+  return ea == eb;
+}
+
+TreeSplit Split(const FactorGraph& graph, bool allow_unreached, TreeRule rule) {
+  const std::string prefix = "cannot build the NSFG spanning tree: ";
+  Factors c;
   for (int i = 0; i < graph.num_factors(); ++i) {
     switch (graph.factors()[i]->Role()) {
       case FactorRole::kUnary:
-        unary.push_back(i);
+        c.unary.push_back(i);
         break;
       case FactorRole::kNullHypo:
-        null_hypo.push_back(i);
+        c.null_hypo.push_back(i);
         break;
       case FactorRole::kMixture:
-        mixture.push_back(i);
+        c.mixture.push_back(i);
         break;
       case FactorRole::kBinary:
-        binary.push_back(i);
+        c.binary.push_back(i);
         break;
     }
   }
   TreeSplit split;
   std::unordered_set<Key> sampled;
-  for (int i : unary) {
+  for (int i : c.unary) {
     const Factor& f = *graph.factors()[i];
     if (!sampled.count(f.keys()[0]) && f.CanGenerate(0)) {
       split.roots.push_back(i);
@@ -41,54 +151,13 @@ TreeSplit SplitSpanningTree(const FactorGraph& graph, bool allow_unreached) {
   }
   if (split.roots.empty() && !allow_unreached)
     throw InputError(prefix + "the graph has no prior factor that can root it" +
-                     (unary.empty() ? "" : " (its unary factors cannot generate a variable)"));
-
-  std::deque<int> queue(binary.begin(), binary.end());
-  bool null_appended = null_hypo.empty();
-  std::size_t stalled = 0;  // consecutive pops without progress
-  while (!queue.empty() || !null_appended) {
-    if (queue.empty()) {
-      queue.assign(null_hypo.begin(), null_hypo.end());
-      null_appended = true;
-      stalled = 0;
-      continue;
-    }
-    if (stalled >= queue.size()) {
-      if (!null_appended) {
-        queue.insert(queue.end(), null_hypo.begin(), null_hypo.end());
-        null_appended = true;
-        stalled = 0;
-        continue;
-      }
-      break;  // a full pass without progress
-    }
-    const int i = queue.front();
-    queue.pop_front();
-    const Factor& f = *graph.factors()[i];
-    const bool s0 = sampled.count(f.keys()[0]) > 0, s1 = sampled.count(f.keys()[1]) > 0;
-    if (s0 && s1) {
-      split.likelihood.push_back(i);
-      stalled = 0;
-    } else if (s0 != s1) {
-      const int child = s0 ? 1 : 0;
-      const int parent = 1 - child;
-      const int child_dim = graph.variable(f.keys()[child]).dimension();
-      const int parent_dim = graph.variable(f.keys()[parent]).dimension();
-      if (parent_dim < child_dim || !f.CanGenerate(child)) {
-        queue.push_back(i);  // deferred: maybe the child is reached otherwise
-        ++stalled;
-      } else {
-        split.edges.push_back({i, child});
-        sampled.insert(f.keys()[child]);
-        stalled = 0;
-      }
-    } else {
-      queue.push_back(i);
-      ++stalled;
-    }
+                     (c.unary.empty() ? "" : " (its unary factors cannot generate a variable)"));
+  if (rule == TreeRule::kAuthors) {
+    AuthorsEdges(graph, c, &sampled, &split);
+  } else {
+    InformativeEdges(graph, c, &sampled, &split);
   }
-  // Factors left in the queue after a stalled pass: their variables cannot
-  // all be generated.
+  // Variables no factor could generate.
   std::vector<Key> unreached;
   for (const Variable& v : graph.variables())
     if (!sampled.count(v.key)) unreached.push_back(v.key);
@@ -99,18 +168,36 @@ TreeSplit SplitSpanningTree(const FactorGraph& graph, bool allow_unreached) {
     for (std::size_t k = 0; k < unreached.size() && k < 10; ++k)
       names += (k ? ", " : "") + unreached[k];
     if (unreached.size() > 10) names += ", ...";
-    const Connectivity c = graph.AnalyzeConnectivity();
+    const Connectivity conn = graph.AnalyzeConnectivity();
     throw InputError(prefix + std::to_string(unreached.size()) +
                      " variable(s) cannot be reached from a prior through factors that can "
                      "generate them (" +
                      names + ")" +
-                     (c.connected ? ""
-                                  : "; the graph is disconnected (" +
-                                        std::to_string(c.num_components) + " components)"));
+                     (conn.connected ? ""
+                                     : "; the graph is disconnected (" +
+                                           std::to_string(conn.num_components) + " components)"));
   }
-  split.likelihood.insert(split.likelihood.end(), queue.begin(), queue.end());
-  split.likelihood.insert(split.likelihood.end(), mixture.begin(), mixture.end());
+  split.likelihood.insert(split.likelihood.end(), c.mixture.begin(), c.mixture.end());
   return split;
+}
+
+}  // namespace
+
+TreeSplit SplitSpanningTree(const FactorGraph& graph, bool allow_unreached, TreeRule rule) {
+  TreeSplit authors = Split(graph, allow_unreached, TreeRule::kAuthors);
+  if (rule == TreeRule::kAuthors) return authors;
+  TreeSplit informative = Split(graph, allow_unreached, TreeRule::kInformative);
+  return SameEdges(authors, informative) ? authors : informative;
+}
+
+const char* TreeRuleName(TreeRule rule) {
+  return rule == TreeRule::kAuthors ? "authors" : "informative";
+}
+
+TreeRule ParseTreeRule(const std::string& name) {
+  if (name == "authors") return TreeRule::kAuthors;
+  if (name == "informative") return TreeRule::kInformative;
+  throw std::invalid_argument("tree: expected informative or authors, got \"" + name + "\"");
 }
 
 const char* UnreachedPriorKindName(UnreachedPrior::Kind kind) {
@@ -154,11 +241,13 @@ void UnreachedPrior::Validate() const {
   }
 }
 
-NsfgModel::NsfgModel(const FactorGraph& graph, NsfgTarget target, const UnreachedPrior& unreached)
+NsfgModel::NsfgModel(const FactorGraph& graph, NsfgTarget target, const UnreachedPrior& unreached,
+                     TreeRule rule)
     : graph_(&graph),
       target_(target),
+      tree_rule_(rule),
       layout_(graph.MakeLayout()),
-      split_(SplitSpanningTree(graph, unreached.kind != UnreachedPrior::Kind::kNone)),
+      split_(SplitSpanningTree(graph, unreached.kind != UnreachedPrior::Kind::kNone, rule)),
       unreached_prior_(unreached) {
   unreached.Validate();
   if (split_.roots.empty() && !unreached.allow_no_tree)
@@ -268,8 +357,12 @@ double NsfgModel::UnreachedLogVolume() const {
 
 std::vector<int> NsfgModel::PeriodicCoordinates() const {
   std::vector<int> periodic;
+  for (const Step& s : tree_)
+    for (int k : s.factor->PeriodicGenerateCoordinates(s.child))
+      periodic.push_back(s.offsets[s.child] + k);
   for (const auto& [i, kind] : unreached_coords_)
     if (kind == 2) periodic.push_back(i);
+  std::sort(periodic.begin(), periodic.end());
   return periodic;
 }
 

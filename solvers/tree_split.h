@@ -42,12 +42,37 @@ struct TreeSplit {
   int num_tree_factors() const { return static_cast<int>(roots.size() + edges.size()); }
 };
 
+// Which spanning tree (docs/MODEL.md §4):
+//  * kAuthors: Algorithm 1 exactly as above (one FIFO queue in graph order).
+//  * kInformative: the same FIFO over the edges whose generation rule is the
+//    factor's own conditional density (Gaussian between / observation
+//    factors: !HasTreeCorrection()), and an edge that draws its child on a
+//    ring (range factors: a uniform bearing, and a uniform heading for an
+//    SE(2) child) only when no such edge can extend the tree; then the first
+//    ring edge in graph order that can, and back to the FIFO. On the
+//    multi-robot range graphs the authors' queue hangs every B_t and C_t off
+//    A_t by a range (20 uniform angles, their own odometry in the
+//    likelihood); this tree chains them by odometry from B_0 and C_0 (4
+//    uniform angles): measured on the 54-D generator at nlive 600, 3.4x fewer
+//    calls for -45.20 +- 0.19 against -44.44 +- 0.38 (README "Spanning tree").
+//    Where both rules pick the same edges the authors' split is returned as
+//    is (same edge and likelihood order, so the same bits). The likelihood
+//    is otherwise the unused factors in graph order.
+// Any tree gives the same exact-target posterior and evidence (the ring
+// densities are corrected in the likelihood); the authors' target depends on
+// the tree, so it keeps the authors' tree by default (TreeRuleFor).
+enum class TreeRule { kAuthors, kInformative };
+const char* TreeRuleName(TreeRule rule);  // "authors", "informative"
+// "authors" or "informative"; std::invalid_argument naming the choices.
+TreeRule ParseTreeRule(const std::string& name);
+
 // Throws InputError("cannot build the NSFG spanning tree: <reason>") when the
 // graph has no prior factor, or some variables cannot be reached from one
 // (disconnected, or only through factors that cannot generate them).
 // With allow_unreached it throws nothing: such variables (all of them when
 // no prior roots the tree) are listed in TreeSplit::unreached instead.
-TreeSplit SplitSpanningTree(const FactorGraph& graph, bool allow_unreached = false);
+TreeSplit SplitSpanningTree(const FactorGraph& graph, bool allow_unreached = false,
+                            TreeRule rule = TreeRule::kAuthors);
 
 // The uniform-box prior of NS(UnifPr) (docs/MODEL.md §5): every x and y
 // coordinate uniform on [lo, hi], every heading on [-pi, pi).
@@ -106,12 +131,14 @@ class NsfgModel {
   // The default UnreachedPrior (kNone) refuses variables the tree cannot
   // reach, as Algorithm 1 does; see UnreachedPrior for the hybrid prior.
   NsfgModel(const FactorGraph& graph, NsfgTarget target,
-            const UnreachedPrior& unreached = UnreachedPrior());
+            const UnreachedPrior& unreached = UnreachedPrior(),
+            TreeRule rule = TreeRule::kInformative);
 
   int dimension() const { return layout_.dimension(); }
   const Layout& layout() const { return layout_; }
   const TreeSplit& split() const { return split_; }
   NsfgTarget target() const { return target_; }
+  TreeRule tree_rule() const { return tree_rule_; }
 
   const UnreachedPrior& unreached_prior() const { return unreached_prior_; }
   bool IsHybrid() const { return !split_.unreached.empty(); }
@@ -142,9 +169,14 @@ class NsfgModel {
   // the tree prior is the posterior and is sampled directly (docs/MODEL.md
   // §4.9), with log Z = 0.
   bool HasLikelihood() const;
-  // Hypercube coordinates that wrap around: the headings of unreached
-  // variables (uniform on [-pi, pi)); none of the tree (its transform maps
-  // the cube to R^n and wraps headings itself).
+  // Hypercube coordinates that wrap around, sorted: the angles of the tree's
+  // ring edges (Factor::PeriodicGenerateCoordinates: a range child's
+  // bearing, an SE(2) child's uniform heading; the transform is periodic in
+  // them with period 1) and the headings of unreached variables (uniform on
+  // [-pi, pi)). Without the wrap a posterior at the bearing +-pi is two
+  // pieces of the cube, u near 0 and near 1, whose shares of the live points
+  // drift apart: on the 54-D multi-robot graph (B0's heading at 3.10) that
+  // failed marginal_ks on B0.theta in every run of a reference.
   std::vector<int> PeriodicCoordinates() const;
 
  private:
@@ -159,6 +191,7 @@ class NsfgModel {
 
   const FactorGraph* graph_;
   NsfgTarget target_;
+  TreeRule tree_rule_;
   Layout layout_;
   TreeSplit split_;
   std::vector<Step> tree_;  // roots then edges

@@ -214,6 +214,10 @@ void AddReferenceCommand(CLI::App& app) {
                   "ns-uniform (the --box prior on every variable)")
       ->capture_default_str();
   sub->add_option("--target", cli->target, "NSFG target: exact or authors")->capture_default_str();
+  sub->add_option("--tree", cli->options.solver.tree,
+                  "nsfg: spanning tree: informative, authors or auto (authors for --target "
+                  "authors, else informative)")
+      ->capture_default_str();
   sub->add_option("--box", cli->box,
                   "Box xmin,xmax,ymin,ymax: NS(UnifPr)'s prior, and nsfg's prior of variables the "
                   "spanning tree cannot reach (needed for a graph with no root prior)")

@@ -6,6 +6,7 @@
 // class with a make_component can be a component.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -153,6 +154,12 @@ class NullHypothesisFactor : public FactorImpl<NullHypothesisFactor> {
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
   bool HasTreeCorrection() const override { return components_[0]->HasTreeCorrection(); }
+  // u[0] picks the component; the others pass to it unchanged.
+  std::vector<int> PeriodicGenerateCoordinates(int child) const override {
+    std::vector<int> periodic = components_[0]->PeriodicGenerateCoordinates(child);
+    periodic.erase(std::remove(periodic.begin(), periodic.end(), 0), periodic.end());
+    return periodic;
+  }
   std::string FgFields() const override;
   const Factor& component(int k) const { return *components_[k]; }
   double weight(int k) const { return weights_[k]; }

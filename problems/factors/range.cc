@@ -109,6 +109,11 @@ void RangeFactor::Generate(int child, const double* u, const double* const* x, d
   if (kind_ == Kind::kSE2SE2) out[2] = WrapAngle(parent[2] + kTwoPi * (u[2] - 0.5));
 }
 
+std::vector<int> RangeFactor::PeriodicGenerateCoordinates(int child) const {
+  if (!CanGenerate(child)) return {};
+  return kind_ == Kind::kSE2SE2 ? std::vector<int>{1, 2} : std::vector<int>{1};
+}
+
 double RangeFactor::LogTreeCorrection(int, const double* const* x) const {
   const double c = RingTreeCorrection(internal::PlanarDistance(x[0], x[1]), range_, sigma());
   return kind_ == Kind::kSE2SE2 ? c + kLogTwoPi : c;

@@ -86,6 +86,8 @@ class RangeFactor : public GaussianFactor<RangeFactor, ScalarNoise> {
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
   bool HasTreeCorrection() const override { return true; }
+  // The bearing u[1]; an SE(2) child's heading u[2] too.
+  std::vector<int> PeriodicGenerateCoordinates(int child) const override;
   std::string FgFields() const override;
 
   Kind kind() const { return kind_; }
@@ -131,6 +133,7 @@ class R2RangePriorFactor : public GaussianFactor<R2RangePriorFactor, ScalarNoise
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
   bool HasTreeCorrection() const override { return true; }
+  std::vector<int> PeriodicGenerateCoordinates(int) const override { return {1}; }  // bearing
   std::string FgFields() const override;
 
   const Eigen::Vector2d& center() const { return center_; }

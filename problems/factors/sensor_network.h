@@ -93,6 +93,9 @@ class SensorRangeFactor : public FactorImpl<SensorRangeFactor> {
   void Generate(int child, const double* u, const double* const* x, double* out) const override;
   double LogTreeCorrection(int child, const double* const* x) const override;
   bool HasTreeCorrection() const override { return true; }
+  std::vector<int> PeriodicGenerateCoordinates(int child) const override {
+    return CanGenerate(child) ? std::vector<int>{1} : std::vector<int>{};  // the ring's bearing
+  }
   std::string FgFields() const override;
 
   bool observed() const { return observed_; }

@@ -140,7 +140,7 @@ ProposalWorker::ProposalWorker(const LrpsConfig& config)
       x_eval_(config.dim),
       dir_(config.dim),
       step_(config.dim),
-      cube_(config.gaussian ? config.dim : 0),
+      cube_(config.gaussian || !config.periodic.empty() ? config.dim : 0),
       basis_(config.method != LrpsMethod::kRwalk ? static_cast<std::size_t>(config.dim) * config.dim
                                                  : 0),
       loo_(config.dim),
@@ -184,8 +184,12 @@ double ProposalWorker::LatentNorm2(const double* v) const {
 
 bool ProposalWorker::Evaluate(double* logl, ProposalResult* result) {
   const NestedSamplerProblem& p = *config_.problem;
-  if (config_.gaussian) {
+  const bool rotated = config_.periodic_shift != nullptr && !config_.periodic.empty();
+  if (config_.gaussian || rotated) {
     for (int k = 0; k < config_.dim; ++k) cube_[k] = u_eval_[k];
+    if (rotated) UnrotatePeriodic(config_.periodic, *config_.periodic_shift, cube_.data());
+  }
+  if (config_.gaussian) {
     for (int k : config_.cdf_coords) cube_[k] = NormalCdf(u_eval_[k]);
     if (config_.from_normals) {
       p.prior_transform_from_normals(cube_.data(), x_eval_.data());
@@ -193,7 +197,7 @@ bool ProposalWorker::Evaluate(double* logl, ProposalResult* result) {
       p.prior_transform(cube_.data(), x_eval_.data());
     }
   } else {
-    p.prior_transform(u_eval_.data(), x_eval_.data());
+    p.prior_transform(rotated ? cube_.data() : u_eval_.data(), x_eval_.data());
   }
   double value;
   if (config_.measure_time) {

@@ -9,6 +9,7 @@
 // peeling) behaves identically on every worker.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <exception>
 #include <functional>
@@ -47,6 +48,11 @@ struct LrpsConfig {
   const NestedSamplerProblem* problem = nullptr;
   // Sorted, unique periodic coordinates (wrapped into [0, 1)).
   std::vector<int> periodic;
+  // Per periodic coordinate (same order), the rotation s of the circle the
+  // sampler stores it in: stored = wrap(u + s), and the transform gets
+  // u = wrap(stored - s) (Sampler::RecenterPeriodic). Owned by the sampler,
+  // changed only between batches; null means no rotation.
+  const std::vector<double>* periodic_shift = nullptr;
   // LrpsSpace::kGaussian: every non-periodic coordinate is a standard-normal
   // latent z with u = Phi(z) (see NestedSamplerOptions::space); the periodic
   // ones stay in [0, 1). Sorted.
@@ -63,6 +69,20 @@ struct LrpsConfig {
   // NestedSamplerOptions::mode_jumps.
   int mode_jumps = 0;
 };
+
+// u - floor(u) in [0, 1) (1 - epsilon rounds to 0, not 1).
+inline double Wrap01(double u) {
+  const double w = u - std::floor(u);
+  return w < 1.0 ? w : 0.0;
+}
+// The periodic coordinates of a stored point back on the problem's circle:
+// u[periodic[j]] = Wrap01(u[periodic[j]] - shift[j]) (LrpsConfig::periodic_shift).
+inline void UnrotatePeriodic(const std::vector<int>& periodic, const std::vector<double>& shift,
+                             double* u) {
+  for (std::size_t j = 0; j < periodic.size(); ++j) {
+    if (shift[j] != 0.0) u[periodic[j]] = Wrap01(u[periodic[j]] - shift[j]);
+  }
+}
 
 // The read-only snapshot a batch of proposals is generated from.
 struct BatchContext {
@@ -263,7 +283,7 @@ class ProposalWorker {
   AlignedArray u_eval_, x_eval_;  // point being evaluated
   AlignedArray dir_;              // random direction / ball point
   AlignedArray step_;             // u-space step vector
-  AlignedArray cube_;             // kGaussian: Phi(z) handed to the prior
+  AlignedArray cube_;             // Phi(z) (kGaussian), unrotated periodic u: the prior's input
   AlignedArray basis_;            // slice: the sweep's orthonormal directions
   AlignedArray loo_;              // slice: unit A^-1 (x0 - c) of the start
   AlignedArray dots_;             // slice: NextSweepDirection's scratch

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <sstream>
 
 #include "problems/fg_io.h"
@@ -13,6 +14,7 @@
 #include "problems/linear_gaussian.h"
 #include "problems/random.h"
 #include "problems/steps.h"
+#include "solvers/solver.h"
 #include "tests/common/graphs.h"
 #include "tests/common/test_data.h"
 
@@ -134,6 +136,119 @@ TEST(TreeSplit, ExtraPriorsAndDeferredEdgesGoToTheLikelihood) {
   EXPECT_EQ(s.likelihood, (std::vector<int>{1}));
 }
 
+std::vector<std::string> EdgeNames(const FactorGraph& g, const TreeSplit& s) {
+  std::vector<std::string> edges;
+  for (const TreeEdge& e : s.edges) {
+    const Factor& f = *g.factors()[e.factor];
+    edges.push_back(f.keys()[1 - e.child] + "->" + f.keys()[e.child]);
+  }
+  return edges;
+}
+
+int RingEdges(const FactorGraph& g, const TreeSplit& s) {
+  int n = 0;
+  for (const TreeEdge& e : s.edges) n += g.factors()[e.factor]->HasTreeCorrection() ? 1 : 0;
+  return n;
+}
+
+// Every factor is a root, an edge or a likelihood factor, exactly once.
+void ExpectPartition(const FactorGraph& g, const TreeSplit& s, const std::string& what) {
+  std::vector<int> all(s.roots);
+  for (const TreeEdge& e : s.edges) all.push_back(e.factor);
+  all.insert(all.end(), s.likelihood.begin(), s.likelihood.end());
+  std::sort(all.begin(), all.end());
+  std::vector<int> expected(g.num_factors());
+  for (int i = 0; i < g.num_factors(); ++i) expected[i] = i;
+  EXPECT_EQ(all, expected) << what;
+}
+
+TEST(TreeSplit, InformativeTreeChainsEachRobotByItsOdometry) {
+  // The authors' queue hangs B1 and C1 off A1 by ranges (above); the
+  // informative rule takes a ring edge only when no Gaussian edge extends the
+  // tree: B0 and C0 from A0, then their odometry.
+  const Problem p = Read(testing::kMultiRobotFg);
+  const StepPlan plan = PlanSteps(p.graph);
+  const FactorGraph g = StepGraph(p.graph, plan, 1);
+  const TreeSplit s = SplitSpanningTree(g, false, TreeRule::kInformative);
+  EXPECT_EQ(EdgeNames(g, s),
+            (std::vector<std::string>{"A0->A1", "A0->B0", "B0->B1", "A0->C0", "C0->C1"}));
+  std::vector<std::string> likelihood;
+  for (int i : s.likelihood)
+    likelihood.push_back(g.factors()[i]->keys()[0] + g.factors()[i]->keys()[1]);
+  EXPECT_EQ(likelihood, (std::vector<std::string>{"B0C0", "A1B1", "A1C1", "B1C1"}));
+  ExpectPartition(g, s, "multi-robot step 1");
+  // The 54-D generator: 2 ring edges instead of the authors' 12.
+  const FactorGraph big = GenerateMultiRobotRange(MultiRobotRangeOptions{}, 1).graph;
+  const TreeSplit authors = SplitSpanningTree(big);
+  const TreeSplit informative = SplitSpanningTree(big, false, TreeRule::kInformative);
+  EXPECT_EQ(RingEdges(big, authors), 12);
+  EXPECT_EQ(RingEdges(big, informative), 2);
+  EXPECT_EQ(informative.edges.size(), authors.edges.size());
+  ExpectPartition(big, informative, "multi-robot generator");
+}
+
+TEST(TreeSplit, InformativeIsTheAuthorsSplitWhereTheirEdgesAgree) {
+  // Same edges -> the authors' split as is, orders included (the same bits).
+  struct Case {
+    const char* name;
+    FactorGraph graph;
+    bool allow_unreached;
+  };
+  const std::vector<Case> cases = {
+      {"pose graph", GeneratePoseGraph(PoseGraphOptions{}, 3).graph, false},
+      {"range-only", GenerateRangeOnly(RangeOnlyOptions{}, 4).graph, false},
+      {"ambiguous range", GenerateAmbiguousRange(AmbiguousRangeOptions{}, 5).graph, false},
+      {"linear-Gaussian", GenerateLinearGaussian(LinearGaussianOptions{}, 6).graph, false},
+      {"sensor network (hybrid)", GenerateSensorNetwork(SensorNetworkOptions{}, 0).graph, true},
+      {"extra priors, deferred range",
+       Read("Variable Pose SE2 X0 0 0 0\nVariable Pose SE2 X1 20 0 0\nVariable Landmark R2 L0 "
+            "10 10\nFactor UnarySE2ApproximateGaussianPriorFactor X0 0 0 0 covariance 1 0 0 0 1 "
+            "0 0 0 1\nFactor SE2R2RangeGaussianLikelihoodFactor X1 L0 14.1 1\nFactor "
+            "SE2RelativeGaussianLikelihoodFactor X0 X1 20 0 0 covariance 1 0 0 0 1 0 0 0 1\n")
+           .graph,
+       false}};
+  for (const Case& c : cases) {
+    const TreeSplit a = SplitSpanningTree(c.graph, c.allow_unreached, TreeRule::kAuthors);
+    const TreeSplit i = SplitSpanningTree(c.graph, c.allow_unreached, TreeRule::kInformative);
+    EXPECT_EQ(i.roots, a.roots) << c.name;
+    EXPECT_EQ(EdgeNames(c.graph, i), EdgeNames(c.graph, a)) << c.name;
+    EXPECT_EQ(i.likelihood, a.likelihood) << c.name;
+    EXPECT_EQ(i.unreached, a.unreached) << c.name;
+  }
+}
+
+TEST(TreeSplit, TreeRuleOfTheOptions) {
+  SolverOptions o;
+  EXPECT_EQ(TreeRuleOf(o), TreeRule::kInformative);
+  o.target = NsfgTarget::kAuthors;  // its posterior depends on the tree
+  EXPECT_EQ(TreeRuleOf(o), TreeRule::kAuthors);
+  o.tree = "informative";
+  EXPECT_EQ(TreeRuleOf(o), TreeRule::kInformative);
+  o.tree = "bfs";
+  EXPECT_THROW(TreeRuleOf(o), std::invalid_argument);
+}
+
+// log of the mean of exp(logL) over n draws of the tree prior, and its
+// standard error (relative MC error of the mean: std / mean / sqrt(n)).
+double MonteCarloLogEvidence(const NsfgModel& model, std::uint64_t seed, int n, double* se) {
+  Rng rng(seed);
+  std::vector<double> u(model.dimension()), x(model.dimension()), logl(n);
+  for (int i = 0; i < n; ++i) {
+    for (double& v : u) v = rng.UniformOpen();
+    model.PriorTransform(u.data(), x.data());
+    logl[i] = model.LogLikelihood(x.data());
+  }
+  const double log_z = LogSumExp(logl) - std::log(n);
+  double m = 0, m2 = 0;
+  for (double l : logl) {
+    const double w = std::exp(l - log_z);
+    m += w / n;
+    m2 += w * w / n;
+  }
+  *se = std::sqrt((m2 - m * m) / n) / m;
+  return log_z;
+}
+
 // Independent Monte Carlo through the NSFG prior transform reproduces the
 // evidences of docs/MODEL.md §12.3 for both targets.
 TEST(NsfgModel, MonteCarloEvidenceOfSeed1Step1) {
@@ -142,26 +257,45 @@ TEST(NsfgModel, MonteCarloEvidenceOfSeed1Step1) {
   const FactorGraph g = StepGraph(p.graph, PlanSteps(p.graph), 1);
   for (const auto& [target, expected] :
        {std::pair{NsfgTarget::kAuthors, -3.876}, std::pair{NsfgTarget::kExact, 2.45}}) {
-    const NsfgModel model(g, target);
-    Rng rng(11);
-    const int n = 400000;
-    std::vector<double> u(model.dimension()), x(model.dimension()), logl(n);
-    for (int i = 0; i < n; ++i) {
-      for (double& v : u) v = rng.UniformOpen();
-      model.PriorTransform(u.data(), x.data());
-      logl[i] = model.LogLikelihood(x.data());
-    }
-    const double log_z = LogSumExp(logl) - std::log(n);
-    // Relative MC error of the mean of exp(logl): std/mean/sqrt(n).
-    double m = 0, m2 = 0;
-    for (double l : logl) {
-      const double w = std::exp(l - log_z);
-      m += w / n;
-      m2 += w * w / n;
-    }
-    const double se = std::sqrt((m2 - m * m) / n) / m;
+    double se = 0;
+    const double log_z = MonteCarloLogEvidence(NsfgModel(g, target), 11, 400000, &se);
     EXPECT_NEAR(log_z, expected, 4 * se + 0.006) << NsfgTargetName(target);
   }
+}
+
+// The exact target's evidence is the graph's, whichever tree is the prior.
+// Two robots, two poses: the authors' queue puts B1 on a ring around A1
+// (uniform bearing and heading) and B0 -> B1's odometry in the likelihood,
+// the informative rule the reverse; both Monte Carlo log Z agree
+// (independent seeds), while the authors' target, uncorrected, is another
+// number (by the ring densities, -log(2 pi 20) per ring edge).
+TEST(NsfgModel, ExactEvidenceDoesNotDependOnTheTree) {
+  const Problem p = Read(
+      "Variable Pose SE2 A0 0 0 0\nVariable Pose SE2 A1 20 0 0\n"
+      "Variable Pose SE2 B0 0 20 0\nVariable Pose SE2 B1 20 20 0\n"
+      "Factor UnarySE2ApproximateGaussianPriorFactor A0 0 0 0 covariance 1 0 0 0 1 0 0 0 0.0025\n"
+      "Factor SE2RelativeGaussianLikelihoodFactor A0 A1 20 0 0 covariance 4 0 0 0 4 0 0 0 0.25\n"
+      "Factor SE2RelativeGaussianLikelihoodFactor B0 B1 20 0 0 covariance 4 0 0 0 4 0 0 0 0.25\n"
+      "Factor SE2SE2RangeGaussianLikelihoodFactor A0 B0 20 2\n"
+      "Factor SE2SE2RangeGaussianLikelihoodFactor A1 B1 20 2\n");
+  const NsfgModel by_ring(p.graph, NsfgTarget::kExact, UnreachedPrior(), TreeRule::kAuthors);
+  const NsfgModel by_odometry(p.graph, NsfgTarget::kExact, UnreachedPrior(),
+                              TreeRule::kInformative);
+  ASSERT_EQ(by_ring.split().likelihood, (std::vector<int>{2}));      // B0 -> B1 odometry
+  ASSERT_EQ(by_odometry.split().likelihood, (std::vector<int>{4}));  // A1 - B1 range
+  const int n = 400000;
+  double se_r = 0, se_o = 0, se_u = 0;
+  const double ring = MonteCarloLogEvidence(by_ring, 21, n, &se_r);
+  const double odometry = MonteCarloLogEvidence(by_odometry, 22, n, &se_o);
+  EXPECT_LT(se_r, 0.1);
+  EXPECT_NEAR(ring, odometry, 4 * std::hypot(se_r, se_o));
+  const NsfgModel uncorrected(p.graph, NsfgTarget::kAuthors, UnreachedPrior(),
+                              TreeRule::kInformative);
+  const double authors = MonteCarloLogEvidence(uncorrected, 23, n, &se_u);
+  EXPECT_GT(std::abs(authors - odometry), 10 * std::hypot(se_u, se_o));
+  std::cout << "log Z, exact target: authors' tree " << ring << " +- " << se_r
+            << ", informative tree " << odometry << " +- " << se_o
+            << "; authors' target, informative tree " << authors << " +- " << se_u << "\n";
 }
 
 // The Gaussian LRPS space hands the model its latent normals at
