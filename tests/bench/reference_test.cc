@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "bench/reference_store.h"
+#include "problems/generators.h"
 #include "problems/linear_gaussian.h"
 #include "problems/steps.h"
 #include "results/npy.h"
@@ -248,6 +249,27 @@ TEST(ReferenceSeed1, ReportedErrorIsCalibratedAtStepThree) {
   EXPECT_GE(sd, 0.7);
   EXPECT_LE(sd, 1.3);
   EXPECT_LT(std::abs(m), 3.5 * sd / std::sqrt(z.size())) << "biased evidence";
+}
+
+// Issue 9's hardest graph: the 54-D multi-robot generator (3 robots x 6
+// poses, robots B and C placed only by inter-robot ranges), certified at the
+// defaults. It became certifiable with the informative spanning tree (B and
+// C chained by their own odometry from one ring each, instead of a ring per
+// pose) and periodic ring angles that the sampler keeps in one piece (B0's
+// heading is 3.10, at the cut): before, four runs disagreed by up to 4.7 nats
+// and no reference of it was certified. The pooled log Z agrees with the
+// Laplace evidence of the dominant MAP (-45.09 for seed 1) within its
+// non-Gaussianity; the certificate's own bridge-sampling check is the
+// sharper test.
+TEST(Reference, MultiRobot54DIsCertifiedAtTheDefaults) {
+  const Problem p = GenerateMultiRobotRange(MultiRobotRangeOptions{}, 1);
+  ASSERT_EQ(p.graph.MakeLayout().dimension(), 54);
+  ReferenceOptions o;
+  o.seed = 54;
+  o.threads = 2;
+  const Reference ref = BuildReference(p.graph, o);
+  EXPECT_TRUE(ref.certified) << Describe(ref);
+  EXPECT_NEAR(ref.pooled.log_evidence, -45.09, 0.5);
 }
 
 // ---------------------------------------------------------------------------

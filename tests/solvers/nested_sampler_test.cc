@@ -548,7 +548,11 @@ TEST(NestedSampler, NegativeInfinityOutsideSupport) {
 
 // A periodic coordinate (a heading with a uniform prior) whose posterior
 // mode straddles the wrap-around point: with `periodic` the moves wrap, the
-// mode stays connected and the evidence is right for both LRPS.
+// mode stays connected and the evidence is right for both LRPS, in the cube
+// and in the Gaussian space. The sampler stores each periodic circle
+// rotated so that the live points do not straddle its cut
+// (RecenterPeriodic); every point it returns is back on the problem's
+// circle: x = T(u) for each row of u and x.
 TEST(NestedSampler, PeriodicCoordinateWrapsAround) {
   const double sigma = 0.3;
   NestedSamplerProblem p;
@@ -566,11 +570,15 @@ TEST(NestedSampler, PeriodicCoordinateWrapsAround) {
   };
   p.periodic = {2};
   const double exact = -2.0 * std::log(6.0) - std::log(kTwoPi);
-  for (LrpsMethod m : {LrpsMethod::kRwalk, LrpsMethod::kSlice}) {
+  for (const auto& [m, space] : {std::pair{LrpsMethod::kRwalk, LrpsSpace::kCube},
+                                 std::pair{LrpsMethod::kSlice, LrpsSpace::kCube},
+                                 std::pair{LrpsMethod::kRwalk, LrpsSpace::kGaussian},
+                                 std::pair{LrpsMethod::kSlice, LrpsSpace::kGaussian}}) {
     NestedSamplerOptions o;
     o.nlive = 300;
     o.method = m;
-    o.seed = 31;
+    o.space = space;
+    o.seed = 31 + 2 * static_cast<int>(m) + static_cast<int>(space);
     const NestedSamplerResult r = RunNestedSampler(p, o);
     ASSERT_EQ(r.status, NestedSamplerStatus::kConverged) << r.message;
     EXPECT_NEAR(r.log_evidence, exact, 3.0 * ErrorScale(r)) << r.BriefReport();
@@ -583,9 +591,13 @@ TEST(NestedSampler, PeriodicCoordinateWrapsAround) {
     }
     EXPECT_NEAR(static_cast<double>(upper) / n, 0.5,
                 4.0 * std::sqrt(0.25 * (1.0 / r.effective_sample_size + 1.0 / o.nlive)));
+    double x[3];
     for (int i = 0; i < r.u.rows(); ++i) {
       EXPECT_GE(r.u(i, 2), 0.0);
       EXPECT_LT(r.u(i, 2), 1.0);
+      const Eigen::Vector3d u = r.u.row(i).transpose();
+      p.prior_transform(u.data(), x);
+      ASSERT_NEAR(WrapAngle(x[2] - r.x(i, 2)), 0.0, 1e-12) << "row " << i;
     }
   }
   NestedSamplerProblem bad = p;
