@@ -87,7 +87,8 @@ std::string SolverNamesText();
 //    max_iterations, max_calls, sampler, space, walks, slices,
 //    adaptive_work, target_correlation, max_moves, work_factor, enlarge,
 //    queue_size, add_live;
-//  nsfg: target ("exact"|"authors"), association ("mixture"|"evidence"),
+//  nsfg: target ("exact"|"authors"), tree ("auto"|"informative"|"authors"),
+//    association ("mixture"|"evidence"),
 //    direct_samples, max_association_combinations, unreached_prior
 //    ("box"|"gaussian"|"none"), unreached_mean [x, y], unreached_sigma;
 //  "map_laplace": {init, num_starts, num_samples, max_iterations};

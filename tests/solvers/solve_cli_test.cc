@@ -95,9 +95,10 @@ TEST_F(SolveCli, SameSeedSameNumbersWhateverTheThreads) {
 TEST_F(SolveCli, BadOptionsExitTwoBeforeWork) {
   const std::string out = *dir_ + "/bad";
   for (const std::string args :
-       {"--nlive 1", "--dlogz -1", "--sampler gibbs", "--target best", "--solver magic",
-        "--threads 0", "--step 9", "--box 1,0,0,1 --solver ns-uniform", "--solver nuts --chains 0",
-        "--solver nuts --target-accept 1.5", "--solver nuts --init zeros"}) {
+       {"--nlive 1", "--dlogz -1", "--sampler gibbs", "--target best", "--tree bfs",
+        "--solver magic", "--threads 0", "--step 9", "--box 1,0,0,1 --solver ns-uniform",
+        "--solver nuts --chains 0", "--solver nuts --target-accept 1.5",
+        "--solver nuts --init zeros"}) {
     const CliRun r = Nsfg("solve " + *dir_ + "/ro.fg --quiet --out " + out + " " + args);
     EXPECT_EQ(r.status, 2) << args << ": " << r.out;
     EXPECT_EQ(r.out.rfind("nsfg: ", 0), 0u) << args << ": " << r.out;
