@@ -758,9 +758,13 @@ void Sampler::RecordDeath(int worst) {
   ++niter_;
   log_volume_ = -static_cast<double>(niter_) * dlv_;
   const std::size_t off = static_cast<std::size_t>(worst) * d_;
-  unrotated_.assign(live_u_.begin() + off, live_u_.begin() + off + d_);
-  internal::UnrotatePeriodic(periodic_, periodic_shift_, unrotated_.data());
-  dead_.Append(unrotated_.data(), &live_x_[off], logl);
+  const double* u = &live_u_[off];
+  if (!periodic_.empty()) {
+    unrotated_.assign(live_u_.begin() + off, live_u_.begin() + off + d_);
+    internal::UnrotatePeriodic(periodic_, periodic_shift_, unrotated_.data());
+    u = unrotated_.data();
+  }
+  dead_.Append(u, &live_x_[off], logl);
   dead_thread_.push_back(worst);
 }
 

@@ -87,13 +87,14 @@ void InformativeEdges(const FactorGraph& graph, const Factors& c, std::unordered
   for (;;) {
     RunFifo(graph, &queue, sampled, split, &closed);
     bool extended = false;
-    for (auto it = ring.begin(); it != ring.end() && !extended; ++it) {
+    for (std::size_t k = 0; k < ring.size(); ++k) {
       int child = -1;
-      if (!CanExtend(graph, *it, *sampled, &child)) continue;
-      split->edges.push_back({*it, child});
-      sampled->insert(graph.factors()[*it]->keys()[child]);
-      ring.erase(it);
+      if (!CanExtend(graph, ring[k], *sampled, &child)) continue;
+      split->edges.push_back({ring[k], child});
+      sampled->insert(graph.factors()[ring[k]]->keys()[child]);
+      ring.erase(ring.begin() + static_cast<std::ptrdiff_t>(k));
       extended = true;
+      break;
     }
     if (extended) continue;
     if (null_added) break;
