@@ -34,8 +34,7 @@ inline bool InCube(const double* u, int d) {
 inline bool WrapPeriodic(double* u, const std::vector<int>& periodic) {
   for (int k : periodic) {
     if (!std::isfinite(u[k])) return false;
-    u[k] -= std::floor(u[k]);
-    if (u[k] >= 1.0) u[k] = 0.0;  // rounding of negative tiny values
+    u[k] = Wrap01(u[k]);
   }
   return true;
 }
