@@ -96,17 +96,19 @@ SampleSet MergedPoints(const std::vector<SolverResult>& runs, const std::vector<
   return s;
 }
 
-// Per column, the effective sample size of a run's weighted marginal CDF:
-// min over the quartiles q of the pooled marginal (`cuts`, increasing in
-// each column) of F(q) (1 - F(q)) / Var_bootstrap(F(q)), at most the Kish
-// size. The bootstrap (threads resampled) carries the nested sampling
-// noise of how much mass each region gets, which Kish's weight count does
-// not see.
-std::vector<double> CdfEffectiveSizes(const NsThreadedRun& run, const SampleSet& points,
-                                      const Eigen::MatrixXd& cuts, int replicates,
-                                      std::uint64_t seed) {
+// A run's (or merged runs') weighted marginal CDFs at the pooled quartiles
+// and the bootstrap variance of each (threads resampled): the bootstrap
+// carries the nested sampling noise of how much mass each region gets,
+// which Kish's weight count does not see.
+struct CdfAtCuts {
+  Eigen::MatrixXd f;    // d x nq: F_c(cut q)
+  Eigen::MatrixXd var;  // d x nq: bootstrap variance of F_c(cut q)
+  double kish = 0.0;    // Kish size of the weights
+};
+
+CdfAtCuts BootstrapCdfAtCuts(const NsThreadedRun& run, const SampleSet& points,
+                             const Eigen::MatrixXd& cuts, int replicates, std::uint64_t seed) {
   const Eigen::VectorXd w = points.NormalizedWeights();
-  const double kish = points.EffectiveSampleSize();
   const int d = static_cast<int>(points.samples.cols());
   const int nq = static_cast<int>(cuts.rows());
   const int n = points.size();
@@ -145,18 +147,100 @@ std::vector<double> CdfEffectiveSizes(const NsThreadedRun& run, const SampleSet&
     cdf([&](int k) { return weights[k]; }, row.data());
     f_boot.row(b) = Eigen::Map<const Eigen::RowVectorXd>(row.data(), d * nq);
   });
-  std::vector<double> out(d, kish);
+  CdfAtCuts out;
+  out.f.resize(d, nq);
+  out.var.resize(d, nq);
+  out.kish = points.EffectiveSampleSize();
   for (int c = 0; c < d; ++c) {
     for (int q = 0; q < nq; ++q) {
       const int k = c * nq + q;
       const double mean = f_boot.col(k).mean();
-      const double var = std::max(
+      out.f(c, q) = f[k];
+      out.var(c, q) = std::max(
           (f_boot.col(k).array() - mean).square().sum() / std::max(replicates - 1, 1), 1e-300);
-      const double fq = std::clamp(f[k], 1e-6, 1 - 1e-6);
-      out[c] = std::min(out[c], fq * (1 - fq) / var);
     }
   }
   return out;
+}
+
+// single[r] = the weighted points of run r, others[r] = those of the other
+// runs merged.
+void EachRunAndTheOthers(const std::vector<SolverResult>& runs, int threads,
+                         std::vector<SampleSet>* single, std::vector<SampleSet>* others) {
+  const int num_runs = static_cast<int>(runs.size());
+  single->assign(num_runs, SampleSet{});
+  others->assign(num_runs, SampleSet{});
+  ParallelTasks(2 * num_runs, threads, [&](int t) {
+    const int r = t / 2;
+    if (t % 2 == 0) {
+      (*single)[r] = MergedPoints(runs, {r});
+      return;
+    }
+    std::vector<int> rest;
+    for (int q = 0; q < num_runs; ++q)
+      if (q != r) rest.push_back(q);
+    (*others)[r] = MergedPoints(runs, rest);
+  });
+}
+
+// Per column, the effective sample size of a weighted marginal CDF: min
+// over the cuts of F (1 - F) / (inflation x bootstrap variance), at most
+// the Kish size / inflation.
+std::vector<double> CdfEffectiveSizes(const CdfAtCuts& cdf, double inflation) {
+  const int d = static_cast<int>(cdf.f.rows());
+  std::vector<double> out(d, cdf.kish / inflation);
+  for (int c = 0; c < d; ++c) {
+    for (int q = 0; q < cdf.f.cols(); ++q) {
+      const double fq = std::clamp(cdf.f(c, q), 1e-6, 1 - 1e-6);
+      out[c] = std::min(out[c], fq * (1 - fq) / (inflation * cdf.var(c, q)));
+    }
+  }
+  return out;
+}
+
+// The median of chi^2_k / k (bisection on the survival function).
+double ChiSquareMedianOverDof(double k) {
+  double lo = 0.0, hi = k + 10.0;
+  for (int i = 0; i < 100; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (ChiSquareSurvival(mid, k) > 0.5 ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi) / k;
+}
+
+// How much more the runs' marginal CDFs scatter between runs than their
+// bootstraps say. Per cell (column, cut) the ratio of the sample variance
+// of F over the R runs to the runs' mean bootstrap variance is about
+// phi chi^2_(R-1) / (R - 1) if every run's variance is phi x its bootstrap
+// variance; phi = the median ratio over the cells / the median of
+// chi^2_(R-1) / (R - 1), robust to a few columns where the runs disagree.
+// Cells with no bootstrap variance (a constant column) are skipped.
+// Returns the median ratio in *median_ratio and the cells in *cells.
+double SpreadInflation(const std::vector<CdfAtCuts>& runs, double* median_ratio, int* cells) {
+  const int num_runs = static_cast<int>(runs.size());
+  std::vector<double> ratio;
+  for (int c = 0; c < runs[0].f.rows(); ++c) {
+    for (int q = 0; q < runs[0].f.cols(); ++q) {
+      double mean = 0.0, boot = 0.0;
+      for (const CdfAtCuts& r : runs) {
+        mean += r.f(c, q) / num_runs;
+        boot += r.var(c, q) / num_runs;
+      }
+      if (!(boot > 1e-12)) continue;
+      double s2 = 0.0;
+      for (const CdfAtCuts& r : runs) s2 += (r.f(c, q) - mean) * (r.f(c, q) - mean);
+      ratio.push_back(s2 / (num_runs - 1) / boot);
+    }
+  }
+  *cells = static_cast<int>(ratio.size());
+  if (ratio.empty()) {
+    *median_ratio = 1.0;
+    return 1.0;
+  }
+  const auto mid = ratio.begin() + ratio.size() / 2;
+  std::nth_element(ratio.begin(), mid, ratio.end());
+  *median_ratio = *mid;
+  return *mid / ChiSquareMedianOverDof(num_runs - 1);
 }
 
 double MaxTotalVariation(const std::vector<HypothesisWeights>& a,
@@ -184,6 +268,100 @@ ReferenceCheck Check(std::string name, std::string description, double statistic
   return c;
 }
 
+// The marginal_ks check of `runs` (R >= 2): single[r] = run r's weighted
+// points, others[r] = the other runs merged, `pooled` = the pooled
+// equal-weight samples (their quartiles are the cuts).
+ReferenceCheck MarginalKs(const std::vector<SolverResult>& runs,
+                          const std::vector<SampleSet>& single,
+                          const std::vector<SampleSet>& others, const SampleSet& pooled,
+                          const ReferenceOptions& options) {
+  const int num_runs = static_cast<int>(runs.size());
+  const int d = pooled.layout.dimension();
+  double min_p = 1.0;
+  std::string worst_column;
+  nlohmann::json ks_runs = nlohmann::json::array();
+  // Quartiles of the pooled marginals, where the CDFs' effective sizes
+  // are measured.
+  Eigen::MatrixXd cuts(3, d);
+  {
+    const Eigen::MatrixXd& rows = pooled.samples;
+    for (int c = 0; c < d; ++c) {
+      std::vector<double> v(rows.rows());
+      for (int i = 0; i < rows.rows(); ++i)
+        v[i] = pooled.layout.IsCircularCoordinate(c) ? WrapAngle(rows(i, c)) : rows(i, c);
+      for (int q = 0; q < 3; ++q) {
+        const auto at = v.begin() + (q + 1) * (v.size() - 1) / 4;
+        std::nth_element(v.begin(), at, v.end());
+        cuts(q, c) = *at;
+      }
+    }
+  }
+  std::vector<CdfAtCuts> cdf_single(num_runs), cdf_others(num_runs);
+  ParallelTasks(2 * num_runs, options.threads, [&](int t) {
+    const int r = t / 2;
+    std::vector<int> which;
+    for (int q = 0; q < num_runs; ++q)
+      if ((t % 2 == 0) == (q == r)) which.push_back(q);
+    NsThreadedRun run;
+    for (int q : which)
+      run.Append(runs[q].weighted_log_likelihood, runs[q].weighted_thread, runs[q].nlive);
+    const std::uint64_t seed = Rng(options.seed, kBootstrapStream + 2000 + t)();
+    (t % 2 == 0 ? cdf_single[r] : cdf_others[r]) =
+        BootstrapCdfAtCuts(run, t % 2 == 0 ? single[r] : others[r], cuts, kCdfReplicates, seed);
+  });
+  // The runs' marginals scatter more than their bootstraps say (the
+  // walks' new points are correlated with the live points they start
+  // from, which resampling threads does not see): 1.2-1.6x the variance
+  // at 54-D, also on linear-Gaussian graphs where the sampler is right.
+  // The effective sizes are divided by that factor (at least 1), measured
+  // on all columns at once, so a column where the runs disagree still
+  // fails.
+  double spread_ratio = 1.0;
+  int spread_cells = 0;
+  const double inflation = std::clamp(SpreadInflation(cdf_single, &spread_ratio, &spread_cells),
+                                      1.0, kMaxMarginalSpreadInflation);
+  std::vector<std::vector<double>> ess_single(num_runs), ess_others(num_runs);
+  for (int r = 0; r < num_runs; ++r) {
+    ess_single[r] = CdfEffectiveSizes(cdf_single[r], inflation);
+    ess_others[r] = CdfEffectiveSizes(cdf_others[r], inflation);
+  }
+  std::vector<std::vector<KsResult>> run_ks(num_runs);
+  ParallelTasks(num_runs, options.threads, [&](int r) {
+    run_ks[r] = WeightedMarginalKs(single[r], others[r], &ess_single[r], &ess_others[r]);
+  });
+  for (int r = 0; r < num_runs; ++r) {
+    const std::vector<KsResult>& ks = run_ks[r];
+    double run_min = 1.0;
+    std::string run_worst;
+    for (const KsResult& k : ks) {
+      if (k.p_value < run_min) {
+        run_min = k.p_value;
+        run_worst = k.column;
+      }
+    }
+    double min_ess = 1e300;
+    for (double e : ess_single[r]) min_ess = std::min(min_ess, e);
+    ks_runs.push_back({{"min_p_value", run_min},
+                       {"column", run_worst},
+                       {"min_effective_size", min_ess},
+                       {"kish_size", single[r].EffectiveSampleSize()}});
+    if (run_min < min_p) {
+      min_p = run_min;
+      worst_column = run_worst;
+    }
+  }
+  ReferenceCheck ks = Check("marginal_ks",
+                            "every marginal of each run agrees with the other runs: smallest "
+                            "weighted two-sample KS p-value, Bonferroni over R D tests",
+                            min_p, ">", options.alpha / (num_runs * d));
+  ks.details = {{"worst_column", worst_column},
+                {"spread_inflation", inflation},
+                {"spread_median_ratio", spread_ratio},
+                {"spread_cells", spread_cells},
+                {"runs", ks_runs}};
+  return ks;
+}
+
 ReferenceCheck NotApplicable(std::string name, std::string why) {
   ReferenceCheck c;
   c.name = std::move(name);
@@ -199,6 +377,15 @@ nlohmann::json Number(double v) {
 }
 
 }  // namespace
+
+ReferenceCheck MarginalKsCheck(const std::vector<SolverResult>& runs, const SampleSet& pooled,
+                               const ReferenceOptions& options) {
+  const int num_runs = static_cast<int>(runs.size());
+  if (num_runs < 2) throw std::invalid_argument("MarginalKsCheck: needs at least 2 runs");
+  std::vector<SampleSet> single, others;
+  EachRunAndTheOthers(runs, options.threads, &single, &others);
+  return MarginalKs(runs, single, others, pooled, options);
+}
 
 void ReferenceOptions::Validate() const {
   if (runs < 1) throw std::invalid_argument("runs: must be >= 1, got " + std::to_string(runs));
@@ -596,82 +783,9 @@ Reference BuildReference(const FactorGraph& graph, const ReferenceOptions& optio
     ref.checks.push_back(c);
 
     // One run against the others: KS (and the sets for C2ST).
-    const int d = pooled.weighted.layout.dimension();
-    std::vector<SampleSet> single(num_runs), others(num_runs);
-    ParallelTasks(2 * num_runs, options.threads, [&](int t) {
-      const int r = t / 2;
-      if (t % 2 == 0) {
-        single[r] = MergedPoints(runs, {r});
-        return;
-      }
-      std::vector<int> rest;
-      for (int q = 0; q < num_runs; ++q)
-        if (q != r) rest.push_back(q);
-      others[r] = MergedPoints(runs, rest);
-    });
-    double min_p = 1.0;
-    std::string worst_column;
-    nlohmann::json ks_runs = nlohmann::json::array();
-    // Quartiles of the pooled marginals, where the CDFs' effective sizes
-    // are measured.
-    Eigen::MatrixXd cuts(3, d);
-    {
-      const Eigen::MatrixXd& rows = pooled.samples.samples;
-      for (int c = 0; c < d; ++c) {
-        std::vector<double> v(rows.rows());
-        for (int i = 0; i < rows.rows(); ++i)
-          v[i] = pooled.samples.layout.IsCircularCoordinate(c) ? WrapAngle(rows(i, c)) : rows(i, c);
-        for (int q = 0; q < 3; ++q) {
-          const auto at = v.begin() + (q + 1) * (v.size() - 1) / 4;
-          std::nth_element(v.begin(), at, v.end());
-          cuts(q, c) = *at;
-        }
-      }
-    }
-    std::vector<std::vector<double>> ess_single(num_runs), ess_others(num_runs);
-    ParallelTasks(2 * num_runs, options.threads, [&](int t) {
-      const int r = t / 2;
-      std::vector<int> which;
-      for (int q = 0; q < num_runs; ++q)
-        if ((t % 2 == 0) == (q == r)) which.push_back(q);
-      NsThreadedRun run;
-      for (int q : which)
-        run.Append(runs[q].weighted_log_likelihood, runs[q].weighted_thread, runs[q].nlive);
-      const std::uint64_t seed = Rng(options.seed, kBootstrapStream + 2000 + t)();
-      (t % 2 == 0 ? ess_single[r] : ess_others[r]) =
-          CdfEffectiveSizes(run, t % 2 == 0 ? single[r] : others[r], cuts, kCdfReplicates, seed);
-    });
-    std::vector<std::vector<KsResult>> run_ks(num_runs);
-    ParallelTasks(num_runs, options.threads, [&](int r) {
-      run_ks[r] = WeightedMarginalKs(single[r], others[r], &ess_single[r], &ess_others[r]);
-    });
-    for (int r = 0; r < num_runs; ++r) {
-      const std::vector<KsResult>& ks = run_ks[r];
-      double run_min = 1.0;
-      std::string run_worst;
-      for (const KsResult& k : ks) {
-        if (k.p_value < run_min) {
-          run_min = k.p_value;
-          run_worst = k.column;
-        }
-      }
-      double min_ess = 1e300;
-      for (double e : ess_single[r]) min_ess = std::min(min_ess, e);
-      ks_runs.push_back({{"min_p_value", run_min},
-                         {"column", run_worst},
-                         {"min_effective_size", min_ess},
-                         {"kish_size", single[r].EffectiveSampleSize()}});
-      if (run_min < min_p) {
-        min_p = run_min;
-        worst_column = run_worst;
-      }
-    }
-    ReferenceCheck ks = Check("marginal_ks",
-                              "every marginal of each run agrees with the other runs: smallest "
-                              "weighted two-sample KS p-value, Bonferroni over R D tests",
-                              min_p, ">", options.alpha / (num_runs * d));
-    ks.details = {{"worst_column", worst_column}, {"runs", ks_runs}};
-    ref.checks.push_back(ks);
+    std::vector<SampleSet> single, others;
+    EachRunAndTheOthers(runs, options.threads, &single, &others);
+    ref.checks.push_back(MarginalKs(runs, single, others, pooled.samples, options));
     end_phase("marginal_ks");
 
     // The first against the second half of the runs: the floors of the

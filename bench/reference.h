@@ -34,7 +34,16 @@
 //                       effective sizes from a bootstrap of the marginal
 //                       CDFs at the pooled quartiles (threads resampled): the Kish size of the
 //                       weights ignores how nested sampling's volume noise moves mass between
-//                       regions, and overstates the information by 10-100x.
+//                       regions, and overstates the information by 10-100x. The bootstrap
+//                       in turn misses that a walk's new point is correlated with the live
+//                       point it starts from: the runs' CDFs scatter more between runs than
+//                       their bootstraps say (1.2-1.9x the variance at 54-D, linear-Gaussian
+//                       graphs included). So the effective sizes are divided by that factor,
+//                       phi = median over all (column, quartile) cells of the between-run
+//                       variance over the mean bootstrap variance / the median of
+//                       chi^2_(R-1) / (R - 1), clamped to [1, kMaxMarginalSpreadInflation]:
+//                       one estimate for all columns, so a column where the runs disagree
+//                       still fails, and runs that all scatter more than that fail too.
 //  association_weights  graphs with data-association factors: the largest
 //                       total variation of one factor's hypothesis weights
 //                       between a run and the others at most 3 x floor +
@@ -64,6 +73,10 @@
 #include "solvers/solver.h"
 
 namespace nsfg {
+
+// The largest factor by which marginal_ks divides the bootstrap effective
+// sizes for the measured scatter between runs (above).
+inline constexpr double kMaxMarginalSpreadInflation = 3.0;
 
 struct ReferenceOptions {
   // Independent runs (>= 2 for a certificate; 1 gives an uncertified
@@ -151,6 +164,14 @@ struct Reference {
   // A short Markdown summary (one table of checks, one of runs).
   std::string SummaryMarkdown() const;
 };
+
+// The marginal_ks check alone, of nested-sampling runs of one graph (R >=
+// 2, each with its weighted points, their log L and threads) against
+// `pooled`, equal-weight samples of all of them (the cuts of the effective
+// sizes are its quartiles); uses options.alpha, seed and threads. For
+// tests and for checking runs made elsewhere.
+ReferenceCheck MarginalKsCheck(const std::vector<SolverResult>& runs, const SampleSet& pooled,
+                               const ReferenceOptions& options);
 
 // Runs and certifies the reference of `graph`. Throws InputError if the
 // graph cannot be solved (as Solve does) and std::invalid_argument for bad

@@ -103,6 +103,58 @@ TEST(Reference, OneStepRandomWalkFailsTheInsertionIndexCheck) {
   EXPECT_NEAR(ok.pooled.log_evidence, truth.log_evidence, 3 * ok.pooled.log_evidence_error);
 }
 
+// marginal_ks has power where it should and not where it should not:
+// four runs of one graph pass it, and replacing one run by a run of the
+// same graph with P0's prior moved by half its sd in x (every pose moves by
+// as much, 0.4-0.9 posterior sd) fails it on an x column, by orders of
+// magnitude, even though the runs' spread of that run is in the
+// measurement of the scatter between runs (the inflation is capped).
+TEST(Reference, MarginalKsFailsARunWhosePosteriorIsShifted) {
+  const testing::R2GraphSpec spec = testing::ChainWithLoopsSpec();
+  testing::R2GraphSpec moved = spec;
+  moved.prior_mean.x() += 0.5 * std::sqrt(spec.prior_covariance(0, 0));
+  const FactorGraph graph = testing::BuildGraph(spec);
+  const FactorGraph moved_graph = testing::BuildGraph(moved);
+  SolverOptions so;
+  so.nested.nlive = 400;
+  std::vector<SolverResult> runs;
+  for (int r = 0; r < 5; ++r) {
+    so.seed = 4100 + r;
+    so.sampler = r % 2 == 0 ? "rwalk" : "slice";
+    runs.push_back(Solve(r < 4 ? graph : moved_graph, so));
+    ASSERT_EQ(runs.back().status, SolverStatus::kConverged);
+  }
+  auto pooled_of = [&](const std::vector<SolverResult>& rs) {
+    SampleSet pooled;
+    pooled.layout = rs[0].samples.layout;
+    int rows = 0;
+    for (const SolverResult& r : rs) rows += r.samples.size();
+    pooled.samples.resize(rows, pooled.layout.dimension());
+    rows = 0;
+    for (const SolverResult& r : rs) {
+      pooled.samples.middleRows(rows, r.samples.size()) = r.samples.samples;
+      rows += r.samples.size();
+    }
+    return pooled;
+  };
+  ReferenceOptions o;
+  o.seed = 45;
+  o.threads = 2;
+  const std::vector<SolverResult> same(runs.begin(), runs.begin() + 4);
+  const ReferenceCheck agree = MarginalKsCheck(same, pooled_of(same), o);
+  EXPECT_EQ(agree.name, "marginal_ks");
+  EXPECT_TRUE(agree.passed) << agree.details.dump();
+  EXPECT_DOUBLE_EQ(agree.threshold, 0.01 / (4 * 10));
+  EXPECT_GE(agree.details["spread_inflation"].get<double>(), 1.0);
+  const std::vector<SolverResult> one_moved = {runs[0], runs[1], runs[2], runs[4]};
+  const ReferenceCheck moved_check = MarginalKsCheck(one_moved, pooled_of(one_moved), o);
+  EXPECT_FALSE(moved_check.passed);
+  EXPECT_LT(moved_check.statistic, 1e-3 * moved_check.threshold) << moved_check.details.dump();
+  const std::string column = moved_check.details["worst_column"];
+  EXPECT_EQ(column.substr(column.size() - 2), ".x") << column;
+  EXPECT_LE(moved_check.details["spread_inflation"].get<double>(), kMaxMarginalSpreadInflation);
+}
+
 TEST(Reference, BudgetStarvedRunsAreNotCertified) {
   const testing::LinearGaussian lg = testing::MakeChainWithLoops();
   ReferenceOptions o;
