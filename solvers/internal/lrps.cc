@@ -148,8 +148,10 @@ ProposalWorker::ProposalWorker(const LrpsConfig& config)
                    ? static_cast<std::size_t>(config.dim) * config.dim
                    : 0),
       loo_a_(config.dim),
-      sweep_order_(config.method != LrpsMethod::kRwalk ? config.dim : 0) {
+      sweep_order_(config.method != LrpsMethod::kRwalk ? config.dim : 0),
+      latent_mask_(config.gaussian ? config.dim : 0) {
   NSFG_CHECK(config.dim >= 1 && config.problem != nullptr) << "bad config";
+  for (int k : config.gaussian_coords) latent_mask_[k] = 1.0;
 }
 
 bool ProposalWorker::InSupport(double* v) const {
@@ -159,7 +161,7 @@ bool ProposalWorker::InSupport(double* v) const {
   // double precision (Phi rounds to 1 above z ~ 8.2); the prior mass cut
   // (~1e-15 per coordinate) is below any reported error.
   for (int k : config_.gaussian_coords) {
-    if (!(std::abs(v[k]) < 8.0)) return false;
+    if (!(std::abs(v[k]) < kLatentSupport)) return false;
   }
   return true;
 }
@@ -170,9 +172,31 @@ bool ProposalWorker::InSupportUnwrapped(const double* v) const {
     if (!(v[k] >= 0.0 && v[k] < 1.0)) return false;
   }
   for (int k : config_.gaussian_coords) {
-    if (!(std::abs(v[k]) < 8.0)) return false;
+    if (!(std::abs(v[k]) < kLatentSupport)) return false;
   }
   return true;
+}
+
+void ProposalWorker::LatentLine(LatentLineCoefficients* line) const {
+  // Over all d coordinates with the 0/1 mask of the latents (vectorised,
+  // and the same sums as over the latents alone, up to their order).
+  const double* u = u_cur_.data();
+  const double* v = step_.data();
+  const double* m = latent_mask_.data();
+  double sa = 0.0, sb = 0.0, sc = 0.0, umax = 0.0, vmax = 0.0;
+  for (int k = 0; k < config_.dim; ++k) {
+    const double mu = m[k] * u[k], mv = m[k] * v[k];
+    sa += mu * mu;
+    sb += mu * mv;
+    sc += mv * mv;
+    umax = std::max(umax, std::abs(mu));
+    vmax = std::max(vmax, std::abs(mv));
+  }
+  line->a = sa;
+  line->b = sb;
+  line->c = sc;
+  line->u_max = umax;
+  line->v_max = vmax;
 }
 
 double ProposalWorker::LatentNorm2(const double* v) const {
@@ -639,12 +663,32 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
   // the move, |z|^2 < norm2_max, intersected with L > L*; points outside
   // it cost no call.
   double norm2_max = std::numeric_limits<double>::infinity();
+  // kGaussian: per move, the line u_cur + t step in closed form (LatentLine):
+  // |z|^2 = a + t (2 b + t c), so a point outside the latent slice is
+  // rejected without touching its d coordinates.
+  LatentLineCoefficients line;
   auto eval_at = [&](double t, double* value) -> bool {
-    Axpy(d, t, step_.data(), u_cur_.data(), u_eval_.data());
-    if (!InSupport(u_eval_.data()) ||
-        (config_.gaussian && !(LatentNorm2(u_eval_.data()) < norm2_max))) {
-      *value = kNegInf;
-      return true;
+    if (config_.gaussian) {
+      if (!(line.a + t * (2.0 * line.b + t * line.c) < norm2_max)) {
+        *value = kNegInf;
+        return true;
+      }
+      Axpy(d, t, step_.data(), u_cur_.data(), u_eval_.data());
+      // Every latent is inside |z| < 8 when max |u| + |t| max |v| is; the
+      // coordinates are checked one by one only near that edge.
+      const bool inside = line.u_max + std::abs(t) * line.v_max < kLatentSupport
+                              ? WrapPeriodic(u_eval_.data(), config_.periodic)
+                              : InSupport(u_eval_.data());
+      if (!inside) {
+        *value = kNegInf;
+        return true;
+      }
+    } else {
+      Axpy(d, t, step_.data(), u_cur_.data(), u_eval_.data());
+      if (!InSupport(u_eval_.data())) {
+        *value = kNegInf;
+        return true;
+      }
     }
     return Evaluate(value, result);
   };
@@ -706,7 +750,8 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
     }
     for (int k = 0; k < d; ++k) step_[k] = scale * (an[k] - gen * loo_a_[k]);
     if (config_.gaussian) {
-      norm2_max = LatentNorm2(u_cur_.data()) + 2.0 * ZigguratExponential(rng);
+      LatentLine(&line);
+      norm2_max = line.a + 2.0 * ZigguratExponential(rng);
     }
     const double r = rng->Uniform();
     double t_left = -r;

@@ -71,6 +71,10 @@ struct LrpsConfig {
 };
 
 // u - floor(u) in [0, 1) (1 - epsilon rounds to 0, not 1).
+// The Gaussian space's support: every latent has |z| < 8, inside the range
+// where 0 < Phi(z) < 1 in double precision (Phi rounds to 1 above z ~ 8.2).
+inline constexpr double kLatentSupport = 8.0;
+
 inline double Wrap01(double u) {
   const double w = u - std::floor(u);
   return w < 1.0 ? w : 0.0;
@@ -258,6 +262,13 @@ class ProposalWorker {
   bool InSupportUnwrapped(const double* v) const;
   // Sum of z^2 over the Gaussian latents of v (0 for kCube).
   double LatentNorm2(const double* v) const;
+  // kGaussian, for the line u_cur_ + t step_: the coefficients of its
+  // latent norm |z|^2 = a + 2 b t + c t^2 and the largest |u| and |step|
+  // over the latents.
+  struct LatentLineCoefficients {
+    double a = 0.0, b = 0.0, c = 0.0, u_max = 0.0, v_max = 0.0;
+  };
+  void LatentLine(LatentLineCoefficients* line) const;
   void Uniform(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
                ProposalResult* result);
   void Rwalk(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
@@ -290,6 +301,7 @@ class ProposalWorker {
   AlignedArray basis_a_;          // slice: A times each basis direction
   AlignedArray loo_a_;            // slice: A e of the leave-one-out correction
   std::vector<int> sweep_order_;  // slice: the order of a later sweep
+  AlignedArray latent_mask_;      // kGaussian: 1 for a latent coordinate, 0 for a periodic one
   std::vector<int> jump_which_;   // mode jumps: the ellipsoids containing u_cur_
   std::vector<int> jump_other_;   // mode jumps: those containing a proposal
 };
