@@ -141,6 +141,24 @@ class Pose2T {
 };
 
 using Pose2 = Pose2T<double>;
+
+// A fixed pose with its rotation computed once, for composing it with many
+// poses (a factor's measurement or mean, in every ancestral draw): Compose
+// is Pose2::Compose to the bit, without its cos and sin.
+class FixedPose2 {
+ public:
+  FixedPose2() : rotation_(Eigen::Matrix2d::Identity()) {}
+  explicit FixedPose2(const Pose2& pose) : pose_(pose), rotation_(pose.Rotation()) {}
+  const Pose2& pose() const { return pose_; }
+  Pose2 Compose(const Pose2& other) const {
+    return Pose2(pose_.translation() + rotation_ * other.translation(),
+                 pose_.theta() + other.theta());
+  }
+
+ private:
+  Pose2 pose_;
+  Eigen::Matrix2d rotation_;
+};
 using Point2 = Eigen::Vector2d;
 
 // log J(theta) of the log map, J(theta) = theta^2 / (4 sin^2(theta/2)) for

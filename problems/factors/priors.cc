@@ -23,6 +23,7 @@ SE2PriorFactor::SE2PriorFactor(Key key, const Eigen::Vector3d& mean_xyt,
   if (keyword_ != "covariance" && keyword_ != "information")
     throw InputError("expected \"covariance\" or \"information\", got \"" + keyword_ + "\"");
   mean_ = Pose2(mean_xyt[0], mean_xyt[1], mean_xyt[2]);
+  mean_fixed_ = FixedPose2(mean_);
   mean_inv_ = mean_.Inverse();
   inv_cos_ = std::cos(mean_inv_.theta());
   inv_sin_ = std::sin(mean_inv_.theta());
@@ -58,7 +59,7 @@ void SE2PriorFactor::Generate(int child, const double* u, const double* const* x
 
 void SE2PriorFactor::GenerateFromNormals(int, const double* z, const double* const*,
                                          double* out) const {
-  mean_.Compose(Pose2::Exp(noise_.Color(Eigen::Vector3d(z[0], z[1], z[2])))).ToArray(out);
+  mean_fixed_.Compose(Pose2::Exp(noise_.Color(Eigen::Vector3d(z[0], z[1], z[2])))).ToArray(out);
 }
 
 std::string SE2PriorFactor::FgFields() const {

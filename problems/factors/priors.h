@@ -64,6 +64,7 @@ class SE2PriorFactor
  private:
   Eigen::Vector3d mean_raw_;
   Pose2 mean_;
+  FixedPose2 mean_fixed_;  // mean_ with its rotation, for GenerateFromNormals
   // P^-1 and the cos and sin of its heading (what Error computes from mean_
   // at every call).
   Pose2 mean_inv_;
