@@ -311,8 +311,9 @@ ReferenceCheck MarginalKs(const std::vector<SolverResult>& runs,
   });
   // The runs' marginals scatter more than their bootstraps say (the
   // walks' new points are correlated with the live points they start
-  // from, which resampling threads does not see): 1.2-1.6x the variance
-  // at 54-D, also on linear-Gaussian graphs where the sampler is right.
+  // from, which resampling threads does not see): about 1.4x the variance
+  // (1.0-2.2, now and then above 3) from 30- to 95-D, also on
+  // linear-Gaussian graphs where the sampler is right.
   // The effective sizes are divided by that factor (at least 1), measured
   // on all columns at once, so a column where the runs disagree still
   // fails.

@@ -37,10 +37,10 @@
 //                       regions, and overstates the information by 10-100x. The bootstrap
 //                       in turn misses that a walk's new point is correlated with the live
 //                       point it starts from: the runs' CDFs scatter more between runs than
-//                       their bootstraps say (1.2-1.9x the variance at 54-D, linear-Gaussian
-//                       graphs included). So the effective sizes are divided by that factor,
-//                       phi = median over all (column, quartile) cells of the between-run
-//                       variance over the mean bootstrap variance / the median of
+//                       their bootstraps say (about 1.4x the variance from 30- to 95-D,
+//                       linear-Gaussian graphs included). So the effective sizes are divided by
+//                       that factor, phi = median over all (column, quartile) cells of the
+//                       between-run variance over the mean bootstrap variance / the median of
 //                       chi^2_(R-1) / (R - 1), clamped to [1, kMaxMarginalSpreadInflation]:
 //                       one estimate for all columns, so a column where the runs disagree
 //                       still fails, and runs that all scatter more than that fail too.

@@ -20,9 +20,8 @@ SE2BetweenFactor::SE2BetweenFactor(Key key_i, Key key_j, const Eigen::Vector3d& 
       covariance_raw_(covariance) {
   for (int i = 0; i < 3; ++i)
     RequireFinite(measured_xyt[i], i == 0 ? "dx" : i == 1 ? "dy" : "dtheta");
-  measured_ = Pose2(measured_xyt[0], measured_xyt[1], measured_xyt[2]);
-  measured_fixed_ = FixedPose2(measured_);
-  measured_inv_ = measured_.Inverse();
+  measured_ = FixedPose2(Pose2(measured_xyt[0], measured_xyt[1], measured_xyt[2]));
+  measured_inv_ = measured_.pose().Inverse();
   inv_cos_ = std::cos(measured_inv_.theta());
   inv_sin_ = std::sin(measured_inv_.theta());
   noise_ = GaussianNoise<3>::FromCovariance(covariance, "covariance");
@@ -69,8 +68,7 @@ void SE2BetweenFactor::Generate(int child, const double* u, const double* const*
 
 void SE2BetweenFactor::GenerateFromNormals(int child, const double* z, const double* const* x,
                                            double* out) const {
-  const Pose2 step =
-      measured_fixed_.Compose(Pose2::Exp(noise_.Color(Eigen::Vector3d(z[0], z[1], z[2]))));
+  const Pose2 step = measured_.Compose(Pose2::Exp(noise_.Color(Eigen::Vector3d(z[0], z[1], z[2]))));
   if (child == 1) {
     Pose2::FromArray(x[0]).Compose(step).ToArray(out);
   } else {

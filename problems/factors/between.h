@@ -61,12 +61,11 @@ class SE2BetweenFactor
                            double* out) const override;
   std::string FgFields() const override;
 
-  const Pose2& measured() const { return measured_; }
+  const Pose2& measured() const { return measured_.pose(); }
 
  private:
   Eigen::Vector3d measured_raw_;
-  Pose2 measured_;
-  FixedPose2 measured_fixed_;  // measured_ with its rotation, for GenerateFromNormals
+  FixedPose2 measured_;  // with its rotation, for GenerateFromNormals
   Pose2 measured_inv_;
   // cos and sin of measured_inv_'s heading (its rotation Rm in the analytic
   // gradient; what Pose2T::Rotation computes in Error).

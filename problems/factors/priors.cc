@@ -22,9 +22,8 @@ SE2PriorFactor::SE2PriorFactor(Key key, const Eigen::Vector3d& mean_xyt,
   for (int i = 0; i < 3; ++i) RequireFinite(mean_xyt[i], i == 0 ? "x" : i == 1 ? "y" : "theta");
   if (keyword_ != "covariance" && keyword_ != "information")
     throw InputError("expected \"covariance\" or \"information\", got \"" + keyword_ + "\"");
-  mean_ = Pose2(mean_xyt[0], mean_xyt[1], mean_xyt[2]);
-  mean_fixed_ = FixedPose2(mean_);
-  mean_inv_ = mean_.Inverse();
+  mean_ = FixedPose2(Pose2(mean_xyt[0], mean_xyt[1], mean_xyt[2]));
+  mean_inv_ = mean_.pose().Inverse();
   inv_cos_ = std::cos(mean_inv_.theta());
   inv_sin_ = std::sin(mean_inv_.theta());
   noise_ = internal::NoiseFrom<3>(keyword_, matrix);
@@ -59,7 +58,7 @@ void SE2PriorFactor::Generate(int child, const double* u, const double* const* x
 
 void SE2PriorFactor::GenerateFromNormals(int, const double* z, const double* const*,
                                          double* out) const {
-  mean_fixed_.Compose(Pose2::Exp(noise_.Color(Eigen::Vector3d(z[0], z[1], z[2])))).ToArray(out);
+  mean_.Compose(Pose2::Exp(noise_.Color(Eigen::Vector3d(z[0], z[1], z[2])))).ToArray(out);
 }
 
 std::string SE2PriorFactor::FgFields() const {

@@ -42,7 +42,7 @@ class SE2PriorFactor
   template <typename T>
   Eigen::Matrix<T, 3, 1> Error(const T* const* x) const {
     const Pose2T<T> pose = Pose2T<T>::FromArray(x[0]);
-    const Pose2T<T> mean(T(mean_.x()), T(mean_.y()), T(mean_.theta()));
+    const Pose2T<T> mean(T(mean_.pose().x()), T(mean_.pose().y()), T(mean_.pose().theta()));
     return mean.Between(pose).Log();
   }
 
@@ -59,12 +59,11 @@ class SE2PriorFactor
                            double* out) const override;
   std::string FgFields() const override;
 
-  const Pose2& mean() const { return mean_; }
+  const Pose2& mean() const { return mean_.pose(); }
 
  private:
   Eigen::Vector3d mean_raw_;
-  Pose2 mean_;
-  FixedPose2 mean_fixed_;  // mean_ with its rotation, for GenerateFromNormals
+  FixedPose2 mean_;  // with its rotation, for GenerateFromNormals
   // P^-1 and the cos and sin of its heading (what Error computes from mean_
   // at every call).
   Pose2 mean_inv_;
