@@ -668,28 +668,15 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
   // rejected without touching its d coordinates.
   LatentLineCoefficients line;
   auto eval_at = [&](double t, double* value) -> bool {
-    if (config_.gaussian) {
-      if (!(line.a + t * (2.0 * line.b + t * line.c) < norm2_max)) {
-        *value = kNegInf;
-        return true;
-      }
-      Axpy(d, t, step_.data(), u_cur_.data(), u_eval_.data());
-      // Every latent is inside |z| < 8 when max |u| + |t| max |v| is; the
-      // coordinates are checked one by one only near that edge.
-      const bool inside = line.u_max + std::abs(t) * line.v_max < kLatentSupport
-                              ? WrapPeriodic(u_eval_.data(), config_.periodic)
-                              : InSupport(u_eval_.data());
-      if (!inside) {
-        *value = kNegInf;
-        return true;
-      }
-    } else {
-      Axpy(d, t, step_.data(), u_cur_.data(), u_eval_.data());
-      if (!InSupport(u_eval_.data())) {
-        *value = kNegInf;
-        return true;
-      }
-    }
+    *value = kNegInf;
+    if (config_.gaussian && !(line.a + t * (2.0 * line.b + t * line.c) < norm2_max)) return true;
+    Axpy(d, t, step_.data(), u_cur_.data(), u_eval_.data());
+    // kGaussian: every latent is inside |z| < 8 when max |u| + |t| max |v|
+    // is; the coordinates are checked one by one only near that edge.
+    const bool inside = config_.gaussian && line.u_max + std::abs(t) * line.v_max < kLatentSupport
+                            ? WrapPeriodic(u_eval_.data(), config_.periodic)
+                            : InSupport(u_eval_.data());
+    if (!inside) return true;
     return Evaluate(value, result);
   };
   auto fail_non_finite = [&]() { CopyEval(u_out, x_out); };

@@ -70,11 +70,11 @@ struct LrpsConfig {
   int mode_jumps = 0;
 };
 
-// u - floor(u) in [0, 1) (1 - epsilon rounds to 0, not 1).
 // The Gaussian space's support: every latent has |z| < 8, inside the range
 // where 0 < Phi(z) < 1 in double precision (Phi rounds to 1 above z ~ 8.2).
 inline constexpr double kLatentSupport = 8.0;
 
+// u - floor(u) in [0, 1) (1 - epsilon rounds to 0, not 1).
 inline double Wrap01(double u) {
   const double w = u - std::floor(u);
   return w < 1.0 ? w : 0.0;
