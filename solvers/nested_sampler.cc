@@ -173,6 +173,12 @@ class Sampler {
     for (int w = 0; w < pool_.num_threads(); ++w) {
       workers_.push_back(std::make_unique<internal::ProposalWorker>(config));
     }
+    if (options.method == LrpsMethod::kSlice && options.sweep_basis_per_batch) {
+      const std::size_t dd = static_cast<std::size_t>(d_) * d_;
+      sweep_q_ = internal::AlignedArray(dd);
+      next_sweep_q_ = internal::AlignedArray(dd);
+      sweep_scratch_ = internal::AlignedArray(d_);
+    }
     const int q = options.queue_size;
     batch_u_.assign(static_cast<std::size_t>(q) * d_, 0.0);
     batch_x_.assign(static_cast<std::size_t>(q) * d_, 0.0);
@@ -275,6 +281,33 @@ class Sampler {
   std::int64_t mode_jump_proposals_ = 0, mode_jump_accepts_ = 0;
   std::vector<double> spread2_;
   std::vector<double> loo_factor_;  // see BatchContext::loo_factor
+  // Slice with sweep_basis_per_batch: the batch's basis Q and A Q per
+  // ellipsoid; the next batch's, made by an extra task of the current batch
+  // (ready or not) with the bound of the fit numbered next_sweep_fit_ (A Q
+  // is redone if the bound is refitted before that batch); the number of
+  // bases drawn (their streams) and of bound fits.
+  internal::AlignedArray sweep_q_, next_sweep_q_, sweep_scratch_;
+  std::vector<internal::AlignedArray> sweep_qa_, next_sweep_qa_;
+  bool next_sweep_ready_ = false;
+  std::int64_t next_sweep_fit_ = -1;
+  std::uint64_t sweep_bases_drawn_ = 0;
+  // Draws the next batch's basis into next_sweep_q_ and multiplies it by
+  // the current ellipsoids' axes into next_sweep_qa_ (scratch: d doubles).
+  void MakeNextSweepBasis(double* scratch) {
+    Rng rng(options_.seed, kNestedSamplerBasisStreamBase + sweep_bases_drawn_);
+    internal::RandomOrthonormalBasis(d_, &rng, next_sweep_q_.data(), scratch);
+    const int blocks = internal::SweepColumnBlocks(d_);
+    for (std::size_t e = 0; e < ellipsoids_.size(); ++e) {
+      for (int b = 0; b < blocks; ++b) {
+        internal::LowerTimesColumnBlock(d_, ellipsoids_[e].axes().data(), next_sweep_q_.data(), b,
+                                        next_sweep_qa_[e].data());
+      }
+    }
+    next_sweep_fit_ = num_bound_updates_;
+  }
+  // Makes the next basis the batch's (drawing it first if it is not ready,
+  // redoing A Q in parallel over the column blocks if the bound changed).
+  void PrepareSweepBasis();
   std::int64_t max_iterations_ = 0;
   std::int64_t max_calls_ = 0;
   std::int64_t update_interval_calls_ = 1;
@@ -577,14 +610,33 @@ bool Sampler::GenerateBatch(double logl_star) {
       context.num_sorted = n_;
     }
   }
+  // Slice with a batch basis: task 0 draws the next batch's basis while
+  // tasks 1..q make the proposals.
+  const bool batch_basis = !context.uniform && sweep_q_.data() != nullptr;
+  if (batch_basis) {
+    PrepareSweepBasis();
+    context.sweep_basis = sweep_q_.data();
+    context.sweep_basis_a = &sweep_qa_;
+  }
   const int q = options_.queue_size;
   const std::uint64_t base = proposal_counter_;
   proposal_counter_ += static_cast<std::uint64_t>(q);
-  pool_.ParallelFor(q, [&](int j, int w) {
+  const int extra = batch_basis ? 1 : 0;
+  if (batch_basis) {
+    const std::size_t dd = static_cast<std::size_t>(d_) * d_;
+    while (next_sweep_qa_.size() < ellipsoids_.size()) next_sweep_qa_.emplace_back(dd);
+  }
+  pool_.ParallelFor(q + extra, [&](int task, int w) {
+    if (task < extra) {
+      MakeNextSweepBasis(sweep_scratch_.data());
+      return;
+    }
+    const int j = task - extra;
     Rng rng(options_.seed, base + static_cast<std::uint64_t>(j));
     workers_[w]->Propose(context, &rng, &batch_u_[static_cast<std::size_t>(j) * d_],
                          &batch_x_[static_cast<std::size_t>(j) * d_], &batch_[j]);
   });
+  if (batch_basis) next_sweep_ready_ = true;
   batch_size_ = q;
   batch_next_ = 0;
   for (int j = 0; j < q; ++j) {
@@ -615,6 +667,31 @@ bool Sampler::GenerateBatch(double logl_star) {
     }
   }
   return true;
+}
+
+void Sampler::PrepareSweepBasis() {
+  const std::size_t dd = static_cast<std::size_t>(d_) * d_;
+  while (next_sweep_qa_.size() < ellipsoids_.size()) next_sweep_qa_.emplace_back(dd);
+  while (sweep_qa_.size() < ellipsoids_.size()) sweep_qa_.emplace_back(dd);
+  if (!next_sweep_ready_) {
+    Rng rng(options_.seed, kNestedSamplerBasisStreamBase + sweep_bases_drawn_);
+    internal::RandomOrthonormalBasis(d_, &rng, next_sweep_q_.data(), sweep_scratch_.data());
+    next_sweep_fit_ = -1;
+  }
+  std::swap(sweep_q_, next_sweep_q_);
+  std::swap(sweep_qa_, next_sweep_qa_);
+  ++sweep_bases_drawn_;
+  next_sweep_ready_ = false;
+  if (next_sweep_fit_ == num_bound_updates_) return;
+  // The same fixed blocks as MakeNextSweepBasis, so A Q is the same number
+  // whichever path computed it.
+  const int blocks = internal::SweepColumnBlocks(d_);
+  const int tasks = blocks * static_cast<int>(ellipsoids_.size());
+  pool_.ParallelFor(tasks, [&](int task, int) {
+    const int e = task / blocks;
+    internal::LowerTimesColumnBlock(d_, ellipsoids_[e].axes().data(), sweep_q_.data(),
+                                    task % blocks, sweep_qa_[e].data());
+  });
 }
 
 void Sampler::AdaptScale() {

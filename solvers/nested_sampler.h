@@ -324,6 +324,15 @@ struct NestedSamplerOptions {
   // outside the slice, at least 2 calls before the shrinkage (~3-4 per
   // move).
   bool slice_step_out = false;
+  // slice: where a walk's orthonormal sweep directions come from. true
+  // (default): one Haar-random basis Q per batch, drawn while the previous
+  // batch runs, and A Q per ellipsoid of the bound (blocked products,
+  // shared by the threads); each walk uses Q times two random reflections,
+  // exactly Haar-distributed again, for O(dim^2) instead of O(dim^3) work
+  // per walk. false: each walk draws and orthonormalises its own dim
+  // directions and multiplies each by A (Gram-Schmidt; the rule before,
+  // for comparison).
+  bool sweep_basis_per_batch = true;
   // Volume enlargement of every bounding ellipsoid (dynesty 1.25).
   double enlarge = 1.25;
   // Refit the bound after this many likelihood calls, in units of nlive;
@@ -446,6 +455,8 @@ const char* ToString(NestedSamplerStatus status);
 inline constexpr std::uint64_t kNestedSamplerInitStream = 1ULL << 62;
 inline constexpr std::uint64_t kNestedSamplerResampleStream = (1ULL << 62) + 1;
 inline constexpr std::uint64_t kNestedSamplerShrinkageStreamBase = (1ULL << 62) + (1ULL << 32);
+// The stream of the n-th batch basis (NestedSamplerOptions::sweep_basis_per_batch).
+inline constexpr std::uint64_t kNestedSamplerBasisStreamBase = (1ULL << 62) + (1ULL << 33);
 
 struct NestedSamplerResult {
   NestedSamplerStatus status = NestedSamplerStatus::kFailed;

@@ -408,6 +408,7 @@ void NestedSamplingFromJson(JsonFields* f, SolverOptions* o) {
   f->Int("walks", &n.walks);
   f->Int("slices", &n.slices);
   f->Bool("slice_step_out", &n.slice_step_out);
+  f->Bool("sweep_basis_per_batch", &n.sweep_basis_per_batch);
   f->Bool("adaptive_work", &n.adaptive_work);
   f->Double("target_correlation", &n.target_correlation);
   f->Int("max_moves", &n.max_moves);
@@ -431,6 +432,7 @@ void NestedSamplingToJson(const SolverOptions& o, nlohmann::json* j) {
       {"walks", n.walks},
       {"slices", n.slices},
       {"slice_step_out", n.slice_step_out},
+      {"sweep_basis_per_batch", n.sweep_basis_per_batch},
       {"adaptive_work", n.adaptive_work},
       {"target_correlation", n.target_correlation},
       {"max_moves", n.max_moves},
@@ -474,6 +476,10 @@ void AddNestedSamplingFlags(SolverFlags* flags) {
       "--slice-step-out", [&n]() { n.slice_step_out = true; },
       "slice: step the window's ends out until outside the slice (dynesty's "
       "rslice, ~3-4 calls per move) instead of only shrinking it (~1.3-2)");
+  app->add_flag_callback(
+      "--sweep-basis-per-walk", [&n]() { n.sweep_basis_per_batch = false; },
+      "slice: every walk draws and orthonormalises its own sweep directions (O(dim^3) per "
+      "walk, the rule before) instead of reflecting one Haar basis per batch");
   app->add_flag_callback(
       "--fixed-work", [&n]() { n.adaptive_work = false; },
       "Fixed work per point (exactly --walks / --slices moves) instead of the "

@@ -646,6 +646,32 @@ void NextSweepDirection(int dim, int j, Rng* rng, double* basis, double* scratch
   }
 }
 
+void RandomOrthonormalBasis(int dim, Rng* rng, double* basis, double* scratch) {
+  for (int j = 0; j < dim; ++j) NextSweepDirection(dim, j, rng, basis, scratch);
+}
+
+void LowerTimesColumnBlock(int dim, const double* a, const double* q, int block, double* out) {
+  const int first = kSweepColumnBlock * block;
+  const int cols = std::min(dim - first, kSweepColumnBlock);
+  if (cols <= 0) return;
+  const std::ptrdiff_t offset = static_cast<std::ptrdiff_t>(first) * dim;
+  Eigen::Map<Eigen::MatrixXd>(out + offset, dim, cols).noalias() =
+      Eigen::Map<const Eigen::MatrixXd>(a, dim, dim).triangularView<Eigen::Lower>() *
+      Eigen::Map<const Eigen::MatrixXd>(q + offset, dim, cols);
+}
+
+void ReflectBasis(int d, const double* hv, const double* src, const double* src_a, double* dst,
+                  double* dst_a, double* y) {
+  const Eigen::Map<const Eigen::VectorXd> h(hv, d);
+  Eigen::Map<Eigen::VectorXd> yv(y, d);
+  yv.noalias() = Eigen::Map<const Eigen::MatrixXd>(src, d, d) * h;
+  Eigen::Map<Eigen::MatrixXd>(dst, d, d) =
+      Eigen::Map<const Eigen::MatrixXd>(src, d, d) - 2.0 * yv * h.transpose();
+  yv.noalias() = Eigen::Map<const Eigen::MatrixXd>(src_a, d, d) * h;
+  Eigen::Map<Eigen::MatrixXd>(dst_a, d, d) =
+      Eigen::Map<const Eigen::MatrixXd>(src_a, d, d) - 2.0 * yv * h.transpose();
+}
+
 // dynesty `sample_rslice` with Neal's (2003) stepping-out and shrinkage.
 void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out, double* x_out,
                            ProposalResult* result) {
@@ -695,17 +721,32 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
     std::copy(loo_.data(), loo_.data() + d, dir_.data());
     ScaledMatVec(d, 1.0, axes, dir_.data(), loo_a_.data());
   }
+  // With a batch basis (BatchContext::sweep_basis), the walk's basis is Q
+  // times kSweepReflections random reflections, A times it by the same
+  // reflections of A Q; without one, the first sweep draws its orthonormal
+  // directions one by one.
+  const bool batch_basis = context.sweep_basis != nullptr;
+  if (batch_basis) {
+    const double* q = context.sweep_basis;
+    const double* qa = (*context.sweep_basis_a)[&ell - context.ellipsoids->data()].data();
+    for (int k = 0; k < kSweepReflections; ++k) {
+      RandomOnSphere(d, rng, dir_.data());
+      ReflectBasis(d, dir_.data(), k == 0 ? q : basis_.data(), k == 0 ? qa : basis_a_.data(),
+                   basis_.data(), basis_a_.data(), dots_.data());
+    }
+  }
   for (int s = 0; s < context.moves; ++s) {
     ++result->moves;
-    // The first sweep draws its orthonormal directions one by one; later
-    // sweeps of the same walk reuse them in a fresh random order (a
+    // Every sweep after the first drawn one (all of them with a batch basis)
+    // reuses the walk's orthonormal directions in a fresh random order (a
     // systematic Gibbs scan in a fixed random rotation, its order shuffled
-    // per sweep), which saves the Gram-Schmidt products (a quarter of a
-    // 95-D run's time) while every direction stays independent of the
-    // walk's state, so each move still preserves the constrained prior.
+    // per sweep), which saves the Gram-Schmidt products while every
+    // direction stays independent of the walk's state, so each move still
+    // preserves the constrained prior.
     const int j = s % d;
     int column = j;
-    if (s < d) {
+    const bool draw = !batch_basis && s < d;
+    if (draw) {
       NextSweepDirection(d, j, rng, basis_.data(), dots_.data());
     } else {
       if (j == 0) {
@@ -724,7 +765,7 @@ void ProposalWorker::Slice(const BatchContext& context, Rng* rng, double* u_out,
     // A's coordinates, where spread2 is measured.
     const double* n = basis_.data() + static_cast<std::ptrdiff_t>(column) * d;
     double* an = basis_a_.data() + static_cast<std::ptrdiff_t>(column) * d;
-    if (s < d) {
+    if (draw) {
       std::copy(n, n + d, dir_.data());
       ScaledMatVec(d, 1.0, axes, dir_.data(), an);
     }

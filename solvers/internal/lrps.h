@@ -118,7 +118,22 @@ struct BatchContext {
   // (ProposalResult::rank_*).
   const double* sorted_logl = nullptr;
   int num_sorted = 0;
+  // Slice (or null): the batch's Haar-random orthonormal directions Q (dim x
+  // dim, column-major: direction j at sweep_basis + j * dim) and, per
+  // ellipsoid, A Q (A the ellipsoid's axes). A walk turns them into its own
+  // basis B = Q H_1 ... H_k with k random reflections (kSweepReflections),
+  // which is again exactly Haar-distributed, at O(k dim^2) instead of the
+  // O(dim^3) of drawing and orthonormalising dim directions and
+  // multiplying each by A.
+  const double* sweep_basis = nullptr;
+  const std::vector<AlignedArray>* sweep_basis_a = nullptr;
 };
+
+// The random reflections a slice walk applies to its batch's basis
+// (BatchContext::sweep_basis): with Q Haar-distributed and independent of
+// them, every walk's basis is exactly Haar; the reflections only make the
+// walks of one batch use different directions.
+inline constexpr int kSweepReflections = 2;
 
 // Sums over pairs (a, b) for their Pearson correlation, with a forgetting
 // factor for pooling over batches.
@@ -234,6 +249,25 @@ void WhitenedSpread(const Ellipsoid& ell, const Eigen::Ref<const Eigen::MatrixXd
 // written to row j of `basis`. Rows 0..dim-1 of a sweep are a random
 // orthonormal basis. `scratch` holds dim doubles.
 void NextSweepDirection(int dim, int j, Rng* rng, double* basis, double* scratch);
+
+// A Haar-random orthonormal basis: NextSweepDirection for j = 0..dim-1
+// (BatchContext::sweep_basis). `scratch` holds dim doubles.
+void RandomOrthonormalBasis(int dim, Rng* rng, double* basis, double* scratch);
+
+// Columns [kSweepColumnBlock * block, min(dim, kSweepColumnBlock * (block
+// + 1))) of A Q into the same columns of `out` (all dim x dim column-major,
+// A lower-triangular). The blocks are fixed, so the rounding does not
+// depend on how many threads share them.
+inline constexpr int kSweepColumnBlock = 16;
+inline int SweepColumnBlocks(int dim) { return (dim + kSweepColumnBlock - 1) / kSweepColumnBlock; }
+void LowerTimesColumnBlock(int dim, const double* a, const double* q, int block, double* out);
+
+// B <- B (I - 2 h h^T) and AB <- AB (I - 2 h h^T) for a unit h (B, AB dim x
+// dim column-major): a random reflection of a walk's sweep basis, from
+// (src, src_a) into (dst, dst_a), which may be the same arrays. `y` holds
+// dim doubles.
+void ReflectBasis(int dim, const double* h, const double* src, const double* src_a, double* dst,
+                  double* dst_a, double* y);
 
 // Per-thread proposal generator with preallocated scratch.
 class ProposalWorker {

@@ -293,7 +293,7 @@ TEST(NestedSampler, ErrorCoverage3D) {
 // errors (0.75) and at least 14 runs are within 2 sigma, for both LRPS.
 // (Without the correlation shrinkage of the bound, rwalk's mean error here
 // is about +1.5 sigma; see NestedSamplerOptions::shrink_bound_correlations.)
-void CheckNoBias14D(LrpsMethod method) {
+void CheckNoBias14D(LrpsMethod method, bool sweep_basis_per_batch = true) {
   const int d = 14;
   const std::vector<double> mu(d, 0.0);
   const double sigma = 0.5, lo = -5.0, hi = 5.0;
@@ -308,6 +308,7 @@ void CheckNoBias14D(LrpsMethod method) {
     o.method = method;
     o.seed = 1000 + seed;
     o.num_shrinkage_draws = 50;
+    o.sweep_basis_per_batch = sweep_basis_per_batch;
     const NestedSamplerResult r = RunNestedSampler(p, o);
     ASSERT_EQ(r.status, NestedSamplerStatus::kConverged) << r.message;
     const double z = (r.log_evidence - exact) / ErrorScale(r);
@@ -320,6 +321,8 @@ void CheckNoBias14D(LrpsMethod method) {
 
 TEST(NestedSampler, NoBias14DRwalk) { CheckNoBias14D(LrpsMethod::kRwalk); }
 TEST(NestedSampler, NoBias14DSlice) { CheckNoBias14D(LrpsMethod::kSlice); }
+// The rule before the batch basis: every walk orthonormalises its own.
+TEST(NestedSampler, NoBias14DSliceBasisPerWalk) { CheckNoBias14D(LrpsMethod::kSlice, false); }
 
 // A rotated, elongated Gaussian (axis ratio 10) in 10-D with slice sampling.
 TEST(NestedSampler, CorrelatedGaussian10DSlice) {
@@ -1127,6 +1130,39 @@ TEST(NestedSampler, SweepDirectionsAreOrthonormal) {
       const Eigen::Map<const Eigen::MatrixXd> b(basis.data(), d, d);
       EXPECT_NEAR((b.transpose() * b - Eigen::MatrixXd::Identity(d, d)).norm(), 0.0, 1e-12)
           << "d=" << d;
+    }
+  }
+}
+
+// The batch basis (BatchContext::sweep_basis): Q is orthonormal, the
+// fixed column blocks give A Q, and a walk's reflections keep B orthonormal
+// and AB equal to A times it.
+TEST(NestedSampler, BatchSweepBasisIsOrthonormalAndMultipliedByA) {
+  for (int d : {1, 15, 16, 17, 95}) {
+    Rng rng(200 + d);
+    const std::size_t dd = static_cast<std::size_t>(d) * d;
+    internal::AlignedArray q(dd), qa(dd), b(dd), ba(dd), y(d), h(d);
+    internal::RandomOrthonormalBasis(d, &rng, q.data(), y.data());
+    const Eigen::Map<const Eigen::MatrixXd> qm(q.data(), d, d);
+    const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(d, d);
+    EXPECT_NEAR((qm.transpose() * qm - identity).norm(), 0.0, 1e-12) << "d=" << d;
+    Eigen::MatrixXd a = Eigen::MatrixXd::Random(d, d);
+    a.triangularView<Eigen::StrictlyUpper>().setZero();
+    for (int block = 0; block < internal::SweepColumnBlocks(d); ++block) {
+      internal::LowerTimesColumnBlock(d, a.data(), q.data(), block, qa.data());
+    }
+    const Eigen::Map<const Eigen::MatrixXd> qam(qa.data(), d, d);
+    EXPECT_NEAR((qam - a * qm).norm(), 0.0, 1e-12 * d) << "d=" << d;
+    for (int k = 0; k < 3; ++k) {
+      internal::RandomOnSphere(d, &rng, h.data());
+      internal::ReflectBasis(d, h.data(), k == 0 ? q.data() : b.data(),
+                             k == 0 ? qa.data() : ba.data(), b.data(), ba.data(), y.data());
+    }
+    const Eigen::Map<const Eigen::MatrixXd> bm(b.data(), d, d), bam(ba.data(), d, d);
+    EXPECT_NEAR((bm.transpose() * bm - identity).norm(), 0.0, 1e-12) << "d=" << d;
+    EXPECT_NEAR((bam - a * bm).norm(), 0.0, 1e-11 * d) << "d=" << d;
+    if (d > 1) {
+      EXPECT_GT((bm - qm).norm(), 0.1) << "the reflections change the basis";
     }
   }
 }
