@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "bench/parallel_tasks.h"
 #include "bench/sample_metrics.h"
 #include "metrics/association.h"
 #include "metrics/c2st.h"
@@ -42,28 +43,6 @@ std::string Format(double v, int precision = 4) {
   os.precision(precision);
   os << v;
   return os.str();
-}
-
-// Runs fn(task) for task in [0, n) on `threads` std::threads; rethrows the
-// first exception (lowest task index).
-void ParallelTasks(int n, int threads, const std::function<void(int)>& fn) {
-  std::atomic<int> next{0};
-  std::vector<std::exception_ptr> errors(n);
-  auto worker = [&]() {
-    for (int t = next++; t < n; t = next++) {
-      try {
-        fn(t);
-      } catch (...) {
-        errors[t] = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int w = 1; w < std::min(threads, n); ++w) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
 }
 
 NsThreadedRun ThreadedRun(const SolverResult& r) {

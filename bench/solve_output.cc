@@ -1,7 +1,9 @@
 #include "bench/solve_output.h"
 
+#include <algorithm>
 #include <filesystem>
 
+#include "bench/parallel_tasks.h"
 #include "problems/fg_io.h"
 #include "problems/internal/format.h"
 #include "results/context.h"
@@ -34,28 +36,41 @@ nlohmann::json ResultStatistics(const SolverResult& r) {
   };
 }
 
-std::string SamplesCsv(const SampleSet& samples) {
+std::string SamplesCsv(const SampleSet& samples, int threads) {
   std::string out;
   const std::vector<std::string> names = samples.layout.ColumnNames();
   for (std::size_t j = 0; j < names.size(); ++j) out += (j ? "," : "") + names[j];
   out += '\n';
-  for (int i = 0; i < samples.size(); ++i) {
-    for (int j = 0; j < samples.samples.cols(); ++j) {
-      if (j) out += ',';
-      out += internal::FormatDouble(samples.samples(i, j));
+  // Rows in fixed chunks, formatted in parallel and joined in order: the
+  // text does not depend on `threads` (formatting is ~5 % of a 54-D solve).
+  constexpr int kRowsPerChunk = 4096;
+  const int rows = samples.size();
+  const int chunks = (rows + kRowsPerChunk - 1) / kRowsPerChunk;
+  std::vector<std::string> text(chunks);
+  ParallelTasks(chunks, threads, [&](int c) {
+    std::string& t = text[c];
+    for (int i = c * kRowsPerChunk; i < std::min(rows, (c + 1) * kRowsPerChunk); ++i) {
+      for (int j = 0; j < samples.samples.cols(); ++j) {
+        if (j) t += ',';
+        t += internal::FormatDouble(samples.samples(i, j));
+      }
+      t += '\n';
     }
-    out += '\n';
-  }
+  });
+  std::size_t size = out.size();
+  for (const std::string& t : text) size += t.size();
+  out.reserve(size);
+  for (const std::string& t : text) out += t;
   return out;
 }
 
 void WriteSolveOutput(const std::string& dir, const SolverResult& result,
-                      const nlohmann::json& problem, const nlohmann::json& options,
-                      bool write_csv) {
+                      const nlohmann::json& problem, const nlohmann::json& options, bool write_csv,
+                      int threads) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw InputError(dir + ": cannot create the output directory: " + ec.message());
-  if (write_csv) WriteFileAtomically(dir + "/samples.csv", SamplesCsv(result.samples));
+  if (write_csv) WriteFileAtomically(dir + "/samples.csv", SamplesCsv(result.samples, threads));
   WriteFileAtomically(dir + "/samples.npy", NpyBytes(result.samples.samples));
   nlohmann::json files = {{"samples_npy", "samples.npy"}};
   if (write_csv) files["samples_csv"] = "samples.csv";

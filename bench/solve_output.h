@@ -20,12 +20,13 @@ namespace nsfg::cli {
 nlohmann::json ResultStatistics(const SolverResult& result);
 
 // `write_csv` false skips samples.csv (the suite runner: samples.npy holds
-// the same numbers at a third of the size).
+// the same numbers at a third of the size); `threads` format it.
 void WriteSolveOutput(const std::string& dir, const SolverResult& result,
                       const nlohmann::json& problem, const nlohmann::json& options,
-                      bool write_csv = true);
+                      bool write_csv = true, int threads = 1);
 
-// Equal-weight samples as CSV with a header line of column names.
-std::string SamplesCsv(const SampleSet& samples);
+// Equal-weight samples as CSV with a header line of column names, formatted
+// on `threads` threads (the text does not depend on them).
+std::string SamplesCsv(const SampleSet& samples, int threads = 1);
 
 }  // namespace nsfg::cli

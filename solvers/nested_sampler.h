@@ -68,8 +68,10 @@
 //    direction scale A n) that come in sweeps: every dim consecutive
 //    directions are a random orthonormal basis (PolyChord's choice; a sweep
 //    is a Gibbs scan in a random rotation), each uniform on the sphere; a
-//    walk's later sweeps reuse its first sweep's basis in a fresh random
-//    order (the directions never depend on the walk's state). Each
+//    walk's sweeps all use its one basis, each in a fresh random order (the
+//    directions never depend on the walk's state). By default the basis is
+//    the batch's Haar basis Q times two random reflections, again exactly
+//    Haar-distributed (`sweep_basis_per_batch`). Each
 //    move places a window of length |scale A n| at a random offset around
 //    the current point and shrinks it towards the point until a proposal is
 //    inside the slice (Neal 2003, Ann. Stat. 31(3), fig. 5; his limited

@@ -83,7 +83,7 @@ int RunSolve(SolveCli& cli) {
       {"num_factors", graph.num_factors()},
   };
   if (problem.metadata.contains("generator")) problem_json["generator"] = problem.metadata;
-  WriteSolveOutput(cli.out, result, problem_json, o.ToJson());
+  WriteSolveOutput(cli.out, result, problem_json, o.ToJson(), /*write_csv=*/true, o.threads);
   if (!cli.quiet) std::cerr << result.BriefReport() << "\n";
   if (result.diagnostics.contains("nested_sampling") &&
       result.diagnostics["nested_sampling"].contains("warnings")) {
