@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -15,8 +16,10 @@
 #include <vector>
 
 #include "bench/reference_store.h"
+#include "bench/solve_output.h"
 #include "problems/generators.h"
 #include "problems/linear_gaussian.h"
+#include "problems/random.h"
 #include "problems/steps.h"
 #include "results/npy.h"
 #include "tests/common/linear_gaussian.h"
@@ -404,6 +407,24 @@ TEST(SolveCliBudget, BudgetStopExitsFourAndSaysSo) {
   EXPECT_EQ(t.status, 4) << t.out;
   EXPECT_EQ(nlohmann::json::parse(ReadFileText(dir + "/run_t/result.json"))["statistics"]["status"],
             "time_limit");
+}
+
+// samples.csv is formatted in row chunks on several threads; the text is
+// the same for any thread count, one line per sample plus the header.
+TEST(SolveOutput, SamplesCsvDoesNotDependOnThreads) {
+  LinearGaussianOptions lo;
+  lo.num_poses = 3;
+  const Problem p = GenerateLinearGaussian(lo, 2);
+  SampleSet s;
+  s.layout = p.graph.MakeLayout();
+  Rng rng(5);
+  s.samples.resize(10000, s.layout.dimension());
+  for (int i = 0; i < s.samples.rows(); ++i) {
+    for (int j = 0; j < s.samples.cols(); ++j) s.samples(i, j) = rng.Uniform() - 0.5;
+  }
+  const std::string one = cli::SamplesCsv(s, 1);
+  EXPECT_EQ(one, cli::SamplesCsv(s, 3));
+  EXPECT_EQ(std::count(one.begin(), one.end(), '\n'), s.size() + 1);
 }
 
 }  // namespace
