@@ -270,7 +270,7 @@ class Sampler {
   double lag1_correlation_ = 1.0;
   // Slice: pooled sums of the live-ranks of log L at the ends of consecutive
   // sweeps (see AdaptWork) and their last correlation (NaN: none yet).
-  std::vector<double> sorted_logl_;
+  std::vector<double> sorted_logl_;  // live_logl_ sorted, kept in step with it
   internal::RankPairSums rank_pairs_;
   double sweep_logl_correlation_ = std::numeric_limits<double>::quiet_NaN();
   // Walks use the leave-one-out metric (the Gaussian space, no correlation
@@ -399,9 +399,13 @@ NestedSamplerResult Sampler::Run() {
       // Insertion index among the other live points (the dead slot still
       // holds the old point, whose logl is the minimum: exclude it).
       const double new_logl = std::max(r.logl, kLogLFloor);
-      int below = 0;
-      for (int i = 0; i < n_; ++i) below += live_logl_[i] < new_logl;
-      insertion_index_.push_back(below - 1);
+      const auto below = std::lower_bound(sorted_logl_.begin(), sorted_logl_.end(), new_logl);
+      insertion_index_.push_back(static_cast<int>(below - sorted_logl_.begin()) - 1);
+      // sorted_logl_ follows live_logl_: the old value out, the new one in.
+      sorted_logl_.erase(
+          std::lower_bound(sorted_logl_.begin(), sorted_logl_.end(), live_logl_[worst]));
+      sorted_logl_.insert(std::upper_bound(sorted_logl_.begin(), sorted_logl_.end(), new_logl),
+                          new_logl);
     }
     std::copy_n(&batch_u_[static_cast<std::size_t>(slot) * d_], d_,
                 &live_u_[static_cast<std::size_t>(worst) * d_]);
@@ -464,6 +468,8 @@ bool Sampler::InitLivePoints() {
     lmax_ = std::max(lmax_, live_logl_[i]);
   }
   std::make_heap(heap_.begin(), heap_.end(), std::greater<>());
+  sorted_logl_.assign(live_logl_.begin(), live_logl_.end());
+  std::sort(sorted_logl_.begin(), sorted_logl_.end());
   return true;
 }
 
@@ -604,8 +610,6 @@ bool Sampler::GenerateBatch(double logl_star) {
     context.spread2 = &spread2_;
     context.loo_factor = &loo_factor_;
     if (options_.method == LrpsMethod::kSlice) {
-      sorted_logl_.assign(live_logl_.begin(), live_logl_.end());
-      std::sort(sorted_logl_.begin(), sorted_logl_.end());
       context.sorted_logl = sorted_logl_.data();
       context.num_sorted = n_;
     }
