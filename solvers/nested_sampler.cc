@@ -284,8 +284,8 @@ class Sampler {
   // Slice with sweep_basis_per_batch: the batch's basis Q and A Q per
   // ellipsoid; the next batch's, made by an extra task of the current batch
   // (ready or not) with the bound of the fit numbered next_sweep_fit_ (A Q
-  // is redone if the bound is refitted before that batch); the number of
-  // bases drawn (their streams) and of bound fits.
+  // is redone if the bound is refitted before that batch); and the number
+  // of bases drawn (the n-th uses stream kNestedSamplerBasisStreamBase + n).
   internal::AlignedArray sweep_q_, next_sweep_q_, sweep_scratch_;
   std::vector<internal::AlignedArray> sweep_qa_, next_sweep_qa_;
   bool next_sweep_ready_ = false;
@@ -626,10 +626,6 @@ bool Sampler::GenerateBatch(double logl_star) {
   const std::uint64_t base = proposal_counter_;
   proposal_counter_ += static_cast<std::uint64_t>(q);
   const int extra = batch_basis ? 1 : 0;
-  if (batch_basis) {
-    const std::size_t dd = static_cast<std::size_t>(d_) * d_;
-    while (next_sweep_qa_.size() < ellipsoids_.size()) next_sweep_qa_.emplace_back(dd);
-  }
   pool_.ParallelFor(q + extra, [&](int task, int w) {
     if (task < extra) {
       MakeNextSweepBasis(sweep_scratch_.data());
@@ -674,6 +670,7 @@ bool Sampler::GenerateBatch(double logl_star) {
 }
 
 void Sampler::PrepareSweepBasis() {
+  // Both A Q arrays cover every ellipsoid (the extra task fills the next).
   const std::size_t dd = static_cast<std::size_t>(d_) * d_;
   while (next_sweep_qa_.size() < ellipsoids_.size()) next_sweep_qa_.emplace_back(dd);
   while (sweep_qa_.size() < ellipsoids_.size()) sweep_qa_.emplace_back(dd);
