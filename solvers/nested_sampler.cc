@@ -291,11 +291,15 @@ class Sampler {
   bool next_sweep_ready_ = false;
   std::int64_t next_sweep_fit_ = -1;
   std::uint64_t sweep_bases_drawn_ = 0;
-  // Draws the next batch's basis into next_sweep_q_ and multiplies it by
-  // the current ellipsoids' axes into next_sweep_qa_ (scratch: d doubles).
-  void MakeNextSweepBasis(double* scratch) {
+  // Draws the next batch's basis into next_sweep_q_.
+  void DrawNextSweepQ() {
     Rng rng(options_.seed, kNestedSamplerBasisStreamBase + sweep_bases_drawn_);
-    internal::RandomOrthonormalBasis(d_, &rng, next_sweep_q_.data(), scratch);
+    internal::RandomOrthonormalBasis(d_, &rng, next_sweep_q_.data(), sweep_scratch_.data());
+  }
+  // DrawNextSweepQ, and next_sweep_q_ times the current ellipsoids' axes
+  // into next_sweep_qa_.
+  void MakeNextSweepBasis() {
+    DrawNextSweepQ();
     const int blocks = internal::SweepColumnBlocks(d_);
     for (std::size_t e = 0; e < ellipsoids_.size(); ++e) {
       for (int b = 0; b < blocks; ++b) {
@@ -628,7 +632,7 @@ bool Sampler::GenerateBatch(double logl_star) {
   const int extra = batch_basis ? 1 : 0;
   pool_.ParallelFor(q + extra, [&](int task, int w) {
     if (task < extra) {
-      MakeNextSweepBasis(sweep_scratch_.data());
+      MakeNextSweepBasis();
       return;
     }
     const int j = task - extra;
@@ -675,8 +679,7 @@ void Sampler::PrepareSweepBasis() {
   while (next_sweep_qa_.size() < ellipsoids_.size()) next_sweep_qa_.emplace_back(dd);
   while (sweep_qa_.size() < ellipsoids_.size()) sweep_qa_.emplace_back(dd);
   if (!next_sweep_ready_) {
-    Rng rng(options_.seed, kNestedSamplerBasisStreamBase + sweep_bases_drawn_);
-    internal::RandomOrthonormalBasis(d_, &rng, next_sweep_q_.data(), sweep_scratch_.data());
+    DrawNextSweepQ();
     next_sweep_fit_ = -1;
   }
   std::swap(sweep_q_, next_sweep_q_);
