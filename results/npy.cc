@@ -3,7 +3,9 @@
 #include <bit>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
+#include <string>
 
 #include "problems/core.h"
 
@@ -80,6 +82,11 @@ Eigen::MatrixXd ReadNpy(const std::string& path) {
   if (!s.eof()) throw InputError(path + ": .npy shape is not a tuple of integers");
   if (dims.empty() || dims.size() > 2) throw InputError(path + ": .npy array must be 1-D or 2-D");
   const long rows = dims[0], cols = dims.size() == 2 ? dims[1] : 1;
+  // Sizes are ints downstream (sample counts, dimensions); an empty array
+  // with 10^12 rows would also take hours to copy element by element.
+  constexpr long kMaxDimension = std::numeric_limits<int>::max();
+  if (rows > kMaxDimension || cols > kMaxDimension)
+    throw InputError(path + ": .npy shape has a dimension above " + std::to_string(kMaxDimension));
   const std::size_t available =
       static_cast<std::size_t>(file_size - static_cast<std::streamoff>(prefix + header_len)) /
       sizeof(double);
@@ -90,6 +97,7 @@ Eigen::MatrixXd ReadNpy(const std::string& path) {
   std::vector<double> data(static_cast<std::size_t>(rows * cols));
   if (!in.read(reinterpret_cast<char*>(data.data()), sizeof(double) * data.size()))
     throw InputError(path + ": truncated .npy data");
+  if (data.empty()) return m;
   for (long r = 0; r < rows; ++r)
     for (long c = 0; c < cols; ++c) m(r, c) = fortran ? data[c * rows + r] : data[r * cols + c];
   return m;
